@@ -243,13 +243,23 @@ def test_weighted_cost_forms_agree_and_weighted_plan_is_cheaper_in_its_own_weigh
 
 @pytest.mark.parametrize("case", [1, 2])
 def test_direct_transcription_agrees_within_its_discretisation_error(plans, case):
+    """Against the nearer of the minima: case 1 has two, mirror images of equal cost, and
+    which one a transcription from the default start reaches can change with K (and with
+    the version of scipy's least_squares)."""
+    minima = [plans[case]]
+    if case == 1:
+        planner = Planner(CASES[1], unknowns="redundant")
+        first = planner.solve("newton")
+        mirror = planner.solve("newton", guess=first.unknowns[::-1])
+        assert mirror.success and mirror.cost == pytest.approx(plans[1].cost, abs=1e-7)
+        minima.append(mirror)
     plan = plans[case]
     errors, cost_errors = [], []
     for K in (10, 20, 40):
         tr = transcribe(CASES[case], n_intervals=K)
         assert tr.success and tr.constraint_error < 1e-12
         stride = (plan.t.size - 1) // K
-        errors.append(np.max(np.abs(tr.q - plan.q[::stride])))
+        errors.append(min(np.max(np.abs(tr.q - m.q[::stride])) for m in minima))
         cost_errors.append(abs(tr.cost - plan.cost))
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
     assert np.all(ratios > 3.0) and errors[-1] < 2e-3             # O(h^2): 4 per halving
