@@ -271,11 +271,12 @@ def _loop_rk4(mass, vel, x0, x, Q, p, K, dt, steps, k, xs, M, h, L, qdd, count):
 
 
 @njit(cache=True)
-def _loop_modified_law(z, ed, ydd_t, Jdq, J_r, J_u, udd, beta, alpha, delta, pre, free, u_pre,
-                       s3, A3, LU3, piv3, b3, u_r, V, count):
+def _loop_modified_law(z, sgn, ed, ydd_t, Jdq, J_r, J_u, udd, beta, alpha, delta, pre, free,
+                       u_pre, s3, A3, LU3, piv3, b3, u_r, V, count):
     s = 0.0
     for _ in range(count):
-        tracking.modified_law(z, ed, ydd_t, Jdq, J_r, J_u, udd, beta, alpha, delta, pre, free,
+        tracking.signs(z, sgn)
+        tracking.modified_law(z, sgn, ed, ydd_t, Jdq, J_r, J_u, udd, beta, alpha, delta, pre, free,
                               u_pre, s3, A3, LU3, piv3, b3, u_r, V)
         s += u_r[0]
     return s
@@ -651,7 +652,7 @@ def compiled_parts(cfg, sample, log=print):
                                                          *ela, c), cfg)]
     out["controller_kernels"] = sum(kern_us)
     out["tracking_law"] = _median_us(lambda c: _loop_modified_law(
-        w.z, w.ed, w.ydd_t, w.Jdot_qd, w.J_r, w.J_u, w.udd, tr.beta, w.alpha, w.delta,
+        w.z, z(3), w.ed, w.ydd_t, w.Jdot_qd, w.J_r, w.J_u, w.udd, tr.beta, w.alpha, w.delta,
         w.prescribed, w.free, u_pre, s3, A3, LU3, piv3, b3, u_r, V, c), cfg)
     out["vibration_system"] = _median_us(lambda c: _loop_system_matrices(
         law, full, w.M_r, w.M_re, w.C_re, w.K_re, w.M_e, w.C_e, w.K_e, L_r, Y, Ms, Cs, Ks, L_s,

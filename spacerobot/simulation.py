@@ -59,7 +59,7 @@ STATUS = {
 
 # integer configuration (LoopWorkspace.config)
 (C_TRACKING, C_VIBRATION, C_FULL, C_CONTINUOUS, C_REDUNDANCY, C_SUBSTEPS, C_MAX_ITER, C_TIP_ACC,
- C_WARM, C_HAVE_X, C_CHECK_GAIN, C_NOISE) = range(12)
+ C_WARM, C_HAVE_X, C_CHECK_GAIN, C_NOISE, C_FREEZE_SGN) = range(13)
 # float configuration (LoopWorkspace.constants)
 F_PERIOD, F_BETA, F_EPS, F_TS, F_TF, F_BOUND, F_TOL, F_NEWTON_TOL, F_GAIN_ERROR = range(9)
 
@@ -67,7 +67,7 @@ F_PERIOD, F_BETA, F_EPS, F_TS, F_TF, F_BOUND, F_TOL, F_NEWTON_TOL, F_GAIN_ERROR 
 class LoopWorkspace(NamedTuple):
     """Every buffer of the loop (one Numba named tuple: attribute access in compiled code)."""
 
-    config: np.ndarray      # int64 (12,), see C_* indices
+    config: np.ndarray      # int64 (13,), see C_* indices
     constants: np.ndarray   # float64 (9,), see F_* indices
     p: np.ndarray           # constant vector of the kernels (the controller's model)
     K: np.ndarray           # stiffness (n, n) (the controller's model)
@@ -100,6 +100,7 @@ class LoopWorkspace(NamedTuple):
     e: np.ndarray
     ed: np.ndarray
     z: np.ndarray
+    sgn: np.ndarray         # (3,) sgn(z_i) of Eq. (4.30) (held fixed when C_FREEZE_SGN is set)
     V: np.ndarray           # (3,) V_i (modified) or V in V[0] (original, sum kept in all)
     alpha: np.ndarray       # (3,) decay rates (modified); alpha[0] for the original law
     u_r: np.ndarray         # (6,) commanded rigid acceleration
@@ -314,7 +315,9 @@ def _control(kern, w, t, x, update_gain, first):
         w.V[2] = 0.0
     else:
         tracking.prescribed_acceleration(t, cfg[C_REDUNDANCY], cst[F_TF], w.change, w.u_pre)
-        if not tracking.modified_law(w.z, w.ed, w.ydd_t, w.Jdot_qd, w.J_r, w.J_u, w.udd,
+        if cfg[C_FREEZE_SGN] == 0:
+            tracking.signs(w.z, w.sgn)
+        if not tracking.modified_law(w.z, w.sgn, w.ed, w.ydd_t, w.Jdot_qd, w.J_r, w.J_u, w.udd,
                                      cst[F_BETA], w.alpha, w.delta, w.prescribed, w.free,
                                      w.u_pre, w.s3, w.A3, w.LU3, w.piv3, w.b3, w.u_r, w.V):
             return SINGULAR
@@ -483,6 +486,33 @@ def _run_samples_impl(kern, w, k0, k1, n_samples):
     return RUNNING
 
 
+def _measure_impl(kern, w):
+    """Measure at the current state w.x under the held input w.Q (the loop diagnosis' entry)."""
+    return RUNNING if _measure(kern, w, w.x, w.Q) else SINGULAR
+
+
+def _control_impl(kern, w, k, first):
+    """The controller alone at sample k on the measurements in w (the loop diagnosis' entry)."""
+    return _control(kern, w, k * w.constants[F_PERIOD], w.x, True, first)
+
+
+def _sample_map_impl(kern, w, k, first):
+    """One sample of the closed loop, (x_k, a_k) -> (x_k+1, a_k+1), in place (the loop
+    diagnosis' entry). x is w.x; a the measured accelerations w.qdd[:6] and w.udd (under the
+    input held before the sample). Control, the plant over the period, then the measurement at
+    the new state under the new input. Nothing is logged. Status code."""
+    n = w.x.shape[0] // 2
+    _tip(w.tip1, w.tip2, w.x[6:n], w.u)
+    _tip(w.tip1, w.tip2, w.x[n + 6:], w.ud)
+    code = _control(kern, w, k * w.constants[F_PERIOD], w.x, True, first)
+    if code != RUNNING:
+        return code
+    code = _plant_period(kern, w, k)
+    if code != RUNNING:
+        return code
+    return RUNNING if _measure(kern, w, w.x, w.Q) else SINGULAR
+
+
 # ---------------------------------------------------------------------------
 # Python driver
 # ---------------------------------------------------------------------------
@@ -496,7 +526,7 @@ def _zeros_workspace(model: Model, n_samples: int, law_params=None, plant: Model
     rows = n_samples + 1
     plant = model if plant is None else plant
     return LoopWorkspace(
-        config=zi(12), constants=z(9), p=np.ascontiguousarray(model.p), K=np.ascontiguousarray(model.K),
+        config=zi(13), constants=z(9), p=np.ascontiguousarray(model.p), K=np.ascontiguousarray(model.K),
         p_plant=np.ascontiguousarray(plant.p), K_plant=np.ascontiguousarray(plant.K),
         noise=z((1, 2 * n + 2)) if noise is None else np.ascontiguousarray(noise), xm=z(2 * n),
         G_inv=z((n, n)) if model.G_inv is None else np.ascontiguousarray(model.G_inv),
@@ -504,7 +534,7 @@ def _zeros_workspace(model: Model, n_samples: int, law_params=None, plant: Model
         target=z((5, 3)), delta=z(3), change=z(3), prescribed=zi(3), free=zi(3),
         Qw=z((nx, nx)), Rw=z((m, m)),
         x=z(2 * n), Q=z(n), qdd=z(n), u=z(2), ud=z(2), udd=z(2),
-        y_t=z(3), yd_t=z(3), ydd_t=z(3), y_e=z(3), Jdot_qd=z(3), e=z(3), ed=z(3), z=z(3), V=z(3),
+        y_t=z(3), yd_t=z(3), ydd_t=z(3), y_e=z(3), Jdot_qd=z(3), e=z(3), ed=z(3), z=z(3), sgn=z(3), V=z(3),
         alpha=z(3), u_r=z(6), u_pre=z(3), s3=z(3), b3=z(3), piv3=zi(3),
         Q_r=z(6), Q_er=z(m), Q_ec=z(m), xe=z(nx), meas=z(controller.measurement_size(N)),
         law_params=z(max(len(law_params), 1)) if law_params is not None else z(1), col=z(max(m, 6)),
@@ -535,9 +565,13 @@ def _entry(name):
     if name not in _COMPILED:
         kern, ws = KERNEL_TUPLE, numba.typeof(_example_workspace())
         i8 = types.int64
+        b1 = types.boolean
         table = {"run": (_run_samples_impl, types.int64(kern, ws, i8, i8, i8)),
                  "begin": (_sample_begin.py_func, types.int64(kern, ws, i8)),
-                 "end": (_sample_end.py_func, types.int64(kern, ws, i8, i8))}
+                 "end": (_sample_end.py_func, types.int64(kern, ws, i8, i8)),
+                 "measure": (_measure_impl, types.int64(kern, ws)),
+                 "control": (_control_impl, types.int64(kern, ws, i8, b1)),
+                 "map": (_sample_map_impl, types.int64(kern, ws, i8, b1))}
         f, sig = table[name]
         _COMPILED[name] = njit(sig, cache=True)(f)
     return _COMPILED[name]
@@ -656,7 +690,7 @@ class Simulator:
                        0 if tr.redundancy == "zero" else 1, sim.substeps, vb.riccati_max_iter,
                        1 if tr.tip_acceleration == "measured" else 0,
                        1 if vb.riccati == "warm" else 0, 0, 1 if check_gain else 0,
-                       1 if noise is not None else 0]
+                       1 if noise is not None else 0, 0]
         w.constants[:] = [sim.period, tr.beta, tr.eps, tr.t_s, tr.bang_bang_time,
                           sim.divergence_bound, vb.riccati_tol, vb.newton_tol, 0.0]
         tg = sc.target

@@ -24,7 +24,7 @@ from numba import njit
 
 from spacerobot.linalg import lu_factor, lu_solve
 
-__all__ = ["tracking_errors", "original_law", "modified_law", "prescribed_acceleration",
+__all__ = ["tracking_errors", "original_law", "signs", "modified_law", "prescribed_acceleration",
            "decay_rate"]
 
 
@@ -90,12 +90,22 @@ def prescribed_acceleration(t, redundancy, t_f, change, out):
 
 
 @njit(cache=True)
-def modified_law(z, ed, ydd_t, Jdot_qd, J_r, J_u, udd, beta, alpha, delta,
+def signs(z, sgn):
+    """sgn = sgn(z) componentwise (0 at 0), the switching term of Eq. (4.30)."""
+    for i in range(3):
+        sgn[i] = 1.0 if z[i] > 0.0 else (-1.0 if z[i] < 0.0 else 0.0)
+
+
+@njit(cache=True)
+def modified_law(z, sgn, ed, ydd_t, Jdot_qd, J_r, J_u, udd, beta, alpha, delta,
                  prescribed, free, u_prescribed, s, A3, LU3, piv3, b3, u_r, V):
     """u_r of Eqs. (4.29)-(4.32) with three prescribed components.
 
     Parameters
     ----------
+    sgn : (3,)
+        The signs of z in the ``sgn(z_i) delta_i`` term (:func:`signs`); the
+        simulator's loop diagnosis holds them fixed to linearise the loop.
     prescribed, free : int64 (3,)
         Indices into q_r of the prescribed and the solved components.
     u_prescribed : (3,)
@@ -113,9 +123,8 @@ def modified_law(z, ed, ydd_t, Jdot_qd, J_r, J_u, udd, beta, alpha, delta,
         jq = 0.0
         for j in range(2):
             jq += J_u[i, j] * udd[j]
-        sgn = 1.0 if z[i] > 0.0 else (-1.0 if z[i] < 0.0 else 0.0)
         s[i] = (ydd_t[i] - Jdot_qd[i] + beta * ed[i] - jq
-                + 0.5 * alpha[i] * z[i] + sgn * delta[i])
+                + 0.5 * alpha[i] * z[i] + sgn[i] * delta[i])
         V[i] = 0.5 * z[i] * z[i]
     for k in range(3):
         u_r[prescribed[k]] = u_prescribed[k]

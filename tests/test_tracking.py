@@ -52,7 +52,7 @@ def _rigid_run(robot, law, duration=1.0, dt=1e-4, redundancy=0):
             out_V.append(Vt)
         else:
             prescribed_acceleration(t, redundancy, 4.0, np.array([np.pi / 6, np.pi / 4, -np.pi / 4]), u_pre)
-            assert modified_law(z, ed, ydd_t, Jd, Jr, Ju, np.zeros(2), BETA, alpha, np.zeros(3),
+            assert modified_law(z, np.sign(z), ed, ydd_t, Jd, Jr, Ju, np.zeros(2), BETA, alpha, np.zeros(3),
                                 pre, free, u_pre, *bufs[:1], bufs[1], bufs[2], bufs[3], bufs[4], u_r, V)
             out_V.append(V.copy())
         out_t.append(t)
@@ -101,7 +101,7 @@ def test_general_solve_matches_eq_4_34(robot):
     z, ed, ydd = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
     pre, free = index_arrays(("th0", "th1", "th2"), RIGID_NAMES)
     s, u_r, V = np.zeros(3), np.zeros(6), np.zeros(3)
-    assert modified_law(z, ed, ydd, Jd, Jr, Ju, np.zeros(2), BETA, np.ones(3), np.full(3, 20.0),
+    assert modified_law(z, np.sign(z), ed, ydd, Jd, Jr, Ju, np.zeros(2), BETA, np.ones(3), np.full(3, 20.0),
                         pre, free, np.zeros(3), s, np.zeros((3, 3)), np.zeros((3, 3)),
                         np.zeros(3, dtype=np.int64), np.zeros(3), u_r, V)
     L3, th3 = robot.params.L3, qr[5]
@@ -112,7 +112,7 @@ def test_general_solve_matches_eq_4_34(robot):
     np.testing.assert_allclose(Jr @ u_r, s, atol=1e-12)
     # another choice of redundancy: the solve still satisfies J_r u_r = s
     pre, free = index_arrays(("x0", "th1", "th2"), RIGID_NAMES)
-    assert modified_law(z, ed, ydd, Jd, Jr, Ju, np.zeros(2), BETA, np.ones(3), np.full(3, 20.0),
+    assert modified_law(z, np.sign(z), ed, ydd, Jd, Jr, Ju, np.zeros(2), BETA, np.ones(3), np.full(3, 20.0),
                         pre, free, np.array([0.3, -0.2, 0.1]), s, np.zeros((3, 3)), np.zeros((3, 3)),
                         np.zeros(3, dtype=np.int64), np.zeros(3), u_r, V)
     np.testing.assert_allclose(Jr @ u_r, s, atol=1e-12)
