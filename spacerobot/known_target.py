@@ -27,7 +27,7 @@ from spacerobot.parameters import Parameters
 from spacerobot.perturbation_control import (ZeroOrderMotion, first_order_system, inverse_dynamics,
                                              open_loop_law, riccati_differential,
                                              simulate_first_order, weights)
-from spacerobot.results import _write_text, atomic_write, versions
+from spacerobot.results import write_text, atomic_write, versions
 from spacerobot.scenario import (Initial, Scenario, Simulation, _Document, _field, _Section,
                                  boolean, choice, document_values, finite, integer,
                                  nonnegative, positive, vector)
@@ -176,8 +176,8 @@ def run_known_target(sc: KnownScenario, out_dir=None, plots=True, log=print):
     if out_dir is not None:
         out = Path(out_dir)
         atomic_write(out / "results.npz", lambda tmp: np.savez_compressed(tmp, **arrays))
-        _write_text(out / "summary.json", json.dumps(summary, indent=2, default=list) + "\n")
-        _write_text(out / "scenario.toml", sc.to_toml())
+        write_text(out / "summary.json", json.dumps(summary, indent=2, default=list) + "\n")
+        write_text(out / "scenario.toml", sc.to_toml())
         if plots and plan.success:
             from spacerobot import plots as P
             case = 2 if np.allclose(sc.plan.c, planning.CASES[2], atol=1e-3) else 1

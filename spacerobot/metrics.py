@@ -1,81 +1,176 @@
-"""Measures of a run used to check the dissertation's claims (Sec. 4.3, READING.md sec. 8).
+"""Measures of a run used to judge it and to check the dissertation's claims (Sec. 4.3).
 
-- :func:`bursting`: how bursty a control force history is (Sec. 4.1.1).
-- :func:`tip_acceleration_loop_gain`: the gain of the loop that the measured
-  tip accelerations close in the decoupled law (Eq. 4.30): the acceleration
-  measured under the held input sets the next input, which sets the next
-  acceleration. A spectral radius above one makes the discrete loop diverge
-  whatever the sampling period.
+- :class:`Docking` and :func:`true_outcome`: whether a run docked, from the
+  plant's true final state (the logged errors are those the controller saw,
+  noisy under ``[noise]``).
+- :func:`bursting`: whether a control force history bursts (Sec. 4.1.1: "bounded
+  but large oscillating bursts of control force at random times"), chatters
+  (oscillates at the sampling rate most of the time, as the held ``sgn(z) delta``
+  term of Eq. 4.30 makes it), or is smooth.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from spacerobot.scenario import RIGID_NAMES
+__all__ = ["Docking", "true_outcome", "Bursting", "bursting", "RIGID_FORCES", "BURST_WINDOW", "OSCILLATION_RATIO",
+           "BURST_SHARE", "CHATTER_SHARE"]
 
-__all__ = ["bursting", "tip_acceleration_loop_gain"]
 
+@dataclass(frozen=True)
+class Docking:
+    """Docking criterion at the end of a run: every tolerance met by the true final errors.
 
-def bursting(F, window=50, jump=0.5):
-    """Bursting measures of a force history.
+    The default rate tolerance sits above the chattering of the decoupled
+    law's held sgn(z) term, whose ed swings by about delta T / 2 = 0.01 at
+    the Sec. 4.3 values (README, results).
 
-    Parameters
+    Attributes
     ----------
-    F : (K,) or (K, m) array
-        Force samples (columns are measured separately, the worst reported).
-    window : int
-        Samples of the trailing running mean of |F|.
-    jump : float
-        A sample "jumps" when |F_k - F_{k-1}| exceeds ``jump`` times the running mean.
+    position : float
+        On |e_x| and |e_y| [m].
+    angle : float
+        On |e_th| [rad].
+    rate : float
+        On every component of ed [m/s, rad/s].
+    """
+
+    position: float = 0.01
+    angle: float = 0.01
+    rate: float = 0.05
+
+    def docked(self, result, outcome=None):
+        """True when the run reached its end with its true final errors inside the tolerances."""
+        if not result.success:
+            return False
+        e, ed = (outcome or true_outcome(result))[:2]
+        return bool(max(abs(e[0]), abs(e[1])) <= self.position and abs(e[2]) <= self.angle
+                    and np.abs(ed).max() <= self.rate)
+
+
+def true_outcome(result):
+    """Final errors, peak tip deflection and target acceleration from the true states.
 
     Returns
     -------
-    dict
-        ``jumps``: number of jumping samples; ``jump_fraction``: their share;
-        ``peak_to_mean``: max |F| over mean |F|.
+    e, ed : (3,) ndarray
+        The true errors y_t - y_e and their rates at the last sample.
+    max_tip_deflection : float
+        max |u12|, |u23| over the run [m].
+    target_acceleration : float
+        The target's peak acceleration |(x_t'', y_t'')| over the scenario's
+        whole duration (not only the part that ran) [m/s^2].
     """
-    F = np.atleast_2d(np.asarray(F, dtype=float).T).T
-    if F.shape[0] < 2:
-        return {"jumps": 0, "jump_fraction": 0.0, "peak_to_mean": 1.0}
-    A = np.abs(F)
-    c = np.cumsum(np.vstack([np.zeros((1, A.shape[1])), A]), axis=0)
-    k = np.arange(1, A.shape[0] + 1)
-    lo = np.maximum(k - window, 0)
-    running = (c[k] - c[lo]) / (k - lo)[:, None]
-    d = np.abs(np.diff(F, axis=0))
-    jumps = (d > jump * np.maximum(running[:-1], 1e-300)).sum(axis=0)
-    mean = A.mean(axis=0)
-    peak = np.where(mean > 0, A.max(axis=0) / np.where(mean > 0, mean, 1.0), 1.0)
-    worst = int(np.argmax(jumps))
-    return {"jumps": int(jumps[worst]), "jump_fraction": float(jumps[worst] / d.shape[0]),
-            "peak_to_mean": float(peak.max())}
+    from spacerobot.model import Robot
+    sc = result.scenario
+    robot = Robot(params=sc.plant.parameters(sc.robot))
+    q, qd, t = result.q[-1], result.qd[-1], result.t[-1]
+    y_t, yd_t, _ = sc.target.evaluate(t)
+    e = y_t - robot.end_effector(q)
+    ed = yd_t - robot.jacobian(q) @ qd
+    N = robot.n_modes
+    a1, a2 = robot.model.arms
+    tips = np.concatenate([np.abs(result.q[:, 6:6 + N] @ a1.tip),
+                           np.abs(result.q[:, 6 + N:] @ a2.tip)])
+    tg, sim = sc.target, sc.simulation
+    a, w, ph = (np.array(v) for v in (tg.amplitude, tg.frequency, tg.phase))
+    t_all = np.arange(int(round(sim.duration / sim.period)) + 1) * sim.period
+    ydd = -(a * w**2)[None, :2] * np.sin(np.outer(t_all, w[:2]) + ph[:2])
+    return e, ed, float(tips.max()), float(np.hypot(ydd[:, 0], ydd[:, 1]).max())
 
 
-def tip_acceleration_loop_gain(robot, q, qd, prescribed=("th0", "th1", "th2"), vibration="modified"):
-    """Spectral radius of the map from measured to next tip accelerations under Eq. (4.30).
+#: Names of the rigid real forces and torques F[:, :6] (Eq. 2.17).
+RIGID_FORCES = ("Fx", "Fy", "M0", "M1", "M2", "M3")
 
-    At the state (q, qd), a change d of the measured tip accelerations [u12'',
-    u23''] changes u_r by P d (Eq. 4.32 with the prescribed components fixed),
-    the generalized force by [M_r; M_er] P d (modified vibration control, whose
-    disturbance rejection carries M_er u_r) or [M_r; 0] P d (none), and the
-    plant's tip accelerations by T M(q)^-1 of that. The loop diverges in
-    discrete time when the spectral radius of this 2x2 map exceeds one.
+#: Samples per window of the bursting measure.
+BURST_WINDOW = 20
+#: A window oscillates when the RMS of the force's second difference exceeds this
+#: share of the force's own RMS in it (a smooth force gives about (omega T)^2).
+OSCILLATION_RATIO = 0.5
+#: A force bursts when at least this share of its windows oscillate ...
+BURST_SHARE = 0.03
+#: ... and chatters when at least this share do.
+CHATTER_SHARE = 0.5
+
+
+@dataclass(frozen=True)
+class Bursting:
+    """The bursting measure of a force history (see :func:`bursting`).
+
+    Attributes
+    ----------
+    verdict : str
+        "bursts", "chatters" or "smooth".
+    share : float
+        Share of the windows that oscillate.
+    events : int
+        Number of separate stretches of oscillating windows (the bursts).
+    peak : float
+        Largest |F| inside oscillating windows (0 if none), in channel
+        ``peak_channel`` (its index, or its name when names were given).
+    windows : int
+        Number of windows.
     """
-    m, k = robot.model, robot.model.kernels
-    n, N = robot.n, robot.n_modes
-    q, qd = np.asarray(q, float), np.asarray(qd, float)
-    qr, qdr = q[:6].copy(), qd[:6].copy()
-    u = robot.tip_deflections(q)
-    ud = robot.tip_deflections(qd)      # tip rates: the same map applied to qd
-    y, Jr, Ju, Jd = np.zeros(3), np.zeros((3, 6)), np.zeros((3, 2)), np.zeros(3)
-    k.tracking_kinematics(qr, qdr, u, ud, m.p, y, Jr, Ju, Jd)
-    free = [i for i, name in enumerate(RIGID_NAMES) if name not in prescribed]
-    P = np.zeros((6, 2))
-    P[free] = np.linalg.solve(Jr[:, free], -Ju)
-    M0 = robot.mass_matrix(np.r_[qr, np.zeros(2 * N)])
-    B = np.vstack([M0[:6, :6], M0[6:, :6] if vibration == "modified" else np.zeros((2 * N, 6))])
-    T = np.zeros((2, n))
-    T[0, 6:6 + N] = m.arms[0].tip
-    T[1, 6 + N:] = m.arms[1].tip
-    L = T @ np.linalg.solve(robot.mass_matrix(q), B @ P)
-    return float(np.abs(np.linalg.eigvals(L)).max())
+
+    verdict: str
+    share: float
+    events: int
+    peak: float
+    windows: int
+    peak_channel: object = None
+
+    def describe(self):
+        if self.verdict == "smooth":
+            return f"smooth ({100 * self.share:.1f} % of the time oscillating)"
+        if self.verdict == "chatters":
+            return f"chatters ({100 * self.share:.0f} % of the time)"
+        return (f"bursts ({self.events} bursts, {100 * self.share:.0f} % of the time, "
+                f"peak {self.peak:.2g} in {self.peak_channel})")
+
+
+def bursting(F, window=BURST_WINDOW, ratio=OSCILLATION_RATIO, level=0.01, names=None):
+    """Whether a force history bursts, chatters or is smooth.
+
+    The history is cut into windows of `window` samples. A window
+    *oscillates* when, in some channel, the RMS of the second difference
+    ``F_k+1 - 2 F_k + F_k-1`` exceeds `ratio` times the RMS of F in that
+    window (an oscillation at the sampling rate gives up to 4; a smooth force
+    about ``(omega T)^2``), counting only channels whose RMS there exceeds
+    `level` times their peak over the run (so that a channel at rest does not
+    count its rounding). Bursts are stretches of oscillating windows amid
+    smooth ones: the verdict is "chatters" when at least CHATTER_SHARE of the
+    windows oscillate, "bursts" when at least BURST_SHARE do, "smooth" below.
+
+    Parameters
+    ----------
+    F : (K,) or (K, m) array_like
+        Force samples, one column per channel.
+    names : sequence of str, optional
+        Channel names, for ``peak_channel``.
+
+    Returns
+    -------
+    Bursting
+    """
+    F = np.asarray(F, dtype=float)
+    F = F[:, None] if F.ndim == 1 else F
+    if F.shape[0] < window + 2:
+        return Bursting("smooth", 0.0, 0, 0.0, 0)
+    h = F[2:] - 2.0 * F[1:-1] + F[:-2]
+    mid = F[1:-1]
+    nw = h.shape[0] // window
+    rms = lambda a: np.sqrt((a[:nw * window].reshape(nw, window, -1) ** 2).mean(axis=1))  # noqa: E731
+    hf, lv = rms(h), rms(mid)
+    peak = np.abs(F).max(axis=0)
+    osc = ((hf > ratio * lv) & (lv > level * peak)).any(axis=1)
+    share = float(osc.mean())
+    events = int(np.sum(np.diff(np.concatenate([[0], osc.astype(int)])) == 1))
+    inside = np.abs(mid[:nw * window][np.repeat(osc, window)])
+    top, channel = 0.0, None
+    if inside.size:
+        k, channel = np.unravel_index(int(np.argmax(inside)), inside.shape)
+        top, channel = float(inside[k, channel]), int(channel)
+        channel = names[channel] if names is not None else channel
+    verdict = "chatters" if share >= CHATTER_SHARE else "bursts" if share >= BURST_SHARE else "smooth"
+    return Bursting(verdict, share, events, top, nw, channel)

@@ -15,7 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_write", "write_results", "summarize", "versions"]
+from spacerobot.metrics import RIGID_FORCES, Docking, bursting
+
+__all__ = ["atomic_write", "write_text", "write_results", "summarize", "versions", "peak_forces"]
 
 
 def atomic_write(path, write):
@@ -44,7 +46,8 @@ def atomic_write(path, write):
     return path
 
 
-def _write_text(path, text):
+def write_text(path, text):
+    """Write `text` to `path` atomically (see atomic_write)."""
     def write(tmp):
         with open(tmp, "w") as f:
             f.write(text)
@@ -63,6 +66,38 @@ def versions():
 
 def _max_after(a, mask):
     return float(np.abs(a[mask]).max()) if mask.any() else float("nan")
+
+
+#: Forces "after the start" are those after this time [s] (the first samples carry the
+#: initial strain energy of every xi = 0.01, Sec. 4.3).
+START = 0.1
+
+
+def peak_forces(result, start=START):
+    """Peak real forces by group, where they occur, and the peaks after `start` seconds.
+
+    Returns
+    -------
+    dict
+        For each group ("force" Fx, Fy [N]; "torque" M0..M3 [N m]; "actuator" the
+        piezoelectric moments [N m]): ``max``, the ``channel`` and time ``t`` of
+        that maximum, and ``max_after_start`` (NaN if the run stopped earlier).
+    """
+    F, t = result.F, result.t
+    names = ["Fx", "Fy", "M0", "M1", "M2", "M3"] + [f"tau{i}_{j + 1}" for i in (1, 2)
+                                                   for j in range((F.shape[1] - 6) // 2)]
+    groups = {"force": range(0, 2), "torque": range(2, 6), "actuator": range(6, F.shape[1])}
+    late = t > start
+    out = {"start_s": start}
+    for group, cols in groups.items():
+        cols = list(cols)
+        if not cols:
+            continue
+        A = np.abs(F[:, cols])
+        k, j = np.unravel_index(int(np.argmax(A)), A.shape)
+        out[group] = {"max": float(A[k, j]), "channel": names[cols[j]], "t": float(t[k]),
+                      "max_after_start": float(A[late].max()) if late.any() else float("nan")}
+    return out
 
 
 def summarize(result, settle_time=None):
@@ -94,6 +129,10 @@ def summarize(result, settle_time=None):
         "max_actuator_moment_Nm": float(np.abs(F[:, 6:]).max()) if n > 6 else 0.0,
         "max_tip_deflection_after_settle_m": [_max_after(result.u12, after), _max_after(result.u23, after)],
         "final_tip_deflection_m": [float(result.u12[-1]), float(result.u23[-1])],
+        "peak_forces": peak_forces(result),
+        "docked": Docking().docked(result),
+        "docking_criterion": Docking().__dict__,
+        "bursting": bursting(result.F_rigid[:, :6], names=RIGID_FORCES).__dict__,
         "wall_time_s": float(result.wall_time),
         "realtime_factor": float(result.realtime_factor),
         "versions": versions(),
@@ -124,6 +163,6 @@ def write_results(result, out_dir, extra=None):
     atomic_write(out / "results.npz", lambda tmp: np.savez_compressed(tmp, **arrays))
     summary = summarize(result)
     text = json.dumps(summary, indent=2, default=_json_default, allow_nan=True) + "\n"
-    _write_text(out / "summary.json", text)
-    _write_text(out / "scenario.toml", result.scenario.to_toml())
+    write_text(out / "summary.json", text)
+    write_text(out / "scenario.toml", result.scenario.to_toml())
     return summary

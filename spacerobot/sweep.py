@@ -80,6 +80,7 @@ from pathlib import Path
 import numpy as np
 
 from spacerobot.errors import ParameterError, ScenarioError
+from spacerobot.metrics import Docking, true_outcome
 from spacerobot.results import atomic_write, versions
 from spacerobot.scenario import Scenario, finite, load_scenario, positive, read_toml, text
 
@@ -221,28 +222,15 @@ def _set_value(scenario, key, value, source):
     return scenario.override(base, new, source=source)
 
 
-@dataclass(frozen=True)
-class Success:
-    """Docking criterion at the end of a run: every tolerance met by the true final errors.
-
-    The default rate tolerance sits above the chattering of the decoupled
-    law's held sgn(z) term, whose ed swings by about delta T / 2 = 0.01 at
-    the Sec. 4.3 values (README, results).
-    """
-
-    position: float = 0.01
-    angle: float = 0.01
-    rate: float = 0.05
-
-    @classmethod
-    def from_dict(cls, table, where):
-        if not isinstance(table, dict):
-            raise ScenarioError(f"{where}: expected a table, got {table!r}")
-        for k in table:
-            if k not in ("position", "angle", "rate"):
-                raise ScenarioError(f"{where}: unknown key {k!r}: expected keys are angle, "
-                                    "position, rate")
-        return cls(**{k: positive(v, f"{where}.{k}") for k, v in table.items()})
+def _success(table, where):
+    """The spec's ``[success]`` table as a :class:`~spacerobot.metrics.Docking` criterion."""
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where}: expected a table, got {table!r}")
+    for k in table:
+        if k not in ("position", "angle", "rate"):
+            raise ScenarioError(f"{where}: unknown key {k!r}: expected keys are angle, "
+                                "position, rate")
+    return Docking(**{k: positive(v, f"{where}.{k}") for k, v in table.items()})
 
 
 @dataclass(frozen=True)
@@ -269,7 +257,7 @@ class SweepSpec:
     seed: int = 0
     draws: int = 1
     description: str = ""
-    success: Success = field(default_factory=Success)
+    success: Docking = field(default_factory=Docking)
     source: str = "<dict>"
     document: dict = field(default_factory=dict, repr=False, compare=False)
     base_scenario: Scenario = field(default=None, repr=False, compare=False)
@@ -313,7 +301,7 @@ class SweepSpec:
             if labels.count(label) > 1 or label in ("run", *COLUMNS):
                 raise ScenarioError(f"{source}: axis label {label!r} is used twice or names a result "
                                     "column: expected distinct labels (set label = ...)")
-        success = Success.from_dict(doc.get("success", {}), f"{source}: success")
+        success = _success(doc.get("success", {}), f"{source}: success")
         base_path = Path(base)
         if folder is not None and base_path.suffix == ".toml" and not base_path.is_absolute():
             base = str(Path(folder) / base_path)
@@ -408,32 +396,7 @@ def _format(value):
     return str(value)
 
 
-def _true_outcome(result):
-    """Final errors, peak tip deflection and target acceleration from the true states.
-
-    The logged errors are those the controller saw (noisy with [noise]); these
-    use the plant's states at the last sample and the target's true motion.
-    """
-    from spacerobot.model import Robot
-    sc = result.scenario
-    robot = Robot(params=sc.plant.parameters(sc.robot))
-    q, qd, t = result.q[-1], result.qd[-1], result.t[-1]
-    y_t, yd_t, _ = sc.target.evaluate(t)
-    e = y_t - robot.end_effector(q)
-    ed = yd_t - robot.jacobian(q) @ qd
-    N = robot.n_modes
-    a1, a2 = robot.model.arms
-    tips = np.concatenate([np.abs(result.q[:, 6:6 + N] @ a1.tip),
-                           np.abs(result.q[:, 6 + N:] @ a2.tip)])
-    # the target's peak acceleration over the scenario's whole duration (not only the run's)
-    tg, sim = sc.target, sc.simulation
-    a, w, ph = (np.array(v) for v in (tg.amplitude, tg.frequency, tg.phase))
-    t_all = np.arange(int(round(sim.duration / sim.period)) + 1) * sim.period
-    ydd = -(a * w**2)[None, :2] * np.sin(np.outer(t_all, w[:2]) + ph[:2])
-    return e, ed, float(tips.max()), float(np.hypot(ydd[:, 0], ydd[:, 1]).max())
-
-
-def run_one(run: Run, success: Success, save_dir=None):
+def run_one(run: Run, success: Docking, save_dir=None):
     """Simulate one run and return its table row (a dict of strings).
 
     Never raises for a failing run: a divergence or solver failure is the
@@ -448,10 +411,9 @@ def run_one(run: Run, success: Success, save_dir=None):
     try:
         result = simulate(run.scenario)
         summary = write_results(result, save_dir) if save_dir is not None else summarize(result)
-        e, ed, tip, acc = _true_outcome(result)
-        finished = result.success
-        docked = bool(finished and max(abs(e[0]), abs(e[1])) <= success.position
-                      and abs(e[2]) <= success.angle and np.abs(ed).max() <= success.rate)
+        outcome = true_outcome(result)
+        e, ed, tip, acc = outcome
+        docked = success.docked(result, outcome)
         F = result.F
         row.update(status=STATUS_NAMES.get(result.status, str(result.status)), docked=docked,
                    message=result.message, t_end=float(result.t[-1]),
@@ -620,7 +582,7 @@ def _warm_cache(run):
     sc = run.scenario
     with contextlib.suppress(ScenarioError, ParameterError):   # the run itself will report it
         sc = sc.override("simulation.duration", sc.simulation.period)
-    run_one(Run(run.index, run.values, sc), Success())          # one sample, never raises
+    run_one(Run(run.index, run.values, sc), Docking())          # one sample, never raises
 
 
 def run_sweep(spec: SweepSpec, out, workers=2, scheduler=None, resume=False, progress=None,
@@ -730,7 +692,7 @@ def _groups(x, bins=8):
 def plot_sweep(rows, spec: SweepSpec, path=None):
     """Success rate and final error against each numeric axis (and the target acceleration).
 
-    Top row: the share of runs that docked (:class:`Success`) per axis value
+    Top row: the share of runs that docked (:class:`~spacerobot.metrics.Docking`) per axis value
     (per quantile bin for random axes), with the share that finished without
     diverging. Bottom row: max(|e_x|, |e_y|) at the end of each run, on a log
     scale; failed runs sit at the top edge. Returns the figure (written to
@@ -823,7 +785,7 @@ def main(argv=None):
 
 
 def _main(args):
-    from spacerobot.sim import _Progress
+    from spacerobot.progress import Progress
 
     if args.list:
         for name, description in list_sweeps().items():
@@ -849,7 +811,7 @@ def _main(args):
                                f"a LocalCluster of {args.workers} workers")
     print(f"sweep {spec.name}: {len(spec.runs())} runs on {where}; table {out / 'results.csv'}",
           flush=True)
-    bar = _Progress(spec.name)
+    bar = Progress(spec.name, unit="runs")
     result = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
                        resume=args.resume, progress=bar, save_runs=args.save_runs)
     bar.close()
