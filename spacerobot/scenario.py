@@ -215,8 +215,9 @@ class Vibration(_Section):
 
     law: str = _field("modified", choice("none", "naive", "modified"),
                       "none; naive: Eqs. (4.43)-(4.48); modified: Eqs. (4.50)-(4.56)")
-    modification: str = _field("mass", choice("mass", "full"),
-                               "mass: M_e* only (Eq. 4.55); full: Eqs. (4.54a-c)")
+    modification: str = _field("full", choice("mass", "full"),
+                               "full: M*, C*, K* of Eqs. (4.53), (4.54a-c); mass: M_e* only "
+                               "(Eq. 4.55), unstable at N = 5 (README, results)")
     q_weight: tuple = _field((2.0e4, 1.0e4, 2.0e4, 1.0e4), vector(4, nonnegative),
                              "LQR Q on [xi1, xi2, xi1', xi2'] (READING.md sec. 7)")
     r_weight: float = _field(1.0, positive, "LQR R = r_weight I")

@@ -1,12 +1,13 @@
 """``python -m spacerobot.sim SCENARIO``: simulate tracking and docking, write results and figures.
 
 ``SCENARIO`` is a shipped scenario (``--list``), a scenario file, or ``case1`` /
-``case2``, which run every variant of that case (see VARIANTS). Any value of a
-scenario can be overridden with ``--set section.key=value`` (TOML syntax for
-the value: ``--set tracking.beta=10`` or ``--set 'tracking.law="original"'``).
-
-Exit status: 0 when every run reached its end, 1 when a run diverged or
-failed (its partial results are written), 2 for bad input.
+``case2``, which run the known-target scenario of Chapter 3 and then every
+variant of the Sec. 4.3 example (``spacerobot.reproduction.VARIANTS``), each
+against the outcome the dissertation expects of it. Any value of a scenario
+can be overridden with ``--set section.key=value`` (TOML syntax for the value:
+``--set tracking.beta=10`` or ``--set 'tracking.law="original"'``).
+``--diagnose TIMES`` linearises the closed loop at those times instead of
+running the whole scenario (``spacerobot.diagnosis``).
 """
 from __future__ import annotations
 
@@ -19,49 +20,21 @@ import warnings
 from datetime import datetime, timezone
 from pathlib import Path
 
+from spacerobot import reproduction
 from spacerobot.errors import ParameterError, ScenarioError, SolverError
 from spacerobot.known_target import KnownScenario, run_known_target
+from spacerobot.progress import Progress
 
-__all__ = ["main", "VARIANTS", "run_scenario"]
+__all__ = ["main", "run_scenario", "EXIT_STATUS"]
 
-#: The variants that ``case1`` / ``case2`` run: (label, scenario, overrides).
-#: "dissertation" is the Sec. 4.3 scheme as written; the others compare one
-#: element at a time against "no-tip-acceleration", the variant that runs
-#: (see README, results).
-VARIANTS = {
-    "dissertation": {},
-    "no-tip-acceleration": {"tracking.tip_acceleration": "none"},
-    "original-discrete": {"tracking.tip_acceleration": "none", "tracking.law": "original"},
-    "original-continuous": {"tracking.tip_acceleration": "none", "tracking.law": "original",
-                            "simulation.continuous": True},
-    "naive-vibration": {"tracking.tip_acceleration": "none", "vibration.law": "naive"},
-}
-
-
-class _Progress:
-    """A one-line progress bar on stderr, shown for runs longer than a second."""
-
-    def __init__(self, label, stream=sys.stderr):
-        self.label, self.stream, self.start, self.shown = label, stream, time.perf_counter(), False
-
-    def __call__(self, done, total):
-        elapsed = time.perf_counter() - self.start
-        if elapsed < 1.0 and done < total:
-            return
-        width = 30
-        k = int(width * done / max(total, 1))
-        self.stream.write(f"\r  {self.label:<28} [{'#' * k}{'.' * (width - k)}] "
-                          f"{100 * done / max(total, 1):5.1f}%  {elapsed:6.1f} s")
-        self.stream.flush()
-        self.shown = True
-        if done >= total:
-            self.stream.write("\n")
-
-    def close(self):
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
-
+#: The exit status, as ``--help`` states it.
+EXIT_STATUS = """exit status: for one scenario, 0 when the run reached its end and 1 when it
+diverged or a solver failed (the partial results are written); for case1 /
+case2, 0 when the project's own defaults (the known-target run and both
+full-modification runs) meet their expectations and every variant ran to an
+outcome, whether or not the other outcomes agree with the dissertation (the
+table shows each), and 1 when a default fails or a run could not be carried
+out; with --diagnose, 0 when every time was diagnosed; 2 for bad input."""
 
 def _parse_value(text):
     try:
@@ -82,10 +55,12 @@ def run_scenario(scenario, out_dir, plots=True, animate=False, case=None, progre
     from spacerobot.results import write_results
     from spacerobot.simulation import simulate
 
-    bar = _Progress(scenario.name) if progress else None
-    result = simulate(scenario, progress=bar)
-    if bar:
-        bar.close()
+    bar = Progress(scenario.name) if progress else None
+    try:
+        result = simulate(scenario, progress=bar)
+    finally:
+        if bar:
+            bar.close()
     summary = write_results(result, out_dir)
     if plots and len(result.t) > 1:
         from spacerobot import plots as P
@@ -96,27 +71,38 @@ def run_scenario(scenario, out_dir, plots=True, animate=False, case=None, progre
     return result, summary
 
 
+def _columns(summary):
+    """The closing table's figures of a Chapter 4 run's summary."""
+    pk = summary["peak_forces"]["force"]
+    return {"t_end [s]": f"{summary['t_final']:.3f}",
+            "max|F| [N] (at t)": f"{pk['max']:.3g} ({pk['t']:.3f} s)",
+            "max|F| after 0.1 s": f"{pk['max_after_start']:.3g}",
+            "wall [s]": f"{summary['wall_time_s']:.2f}"}
+
+
 def _table(rows):
-    head = ("run", "status", "t_end [s]", "|e| final", "max|e| after t_s", "max|F| [N]",
-            "max|u| after t_s [m]", "wall [s]")
+    """The closing table of single runs (no expectations)."""
+    head = ("run", "status", "docked", "|e| final", "max|e| after t_s", "max|F| [N] (at t)",
+            "max|F| after 0.1 s", "max|u| after t_s [m]", "wall [s]")
     lines = [head]
     for label, s in rows:
         if "final_error" not in s:           # a known-target run: plan and first-order design
             nl = s.get("nonlinear", {})
-            lines.append((label, "ok" if s["success"] else f"failed ({s['status']})",
+            lines.append((label, "ok" if s["success"] else f"failed ({s['status']})", "-",
                           f"cost {s['plan']['cost']:.4g}", "-", "-", "-",
                           f"{nl.get('max_mismatch_elastic', float('nan')):.3g} (vs 1st order)",
                           f"{s['wall_time_s']:.2f}"))
             continue
         e = max(abs(v) for v in s["final_error"])
         ea = max(s["max_error_after_settle"])
-        f = max(s["max_force_N"])
+        pk = s["peak_forces"]["force"]
         u = max(s["max_tip_deflection_after_settle_m"])
         lines.append((label, "ok" if s["success"] else f"failed ({s['status']})",
-                      f"{s['t_final']:.3f}", f"{e:.2e}", f"{ea:.2e}", f"{f:.3g}", f"{u:.3g}",
-                      f"{s['wall_time_s']:.2f}"))
+                      "yes" if s["docked"] else "no", f"{e:.2e}", f"{ea:.2e}",
+                      f"{pk['max']:.3g} ({pk['t']:.3f} s)", f"{pk['max_after_start']:.3g}",
+                      f"{u:.3g}", f"{s['wall_time_s']:.2f}"))
     widths = [max(len(str(r[i])) for r in lines) for i in range(len(head))]
-    return "\n".join("  ".join(str(c).ljust(w) for c, w in zip(r, widths)) for r in lines)
+    return "\n".join("  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip() for r in lines)
 
 
 def load_any(name_or_path):
@@ -164,6 +150,18 @@ def _seconds(text):
         raise argparse.ArgumentTypeError(f"{text!r}: expected a number of seconds") from None
 
 
+def _times(text):
+    try:
+        times = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected times in seconds separated by "
+                                         "commas, e.g. 0.1,0.5") from None
+    for t in times:
+        if not (t >= 0.0 and t < float("inf")):
+            raise argparse.ArgumentTypeError(f"{text!r}: time {t!r}: expected times >= 0 [s]")
+    return times
+
+
 def _count(text):
     try:
         return int(text)
@@ -172,7 +170,8 @@ def _count(text):
 
 
 def _build_parser():
-    ap = _Parser(prog="python -m spacerobot.sim", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="python -m spacerobot.sim", description=__doc__.splitlines()[0],
+                 epilog=EXIT_STATUS, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scenario", nargs="?", help="scenario name, scenario file, or case1/case2")
     ap.add_argument("--list", action="store_true", help="list the shipped scenarios and exit")
     ap.add_argument("--config", metavar="FILE", help="a scenario file (instead of SCENARIO)")
@@ -188,6 +187,10 @@ def _build_parser():
     ap.add_argument("--out", metavar="DIR", help="output folder (default runs/<scenario>-<UTC time>/)")
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--animate", action="store_true", help="also write animation.gif")
+    ap.add_argument("--diagnose", type=_times, metavar="T[,T...]",
+                    help="instead of the whole run: the spectrum of the linearised sampled-data "
+                         "loop and the measured-acceleration loop gain at these times [s] "
+                         "(diagnosis.json)")
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     return ap
 
@@ -276,8 +279,8 @@ def _main(args):
         for name, description in list_scenarios().items():
             print(f"{name:<16} {description}")
         for case in ("case1", "case2"):
-            print(f"{case:<16} known-{case}, then every variant of unknown-{case}: "
-                  f"{', '.join(VARIANTS)}")
+            print(f"{case:<16} known-{case}, then every variant of unknown-{case} against the "
+                  f"dissertation: {', '.join(v.label for v in reproduction.VARIANTS)}")
         return 0
     if args.config and args.scenario:
         raise ScenarioError(f"--config {args.config} and SCENARIO {args.scenario}: expected one "
@@ -291,23 +294,31 @@ def _main(args):
     overrides = _overrides(args)
     origins = _origins(args)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    runs = []
-    if source in ("case1", "case2"):
+    runs = []                               # (label, scenario, output folder, variant)
+    reproducing = source in ("case1", "case2")
+    if reproducing:
         out_root = Path(args.out or f"runs/{source}-{stamp}")
-        known = load_any(f"known-{source}")
-        applies = _known_overrides(overrides)
-        runs.append(("known-target", _apply_overrides(
-            known, applies, [o for kv, o in zip(overrides, origins) if kv in applies]),
-            out_root / "known-target"))
+        if not args.diagnose:
+            known = load_any(f"known-{source}")
+            applies = _known_overrides(overrides)
+            runs.append((reproduction.KNOWN_TARGET, _apply_overrides(
+                known, applies, [o for kv, o in zip(overrides, origins) if kv in applies]),
+                out_root / reproduction.KNOWN_TARGET, None))
         base = load_scenario(f"unknown-{source}")
-        for label, changes in VARIANTS.items():
+        for variant in reproduction.VARIANTS:
+            changes = variant.changes
             sc = _apply_overrides(base, list(changes.items()) + overrides,
                                   ["--set"] * len(changes) + origins)
-            runs.append((label, sc.replace(name=f"{base.name}-{label}"), out_root / label))
+            runs.append((variant.label, sc.replace(name=f"{base.name}-{variant.label}"),
+                         out_root / variant.label, variant))
         case = int(source[-1])
     else:
         sc = load_any(source)
         if isinstance(sc, KnownScenario):
+            if args.diagnose:
+                raise ScenarioError(f"--diagnose: {source} is a known-target scenario: expected a "
+                                    "Chapter 4 scenario (the loop diagnosis linearises its "
+                                    "on-line controller)")
             # every override must apply: the options of Chapter 4 alone are errors here
             applies = _known_overrides(overrides)
             for kv, origin in zip(overrides, origins):
@@ -316,33 +327,83 @@ def _main(args):
                                         f"{source}: expected --modes, --period, --substeps or --set "
                                         "with robot., plan., control. or simulation. keys")
         sc = _apply_overrides(sc, overrides, origins)
-        runs.append((sc.name, sc, Path(args.out or f"runs/{sc.name}-{stamp}")))
+        runs.append((sc.name, sc, Path(args.out or f"runs/{sc.name}-{stamp}"), None))
         case = 2 if "case2" in sc.name or getattr(getattr(sc, "tracking", None), "redundancy",
                                                      "") == "bang-bang" else 1
     models = {}
-    for label, sc, out in runs:
+    for label, sc, out, _ in runs:
         _check_actuators(sc, source if len(runs) == 1 else sc.name, models)
-    rows, results = [], {}
-    for label, sc, out in runs:
+    if args.diagnose:
+        for label, sc, out, _ in runs:
+            late = [t for t in args.diagnose if t > sc.simulation.duration]
+            if late:
+                raise ScenarioError(f"--diagnose {late[0]!r}: expected times within the duration "
+                                    f"{sc.simulation.duration!r} s of {sc.name}")
+        return _diagnose(runs, args.diagnose)
+    rows, results, judged, extra = [], {}, [], {}
+    for label, sc, out, variant in runs:
         if isinstance(sc, KnownScenario):
             summary, _ = run_known_target(sc, out, plots=not args.no_plots,
                                           log=lambda m: print(m, flush=True))
             rows.append((label, summary))
-            print(f"{label}: {summary['message']}; outputs in {out}")
+            judged.append(reproduction.judge_known(summary))
+            extra[label] = {"wall [s]": f"{summary['wall_time_s']:.2f}"}
+            print(f"{label}: {summary['message']}; outputs in {out}", flush=True)
             continue
-        result, summary = run_scenario(sc, out, plots=not args.no_plots, animate=args.animate,
-                                       case=case)
+        try:
+            result, summary = run_scenario(sc, out, plots=not args.no_plots,
+                                           animate=args.animate, case=case)
+        except SolverError as exc:
+            if not reproducing:
+                raise
+            judged.append(reproduction.Judgement(label, variant.expected, variant.claim,
+                                                 f"could not run: {exc}", False, variant.default,
+                                                 ran=False))
+            print(f"{label}: could not run: {exc}", flush=True)
+            continue
         rows.append((label, summary))
         results[label] = result
-        print(f"{label}: {result.message}; outputs in {out}")
+        if variant is not None:
+            judged.append(reproduction.judge(variant, result))
+            extra[label] = _columns(summary)
+        print(f"{label}: {result.message}; outputs in {out}", flush=True)
     if not args.no_plots and {"original-discrete", "original-continuous"} <= results.keys():
         from spacerobot import plots as P
         fig = P.force_comparison(results["original-continuous"].arrays(),
                                  results["original-discrete"].arrays())
         P.write_figure(fig, out_root / "fig4_1.png")
     print()
+    if reproducing:
+        print(reproduction.format_table(judged, extra))
+        status = reproduction.exit_status(judged)
+        print()
+        print("defaults met their expectations; every variant ran to an outcome" if status == 0
+              else "a default did not meet its expectation or a run could not be carried out")
+        return status
     print(_table(rows))
     return 0 if all(s["success"] for _, s in rows) else 1
+
+
+def _diagnose(runs, times):
+    """``--diagnose``: the loop diagnosis of each Chapter 4 run at `times`; diagnosis.json."""
+    import json
+
+    from spacerobot import diagnosis
+    from spacerobot.results import write_text
+
+    status = 0
+    for label, sc, out, _ in runs:
+        spectra = diagnosis.loop_spectrum(sc, times)
+        records = []
+        for spec in spectra:
+            gain = diagnosis.acceleration_loop_gain(sc, spec.t) if spec.success else None
+            print(diagnosis.format_spectrum(spec, gain, label), flush=True)
+            records.append({**spec.to_dict(), "acceleration_loop": gain.to_dict() if gain else None})
+            status = status if spec.success else 1
+        write_text(Path(out) / "diagnosis.json",
+                    json.dumps({"scenario": sc.name, "times": records}, indent=2) + "\n")
+        print(f"{label}: outputs in {out}", flush=True)
+    return status
 
 
 if __name__ == "__main__":

@@ -269,6 +269,14 @@ CASES = [
     U("out-is-a-file", {}, "--out", "out-is-a-file.toml", "folder", argv=["--out", "{path}"]),
     CLI("case-mode-bad-option", ["case1", "--period", "10"], "--period", "10", "duration"),
     CLI("case-mode-bad-set", ["case2", "--set", "control.grid=2"], "--set", "control.grid", "2"),
+    CLI("diagnose-not-a-time", ["unknown-case1", "--diagnose", "soon"], "--diagnose", "'soon'",
+        "seconds"),
+    CLI("diagnose-negative", ["unknown-case1", "--diagnose", "0.1,-1"], "--diagnose", "-1.0",
+        ">= 0"),
+    CLI("diagnose-after-the-end", ["unknown-case1", "--duration", "1", "--diagnose", "2"],
+        "--diagnose", "2.0", "duration 1.0 s"),
+    CLI("diagnose-known-target", ["known-case1", "--diagnose", "0.1"], "--diagnose",
+        "known-case1", "Chapter 4"),
 ]
 
 

@@ -90,8 +90,9 @@ def test_continuous_mode_differs_but_stays_close(short_run):
 
 
 def test_divergence_stops_at_that_sample_with_time_and_state():
-    """The Sec. 4.3 scheme as written diverges at N = 5 within 20 ms (see README, results)."""
+    """The mass-only design of Eq. (4.55) diverges at N = 5 within 20 ms (README, results)."""
     sc = load_scenario("unknown-case1").override("simulation.duration", 0.05)
+    sc = sc.override("vibration.modification", "mass")
     r = simulate(sc)
     assert r.status == DIVERGED and not r.success
     assert "diverged at t = " in r.message and "bound" in r.message
@@ -201,7 +202,8 @@ def test_cli_run_writes_outputs(tmp_path, capsys):
 
 def test_cli_divergence_exits_1_and_keeps_results(tmp_path):
     out = tmp_path / "run"
-    assert main(["unknown-case1", "--duration", "0.03", "--no-plots", "--out", str(out)]) == 1
+    assert main(["unknown-case1", "--duration", "0.03", "--set", "vibration.modification=mass",
+                 "--no-plots", "--out", str(out)]) == 1
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == DIVERGED and "diverged" in s["message"]
 
