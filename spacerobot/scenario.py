@@ -98,6 +98,15 @@ def vector(length, item=finite):
     return check
 
 
+def number_or_vector(value, where):
+    """A finite number, or a non-empty list of finite numbers (its length checked elsewhere)."""
+    if isinstance(value, (list, tuple)):
+        if not value:
+            raise ScenarioError(f"{where} = []: expected a number or a list of numbers")
+        return tuple(finite(v, f"{where}[{k}]") for k, v in enumerate(value))
+    return finite(value, where)
+
+
 def text(value, where):
     if not isinstance(value, str):
         raise ScenarioError(f"{where} = {value!r}: expected a string")
@@ -160,8 +169,9 @@ class Initial(_Section):
     q_r: tuple = _field((0.0, -15.0, 0.0, 0.5 * PI, 0.4775 * PI, 0.25 * PI), vector(6),
                         "rigid coordinates [x0, y0, th0, th1, th2, th3] [m, rad]")
     qd_r: tuple = _field((0.0,) * 6, vector(6), "rigid rates")
-    xi: float = _field(0.01, finite, "every elastic coordinate xi")
-    xi_rate: float = _field(0.0, finite, "every elastic rate")
+    xi: float = _field(0.01, number_or_vector,
+                       "every elastic coordinate xi, or a list of 2N [xi1 (N), xi2 (N)]")
+    xi_rate: float = _field(0.0, number_or_vector, "every elastic rate, or a list of 2N")
 
 
 @dataclass(frozen=True)
@@ -446,6 +456,13 @@ class Scenario(_Document):
         if len(set(self.tracking.prescribed)) != 3:
             raise ScenarioError(f"{at}tracking.prescribed = {list(self.tracking.prescribed)!r}: "
                                 "expected three different coordinates")
+        m = 2 * self.robot.n_modes
+        for name in ("xi", "xi_rate"):
+            value = getattr(self.initial, name)
+            if isinstance(value, tuple) and len(value) != m:
+                raise ScenarioError(f"{at}initial.{name} = {list(value)!r}: expected one number or "
+                                    f"a list of 2 N = {m} numbers (robot.n_modes = "
+                                    f"{self.robot.n_modes})")
         free = [n for n in RIGID_NAMES if n not in self.tracking.prescribed]
         self.plant.parameters(self.robot, source="plant" if source is None else source)
         if "th3" not in free:

@@ -57,12 +57,12 @@ def scale(k, L, d):
 # ------------------------------------------------------ frequency parameters
 
 
-@pytest.mark.parametrize("j, expected", enumerate(ODD_LAMBDAS, start=1))
+@pytest.mark.parametrize("j, expected", list(enumerate(ODD_LAMBDAS, start=1)))
 def test_clamped_free_frequency_parameters(j, expected):
     assert frequency_parameter(2 * j - 1) == pytest.approx(expected, abs=6e-11)
 
 
-@pytest.mark.parametrize("j, expected", enumerate(EVEN_LAMBDAS, start=1))
+@pytest.mark.parametrize("j, expected", list(enumerate(EVEN_LAMBDAS, start=1)))
 def test_clamped_clamped_frequency_parameters(j, expected):
     assert frequency_parameter(2 * j) == pytest.approx(expected, abs=6e-11)
 

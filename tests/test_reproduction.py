@@ -141,6 +141,24 @@ def test_initial_strain_energy_and_tip_accelerations(n_modes, energy, tip_acc):
     assert tip_acc[0] < u_dd.max() < tip_acc[1], u_dd
 
 
+def test_gentle_start_carries_the_tip_deflections_in_the_first_mode():
+    """unknown-case2-gentle (not the dissertation's): the same tip deflections as every
+    xi = 0.01, in the first mode alone, store 0.012 J instead of 16.9 J, and the run docks."""
+    from spacerobot.scenario import load_scenario
+    from spacerobot.simulation import simulate
+    robot = Robot(n_modes=5)
+    sc = load_scenario("unknown-case2-gentle")
+    q = np.zeros(robot.n)
+    q[:6], q[6:] = sc.initial.q_r, sc.initial.xi
+    uniform = q.copy()
+    uniform[6:] = 0.01
+    np.testing.assert_allclose(robot.tip_deflections(q), robot.tip_deflections(uniform),
+                               rtol=1e-12)
+    assert 0.01 < robot.strain_energy(q) < 0.015 < 15.0 < robot.strain_energy(uniform)
+    r = simulate(sc)
+    assert Docking().docked(r), r.message
+
+
 def test_exit_status_rule():
     """0 when every default agrees and every run reached an outcome, whatever the others."""
     J = reproduction.Judgement

@@ -230,4 +230,5 @@ def test_the_shipped_specs_load(name):
     spec = SweepSpec.from_file(name)
     runs = spec.runs()
     assert len(runs) >= 20
-    assert all(r.scenario.robot.n_modes == 3 for r in runs)
+    assert all(r.scenario.robot.n_modes == 5 for r in runs)                 # the shipped defaults
+    assert all(r.scenario.vibration.modification == "full" for r in runs)
