@@ -690,13 +690,14 @@ def _groups(x, bins=8):
 
 
 def plot_sweep(rows, spec: SweepSpec, path=None):
-    """Success rate and final error against each numeric axis (and the target acceleration).
+    """Success rate and final error against each axis (and the target acceleration).
 
     Top row: the share of runs that docked (:class:`~spacerobot.metrics.Docking`) per axis value
     (per quantile bin for random axes), with the share that finished without
     diverging. Bottom row: max(|e_x|, |e_y|) at the end of each run, on a log
-    scale; failed runs sit at the top edge. Returns the figure (written to
-    `path` if given).
+    scale; failed runs sit at the top edge. An axis of words (a law, a choice)
+    gets a panel of its own, and splits the other panels into one curve per
+    word (the first such axis). Returns the figure (written to `path` if given).
     """
     import matplotlib
     matplotlib.use("Agg")
@@ -704,8 +705,9 @@ def plot_sweep(rows, spec: SweepSpec, path=None):
 
     from spacerobot.plots import write_figure
 
-    against = [a.label for a in spec.axes]
-    against = [c for c in against if np.isfinite(numeric(rows, c)).any()]
+    labels = [a.label for a in spec.axes]
+    against = [c for c in labels if np.isfinite(numeric(rows, c)).any()]
+    words = [c for c in labels if c not in against]
     acc = numeric(rows, "target_acceleration")
     varies = np.nanmax(acc) - np.nanmin(acc) > 1e-9 * max(np.nanmax(acc), 1)
     if "target_acceleration" not in against and varies:
@@ -713,39 +715,60 @@ def plot_sweep(rows, spec: SweepSpec, path=None):
     docked = numeric(rows, "docked")
     finished = np.array([r["status"] == "finished" for r in rows])
     err = np.maximum(np.abs(numeric(rows, "e_x")), np.abs(numeric(rows, "e_y")))
-    fig, axes = plt.subplots(2, max(len(against), 1), figsize=(4.2 * max(len(against), 1), 6.4),
+    good = finished & np.isfinite(err) & (err > 0)
+    top = 3 * max(np.nanmax(err[good]) if good.any() else 0.0, spec.success.position)
+    split = words[0] if words else None
+    values = list(dict.fromkeys(r[split] for r in rows)) if split else [None]
+    parts = [(v, np.array([r[split] == v for r in rows]) if split else np.ones(len(rows), bool))
+             for v in values]
+    panels = against + words
+    fig, axes = plt.subplots(2, max(len(panels), 1), figsize=(4.2 * max(len(panels), 1), 6.4),
                              squeeze=False, constrained_layout=True)
-    for j, label in enumerate(against):
-        x = numeric(rows, label)
-        centres, edges = _groups(x)
+    for j, label in enumerate(panels):
+        name = TITLES.get(label, label)
+        categorical = label in words
+        if categorical:
+            cats = list(dict.fromkeys(r[label] for r in rows))
+            x = np.array([cats.index(r[label]) for r in rows], dtype=float)
+            centres, edges = np.arange(len(cats), dtype=float), None
+        else:
+            x = numeric(rows, label)
+            centres, edges = _groups(x)
         if edges is None:
             member = [x == c for c in centres]
         else:
             idx = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(centres) - 1)
             member = [idx == i for i in range(len(centres))]
-        rate = [docked[m].mean() if m.any() else np.nan for m in member]
-        fin = [finished[m].mean() if m.any() else np.nan for m in member]
         ax = axes[0, j]
-        ax.plot(centres, rate, "o-", label="docked")
-        ax.plot(centres, fin, "s--", alpha=0.6, label="finished")
+        everything = [(None, np.ones(len(rows), dtype=bool))]
+        for k, (value, part) in enumerate(everything if categorical else parts):
+            tag = f" ({split} = {value})" if value is not None else ""
+            rate = [docked[m & part].mean() if (m & part).any() else np.nan for m in member]
+            fin = [finished[m & part].mean() if (m & part).any() else np.nan for m in member]
+            ax.plot(centres, rate, "o-", color=f"C{k}", label=f"docked{tag}")
+            ax.plot(centres, fin, "s--", color=f"C{k}", alpha=0.5, label=f"finished{tag}")
         ax.set_ylim(-0.05, 1.05)
         ax.set_ylabel("share of runs")
-        name = TITLES.get(label, label)
         ax.set_title(name if edges is None else f"{name} (quantile bins)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
         ax = axes[1, j]
-        good = finished & np.isfinite(err) & (err > 0)
-        top = 3 * max(np.nanmax(err[good]) if good.any() else 0.0, spec.success.position)
-        ax.semilogy(x[good], err[good], "o", ms=4, label="finished")
-        if (~good).any():
-            ax.semilogy(x[~good], np.full((~good).sum(), top), "x", color="C3",
-                        label="failed (drawn at the top)")
+        for k, (value, part) in enumerate(parts):
+            tag = f" ({split} = {value})" if value is not None else ""
+            ok, bad = good & part, ~good & part
+            ax.semilogy(x[ok], err[ok], "o", ms=4, color=f"C{k}", label=f"finished{tag}")
+            if bad.any():
+                ax.semilogy(x[bad], np.full(bad.sum(), top), "x", color=f"C{k}",
+                            label=f"failed, drawn at the top{tag}")
         ax.axhline(spec.success.position, color="k", lw=0.8, ls=":", label="docking tolerance")
+        if categorical:
+            for a_ in axes[:, j]:
+                a_.set_xticks(centres, cats)
+                a_.set_xlim(-0.5, len(cats) - 0.5)
         ax.set_xlabel(name)
         ax.set_ylabel("final max(|e_x|, |e_y|) [m]")
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
     fig.suptitle(f"sweep {spec.name}: {len(rows)} runs")
     if path is not None:
         write_figure(fig, path)
