@@ -8,17 +8,16 @@ median over repeated runs after a warm-up call (JIT compilation, caches):
    inside a compiled loop and called from Python, beside ``sympy.lambdify``
    (numpy backend, ``cse=True``) of the same expressions (``spacerobot.naive``),
    and the ratio.
-2. **One sample** of ``unknown-case2`` (tip_acceleration "none", so that it
-   runs; at N = 5 it stops at t = 1.968 s), per part [us]: the compiled parts
+2. **One sample** of the shipped ``unknown-case2`` (N = 5, the measured tip
+   accelerations, the full modification), per part [us]: the compiled parts
    timed by small compiled harnesses calling the loop's own functions on the
    matrices of a real sample (t = 0.2 s), the total from ``Simulator.advance``
    over every sample the run computed; beside each the naive version
    (``scipy.linalg.expm``, ``scipy.linalg.solve_discrete_are``, solve_ivp) on
    the same inputs, and the ratio. The relative gain error of the loop's
    per-sample Riccati solution against a fully converged one (every sample).
-3. **Whole runs**: wall time and real-time factor, N = 3 over 5 s and N = 5
-   over the 1.968 s it runs (scaled per simulated second), beside the naive
-   pipeline over a short horizon, scaled.
+3. **Whole runs**: wall time and real-time factor, N = 3 and N = 5 over 5 s,
+   beside the naive pipeline over a short horizon, scaled.
 4. **One-off costs**: ``python -m derive --modes 5``, the cold Numba
    compilation (an empty ``NUMBA_CACHE_DIR``) and the cached start of
    ``python -m spacerobot.sim unknown-case2 --no-plots --duration 0.01``, each
@@ -422,9 +421,8 @@ def refresh_stale_harnesses():
 # ---------------------------------------------------------------------------
 
 def scenario(n_modes=5, substeps=None):
-    """unknown-case2 without measured tip accelerations (the variant that runs), N modes."""
-    sc = load_scenario(SCENARIO).override("tracking.tip_acceleration", "none")
-    sc = sc.override("robot.n_modes", n_modes)
+    """The shipped unknown-case2 with N modes."""
+    sc = load_scenario(SCENARIO).override("robot.n_modes", n_modes)
     if n_modes == 2:
         # default abscissae make G singular at N = 2 (README, notes on the reading)
         sc = sc.override("robot.actuators1", [3.0, 7.0]).override("robot.actuators2", [3.0, 7.0])
@@ -954,7 +952,17 @@ def sweep_modes(cfg, modes=range(1, 9), log=print):
         run_ = compiled_run(sc, cfg["sweep_repeats"], duration=cfg["sweep_horizon"])
         row = {"substeps": steps, **freq, "samples": run_["samples"], "message": run_["message"]}
         k = min(cfg["sample_at"], max(run_["samples"] - 3, 1))
-        sample = Sample(sc, k, allow_failure=True)
+        try:
+            sample = Sample(sc, k, allow_failure=True)
+        except (ValueError, np.linalg.LinAlgError) as exc:
+            # the loop fails at its first samples and scipy's DARE solver on the same matrices
+            row.update({f"{p}_us": math.nan for p in PARTS + ("sum_of_parts", "controller")})
+            row.update(us_per_sample=None, sample_t=math.nan, riccati_info={},
+                       note=f"{run_['message']}; scipy's solve_discrete_are fails on that "
+                            f"sample's matrices too ({str(exc).split(';')[0]}): no parts timed")
+            rows[N] = row
+            log(f"  N = {N}: fails: {row['note']}")
+            continue
         parts, info = compiled_parts(cfg, sample, log=lambda *a: None)
         row.update({f"{p}_us": parts[p] for p in PARTS + ("sum_of_parts", "controller")})
         row["riccati_info"] = info
@@ -997,7 +1005,7 @@ def plot_modes(rows, path):
     ax.set_yscale("log")
     ax.set_xlabel("modes per arm N")
     ax.set_ylabel("time per sample [us]")
-    ax.set_title(f"{SCENARIO} (no measured tip accelerations), T = 1 ms")
+    ax.set_title(f"{SCENARIO}, T = 1 ms")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -1155,7 +1163,7 @@ def format_table(doc):
     sp = doc["sample_parts_us"]
     c, n, rt = sp["compiled"], sp["naive"], sp["ratio"]
     L.append("")
-    L.append(f"One sample of {SCENARIO} (tip_acceleration none), N = 5, at t = {sp['sample_t']:.3f} s [us]")
+    L.append(f"One sample of {SCENARIO}, N = 5, at t = {sp['sample_t']:.3f} s [us]")
     L.append(f"  {'part':<34} {'compiled':>9} {'share':>6} {'naive':>9} {'ratio':>7}")
     for k in PARTS + ("sum_of_parts", "controller", "total", "total_same_horizon"):
         share = f"{100 * c[k] / c['total']:.0f}%" if k in PARTS else ""

@@ -276,11 +276,13 @@ def _main(args):
     from spacerobot.scenario import list_scenarios, load_scenario
 
     if args.list:
-        for name, description in list_scenarios().items():
-            print(f"{name:<16} {description}")
+        shipped = list_scenarios()
+        width = max(map(len, shipped)) + 1
+        for name, description in shipped.items():
+            print(f"{name:<{width}} {description}")
         for case in ("case1", "case2"):
-            print(f"{case:<16} known-{case}, then every variant of unknown-{case} against the "
-                  f"dissertation: {', '.join(v.label for v in reproduction.VARIANTS)}")
+            print(f"{case:<{width}} known-{case}, then every variant of unknown-{case} against "
+                  f"the dissertation: {', '.join(v.label for v in reproduction.VARIANTS)}")
         return 0
     if args.config and args.scenario:
         raise ScenarioError(f"--config {args.config} and SCENARIO {args.scenario}: expected one "

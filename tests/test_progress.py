@@ -1,0 +1,55 @@
+"""Progress reports: a redrawn bar on a terminal, a few plain lines anywhere else."""
+import io
+
+from spacerobot import progress as P
+
+
+class _Clock:
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+def test_not_a_terminal_writes_a_line_every_few_seconds_and_no_carriage_returns(monkeypatch):
+    clock = _Clock()
+    monkeypatch.setattr(P.time, "perf_counter", clock)
+    out = io.StringIO()
+    bar = P.Progress("unknown-case2", stream=out, every=10.0)
+    for k in range(5001):                   # a 5001-sample run over 50 s: one call per sample
+        clock.now = k * 0.01
+        bar(k + 1, 5001)
+    bar.close()
+    text = out.getvalue()
+    assert "\r" not in text
+    lines = text.splitlines()
+    assert 4 <= len(lines) <= 6, lines      # every 10 s of 50, and the last one
+    assert lines[-1].startswith("  unknown-case2: 5001/5001 samples (100 %)")
+
+
+def test_a_short_task_off_a_terminal_writes_nothing(monkeypatch):
+    clock = _Clock()
+    monkeypatch.setattr(P.time, "perf_counter", clock)
+    out = io.StringIO()
+    bar = P.Progress("quick", stream=out)
+    for k in range(100):
+        clock.now = k * 0.01
+        bar(k + 1, 100)
+    bar.close()
+    assert out.getvalue() == ""
+
+
+class _Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_a_terminal_gets_tqdm():
+    out = _Terminal()
+    bar = P.Progress("run", stream=out)
+    bar(10, 100)
+    assert bar.bar is not None and type(bar.bar).__module__.startswith("tqdm")
+    bar(100, 100)
+    bar.close()
+    assert bar.bar is None
