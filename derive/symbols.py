@@ -6,7 +6,7 @@ Coordinates follow READING.md section 1::
 
 The constants are kept as symbols, the modal integrals too (Appendix A writes
 them as Phi, Lambda, E, ...): the derivation never integrates a shape
-function. Their numeric values come from ``spacerobot.modes`` at run time, in
+function. Their numeric values come from ``spacerobot.model.modes`` at run time, in
 the order of :func:`constant_symbols`, which the generated code records.
 """
 from __future__ import annotations

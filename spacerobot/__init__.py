@@ -52,8 +52,8 @@ def _configure_numba():
 
 _configure_numba()
 
-from spacerobot.model import Model, Robot, Workspace  # noqa: E402
-from spacerobot.parameters import Parameters  # noqa: E402
+from spacerobot.model.robot import Model, Robot, Workspace  # noqa: E402
+from spacerobot.model.parameters import Parameters  # noqa: E402
 
 __all__ = ["Robot", "Model", "Workspace", "Parameters"]
 __version__ = "0.1.0"

@@ -54,10 +54,10 @@ import numpy as np
 from numba import njit, types
 
 from spacerobot import riccati, simulation, tracking, vibration
-from spacerobot.dynamics import forward_dynamics
-from spacerobot.integrate import rk4_step
-from spacerobot.kernels import MAT, SIGNATURES, VEC
-from spacerobot.model import Robot
+from spacerobot.model.dynamics import forward_dynamics
+from spacerobot.model.dynamics import rk4_step
+from spacerobot.model.kernels import MAT, SIGNATURES, VEC
+from spacerobot.model.robot import Robot
 from spacerobot.results import atomic_write, versions
 from spacerobot.scenario import load_scenario
 from spacerobot.summary import _repeat_forward_dynamics

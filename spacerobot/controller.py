@@ -30,7 +30,7 @@ import numpy as np
 from numba import njit, types
 from numba.core.registry import CPUDispatcher
 
-from spacerobot.kernels import VEC
+from spacerobot.model.kernels import VEC
 
 __all__ = ["LAW_SIGNATURE", "measurement_layout", "measurement_size", "fill_measurements",
            "station_keeping", "station_keeping_gains", "is_compiled", "no_law"]

@@ -22,8 +22,8 @@ import numpy as np
 
 from spacerobot import planning
 from spacerobot.errors import ScenarioError
-from spacerobot.model import Robot
-from spacerobot.parameters import Parameters
+from spacerobot.model.robot import Robot
+from spacerobot.model.parameters import Parameters
 from spacerobot.perturbation_control import (ZeroOrderMotion, first_order_system, inverse_dynamics,
                                              open_loop_law, riccati_differential,
                                              simulate_first_order, weights)

@@ -62,7 +62,7 @@ def true_outcome(result):
         The target's peak acceleration |(x_t'', y_t'')| over the scenario's
         whole duration (not only the part that ran) [m/s^2].
     """
-    from spacerobot.model import Robot
+    from spacerobot.model.robot import Robot
     sc = result.scenario
     robot = Robot(params=sc.plant.parameters(sc.robot))
     q, qd, t = result.q[-1], result.qd[-1], result.t[-1]

@@ -46,7 +46,7 @@ import scipy.integrate
 import scipy.linalg
 
 from spacerobot.errors import ParameterError
-from spacerobot.model import Model
+from spacerobot.model.robot import Model
 from spacerobot.scenario import RIGID_NAMES, Scenario
 
 __all__ = ["NaiveModel", "naive_model", "simulate_naive", "NaiveController",
@@ -138,7 +138,7 @@ class NaiveModel:
     """
 
     def __init__(self, n_modes: int, params=None):
-        from spacerobot.parameters import Parameters
+        from spacerobot.model.parameters import Parameters
         params = params if params is not None else Parameters(n_modes=n_modes)
         if params.n_modes != n_modes:
             params = params.replace(n_modes=n_modes)

@@ -142,7 +142,7 @@ from numba import njit
 
 from spacerobot.errors import (DimensionError, ParameterError, SolverError, check_matrix,
                                check_positive, check_vector)
-from spacerobot.parameters import Parameters
+from spacerobot.model.parameters import Parameters
 
 __all__ = [
     "PlanningKinematics",

@@ -75,7 +75,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from spacerobot.errors import DimensionError, ParameterError, check_vector
-from spacerobot.modes import shape_functions
+from spacerobot.model.modes import shape_functions
 from spacerobot.results import atomic_write
 
 __all__ = [
@@ -818,7 +818,7 @@ def write_chapter3_figures(data, params, out_dir, case):
             f"Fig. 3.2{x}: zero-order {words}, case {case}", t,
             [(_force_name(c, N), F0[:, c], "-") for c in cols], unit)))
     xu, xc = np.asarray(data["x_uncontrolled"]), np.asarray(data["x_controlled"])
-    from spacerobot.modes import arm_integrals
+    from spacerobot.model.modes import arm_integrals
     tip1, tip2 = arm_integrals(params, 1).tip, arm_integrals(params, 2).tip
 
     def tips(x):

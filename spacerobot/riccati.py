@@ -58,7 +58,7 @@ import numpy as np
 from numba import njit
 
 from spacerobot.errors import ParameterError, SolverError, check_matrix
-from spacerobot.linalg import lu_factor, lu_solve_many
+from spacerobot.model.linalg import lu_factor, lu_solve_many
 
 __all__ = [
     "ExpmWorkspace",

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from spacerobot.errors import ParameterError, ScenarioError
-from spacerobot.parameters import Parameters
+from spacerobot.model.parameters import Parameters
 
 __all__ = ["Scenario", "Simulation", "Initial", "Target", "Tracking", "Vibration", "Plant", "Noise",
            "load_scenario", "list_scenarios", "scenario_path"]

@@ -225,7 +225,7 @@ def _check_actuators(sc, source, models):
     if not isinstance(sc, KnownScenario) and sc.vibration.law == "none":
         return
     if sc.robot not in models:
-        from spacerobot.model import Model
+        from spacerobot.model.robot import Model
         models[sc.robot] = Model(sc.robot).G_condition
     condition = models[sc.robot]
     if condition < 1e12:        # the threshold of Model.G_inv

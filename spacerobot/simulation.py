@@ -32,10 +32,10 @@ import numpy as np
 from numba import njit, types
 
 from spacerobot import controller, riccati, tracking, vibration
-from spacerobot.dynamics import forward_dynamics
+from spacerobot.model.dynamics import forward_dynamics
 from spacerobot.errors import ParameterError
-from spacerobot.kernels import SIGNATURES
-from spacerobot.model import Model
+from spacerobot.model.kernels import SIGNATURES
+from spacerobot.model.robot import Model
 from spacerobot.scenario import RIGID_NAMES, Scenario
 
 __all__ = ["simulate", "SimulationResult", "Simulator", "STATUS"]
@@ -553,7 +553,7 @@ def _zeros_workspace(model: Model, n_samples: int, law_params=None, plant: Model
 
 
 def _example_workspace():
-    from spacerobot.parameters import Parameters
+    from spacerobot.model.parameters import Parameters
     return _zeros_workspace(Model(Parameters(n_modes=1)), 1)
 
 

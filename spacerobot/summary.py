@@ -7,9 +7,9 @@ import time
 import numpy as np
 from numba import njit, types
 
-from spacerobot.dynamics import forward_dynamics
-from spacerobot.kernels import MAT, SIGNATURES, VEC
-from spacerobot.model import Robot
+from spacerobot.model.dynamics import forward_dynamics
+from spacerobot.model.kernels import MAT, SIGNATURES, VEC
+from spacerobot.model.robot import Robot
 
 __all__ = ["main", "time_kernels"]
 

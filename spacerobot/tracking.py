@@ -22,7 +22,7 @@ import math
 import numpy as np
 from numba import njit
 
-from spacerobot.linalg import lu_factor, lu_solve
+from spacerobot.model.linalg import lu_factor, lu_solve
 
 __all__ = ["tracking_errors", "original_law", "signs", "modified_law", "prescribed_acceleration",
            "decay_rate"]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from spacerobot.linalg import cholesky, cholesky_solve
+from spacerobot.model.linalg import cholesky, cholesky_solve
 
 __all__ = ["NONE", "NAIVE", "MODIFIED", "LAWS", "system_matrices", "disturbance_rejection",
            "feedback"]

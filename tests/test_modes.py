@@ -1,4 +1,4 @@
-"""Tests of spacerobot.modes: shape functions of Eq. (2.11) and modal integrals.
+"""Tests of spacerobot.model.modes: shape functions of Eq. (2.11) and modal integrals.
 
 The checks are closed forms of beam theory, each of which fails if the
 functions, their derivatives or the quadrature are wrong:
@@ -18,7 +18,7 @@ import pytest
 from numpy.polynomial.legendre import leggauss
 
 from spacerobot.errors import NonFiniteError, ParameterError
-from spacerobot.modes import (
+from spacerobot.model.modes import (
     QUADRATURE_NODES,
     arm_integrals,
     frequency_parameter,
@@ -27,7 +27,7 @@ from spacerobot.modes import (
     shape_functions,
     sigma,
 )
-from spacerobot.parameters import Parameters
+from spacerobot.model.parameters import Parameters
 
 ODD_LAMBDAS = [1.8751040687, 4.6940911330, 7.8547574382, 10.9955407349]  # cos l cosh l = -1
 EVEN_LAMBDAS = [4.7300407449, 7.8532046241, 10.9956078380, 14.1371654913]  # cos l cosh l = 1

@@ -1,4 +1,4 @@
-"""Tests of spacerobot.parameters: defaults, validation, dict and TOML I/O."""
+"""Tests of spacerobot.model.parameters: defaults, validation, dict and TOML I/O."""
 
 import dataclasses
 import math
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from spacerobot.errors import ParameterError, ScenarioError
-from spacerobot.parameters import Parameters
+from spacerobot.model.parameters import Parameters
 
 # The parameter table of READING.md section 3 (Sec. 3.4 of the dissertation).
 TABLE = {

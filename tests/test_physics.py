@@ -24,8 +24,8 @@ from numpy.polynomial.legendre import leggauss
 from scipy.optimize import brentq
 
 import spacerobot
-from spacerobot.integrate import Stages, rk4_run
-from spacerobot.modes import shape_functions
+from spacerobot.model.dynamics import Stages, rk4_run
+from spacerobot.model.modes import shape_functions
 
 N_MODES = 3
 

@@ -19,7 +19,7 @@ import pytest
 
 from spacerobot import Parameters, Robot
 from spacerobot.errors import DimensionError, ParameterError
-from spacerobot.modes import shape_functions
+from spacerobot.model.modes import shape_functions
 from spacerobot.plots import (
     CHAPTER4_FIGURES,
     animate,

@@ -23,7 +23,7 @@ import scipy.linalg
 import spacerobot
 from spacerobot import riccati
 from spacerobot.errors import DimensionError, ParameterError, SolverError
-from spacerobot.linalg import lu_factor, lu_solve_many
+from spacerobot.model.linalg import lu_factor, lu_solve_many
 from spacerobot.riccati import (DiscretizeWorkspace, ExpmWorkspace, RiccatiWorkspace, dare,
                                 dare_gain, dare_residual, discretize, expm, newton_step, sda,
                                 stein_doubling)

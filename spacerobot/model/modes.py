@@ -376,7 +376,7 @@ def modal_integrals(mass, length, EI, n_modes, actuators, nodes=QUADRATURE_NODES
 
 
 def arm_integrals(params, arm):
-    """Modal integrals of arm 1 or 2 of a `~spacerobot.parameters.Parameters`.
+    """Modal integrals of arm 1 or 2 of a `~spacerobot.model.parameters.Parameters`.
 
     Parameters
     ----------

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
-from spacerobot import kernels as _kernels
+from spacerobot.model import kernels as _kernels
 from spacerobot.errors import ParameterError, SolverError, check_vector
-from spacerobot.modes import arm_integrals
-from spacerobot.parameters import Parameters
+from spacerobot.model.modes import arm_integrals
+from spacerobot.model.parameters import Parameters
 
 __all__ = ["Model", "Workspace", "Robot", "constant_vector"]
 
@@ -248,7 +248,7 @@ class Robot:
     def forward_dynamics(self, q, qd, F):
         """qdd of Eq. (2.19) with Q = G F, shape (n,).
 
-        Compiled loops use ``spacerobot.dynamics.forward_dynamics`` on a
+        Compiled loops use ``spacerobot.model.dynamics.forward_dynamics`` on a
         workspace instead; this checked version is for people.
         """
         q, qd = self._q(q), self._q(qd, "qd")
