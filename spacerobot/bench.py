@@ -53,7 +53,11 @@ import numba
 import numpy as np
 from numba import njit, types
 
-from spacerobot import riccati, simulation, tracking, vibration
+from spacerobot import simulation
+from spacerobot.control import riccati
+from spacerobot.control import tracking
+from spacerobot.control import vibration
+from spacerobot.control import zoh
 from spacerobot.model.dynamics import forward_dynamics
 from spacerobot.model.dynamics import rk4_step
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
@@ -298,7 +302,7 @@ def _loop_system_matrices(law, full, M_r, M_re, C_re, K_re, M_e, C_e, K_e, L_r, 
 def _loop_discretize(A, B, T, Ad, Bd, disc, count):
     s = 0.0
     for _ in range(count):
-        riccati.discretize(A, B, T, Ad, Bd, disc)
+        zoh.discretize(A, B, T, Ad, Bd, disc)
         s += Ad[0, 0]
     return s
 
@@ -619,7 +623,7 @@ def compiled_parts(cfg, sample, log=print):
     newton_tol = getattr(vb, "newton_tol", riccati.NEWTON_TOL)
     # private buffers, so that the loop's workspace keeps the sample's values
     Ad, Bd, X, Kd = z((nx, nx)), z((nx, m)), z((nx, nx)), z((m, nx))
-    disc = riccati.DiscretizeWorkspace.allocate(nx, m)
+    disc = zoh.DiscretizeWorkspace.allocate(nx, m)
     ric = riccati.RiccatiWorkspace.allocate(nx, m)
     A, B = w.A.copy(), w.B.copy()
     Ms, Cs, Ks, L_s, L_r, Y = z((m, m)), z((m, m)), z((m, m)), z((m, m)), z((6, 6)), z((6, m))

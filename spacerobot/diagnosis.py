@@ -52,7 +52,7 @@ import scipy.linalg
 from spacerobot import simulation as S
 from spacerobot.errors import ParameterError, SolverError
 from spacerobot.scenario import Scenario
-from spacerobot.vibration import MODIFIED, NAIVE
+from spacerobot.control.vibration import MODIFIED, NAIVE
 
 __all__ = ["LoopSpectrum", "AccelerationLoopGain", "loop_spectrum", "acceleration_loop_gain",
            "near_null_vectors", "format_spectrum"]

@@ -227,13 +227,13 @@ def _interp(t_grid, values, t):
 
 
 def open_loop_law(motion: ZeroOrderMotion, Q0, system: FirstOrderSystem, K=None, R=None):
-    """A control law (spacerobot.controller) applying Q = [Q0; 0] + u_p + u_c to the full model.
+    """A control law (spacerobot.control.controller) applying Q = [Q0; 0] + u_p + u_c to the full model.
 
     u_p = -d (Eq. 3.35) and u_c = -R^-1 B^T K x1 (Eq. 3.38), with the first-order state
     x1 = [q - q0; qd - qd0] measured on the nonlinear plant (q0 has no elastic part).
     Used to compare the first-order prediction with the nonlinear response.
     """
-    from spacerobot.controller import measurement_layout
+    from spacerobot.control.controller import measurement_layout
     n = system.B.shape[2]
     lay = measurement_layout((n - 6) // 2)
     Rinv = None if R is None else np.linalg.inv(R)

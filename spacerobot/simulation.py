@@ -31,7 +31,11 @@ import numba
 import numpy as np
 from numba import njit, types
 
-from spacerobot import controller, riccati, tracking, vibration
+from spacerobot.control import controller
+from spacerobot.control import riccati
+from spacerobot.control import tracking
+from spacerobot.control import vibration
+from spacerobot.control import zoh
 from spacerobot.model.dynamics import forward_dynamics
 from spacerobot.errors import ParameterError
 from spacerobot.model.kernels import SIGNATURES
@@ -112,7 +116,7 @@ class LoopWorkspace(NamedTuple):
     Q_er: np.ndarray        # (2N,)
     Q_ec: np.ndarray        # (2N,)
     xe: np.ndarray          # (4N,) elastic state for the LQR
-    meas: np.ndarray        # measurements handed to a user law (spacerobot.controller)
+    meas: np.ndarray        # measurements handed to a user law (spacerobot.control.controller)
     law_params: np.ndarray  # the user law's parameters
     col: np.ndarray         # scratch (max(2N, 6),)
     # matrices
@@ -149,7 +153,7 @@ class LoopWorkspace(NamedTuple):
     Kd: np.ndarray
     X_ref: np.ndarray       # fully converged solution, when the gain is checked
     Kd_ref: np.ndarray
-    disc: riccati.DiscretizeWorkspace
+    disc: zoh.DiscretizeWorkspace
     ric: riccati.RiccatiWorkspace
     status: np.ndarray      # int64 (3,): status, sample reached, state index
     # logs, one row per sample
@@ -235,7 +239,7 @@ def _riccati(w):
     Newton tolerance. Cold start (first sample, a failed warm start, or
     ``riccati = "sda"``): structure-preserving doubling, which alone is
     accurate to about 1e-6 on this robot (its early doublings lose digits),
-    then one Newton step (about 1e-11, see spacerobot.riccati).
+    then one Newton step (about 1e-11, see spacerobot.control.riccati).
     """
     cfg, cst = w.config, w.constants
     if cfg[C_WARM] == 1 and cfg[C_HAVE_X] == 1:
@@ -346,7 +350,7 @@ def _control(kern, w, t, x, update_gain, first):
                                          w.M_e, w.C_e, w.K_e, w.L_r, w.Y, w.Ms, w.Cs, w.Ks,
                                          w.L_s, w.col, w.A, w.B):
             return SINGULAR
-        riccati.discretize(w.A, w.B, cst[F_PERIOD], w.Ad, w.Bd, w.disc)
+        zoh.discretize(w.A, w.B, cst[F_PERIOD], w.Ad, w.Bd, w.disc)
         if not _riccati(w):
             return RICCATI_FAILED
         if not riccati.dare_gain(w.Ad, w.Bd, w.Rw, w.X, w.Kd, w.ric):
@@ -545,7 +549,7 @@ def _zeros_workspace(model: Model, n_samples: int, law_params=None, plant: Model
         L_r=z((6, 6)), Y=z((6, m)), Ms=z((m, m)), Cs=z((m, m)), Ks=z((m, m)), L_s=z((m, m)),
         A=z((nx, nx)), B=z((nx, m)), Ad=z((nx, nx)), Bd=z((nx, m)), X=z((nx, nx)), Kd=z((m, nx)),
         X_ref=z((nx, nx)), Kd_ref=z((m, nx)),
-        disc=riccati.DiscretizeWorkspace.allocate(nx, m), ric=riccati.RiccatiWorkspace.allocate(nx, m),
+        disc=zoh.DiscretizeWorkspace.allocate(nx, m), ric=riccati.RiccatiWorkspace.allocate(nx, m),
         status=zi(3),
         log_q=z((rows, n)), log_qd=z((rows, n)), log_F=z((rows, n)), log_F_rigid=z((rows, n)),
         log_F_dist=z((rows, n)), log_F_lqr=z((rows, n)), log_out=z((rows, 19)),
@@ -643,7 +647,7 @@ class Simulator:
     scenario : Scenario
     law : callable, optional
         A control law of one's own, ``law(t, meas, params, Q)`` writing the
-        generalized forces Q (see ``spacerobot.controller``); it replaces the
+        generalized forces Q (see ``spacerobot.control.controller``); it replaces the
         scenario's tracking and vibration control. A Numba-compiled law runs
         inside the compiled loop at full speed; a plain Python function is
         called once per sample from Python (discrete time only).
@@ -806,7 +810,7 @@ def simulate(scenario: Scenario, chunk=250, progress=None, law=None, law_params=
     progress : callable(done_samples, total_samples) or None
     law, law_params : optional
         A control law of one's own and its parameters (see ``Simulator`` and
-        ``spacerobot.controller``).
+        ``spacerobot.control.controller``).
 
     Notes
     -----

@@ -47,7 +47,7 @@ from typing import Optional
 
 import numpy as np
 
-#: Why a case is not solved by :func:`spacerobot.riccati.dare`.
+#: Why a case is not solved by :func:`spacerobot.control.riccati.dare`.
 SINGULAR_R = "singular R"
 
 
@@ -737,8 +737,8 @@ def max_rel_diff(X, Y):
 
 
 def solve(case):
-    """X, K, info of :func:`spacerobot.riccati.dare` for the case."""
-    from spacerobot.riccati import dare
+    """X, K, info of :func:`spacerobot.control.riccati.dare` for the case."""
+    from spacerobot.control.riccati import dare
     return dare(case.A, case.B, case.Q, case.R, S=case.S)
 
 

@@ -17,7 +17,7 @@ import scipy.linalg
 from darex_cases import (CASES, SINGULAR_R, closed_loop_radius, cross, gain, max_rel_diff,
                          relative_residual, solve, solve_scipy)
 from spacerobot.errors import DimensionError, ParameterError, SolverError
-from spacerobot.riccati import RiccatiWorkspace, dare, sda
+from spacerobot.control.riccati import RiccatiWorkspace, dare, sda
 
 EPS = 2.0**-52
 #: Bound on the relative residual of a solved case: ~450 unit roundoffs. Both methods

@@ -21,12 +21,12 @@ import pytest
 import scipy.linalg
 
 import spacerobot
-from spacerobot import riccati
+from spacerobot.control import riccati
 from spacerobot.errors import DimensionError, ParameterError, SolverError
 from spacerobot.model.linalg import lu_factor, lu_solve_many
-from spacerobot.riccati import (DiscretizeWorkspace, ExpmWorkspace, RiccatiWorkspace, dare,
-                                dare_gain, dare_residual, discretize, expm, newton_step, sda,
-                                stein_doubling)
+from spacerobot.control.riccati import (RiccatiWorkspace, dare, dare_gain, dare_residual, newton_step,
+                                sda, stein_doubling)
+from spacerobot.control.zoh import THETA_13, DiscretizeWorkspace, ExpmWorkspace, discretize, expm
 
 T = 1e-3
 N_MODES = 5
@@ -158,7 +158,7 @@ def test_expm_matches_scipy_on_random_matrices(n, norm):
     A *= norm / np.linalg.norm(A, 1)
     out = np.zeros((n, n))
     s = expm(A, out, ExpmWorkspace.allocate(n))
-    assert s == max(0, math.ceil(math.log2(norm / riccati.THETA_13)))
+    assert s == max(0, math.ceil(math.log2(norm / THETA_13)))
     assert rel(out, scipy.linalg.expm(A)) < 1e-13
 
 
@@ -172,7 +172,7 @@ def test_expm_matches_scipy_on_the_robot(robot, period):
     A, _ = robot_continuous(robot)
     out = np.zeros((NX, NX))
     s = expm(A * period, out, ExpmWorkspace.allocate(NX))
-    assert s == math.ceil(math.log2(np.linalg.norm(A * period, 1) / riccati.THETA_13))
+    assert s == math.ceil(math.log2(np.linalg.norm(A * period, 1) / THETA_13))
     assert rel(out, scipy.linalg.expm(A * period)) < 2e-13
 
 
@@ -561,7 +561,8 @@ ALLOCATIONS = textwrap.dedent("""
     import numpy as np
     from numba import njit
     from numba.core.runtime import rtsys
-    from spacerobot import riccati as rc
+    from spacerobot.control import riccati as rc
+    from spacerobot.control import zoh
 
     nx, nu = 6, 2
     rng = np.random.default_rng(0)
@@ -571,16 +572,16 @@ ALLOCATIONS = textwrap.dedent("""
     Ad, Bd = np.zeros((nx, nx)), np.zeros((nx, nu))
     X, Xn, K = np.zeros((nx, nx)), np.zeros((nx, nx)), np.zeros((nu, nx))
     E = np.zeros((nx, nx))
-    ew = rc.ExpmWorkspace.allocate(nx)
-    dw = rc.DiscretizeWorkspace.allocate(nx, nu)
+    ew = zoh.ExpmWorkspace.allocate(nx)
+    dw = zoh.DiscretizeWorkspace.allocate(nx, nu)
     rw = rc.RiccatiWorkspace.allocate(nx, nu)
 
     @njit
     def run(m, A, B, Q, R, Ad, Bd, X, Xn, K, E, ew, dw, rw):
         total = 0.0
         for _ in range(m):
-            rc.expm(A, E, ew)
-            rc.discretize(A, B, 0.1, Ad, Bd, dw)
+            zoh.expm(A, E, ew)
+            zoh.discretize(A, B, 0.1, Ad, Bd, dw)
             rc.sda(Ad, Bd, Q, R, X, rw, 1e-12, 40)
             rc.dare_gain(Ad, Bd, R, X, K, rw)
             total += rc.dare_residual(Ad, Bd, Q, R, X, rw)

@@ -209,9 +209,9 @@ def test_cli_divergence_exits_1_and_keeps_results(tmp_path):
 
 
 def test_user_law_compiled_and_python_agree():
-    """A law of one's own (spacerobot.controller): compiled inside the loop or called from
+    """A law of one's own (spacerobot.control.controller): compiled inside the loop or called from
     Python, the same function gives the same run; the example holds the configuration."""
-    from spacerobot.controller import measurement_layout, station_keeping, station_keeping_gains
+    from spacerobot.control.controller import measurement_layout, station_keeping, station_keeping_gains
     sc = _short("unknown-case1", duration=0.2)
     params = station_keeping_gains(sc)
     a = simulate(sc, law=station_keeping, law_params=params)

@@ -10,7 +10,7 @@ import pytest
 
 from spacerobot import Robot
 from spacerobot.scenario import RIGID_NAMES, Target
-from spacerobot.tracking import (index_arrays, modified_law, original_law, prescribed_acceleration,
+from spacerobot.control.tracking import (index_arrays, modified_law, original_law, prescribed_acceleration,
                                  tracking_errors)
 
 BETA = 20.0

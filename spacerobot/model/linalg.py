@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
-__all__ = ["cholesky", "cholesky_solve", "spd_solve", "lu_factor", "lu_solve", "lu_solve_many"]
+__all__ = ["cholesky", "cholesky_solve", "lu_factor", "lu_solve", "lu_solve_many", "norm1",
+           "copy_into", "symmetrize", "add_into"]
 
 
 @njit(cache=True)
@@ -52,15 +54,6 @@ def cholesky_solve(L, b, x):
         for k in range(i + 1, n):
             s -= L[k, i] * x[k]
         x[i] = s / L[i, i]
-
-
-@njit(cache=True)
-def spd_solve(A, b, L, x):
-    """Solve A x = b for symmetric positive definite A; L is scratch (n, n)."""
-    ok = cholesky(A, L)
-    if ok:
-        cholesky_solve(L, b, x)
-    return ok
 
 
 @njit(cache=True)
@@ -156,3 +149,55 @@ def lu_solve_many(LU, piv, B, X):
         d = LU[i, i]
         for j in range(m):
             X[i, j] /= d
+
+
+@njit(cache=True)
+def norm1(A):
+    """1-norm of A: the largest absolute column sum (NaN if A holds a NaN)."""
+    n, m = A.shape
+    big = 0.0
+    for j in range(m):
+        s = 0.0
+        for i in range(n):
+            s += abs(A[i, j])
+        if math.isnan(s):
+            return s        # a plain max would skip it and call a diverged iterate converged
+        if s > big:
+            big = s
+    return big
+
+
+@njit(cache=True)
+def copy_into(src, dst):
+    """dst[...] = src for 2-D arrays of one shape."""
+    n, m = src.shape
+    for i in range(n):
+        for j in range(m):
+            dst[i, j] = src[i, j]
+
+
+@njit(cache=True)
+def symmetrize(X):
+    """Replace X by (X + X') / 2 in place."""
+    n = X.shape[0]
+    for i in range(n):
+        for j in range(i + 1, n):
+            s = 0.5 * (X[i, j] + X[j, i])
+            X[i, j] = s
+            X[j, i] = s
+
+
+@njit(cache=True)
+def add_into(X, D):
+    """X += D; returns ||D||_1 / ||X + D||_1 (the relative change, inf if X + D = 0)."""
+    n, m = X.shape
+    for i in range(n):
+        for j in range(m):
+            X[i, j] += D[i, j]
+    size = norm1(X)
+    return norm1(D) / size if size > 0.0 else np.inf
+
+
+# ---------------------------------------------------------------------------
+# matrix exponential and discretisation (Eq. 4.45)
+# ---------------------------------------------------------------------------

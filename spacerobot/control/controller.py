@@ -18,7 +18,7 @@ time only). :func:`station_keeping` is an example.
 
 Example
 -------
->>> from spacerobot.controller import station_keeping
+>>> from spacerobot.control.controller import station_keeping
 >>> from spacerobot.scenario import load_scenario
 >>> from spacerobot.simulation import simulate
 >>> sc = load_scenario("unknown-case1").override("robot.n_modes", 3)

@@ -1,8 +1,8 @@
-"""Discrete LQR of the vibration controller: zero-order hold, DARE and gain, compiled.
+"""Discrete LQR of the vibration controller: DARE and gain, compiled (Eqs. 4.47, 4.48).
 
-At every sample T the vibration controller (Sec. 4.2.2) discretises the elastic
-system ``xd = A x + B u`` with a zero-order hold (Eq. 4.45), solves the
-discrete-time algebraic Riccati equation (Eq. 4.47)::
+At every sample T the vibration controller (Sec. 4.2.2) solves the
+discrete-time algebraic Riccati equation (Eq. 4.47) of the held elastic
+system (``spacerobot.control.zoh``)::
 
     X = Ad' X Ad - Ad' X Bd (R + Bd' X Bd)^-1 Bd' X Ad + Q
 
@@ -11,15 +11,10 @@ and applies ``u = -Kd x`` with the gain of Eq. (4.48)::
     Kd = (R + Bd' X Bd)^-1 Bd' X Ad
 
 (the dissertation calls the Riccati solution K(k); here it is X, and K is the
-gain). The compiled functions work on buffers the caller owns, held in three
-workspaces (:class:`ExpmWorkspace`, :class:`DiscretizeWorkspace`,
-:class:`RiccatiWorkspace`), and allocate nothing, so they can run inside the
-1 ms loop:
+gain). The compiled functions work on the buffers of a
+:class:`RiccatiWorkspace` the caller owns and allocate nothing, so they can
+run inside the 1 ms loop:
 
-``expm``
-    e^A by scaling and squaring with the [13/13] Pade approximant (Higham 2005).
-``discretize``
-    Ad, Bd of Eq. (4.45) from one exponential of an augmented matrix.
 ``sda``
     X of Eq. (4.47) by the structure-preserving doubling algorithm (Chu, Fan,
     Lin and Wang 2004).
@@ -38,9 +33,6 @@ symmetric iterates they equal the infinity norm.
 
 References
 ----------
-N. J. Higham, "The scaling and squaring method for the matrix exponential
-revisited", SIAM J. Matrix Anal. Appl. 26(4), 1179-1193, 2005.
-
 E. K.-W. Chu, H.-Y. Fan, W.-W. Lin and C.-S. Wang, "Structure-preserving
 algorithms for periodic discrete-time algebraic Riccati equations", Int. J.
 Control 77(8), 767-788, 2004.
@@ -58,14 +50,10 @@ import numpy as np
 from numba import njit
 
 from spacerobot.errors import ParameterError, SolverError, check_matrix
-from spacerobot.model.linalg import lu_factor, lu_solve_many
+from spacerobot.model.linalg import add_into, copy_into, lu_factor, lu_solve_many, norm1, symmetrize
 
 __all__ = [
-    "ExpmWorkspace",
-    "DiscretizeWorkspace",
     "RiccatiWorkspace",
-    "expm",
-    "discretize",
     "sda",
     "dare_gain",
     "dare_residual",
@@ -73,7 +61,6 @@ __all__ = [
     "newton_step",
     "newton_dare",
     "dare",
-    "THETA_13",
     "SDA_TOL",
     "SDA_MAX_ITER",
     "STEIN_TOL",
@@ -81,29 +68,6 @@ __all__ = [
     "NEWTON_TOL",
     "NEWTON_MAX_STEPS",
 ]
-
-#: Largest 1-norm for which the [13/13] Pade approximant of e^A is accurate to
-#: unit roundoff in double precision (Higham 2005, Table 2.3).
-THETA_13 = 5.371920351148152
-
-#: Coefficients b_0..b_13 of the [13/13] Pade approximant (Higham 2005, Eq. 2.7 / Table 10.4 of
-#: Higham's "Functions of Matrices"): p_13(x) = sum b_j x^j, q_13(x) = p_13(-x).
-PADE_13 = (
-    64764752532480000.0,
-    32382376266240000.0,
-    7771770303897600.0,
-    1187353796428800.0,
-    129060195264000.0,
-    10559470521600.0,
-    670442572800.0,
-    33522128640.0,
-    1323241920.0,
-    40840800.0,
-    960960.0,
-    16380.0,
-    182.0,
-    1.0,
-)
 
 #: Default relative change ||H_{k+1} - H_k||_1 / ||H_{k+1}||_1 at which SDA stops. The
 #: iteration converges quadratically, so the iterate returned is far more accurate than this.
@@ -124,70 +88,6 @@ NEWTON_MAX_STEPS = 20
 # ---------------------------------------------------------------------------
 # workspaces
 # ---------------------------------------------------------------------------
-
-class ExpmWorkspace(NamedTuple):
-    """Buffers of :func:`expm` for (n, n) matrices.
-
-    A named tuple so that compiled code can take it as one argument. Build it
-    with ``ExpmWorkspace.allocate(n)``.
-
-    Attributes
-    ----------
-    As : (n, n)
-        A scaled by 2^-s.
-    A2, A4, A6 : (n, n)
-        Powers of As.
-    U, V : (n, n)
-        Odd and even parts of the Pade numerator, p_13 = V + U, q_13 = V - U.
-    P, W : (n, n)
-        Scratch (partial sums, squarings).
-    LU : (n, n)
-        LU factors of q_13.
-    piv : (n,) int64
-        Pivots of LU.
-    """
-
-    As: np.ndarray
-    A2: np.ndarray
-    A4: np.ndarray
-    A6: np.ndarray
-    U: np.ndarray
-    V: np.ndarray
-    P: np.ndarray
-    W: np.ndarray
-    LU: np.ndarray
-    piv: np.ndarray
-
-    @classmethod
-    def allocate(cls, n):
-        """Zeroed buffers for (n, n) exponentials."""
-        mats = [np.zeros((n, n)) for _ in cls._fields[:-1]]
-        return cls(*mats, np.zeros(n, dtype=np.int64))
-
-
-class DiscretizeWorkspace(NamedTuple):
-    """Buffers of :func:`discretize` for nx states and nu inputs.
-
-    Attributes
-    ----------
-    Z : (nx + nu, nx + nu)
-        The augmented matrix [[A T, B T], [0, 0]].
-    E : (nx + nu, nx + nu)
-        Its exponential [[Ad, Bd], [0, I]].
-    expm : ExpmWorkspace
-        Buffers of the exponential, for size nx + nu.
-    """
-
-    Z: np.ndarray
-    E: np.ndarray
-    expm: ExpmWorkspace
-
-    @classmethod
-    def allocate(cls, nx, nu):
-        """Zeroed buffers for nx states and nu inputs."""
-        m = nx + nu
-        return cls(np.zeros((m, m)), np.zeros((m, m)), ExpmWorkspace.allocate(m))
-
 
 class RiccatiWorkspace(NamedTuple):
     """Buffers of the DARE solvers, the gain and the residual for nx states, nu inputs.
@@ -252,198 +152,6 @@ class RiccatiWorkspace(NamedTuple):
         wide = [np.zeros((nu, nx)) for _ in range(3)]
         return cls(*square, *wide, np.zeros((nx, nu)), np.zeros((nu, nu)), np.zeros((nu, nu)),
                    np.zeros(nx, dtype=np.int64), np.zeros(nu, dtype=np.int64))
-
-
-# ---------------------------------------------------------------------------
-# small helpers (compiled)
-# ---------------------------------------------------------------------------
-
-@njit(cache=True)
-def _norm1(A):
-    """1-norm of A: the largest absolute column sum (NaN if A holds a NaN)."""
-    n, m = A.shape
-    big = 0.0
-    for j in range(m):
-        s = 0.0
-        for i in range(n):
-            s += abs(A[i, j])
-        if math.isnan(s):
-            return s        # a plain max would skip it and call a diverged iterate converged
-        if s > big:
-            big = s
-    return big
-
-
-@njit(cache=True)
-def _copy(src, dst):
-    """dst[...] = src for 2-D arrays of one shape."""
-    n, m = src.shape
-    for i in range(n):
-        for j in range(m):
-            dst[i, j] = src[i, j]
-
-
-@njit(cache=True)
-def _symmetrize(X):
-    """Replace X by (X + X') / 2 in place."""
-    n = X.shape[0]
-    for i in range(n):
-        for j in range(i + 1, n):
-            s = 0.5 * (X[i, j] + X[j, i])
-            X[i, j] = s
-            X[j, i] = s
-
-
-@njit(cache=True)
-def _add_inplace(X, D):
-    """X += D; returns ||D||_1 / ||X + D||_1 (the relative change, inf if X + D = 0)."""
-    n, m = X.shape
-    for i in range(n):
-        for j in range(m):
-            X[i, j] += D[i, j]
-    size = _norm1(X)
-    return _norm1(D) / size if size > 0.0 else np.inf
-
-
-# ---------------------------------------------------------------------------
-# matrix exponential and discretisation (Eq. 4.45)
-# ---------------------------------------------------------------------------
-
-@njit(cache=True)
-def expm(A, out, work):
-    """Matrix exponential e^A by scaling and squaring with the [13/13] Pade approximant.
-
-    Higham (2005), Algorithm 2.3 with m = 13 always: s = max(0, ceil(log2(
-    ||A||_1 / theta_13))), r_13(A / 2^s) = q_13^-1 p_13 from six matrix products
-    and one LU solve, then s squarings. The lower Pade degrees of the algorithm
-    (cheaper for small ||A||) are left out: one path, the same accuracy. Used
-    for e^{A T} of Eq. (4.45a) through :func:`discretize`.
-
-    Parameters
-    ----------
-    A : (n, n) float64, C-contiguous
-        Not modified; must not alias `out`.
-    out : (n, n) float64, C-contiguous
-        Output e^A.
-    work : ExpmWorkspace
-        Buffers for size n.
-
-    Returns
-    -------
-    int
-        The number s of squarings, or -1 if q_13 was singular (it cannot be for
-        finite A: ||A / 2^s||_1 <= theta_13 bounds its condition number) and
-        `out` is then undefined.
-    """
-    n = A.shape[0]
-    b = PADE_13
-    As, A2, A4, A6, U, V, P, W = (work.As, work.A2, work.A4, work.A6,
-                                  work.U, work.V, work.P, work.W)
-
-    # scaling: ||A / 2^s||_1 <= theta_13
-    norm = _norm1(A)
-    s = 0
-    if norm > THETA_13:
-        s = int(math.ceil(math.log2(norm / THETA_13)))
-    scale = 0.5**s
-    for i in range(n):
-        for j in range(n):
-            As[i, j] = scale * A[i, j]
-
-    # even powers of the scaled matrix
-    np.dot(As, As, A2)
-    np.dot(A2, A2, A4)
-    np.dot(A2, A4, A6)
-
-    # U = As [A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I]
-    for i in range(n):
-        for j in range(n):
-            W[i, j] = b[13] * A6[i, j] + b[11] * A4[i, j] + b[9] * A2[i, j]
-    np.dot(A6, W, P)
-    for i in range(n):
-        for j in range(n):
-            P[i, j] += b[7] * A6[i, j] + b[5] * A4[i, j] + b[3] * A2[i, j]
-        P[i, i] += b[1]
-    np.dot(As, P, U)
-
-    # V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I
-    for i in range(n):
-        for j in range(n):
-            W[i, j] = b[12] * A6[i, j] + b[10] * A4[i, j] + b[8] * A2[i, j]
-    np.dot(A6, W, V)
-    for i in range(n):
-        for j in range(n):
-            V[i, j] += b[6] * A6[i, j] + b[4] * A4[i, j] + b[2] * A2[i, j]
-        V[i, i] += b[0]
-
-    # r_13 = (V - U)^-1 (V + U)
-    for i in range(n):
-        for j in range(n):
-            W[i, j] = V[i, j] - U[i, j]
-            P[i, j] = V[i, j] + U[i, j]
-    if not lu_factor(W, work.LU, work.piv):
-        return -1
-    lu_solve_many(work.LU, work.piv, P, out)
-
-    # squaring: e^A = r_13^(2^s); ping-pong between out and P
-    src, dst = out, P
-    for _ in range(s):
-        np.dot(src, src, dst)
-        src, dst = dst, src
-    if s % 2 == 1:
-        _copy(src, out)
-    return s
-
-
-@njit(cache=True)
-def discretize(A, B, T, Ad, Bd, work):
-    """Zero-order-hold discretisation Ad = e^{A T}, Bd = int_0^T e^{A s} ds B of Eq. (4.45).
-
-    From one exponential of the augmented matrix (Van Loan)::
-
-        expm([[A, B], [0, 0]] T) = [[Ad, Bd], [0, I]]
-
-    which equals Eq. (4.45b), Bd = (e^{A T} - I) A^-1 B, where A is invertible
-    but needs no A^-1.
-
-    Parameters
-    ----------
-    A : (nx, nx) float64
-        Continuous state matrix [1/s].
-    B : (nx, nu) float64
-        Continuous input matrix.
-    T : float
-        Sampling period [s].
-    Ad : (nx, nx) float64
-        Output e^{A T}.
-    Bd : (nx, nu) float64
-        Output, the zero-order-hold input matrix.
-    work : DiscretizeWorkspace
-        Buffers for nx, nu.
-
-    Returns
-    -------
-    int
-        Squarings used by :func:`expm` (-1 on failure, see there).
-    """
-    nx, nu = B.shape
-    Z = work.Z
-    for i in range(nx + nu):
-        for j in range(nx + nu):
-            Z[i, j] = 0.0
-    for i in range(nx):
-        for j in range(nx):
-            Z[i, j] = A[i, j] * T
-        for j in range(nu):
-            Z[i, nx + j] = B[i, j] * T
-    s = expm(Z, work.E, work.expm)
-    E = work.E
-    for i in range(nx):
-        for j in range(nx):
-            Ad[i, j] = E[i, j]
-        for j in range(nu):
-            Bd[i, j] = E[i, nx + j]
-    return s
 
 
 # ---------------------------------------------------------------------------
@@ -514,8 +222,8 @@ def dare_residual(Ad, Bd, Q, R, X, work):
     for i in range(n):
         for j in range(n):
             work.T2[i, j] = X[i, j] - (work.T2[i, j] - work.T1[i, j] + Q[i, j])
-    size = _norm1(X)
-    return _norm1(work.T2) / size if size > 0.0 else np.inf
+    size = norm1(X)
+    return norm1(work.T2) / size if size > 0.0 else np.inf
 
 
 @njit(cache=True)
@@ -567,9 +275,9 @@ def sda(Ad, Bd, Q, R, X, work, tol, max_iter):
     Ak, Gk, Wk, Y1, Y2, T1, T2 = work.Ak, work.Gk, work.Wk, work.Y1, work.Y2, work.T1, work.T2
 
     # A_0 = Ad, H_0 = Q, G_0 = Bd R^-1 Bd'
-    _copy(Ad, Ak)
-    _copy(Q, X)
-    _copy(R, work.S)
+    copy_into(Ad, Ak)
+    copy_into(Q, X)
+    copy_into(R, work.S)
     if not lu_factor(work.S, work.LUu, work.pivu):
         return False, 0, np.inf
     for i in range(nu):
@@ -577,7 +285,7 @@ def sda(Ad, Bd, Q, R, X, work, tol, max_iter):
             work.RBt[i, j] = Bd[j, i]
     lu_solve_many(work.LUu, work.pivu, work.RBt, work.RBt)
     np.dot(Bd, work.RBt, Gk)
-    _symmetrize(Gk)
+    symmetrize(Gk)
 
     change = np.inf
     for k in range(1, max_iter + 1):
@@ -593,18 +301,18 @@ def sda(Ad, Bd, Q, R, X, work, tol, max_iter):
         # H += A' H W^-1 A (with the old A)
         np.dot(X, Y1, T1)
         np.dot(Ak.T, T1, T2)
-        change = _add_inplace(X, T2)
-        _symmetrize(X)
+        change = add_into(X, T2)
+        symmetrize(X)
 
         # G += A W^-1 G A'
         np.dot(Ak, Y2, T1)
         np.dot(T1, Ak.T, T2)
-        _add_inplace(Gk, T2)
-        _symmetrize(Gk)
+        add_into(Gk, T2)
+        symmetrize(Gk)
 
         # A = A W^-1 A
         np.dot(Ak, Y1, T1)
-        _copy(T1, Ak)
+        copy_into(T1, Ak)
 
         if not math.isfinite(change):
             return False, k, change
@@ -650,15 +358,15 @@ def stein_doubling(Ac, S, work, tol, max_iter):
         The last relative change.
     """
     Ak, T1, T2 = work.Ak, work.T1, work.T2
-    _copy(Ac, Ak)
+    copy_into(Ac, Ak)
     change = np.inf
     for k in range(1, max_iter + 1):
         np.dot(S, Ak, T1)
         np.dot(Ak.T, T1, T2)
-        change = _add_inplace(S, T2)
-        _symmetrize(S)
+        change = add_into(S, T2)
+        symmetrize(S)
         np.dot(Ak, Ak, T1)
-        _copy(T1, Ak)
+        copy_into(T1, Ak)
         if not math.isfinite(change):
             return False, k, change
         if change <= tol:
@@ -717,7 +425,7 @@ def newton_step(Ad, Bd, Q, R, X, Xnext, work, tol, max_iter):
     for i in range(n):
         for j in range(n):
             Xnext[i, j] = Q[i, j] + work.T1[i, j]
-    _symmetrize(Xnext)
+    symmetrize(Xnext)
     return stein_doubling(Ac, Xnext, work, tol, max_iter)
 
 
@@ -768,9 +476,9 @@ def newton_dare(Ad, Bd, Q, R, X, work, tol, max_steps, stein_tol, stein_max_iter
         for i in range(n):
             for j in range(n):
                 work.T1[i, j] = Xn[i, j] - X[i, j]
-        size = _norm1(Xn)
-        change = _norm1(work.T1) / size if size > 0.0 else np.inf
-        _copy(Xn, X)
+        size = norm1(Xn)
+        change = norm1(work.T1) / size if size > 0.0 else np.inf
+        copy_into(Xn, X)
         if not math.isfinite(change):
             return False, step, total, change
         if change <= tol:
