@@ -39,6 +39,8 @@ __all__ = [
     "check_matrix",
     "check_positive",
     "check_finite",
+    "check_choice",
+    "check_count",
 ]
 
 
@@ -255,3 +257,18 @@ def _message(value, name, expected, source):
     if not isinstance(value, numbers.Real) or isinstance(value, bool):
         text += f" (int or float), got {type(value).__name__}"
     return text if source is None else f"{source}: {text}"
+
+
+def check_choice(value, options, name):
+    """Return `value` if it is one of `options`, else raise ParameterError naming `name`."""
+    if value not in options:
+        expected = ", ".join(map(repr, options))
+        raise ParameterError(f"{name} = {value!r}: expected one of {expected}")
+    return value
+
+
+def check_count(value, name):
+    """Return `value` as an int if it is a positive integer (not a bool), else raise ParameterError."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or value < 1:
+        raise ParameterError(f"{name} = {value!r}: expected a positive integer")
+    return int(value)

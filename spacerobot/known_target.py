@@ -2,7 +2,7 @@
 
 plan (homotopy or Newton shooting, ``spacerobot.planning``) -> zero-order
 motion -> inverse dynamics Q0, F0 (Eq. 2.22) -> first-order system,
-disturbance rejection and finite-horizon LQR (``spacerobot.perturbation_control``)
+disturbance rejection and finite-horizon LQR (``spacerobot.planning.perturbation``)
 -> uncontrolled and controlled first-order responses -> F0 + F1 applied to the
 full nonlinear model, compared with the first-order prediction.
 
@@ -24,7 +24,7 @@ from spacerobot import planning
 from spacerobot.errors import ScenarioError
 from spacerobot.model.robot import Robot
 from spacerobot.model.parameters import Parameters
-from spacerobot.perturbation_control import (ZeroOrderMotion, first_order_system, inverse_dynamics,
+from spacerobot.planning.perturbation import (ZeroOrderMotion, first_order_system, inverse_dynamics,
                                              open_loop_law, riccati_differential,
                                              simulate_first_order, weights)
 from spacerobot.results import write_text, atomic_write, versions

@@ -1,4 +1,4 @@
-"""The probability-one homotopy of Sec. 3.1.3 (Eqs. 3.22-3.28): spacerobot.homotopy.
+"""The probability-one homotopy of Sec. 3.1.3 (Eqs. 3.22-3.28): spacerobot.planning.homotopy.
 
 The dissertation's claim (READING.md, Sec. 8) is that the homotopy converges
 from guesses where Newton's method does not. Each classic problem below is
@@ -38,9 +38,9 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from spacerobot import homotopy
+from spacerobot.planning import homotopy
 from spacerobot.errors import (DimensionError, NonFiniteError, ParameterError, SolverError)
-from spacerobot.homotopy import STATUS, HomotopyResult, StepControl, homotopy_solve
+from spacerobot.planning.homotopy import STATUS, HomotopyResult, StepControl, homotopy_solve
 
 
 # ---------------------------------------------------------------------------

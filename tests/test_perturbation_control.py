@@ -4,7 +4,7 @@ import pytest
 import scipy.linalg
 
 from spacerobot import Robot
-from spacerobot.perturbation_control import (FirstOrderSystem, ZeroOrderMotion, first_order_system,
+from spacerobot.planning.perturbation import (FirstOrderSystem, ZeroOrderMotion, first_order_system,
                                              inverse_dynamics, riccati_differential,
                                              simulate_first_order, weights)
 
@@ -95,7 +95,7 @@ def test_first_order_prediction_matches_the_nonlinear_model_to_second_order():
     second order in xi(0). The part common to every xi(0) (the zero-order motion under a
     sampled, held Q0: about 7e-4 here) is removed by differencing against xi(0) = 0; the
     remainder falls about four times when xi(0) halves."""
-    from spacerobot.perturbation_control import open_loop_law
+    from spacerobot.planning.perturbation import open_loop_law
     from spacerobot.scenario import load_scenario
     from spacerobot.simulation import simulate
     robot = Robot(n_modes=1)

@@ -15,6 +15,7 @@ import pytest
 
 import spacerobot
 from spacerobot import planning
+from spacerobot.planning import shooting
 from spacerobot.errors import DimensionError, ParameterError
 from spacerobot.planning import (CASES, NOT_CONVERGED, OUTPUT_MISMATCH, SINGULAR,
                                  UNREACHABLE, DesiredOutput, Planner, PlanningKinematics,
@@ -29,14 +30,14 @@ KIN = PlanningKinematics.from_parameters()
 
 def homotopy_available():
     try:
-        import spacerobot.homotopy
+        import spacerobot.planning.homotopy
     except ImportError:
         return False
-    return hasattr(spacerobot.homotopy, "homotopy_solve")
+    return hasattr(spacerobot.planning.homotopy, "homotopy_solve")
 
 
 needs_homotopy = pytest.mark.skipif(not homotopy_available(),
-                                    reason="spacerobot.homotopy is not available")
+                                    reason="spacerobot.planning.homotopy is not available")
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +66,7 @@ def test_closed_forms_match_the_generated_kernel():
         np.testing.assert_allclose(KIN.jdot_v(q, v), Jdv, rtol=0, atol=1e-12)
         # and the compiled closed forms the integrator uses
         yc, Jc, D, T = np.empty(3), np.empty((3, 5)), np.empty((3, 5)), np.empty((3, 5))
-        planning._geometry(q, KIN.lengths, yc, Jc, D, T)
+        shooting.geometry(q, KIN.lengths, yc, Jc, D, T)
         np.testing.assert_allclose(yc, y, atol=1e-13)
         np.testing.assert_allclose(Jc, J, atol=1e-13)
         np.testing.assert_allclose(D @ (v * v), Jdv, atol=1e-12)
@@ -325,7 +326,7 @@ def test_homotopy_out_of_budget_reports():
     plan = planner.solve("homotopy", [-0.2194, -0.4443], max_steps=3)
     assert plan.status == NOT_CONVERGED and not plan.success
     assert "max_steps" in plan.message and plan.lam < 1.0
-    from spacerobot.homotopy import STEP_BUDGET
+    from spacerobot.planning.homotopy import STEP_BUDGET
     assert plan.solver_status == STEP_BUDGET
     assert plan.q.shape == (201, 5)                  # the last iterate's trajectory is kept
 

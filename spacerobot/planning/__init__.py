@@ -1,0 +1,31 @@
+"""Chapter 3, a target whose motion is known a priori: the optimal plan of the rigid robot
+and the design of the first-order controller about it.
+
+``kinematics``
+    Planning coordinates, output map and desired output (Secs. 3.1, 3.4).
+``shooting``
+    The compiled optimality system and its variational equations.
+``planner``
+    :class:`Planner`: Eq. (3.30) solved by homotopy or Newton shooting (the
+    module's docstring derives both formulations and their end conditions).
+``homotopy``
+    The probability-one homotopy of Eqs. (3.24)-(3.28).
+``transcription``
+    Direct transcription, an independent check and the default start.
+``robustness``
+    Success of the solvers against the distance of the initial guess.
+``perturbation``
+    Inverse dynamics (Eq. 2.22), the first-order system (Eq. 3.32), disturbance
+    rejection and the finite-horizon LQR (Eqs. 3.33-3.39).
+"""
+from spacerobot.planning.kinematics import (CASES, DesiredOutput, PlanningKinematics,
+                                            example_output, project_onto_output)
+from spacerobot.planning.planner import (CONVERGED, NOT_CONVERGED, OUTPUT_MISMATCH, SINGULAR,
+                                         STATUS, UNREACHABLE, Plan, Planner, Trajectory, plan)
+from spacerobot.planning.robustness import format_robustness, robustness_table
+from spacerobot.planning.transcription import Transcription, transcribe
+
+__all__ = ["PlanningKinematics", "DesiredOutput", "example_output", "CASES",
+           "project_onto_output", "Planner", "Trajectory", "Plan", "plan", "Transcription",
+           "transcribe", "robustness_table", "format_robustness", "STATUS", "CONVERGED",
+           "NOT_CONVERGED", "SINGULAR", "UNREACHABLE", "OUTPUT_MISMATCH"]
