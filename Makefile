@@ -31,11 +31,11 @@ summary:
 	$(PYTHON) -m spacerobot
 
 bench:
-	$(PYTHON) -m spacerobot.bench --out bench.json
+	$(PYTHON) -m benchmarks.bench --out bench.json
 
 sweeps:
-	$(PYTHON) -m spacerobot.sweep mismatch --out sweeps/mismatch
-	$(PYTHON) -m spacerobot.sweep docking --out sweeps/docking
+	$(PYTHON) -m spacerobot.studies.sweep mismatch --out sweeps/mismatch
+	$(PYTHON) -m spacerobot.studies.sweep docking --out sweeps/docking
 
 clean:
 	rm -rf build dist *.egg-info .pytest_cache .hypothesis

@@ -54,6 +54,6 @@ _configure_numba()
 
 from spacerobot.model.robot import Model, Robot, Workspace  # noqa: E402
 from spacerobot.model.parameters import Parameters  # noqa: E402
+from spacerobot.version import __version__  # noqa: E402
 
-__all__ = ["Robot", "Model", "Workspace", "Parameters"]
-__version__ = "0.1.0"
+__all__ = ["Robot", "Model", "Workspace", "Parameters", "__version__"]

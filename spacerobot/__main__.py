@@ -1,6 +1,6 @@
 """``python -m spacerobot``: model summary."""
 import sys
 
-from spacerobot.summary import main
+from spacerobot.cli.summary import main
 
 sys.exit(main())

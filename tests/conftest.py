@@ -9,10 +9,10 @@ warnings.filterwarnings("ignore", message="First-class function type feature is 
 
 @functools.lru_cache(maxsize=None)
 def sec43_run(case, variant, **changes):
-    """A run of unknown-case{case} as `variant` of spacerobot.reproduction.VARIANTS, at the
+    """A run of unknown-case{case} as `variant` of spacerobot.studies.reproduction.VARIANTS, at the
     dissertation's values (N = 5), with extra `changes` (keys with "__" for "."), once."""
-    from spacerobot import reproduction
-    from spacerobot.scenario import load_scenario
+    from spacerobot.studies import reproduction
+    from spacerobot.simulation.scenario import load_scenario
     from spacerobot.simulation import simulate
     sc = load_scenario(f"unknown-case{case}")
     spec = {v.label: v for v in reproduction.VARIANTS}[variant]

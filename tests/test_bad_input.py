@@ -18,8 +18,8 @@ from pathlib import Path
 import pytest
 
 import spacerobot
-from spacerobot import sim
-from spacerobot.sim import load_any, main
+from spacerobot.cli import sim
+from spacerobot.cli.sim import load_any, main
 
 SHIPPED = Path(spacerobot.__file__).parent / "scenarios"
 BASES = {"U": "unknown-case1.toml", "K": "known-case1.toml"}
@@ -393,7 +393,7 @@ def test_end_to_end(argv, words, tmp_path):
     fill = {"file": str(bad), "missing": str(missing)}
     argv = [a.format(**fill) for a in argv]
     words = [w.format(**fill) for w in words]
-    p = subprocess.run([sys.executable, "-m", "spacerobot.sim", *argv], capture_output=True,
+    p = subprocess.run([sys.executable, "-m", "spacerobot.cli.sim", *argv], capture_output=True,
                        text=True, timeout=120)
     assert p.returncode == 2, p.stderr
     assert p.stdout == ""
@@ -468,7 +468,7 @@ SWEEP_CASES = [
 
 
 def _sweep_offence(case, tmp_path, capsys):
-    from spacerobot import sweep
+    from spacerobot.cli import sweep
     id_, changes, words, argv = case
     path = tmp_path / f"{id_}.toml"
     if isinstance(changes, bytes):
@@ -494,7 +494,7 @@ def _sweep_offence(case, tmp_path, capsys):
 
 
 def test_every_bad_sweep_spec_is_one_line_naming_file_field_and_value(tmp_path, capsys):
-    from spacerobot import sweep
+    from spacerobot.cli import sweep
     good = tmp_path / "good.toml"
     good.write_text(_sweep_text(SWEEP_BASE))
     assert sweep.main([str(good), "--dry-run"]) == 0       # the base spec is valid

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from darex_cases import (CASES, SINGULAR_R, closed_loop_radius, cross, gain, max_rel_diff,
+from darex_cases import (CASES, SINGULAR_R, closed_loop_radius, gain, max_rel_diff,
                          relative_residual, solve, solve_scipy)
 from spacerobot.errors import DimensionError, ParameterError, SolverError
 from spacerobot.control.riccati import RiccatiWorkspace, dare, sda

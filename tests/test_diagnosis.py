@@ -11,9 +11,9 @@ import json
 import numpy as np
 import pytest
 
-from spacerobot import diagnosis
-from spacerobot.scenario import load_scenario
-from spacerobot.sim import main
+from spacerobot.studies import diagnosis
+from spacerobot.simulation.scenario import load_scenario
+from spacerobot.cli.sim import main
 from spacerobot.simulation import Simulator, simulate
 
 

@@ -10,10 +10,10 @@ import time
 import numpy as np
 import pytest
 
-from spacerobot.results import atomic_write
-from spacerobot.scenario import load_scenario
+from spacerobot.simulation.results import atomic_write
+from spacerobot.simulation.scenario import load_scenario
 from spacerobot.simulation import RICCATI_FAILED, simulate
-from spacerobot.sweep import read_table
+from spacerobot.studies.sweep import read_table
 
 
 def _case2(**changes):
@@ -31,7 +31,7 @@ def test_a_riccati_failure_stops_the_run_with_its_time_and_the_cap():
 
 
 def test_the_cli_writes_a_failed_run_and_exits_1(tmp_path):
-    from spacerobot.sim import main
+    from spacerobot.cli.sim import main
     out = tmp_path / "run"
     code = main(["unknown-case2", "--modes", "3", "--duration", "0.05", "--no-plots", "--out", str(out),
                  "--set", "tracking.tip_acceleration=none", "--set", "vibration.riccati_max_iter=1"])
@@ -83,7 +83,7 @@ def test_ctrl_c_in_a_run_writes_what_it_has(tmp_path):
     # mark the loop as running once its first chunk has returned (the compiled code is loaded)
     script = (
         "import sys, pathlib\n"
-        "from spacerobot.sim import main\n"
+        "from spacerobot.cli.sim import main\n"
         "import spacerobot.simulation as S\n"
         "orig = S.Simulator.advance\n"
         "def advance(self, n):\n"
@@ -124,7 +124,7 @@ def test_ctrl_c_in_a_sweep_keeps_the_finished_rows(tmp_path):
 
 
 def test_a_solver_error_outside_a_run_is_one_line_and_exit_1(monkeypatch, capsys):
-    from spacerobot import sim
+    from spacerobot.cli import sim
     from spacerobot.errors import SolverError
 
     def fail(*args, **kwargs):

@@ -3,8 +3,8 @@ import json
 
 import numpy as np
 
-from spacerobot.known_target import KnownScenario, run_known_target
-from spacerobot.sim import load_any, main
+from spacerobot.studies.known_target import KnownScenario, run_known_target
+from spacerobot.cli.sim import load_any, main
 
 
 def _small(case="known-case1"):

@@ -4,7 +4,7 @@ import pytest
 
 from spacerobot import Robot
 from spacerobot.errors import ScenarioError
-from spacerobot.scenario import load_scenario
+from spacerobot.simulation.scenario import load_scenario
 from spacerobot.simulation import simulate
 
 

@@ -1,4 +1,4 @@
-"""The naive pipeline (spacerobot.naive) against the compiled simulator, and the benchmark.
+"""The naive pipeline (benchmarks.naive) against the compiled simulator, and the benchmark.
 
 The naive pipeline is the same closed loop written plainly: lambdified SymPy
 expressions, scipy's solve_ivp (DOP853, rtol 1e-10, atol 1e-12) between
@@ -39,13 +39,13 @@ import warnings
 import numpy as np
 import pytest
 
-from spacerobot.scenario import load_scenario
+from spacerobot.simulation.scenario import load_scenario
 from spacerobot.simulation import FINISHED, simulate
 
 warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
 
 pytest.importorskip("sympy")
-naive = pytest.importorskip("spacerobot.naive")
+naive = pytest.importorskip("benchmarks.naive")
 
 TOL = 1e-6
 
@@ -162,11 +162,11 @@ def _leaves(value):
 
 @pytest.mark.slow
 def test_bench_quick(tmp_path):
-    """``python -m spacerobot.bench --quick`` writes bench.json with its keys, each a finite
+    """``python -m benchmarks.bench --quick`` writes bench.json with its keys, each a finite
     positive number (or a dict of them), and the plot. No timing is asserted."""
     import json
 
-    from spacerobot import bench
+    from benchmarks import bench
     out = tmp_path / "bench.json"
     assert bench.main(["--quick", "--out", str(out)]) == 0
     doc = json.loads(out.read_text())

@@ -95,8 +95,8 @@ def test_first_order_prediction_matches_the_nonlinear_model_to_second_order():
     second order in xi(0). The part common to every xi(0) (the zero-order motion under a
     sampled, held Q0: about 7e-4 here) is removed by differencing against xi(0) = 0; the
     remainder falls about four times when xi(0) halves."""
-    from spacerobot.planning.perturbation import open_loop_law
-    from spacerobot.scenario import load_scenario
+    from spacerobot.studies.known_target import open_loop_law
+    from spacerobot.simulation.scenario import load_scenario
     from spacerobot.simulation import simulate
     robot = Robot(n_modes=1)
     n = robot.n

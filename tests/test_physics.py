@@ -433,7 +433,6 @@ def test_stiff_arms_quasistatic_accelerations(stiff_robots, robot):
     relative error < 1e-4 at EI x 1e6 and falling ~100x from EI x 1e4 to 1e6.
     """
     N = N_MODES
-    n = robot.n
     qr = np.array([0.3, -0.2, 0.1, 0.7, -0.4, 0.5])
     qdr = np.array([0.05, -0.03, 0.2, -0.3, 0.25, 0.4])
     F = joint_torques(N)

@@ -1,7 +1,7 @@
 """Progress reports: a redrawn bar on a terminal, a few plain lines anywhere else."""
 import io
 
-from spacerobot import progress as P
+from spacerobot.cli import progress as P
 
 
 class _Clock:

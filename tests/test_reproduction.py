@@ -3,14 +3,15 @@ delta = 20, every xi = 0.01): what reproduces and what does not (README, results
 
 Each test asserts what this implementation observes; where the dissertation claims
 otherwise, the docstring says so. The runs are the variants of
-``spacerobot.reproduction.VARIANTS`` (what ``python -m spacerobot.sim case1`` and
+``spacerobot.studies.reproduction.VARIANTS`` (what ``python -m spacerobot.sim case1`` and
 ``case2`` run), simulated once per session (conftest.sec43) in 0.1-3 s each.
 """
 import numpy as np
 import pytest
 
-from spacerobot import Robot, reproduction
-from spacerobot.metrics import Docking, bursting, true_outcome
+from spacerobot import Robot
+from spacerobot.studies import reproduction
+from spacerobot.simulation.metrics import Docking, bursting, true_outcome
 from spacerobot.simulation import FINISHED
 
 VARIANTS = {v.label: v for v in reproduction.VARIANTS}
@@ -115,7 +116,7 @@ def test_measured_tip_accelerations_cost_force_at_the_start(sec43, case):
     with them the peak force is 1.2e6 N against 6.7e4 N without, at the first samples, where
     the initial strain energy (every xi = 0.01) drives tip accelerations near 1500 m/s^2.
     After 0.1 s the peaks are about 1.4e5 N and 2.2e4 N."""
-    from spacerobot.results import peak_forces
+    from spacerobot.simulation.results import peak_forces
     with_tip = peak_forces(sec43(case, "full-modification"))["force"]
     without = peak_forces(sec43(case, "full-no-tip-acceleration"))["force"]
     assert 1.0e6 < with_tip["max"] < 1.4e6 and with_tip["t"] <= 0.005
@@ -144,7 +145,7 @@ def test_initial_strain_energy_and_tip_accelerations(n_modes, energy, tip_acc):
 def test_gentle_start_carries_the_tip_deflections_in_the_first_mode():
     """unknown-case2-gentle (not the dissertation's): the same tip deflections as every
     xi = 0.01, in the first mode alone, store 0.012 J instead of 16.9 J, and the run docks."""
-    from spacerobot.scenario import load_scenario
+    from spacerobot.simulation.scenario import load_scenario
     from spacerobot.simulation import simulate
     robot = Robot(n_modes=5)
     sc = load_scenario("unknown-case2-gentle")
@@ -173,7 +174,7 @@ def test_exit_status_rule():
 def test_case2_command_shows_expected_against_observed(tmp_path, capsys):
     """``python -m spacerobot.sim case2``: exit status 0 (the defaults dock and every variant
     ran), a row per run with the expectation, the observation and whether they agree."""
-    from spacerobot.sim import main
+    from spacerobot.cli.sim import main
     assert main(["case2", "--no-plots", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     table = out[out.index("\nrun "):]

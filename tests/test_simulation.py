@@ -7,9 +7,9 @@ import pytest
 
 from spacerobot import Robot
 from spacerobot.errors import ScenarioError
-from spacerobot.results import write_results
-from spacerobot.scenario import Scenario, load_scenario
-from spacerobot.sim import main
+from spacerobot.simulation.results import write_results
+from spacerobot.simulation.scenario import Scenario, load_scenario
+from spacerobot.cli.sim import main
 from spacerobot.simulation import DIVERGED, FINISHED, INTERRUPTED, Simulator, simulate
 
 warnings.filterwarnings("ignore", message="First-class function type feature is experimental")

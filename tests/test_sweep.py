@@ -10,9 +10,10 @@ import cloudpickle
 import numpy as np
 import pytest
 
-from spacerobot import sweep
+from spacerobot.cli import sweep as sweep_cli
+from spacerobot.studies import sweep
 from spacerobot.errors import ScenarioError
-from spacerobot.sweep import SweepSpec, read_table, run_one, run_sweep
+from spacerobot.studies.sweep import SweepSpec, read_table, run_one, run_sweep
 
 SPEC = """
 name = "small"
@@ -216,11 +217,11 @@ def test_the_command_line_writes_table_and_plot(tmp_path, capsys):
     """On a LocalCluster, as a user runs it."""
     path = _spec(tmp_path, duration=0.2)
     out = tmp_path / "cli"
-    assert sweep.main([str(path), "--workers", "2", "--out", str(out)]) == 0
+    assert sweep_cli.main([str(path), "--workers", "2", "--out", str(out)]) == 0
     assert (out / "sweep.png").stat().st_size > 10_000
     assert len(read_table(out / "results.csv")) == N_RUNS
     assert "8 runs done" in capsys.readouterr().out
-    assert sweep.main([str(path), "--workers", "0", "--out", str(out)]) == 2   # used folder
+    assert sweep_cli.main([str(path), "--workers", "0", "--out", str(out)]) == 2   # used folder
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "already holds" in err and "Traceback" not in err
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from spacerobot import Robot
-from spacerobot.scenario import RIGID_NAMES, Target
+from spacerobot.simulation.scenario import RIGID_NAMES, Target
 from spacerobot.control.tracking import (index_arrays, modified_law, original_law, prescribed_acceleration,
                                  tracking_errors)
 

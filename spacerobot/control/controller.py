@@ -19,7 +19,7 @@ time only). :func:`station_keeping` is an example.
 Example
 -------
 >>> from spacerobot.control.controller import station_keeping
->>> from spacerobot.scenario import load_scenario
+>>> from spacerobot.simulation.scenario import load_scenario
 >>> from spacerobot.simulation import simulate
 >>> sc = load_scenario("unknown-case1").override("robot.n_modes", 3)
 >>> result = simulate(sc, law=station_keeping, law_params=station_keeping_gains(sc))  # doctest: +SKIP

@@ -18,12 +18,13 @@ from __future__ import annotations
 
 from numba import njit
 
+from spacerobot.codes import VibrationLaw
 from spacerobot.model.linalg import cholesky, cholesky_solve
 
 __all__ = ["NONE", "NAIVE", "MODIFIED", "LAWS", "system_matrices", "disturbance_rejection",
            "feedback"]
 
-NONE, NAIVE, MODIFIED = 0, 1, 2
+NONE, NAIVE, MODIFIED = map(int, VibrationLaw)     # plain integers for compiled code
 LAWS = {"none": NONE, "naive": NAIVE, "modified": MODIFIED}
 
 

@@ -20,7 +20,7 @@ from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.linalg import cholesky, cholesky_solve
 
 __all__ = ["forward_dynamics", "rk4_stage_state", "rk4_combine", "rk4_step", "rk4_run",
-           "Stages", "RK4_NODES"]
+           "Stages", "RK4_NODES", "repeat_forward_dynamics"]
 
 _MASS, _VEL = SIGNATURES["mass_matrix"], SIGNATURES["velocity_term"]
 
@@ -126,3 +126,14 @@ def rk4_run(mass_matrix, velocity_term, x, Q, p, K, dt, n_steps, out, k, xs, M, 
                 return j
             out[j, i] = x[i]
     return n_steps
+
+
+@njit(types.float64(SIGNATURES["mass_matrix"], SIGNATURES["velocity_term"], VEC, VEC, VEC, VEC,
+                    MAT, MAT, VEC, MAT, VEC, types.int64), cache=True)
+def repeat_forward_dynamics(mass_matrix, velocity_term, q, qd, Q, p, K, M, h, L, qdd, count):
+    """forward_dynamics `count` times inside compiled code (timing without Python's call cost)."""
+    s = 0.0
+    for _ in range(count):
+        forward_dynamics(mass_matrix, velocity_term, q, qd, Q, p, K, M, h, L, qdd)
+        s += qdd[0]
+    return s

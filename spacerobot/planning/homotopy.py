@@ -90,6 +90,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from spacerobot.codes import HOMOTOPY_MESSAGES, HomotopyStatus
 from spacerobot.errors import (DimensionError, ParameterError, SolverError, check_positive,
                                check_vector)
 
@@ -111,22 +112,10 @@ __all__ = [
 
 EPS = np.finfo(float).eps
 
-# status codes of a solve (messages in STATUS)
+# status codes of a solve (spacerobot.codes.HomotopyStatus; messages in STATUS)
 (CONVERGED, STEP_BUDGET, ARC_BUDGET, STEP_TOO_SMALL, RANK_DEFICIENT, NON_FINITE,
- JACOBIAN_BUDGET, CURVE_LOST, END_GAME_FAILED) = range(9)
-STATUS = {
-    CONVERGED: "reached lambda = 1 and solved F(w) = 0",
-    STEP_BUDGET: "the step budget (max_steps) ran out before lambda reached 1",
-    ARC_BUDGET: "the arc-length budget (max_arclength) ran out before lambda reached 1; "
-                "the zero curve may go to infinity",
-    STEP_TOO_SMALL: "the step size fell below its minimum: the correction failed at every "
-                    "step size tried",
-    RANK_DEFICIENT: "the Jacobian [d rho/d lambda, d rho/d w] lost full rank",
-    NON_FINITE: "a non-finite value appeared",
-    JACOBIAN_BUDGET: "the Jacobian-evaluation budget (max_jev) ran out",
-    CURVE_LOST: "the tracker lost the zero curve: every shorter step landed at lambda < 0",
-    END_GAME_FAILED: "the end game at lambda = 1 did not reach the tolerance on |F(w)|",
-}
+ JACOBIAN_BUDGET, CURVE_LOST, END_GAME_FAILED) = HomotopyStatus
+STATUS = HOMOTOPY_MESSAGES
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ import scipy.linalg
 
 from spacerobot.errors import DimensionError, ParameterError, SolverError, check_matrix
 
-__all__ = ["ZeroOrderMotion", "FirstOrderSystem", "inverse_dynamics", "first_order_system", "open_loop_law",
+__all__ = ["ZeroOrderMotion", "FirstOrderSystem", "inverse_dynamics", "first_order_system",
            "riccati_differential", "simulate_first_order", "weights"]
 
 
@@ -218,35 +218,3 @@ def simulate_first_order(system: FirstOrderSystem, x0, K=None, R=None, reject=Tr
     ups.append(up)
     ucs.append(uc)
     return np.array(ts), np.array(xs), np.array(ups), np.array(ucs)
-
-
-def _interp(t_grid, values, t):
-    k = min(max(np.searchsorted(t_grid, t, side="right") - 1, 0), len(t_grid) - 2)
-    s = min(max((t - t_grid[k]) / (t_grid[k + 1] - t_grid[k]), 0.0), 1.0)
-    return (1 - s) * values[k] + s * values[k + 1]
-
-
-def open_loop_law(motion: ZeroOrderMotion, Q0, system: FirstOrderSystem, K=None, R=None):
-    """A control law (spacerobot.control.controller) applying Q = [Q0; 0] + u_p + u_c to the full model.
-
-    u_p = -d (Eq. 3.35) and u_c = -R^-1 B^T K x1 (Eq. 3.38), with the first-order state
-    x1 = [q - q0; qd - qd0] measured on the nonlinear plant (q0 has no elastic part).
-    Used to compare the first-order prediction with the nonlinear response.
-    """
-    from spacerobot.control.controller import measurement_layout
-    n = system.B.shape[2]
-    lay = measurement_layout((n - 6) // 2)
-    Rinv = None if R is None else np.linalg.inv(R)
-    x1 = np.zeros(2 * n)
-
-    def law(t, meas, params, Q):
-        A, B, d = system.at(t)
-        x1[:6] = meas[lay["q_r"]] - _interp(motion.t, motion.q, t)
-        x1[6:n] = meas[lay["q_e"]]
-        x1[n:n + 6] = meas[lay["qd_r"]] - _interp(motion.t, motion.qd, t)
-        x1[n + 6:] = meas[lay["qd_e"]]
-        Q[:] = -d
-        Q[:6] += _interp(motion.t, Q0, t)
-        if K is not None:
-            Q -= Rinv @ (B.T @ (_interp(system.t, K, t) @ x1))
-    return law

@@ -137,6 +137,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from spacerobot.codes import PLAN_MESSAGES, PlanStatus
 from spacerobot.errors import (ParameterError, SolverError, check_choice,
                                check_count, check_positive, check_vector)
 from spacerobot.planning.kinematics import (CASES, DEPENDENT, N_COORDINATES, REDUNDANT,
@@ -149,15 +150,9 @@ from spacerobot.planning.transcription import transcribe
 __all__ = ["Planner", "Trajectory", "Plan", "plan", "STATUS", "CONVERGED", "NOT_CONVERGED",
            "SINGULAR", "UNREACHABLE", "OUTPUT_MISMATCH", "FORMULATIONS", "UNKNOWNS", "METHODS"]
 
-# status codes of a plan (messages in STATUS)
-CONVERGED, NOT_CONVERGED, SINGULAR, UNREACHABLE, OUTPUT_MISMATCH = range(5)
-STATUS = {
-    CONVERGED: "converged: the plan meets the end conditions and realises the desired output",
-    NOT_CONVERGED: "the solver stopped before the end conditions were met",
-    SINGULAR: "J W^-1 J^T became singular along the trajectory",
-    UNREACHABLE: "the desired output leaves the reachable workspace",
-    OUTPUT_MISMATCH: "the plan does not realise the desired output to the tolerance",
-}
+# status codes of a plan (spacerobot.codes.PlanStatus; messages in STATUS)
+CONVERGED, NOT_CONVERGED, SINGULAR, UNREACHABLE, OUTPUT_MISMATCH = PlanStatus
+STATUS = PLAN_MESSAGES
 
 FORMULATIONS = ("euler", "pontryagin")
 UNKNOWNS = ("velocity", "redundant")

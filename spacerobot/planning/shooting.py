@@ -15,13 +15,14 @@ import math
 import numpy as np
 from numba import njit
 
+from spacerobot.codes import Formulation, ShootingStep
 
 __all__ = ["integrate", "end_condition", "accelerations", "geometry", "pseudo_inverse", "EULER",
            "PONTRYAGIN", "STEP_OK", "STEP_SINGULAR", "STEP_DIVERGED", "SINGULAR_TOL"]
 
-# codes of the compiled integrator
-EULER, PONTRYAGIN = 0, 1
-STEP_OK, STEP_SINGULAR, STEP_DIVERGED = 0, 1, 2
+# codes of the compiled integrator, as plain integers (compiled code stores them in float arrays)
+EULER, PONTRYAGIN = map(int, Formulation)
+STEP_OK, STEP_SINGULAR, STEP_DIVERGED = map(int, ShootingStep)
 #: J W^-1 J^T counts as singular when a Cholesky pivot falls below this times its trace.
 SINGULAR_TOL = 1e-12
 #: A state larger than this (in any component) counts as diverged.

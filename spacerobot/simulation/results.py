@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spacerobot.metrics import RIGID_FORCES, Docking, bursting
+from spacerobot.simulation.metrics import RIGID_FORCES, Docking, bursting
 
 __all__ = ["atomic_write", "write_text", "write_results", "summarize", "versions", "peak_forces"]
 
@@ -59,8 +59,8 @@ def versions():
     import numba
     import scipy
 
-    import spacerobot
-    return {"spacerobot": spacerobot.__version__, "python": platform.python_version(),
+    from spacerobot.version import __version__
+    return {"spacerobot": __version__, "python": platform.python_version(),
             "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__}
 
 

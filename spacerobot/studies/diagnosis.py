@@ -49,10 +49,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from spacerobot import simulation as S
+from spacerobot.codes import STATUS_MESSAGES, Status, VibrationLaw
 from spacerobot.errors import ParameterError, SolverError
-from spacerobot.scenario import Scenario
-from spacerobot.control.vibration import MODIFIED, NAIVE
+from spacerobot.simulation import loop
+from spacerobot.simulation.scenario import Scenario
+from spacerobot.simulation.simulator import Simulator
 
 __all__ = ["LoopSpectrum", "AccelerationLoopGain", "loop_spectrum", "acceleration_loop_gain",
            "near_null_vectors", "format_spectrum"]
@@ -60,8 +61,16 @@ __all__ = ["LoopSpectrum", "AccelerationLoopGain", "loop_spectrum", "acceleratio
 #: Relative step of the central finite differences (the map's inputs are scaled by 1 + |z_j|).
 FD_STEP = 1e-6
 
-# Buffers that carry the loop's state from one sample to the next (restored after a diagnosis).
-_CARRIED = ("x", "Q", "X", "Kd", "alpha", "sgn", "config", "constants", "status", "u_r")
+# Parts of the workspace that carry the loop from one sample to the next (restored after a
+# diagnosis): (part, buffers); every buffer of LoopState and Report.
+_CARRIED = (("state", None), ("report", None), ("riccati", ("Kd",)), ("tracking", ("u_r",)))
+
+
+def _carried(w):
+    for part, names in _CARRIED:
+        tup = getattr(w, part)
+        for name in names or tup._fields:
+            yield (part, name), getattr(tup, name)
 
 
 @dataclass
@@ -203,14 +212,22 @@ def near_null_vectors(model):
 # ---------------------------------------------------------------------------
 
 class _Probe:
-    """A Simulator of the scenario, advanced to a sample and evaluated there without noise."""
+    """A Simulator of the scenario, advanced to a sample and evaluated there without noise.
+
+    ``w`` is the run's workspace; ``base`` and ``frozen`` share its buffers with
+    settings for the evaluations: no noise, every Riccati solve converged to
+    the doubling tolerance, and sgn(z) computed (``base``) or held (``frozen``).
+    """
 
     def __init__(self, scenario: Scenario):
         if not isinstance(scenario, Scenario):
             raise ParameterError(f"scenario = {scenario!r}: expected a Chapter 4 Scenario "
                                  "(spacerobot.scenario.load_scenario)")
-        self.sim = S.Simulator(scenario)
-        self.w = self.sim.w
+        self.sim = Simulator(scenario)
+        self.w = w = self.sim.w
+        st = w.settings._replace(noise=False, newton_tol=w.settings.riccati_tol)
+        self.base = w._replace(settings=st._replace(freeze_sgn=False))
+        self.frozen = w._replace(settings=st._replace(freeze_sgn=True))
         self.T = scenario.simulation.period
         self.n = self.sim.model.n
 
@@ -226,30 +243,21 @@ class _Probe:
     def reach(self, k):
         """Advance the run to sample k; None, or the message of the run's stop before it."""
         sim = self.sim
-        if k > sim.k and sim.status == S.RUNNING:
+        if k > sim.k and sim.status == Status.RUNNING:
             sim.advance(k - sim.k)
-        if sim.k < k or sim.status not in (S.RUNNING,):
-            if sim.status == S.RUNNING and sim.k == k:
-                return None
-            return sim.message()
-        return None
+        if sim.status == Status.RUNNING and sim.k == k:
+            return None
+        return sim.message()
 
     def save(self):
-        return {name: getattr(self.w, name).copy() for name in _CARRIED}
+        return {key: value.copy() for key, value in _carried(self.w)}
 
     def restore(self, saved):
-        for name, value in saved.items():
-            getattr(self.w, name)[...] = value
-
-    def prepare(self, k):
-        """Noise off, Riccati solves converged fully; evaluate the sample once (alpha, sgn, X)."""
-        w = self.w
-        w.config[S.C_NOISE] = 0
-        w.config[S.C_FREEZE_SGN] = 0
-        w.constants[S.F_NEWTON_TOL] = w.constants[S.F_TOL]
+        for key, value in _carried(self.w):
+            value[...] = saved[key]
 
     def entry(self, name):
-        return S._entry(name)
+        return loop.entry(name)
 
 
 def _fd_jacobian(f, z0, step):
@@ -269,35 +277,41 @@ def _by_modulus(values):
 
 
 def _accelerations(w):
-    return np.concatenate([w.qdd[:6], w.udd])
+    return np.concatenate([w.measurement.qdd[:6], w.measurement.udd])
+
+
+def _message(code):
+    return STATUS_MESSAGES.get(Status(code), str(code))
 
 
 def _spectrum_at(probe, k, nulls, E_condition):
-    w, n = probe.w, probe.n
+    w, n = probe.base, probe.n
     kern = probe.sim.kernels
-    probe.prepare(k)
     sample_map = probe.entry("map")
-    if probe.entry("measure")(kern, w) != S.RUNNING:
+    state, ms = w.state, w.measurement
+    if probe.entry("measure")(kern, w) != Status.RUNNING:
         return None, f"the mass matrix is singular at t = {k * probe.T:.4f} s"
-    z0 = np.concatenate([w.x, _accelerations(w)])
+    z0 = np.concatenate([state.x, _accelerations(w)])
     code = sample_map(kern, w, k, k == 0)
-    if code != S.RUNNING:
-        return None, f"the sample map failed at t = {k * probe.T:.4f} s: {S.STATUS.get(code, code)}"
-    X0, have_x = w.X.copy(), int(w.config[S.C_HAVE_X])
-    design = np.linalg.eigvals(w.Ad - w.Bd @ w.Kd) if w.config[S.C_VIBRATION] != 0 else np.zeros(0)
-    w.config[S.C_FREEZE_SGN] = 1
+    if code != Status.RUNNING:
+        return None, f"the sample map failed at t = {k * probe.T:.4f} s: {_message(code)}"
+    X0, have_X = state.X.copy(), int(state.have_X[0])
+    rb = w.riccati
+    design = (np.linalg.eigvals(rb.Ad - rb.Bd @ rb.Kd) if w.settings.vibration != VibrationLaw.NONE
+              else np.zeros(0))
+    frozen = probe.frozen
 
     def f(z):
-        w.x[:] = z[:2 * n]
-        w.qdd[:6] = z[2 * n:2 * n + 6]
-        w.udd[:] = z[2 * n + 6:]
-        w.X[:] = X0
-        w.config[S.C_HAVE_X] = have_x
-        c = sample_map(kern, w, k, False)
-        if c != S.RUNNING:
+        state.x[:] = z[:2 * n]
+        ms.qdd[:6] = z[2 * n:2 * n + 6]
+        ms.udd[:] = z[2 * n + 6:]
+        state.X[:] = X0
+        state.have_X[0] = have_X
+        c = sample_map(kern, frozen, k, False)
+        if c != Status.RUNNING:
             raise SolverError(f"the sample map failed near t = {k * probe.T:.4f} s while "
-                              f"linearising: {S.STATUS.get(c, c)}")
-        return np.concatenate([w.x, _accelerations(w)])
+                              f"linearising: {_message(c)}")
+        return np.concatenate([state.x, _accelerations(w)])
 
     J1 = _fd_jacobian(f, z0, FD_STEP)
     J2 = _fd_jacobian(f, z0, 2 * FD_STEP)
@@ -353,7 +367,7 @@ def loop_spectrum(scenario: Scenario, times=(0.0,)):
 
     Examples
     --------
-    >>> from spacerobot.scenario import load_scenario
+    >>> from spacerobot.simulation.scenario import load_scenario
     >>> sc = load_scenario("unknown-case2").override("vibration.modification", "mass")
     >>> [s.radius for s in loop_spectrum(sc, [0.5])]      # doctest: +SKIP
     """
@@ -410,8 +424,8 @@ def _dare_gain_derivative(w, dA):
     ``dX = Acl' dX Acl + Acl' X dAcl + dAcl' X Acl``, ``dAcl = dAd - dBd Kd``
     (the terms in dKd cancel at the optimum), and Kd = (R + Bd'XBd)^-1 Bd'XAd.
     """
-    T = w.constants[S.F_PERIOD]
-    A, B, X, Kd, R = w.A, w.B, w.X, w.Kd, w.Rw
+    T = w.settings.period
+    A, B, X, Kd, R = w.vibration.A, w.vibration.B, w.state.X, w.riccati.Kd, w.model.Rw
     nx, m = B.shape
     Z = np.zeros((nx + m, nx + m))
     Z[:nx, :nx], Z[:nx, nx:] = A * T, B * T
@@ -430,13 +444,14 @@ def _dare_gain_derivative(w, dA):
     return np.linalg.solve(H, dG - dH @ Kd)
 
 
-def _analytic(probe, k, idx):
-    """S and D of the loop by the chain rule through the controller's matrices at sample k."""
-    w, model = probe.w, probe.sim.model
+def _analytic(probe, idx):
+    """S and D of the loop by the chain rule through the controller's matrices at the sample."""
+    w, model = probe.base, probe.sim.model
+    tr, vb, ms = w.tracking, w.vibration, w.measurement
     sc = probe.sim.scenario
     kern, n = model.kernels, model.n
     m = n - 6
-    x = w.x
+    x = w.state.x
     q_r, qd_r = x[:6].copy(), x[n:n + 6].copy()
     # S: accelerations measured under Q; qdd = M^-1 (Q - ...), M the plant's
     M = np.zeros((n, n))
@@ -447,30 +462,29 @@ def _analytic(probe, k, idx):
     # du_r / d(accelerations): Eq. (4.32) with the prescribed components fixed
     du = np.zeros((6, 8))
     if sc.tracking.law == "modified":
-        free = w.free
-        du[free, 6:] = np.linalg.solve(w.J_r[:, free], -w.J_u)
-    law = int(w.config[S.C_VIBRATION])
+        free = w.model.free
+        du[free, 6:] = np.linalg.solve(tr.J_r[:, free], -tr.J_u)
+    law = w.settings.vibration
     dqs = np.zeros((6, 8))                             # d qdd* / d(accelerations)
-    if law == NAIVE:
+    if law == VibrationLaw.NAIVE:
         dqs[:, :6] = np.eye(6)
-    elif law == MODIFIED:
+    elif law == VibrationLaw.MODIFIED:
         dqs = du
     D_mass = np.zeros((n, 8))
-    D_mass[:6] = w.M_r @ du                            # Q_r = M_r u_r + C_r qd_r
+    D_mass[:6] = tr.M_r @ du                           # Q_r = M_r u_r + C_r qd_r
     D_lqr = np.zeros((n, 8))
-    if law != 0:
-        D_mass[6:] = w.M_er @ dqs                      # Q_er = M_er qdd* + C_er qd_r
-        qs = (w.qdd[:6] if law == NAIVE else w.u_r).copy()
+    if law != VibrationLaw.NONE:
+        D_mass[6:] = vb.M_er @ dqs                     # Q_er = M_er qdd* + C_er qd_r
+        qs = (ms.qdd[:6] if law == VibrationLaw.NAIVE else tr.u_r).copy()
         Me, Ce, Ke0 = np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m))
         bufs = [np.zeros((6, m)), np.zeros((m, 6)), np.zeros((6, m)), np.zeros((6, m)),
                 np.zeros((m, 6))]
         kern.partition_elastic(q_r, qd_r, qs, model.p, Me, Ce, Ke0)
         kern.partition_coupling(q_r, qd_r, qs, model.p, *bufs)
         Kre0 = bufs[3].copy()
-        full = law == MODIFIED and w.config[S.C_FULL] == 1
-        Y = np.linalg.solve(w.M_r, w.M_re) if law == MODIFIED else None
+        full = law == VibrationLaw.MODIFIED and w.settings.full_modification
+        Y = np.linalg.solve(tr.M_r, vb.M_re) if law == VibrationLaw.MODIFIED else None
         xe = np.concatenate([x[6:n], x[n + 6:]])
-        Ms = w.Ms
         dKd_xe = np.zeros((m, 6))
         for j in range(6):
             if not dqs[j].any():
@@ -483,8 +497,8 @@ def _analytic(probe, k, idx):
             dKs = Ke1 - Ke0
             if full:
                 dKs = dKs - Y.T @ (bufs[3] - Kre0)
-            dA = np.zeros_like(w.A)
-            dA[m:, :m] = -np.linalg.solve(Ms, dKs)
+            dA = np.zeros_like(vb.A)
+            dA[m:, :m] = -np.linalg.solve(vb.Ms, dKs)
             dKd_xe[:, j] = _dare_gain_derivative(w, dA) @ xe
         D_lqr[6:] = -dKd_xe @ dqs                      # Q_ec = -Kd(qdd*) x_e
     return S_full[idx], (D_mass + D_lqr)[:, idx], D_mass[:, idx]
@@ -492,35 +506,33 @@ def _analytic(probe, k, idx):
 
 def _finite_differences(probe, k, idx):
     """S and D by central differences of the compiled measurement and controller."""
-    w = probe.w
+    w = probe.frozen
+    state, ms = w.state, w.measurement
     kern = probe.sim.kernels
     measure, control = probe.entry("measure"), probe.entry("control")
     n = probe.n
-    X0, have_x = w.X.copy(), int(w.config[S.C_HAVE_X])
-    Q0 = w.Q.copy()
-    acc0 = np.concatenate([w.qdd[:6], w.udd])
-
-    def read():
-        return np.concatenate([w.qdd[:6], w.udd])
+    X0, have_X = state.X.copy(), int(state.have_X[0])
+    Q0 = state.Q.copy()
+    acc0 = _accelerations(w)
 
     def measured(Q):
-        w.Q[:] = Q
+        state.Q[:] = Q
         measure(kern, w)
-        return read()[idx]
+        return _accelerations(w)[idx]
 
     def controlled(acc):
-        w.qdd[:6] = acc[:6]
-        w.udd[:] = acc[6:]
-        w.X[:] = X0
-        w.config[S.C_HAVE_X] = have_x
+        ms.qdd[:6] = acc[:6]
+        ms.udd[:] = acc[6:]
+        state.X[:] = X0
+        state.have_X[0] = have_X
         code = control(kern, w, k, False)
-        if code != S.RUNNING:
+        if code != Status.RUNNING:
             raise SolverError(f"the controller failed near t = {k * probe.T:.4f} s: "
-                              f"{S.STATUS.get(code, code)}")
-        return w.Q.copy()
+                              f"{_message(code)}")
+        return state.Q.copy()
 
     Sm = _fd_jacobian(measured, Q0, FD_STEP).reshape(len(idx), n)
-    w.Q[:] = Q0
+    state.Q[:] = Q0
     cols = []
     for i in idx:
         h = 1e-4 * (1.0 + abs(acc0[i]))
@@ -528,7 +540,7 @@ def _finite_differences(probe, k, idx):
         ap[i] += h
         am[i] -= h
         cols.append((controlled(ap) - controlled(am)) / (2 * h))
-    w.Q[:] = Q0
+    state.Q[:] = Q0
     return Sm, np.column_stack(cols) if cols else np.zeros((n, 0))
 
 
@@ -562,22 +574,20 @@ def acceleration_loop_gain(scenario: Scenario, t=0.0, method="analytic"):
     stopped = probe.reach(k)
     if stopped is not None:
         raise SolverError(f"the run stopped before t = {t:g} s: {stopped}")
-    w, kern = probe.w, probe.sim.kernels
-    probe.prepare(k)
+    w, kern = probe.base, probe.sim.kernels
     # measure under the held input, then the controller's matrices at this sample
-    if probe.entry("measure")(kern, w) != S.RUNNING or \
-            probe.entry("control")(kern, w, k, k == 0) != S.RUNNING:
+    if probe.entry("measure")(kern, w) != Status.RUNNING or \
+            probe.entry("control")(kern, w, k, k == 0) != Status.RUNNING:
         raise SolverError(f"the controller failed at t = {k * probe.T:.4f} s")
     if not len(idx):
         z = np.zeros((0, 0))
         return AccelerationLoopGain(k * probe.T, names, 0.0, 0.0, z, np.zeros((0, model.n)),
                                     np.zeros((model.n, 0)), method)
-    w.config[S.C_FREEZE_SGN] = 1
     if method == "analytic":
-        Sm, D, D_mass = _analytic(probe, k, idx)
+        Sm, D, D_mass = _analytic(probe, idx)
     else:
         Sm, D = _finite_differences(probe, k, idx)
-        _, _, D_mass = _analytic(probe, k, idx)
+        _, _, D_mass = _analytic(probe, idx)
     L = Sm @ D
     radius = lambda a: float(np.abs(np.linalg.eigvals(a)).max())  # noqa: E731
     return AccelerationLoopGain(k * probe.T, names, radius(L), radius(Sm @ D_mass), L, Sm, D, method)

@@ -21,14 +21,16 @@ from pathlib import Path
 import numpy as np
 
 from spacerobot import planning
+from spacerobot.control.controller import measurement_layout
 from spacerobot.errors import ScenarioError
 from spacerobot.model.robot import Robot
 from spacerobot.model.parameters import Parameters
-from spacerobot.planning.perturbation import (ZeroOrderMotion, first_order_system, inverse_dynamics,
-                                             open_loop_law, riccati_differential,
+from spacerobot.planning.perturbation import (FirstOrderSystem, ZeroOrderMotion, first_order_system,
+                                             inverse_dynamics,
+                                             riccati_differential,
                                              simulate_first_order, weights)
-from spacerobot.results import write_text, atomic_write, versions
-from spacerobot.scenario import (Initial, Scenario, Simulation, _Document, _field, _Section,
+from spacerobot.simulation.results import write_text, atomic_write, versions
+from spacerobot.simulation.scenario import (Initial, Scenario, Simulation, Document, section_field, Section,
                                  boolean, choice, document_values, finite, integer,
                                  nonnegative, positive, vector)
 
@@ -38,39 +40,39 @@ KIND = "known-target"
 
 
 @dataclass(frozen=True)
-class PlanSection(_Section):
+class PlanSection(Section):
     """The optimal plan of Sec. 3.1 (desired output Eq. 3.41)."""
 
-    c: tuple = _field(tuple(planning.CASES[1]), vector(5),
+    c: tuple = section_field(tuple(planning.CASES[1]), vector(5),
                       "q(0) = [x0, y0, th1, th2, th3] (Sec. 3.4; th0 = 0)")
-    method: str = _field("homotopy", choice("homotopy", "newton"), "solver of Eq. (3.30)")
-    formulation: str = _field("euler", choice("euler", "pontryagin"), "Eq. (3.21) or (3.14)")
-    n_steps: int = _field(1000, integer(10), "RK4 steps of the plan on [0, t_f]")
+    method: str = section_field("homotopy", choice("homotopy", "newton"), "solver of Eq. (3.30)")
+    formulation: str = section_field("euler", choice("euler", "pontryagin"), "Eq. (3.21) or (3.14)")
+    n_steps: int = section_field(1000, integer(10), "RK4 steps of the plan on [0, t_f]")
 
 
 @dataclass(frozen=True)
-class ControlSection(_Section):
+class ControlSection(Section):
     """Vibration and perturbation control of Secs. 3.3 and 3.4 (ii)."""
 
-    position_weight: float = _field(1.0e4, nonnegative, "Q on q1 (Sec. 3.4)")
-    velocity_weight: float = _field(0.0, nonnegative, "Q on qd1 (Sec. 3.4)")
-    r_weight: float = _field(1.0, positive, "R = r I")
-    xi: float = _field(0.01, finite, "initial xi of the first-order state (READING.md sec. 6)")
-    grid: int = _field(501, integer(3), "design grid points on [0, t_f]")
-    riccati_substeps: int = _field(2, integer(1), "exact Hamiltonian steps per grid interval")
+    position_weight: float = section_field(1.0e4, nonnegative, "Q on q1 (Sec. 3.4)")
+    velocity_weight: float = section_field(0.0, nonnegative, "Q on qd1 (Sec. 3.4)")
+    r_weight: float = section_field(1.0, positive, "R = r I")
+    xi: float = section_field(0.01, finite, "initial xi of the first-order state (READING.md sec. 6)")
+    grid: int = section_field(501, integer(3), "design grid points on [0, t_f]")
+    riccati_substeps: int = section_field(2, integer(1), "exact Hamiltonian steps per grid interval")
 
 
 @dataclass(frozen=True)
-class NonlinearSection(_Section):
+class NonlinearSection(Section):
     """F0 + F1 applied to the full nonlinear model (the Chapter 4 simulator)."""
 
-    enabled: bool = _field(True, boolean, "run the nonlinear comparison")
-    period: float = _field(0.001, positive, "sampling period of F1's feedback [s]")
-    substeps: int = _field(4, integer(1), "RK4 steps per period")
+    enabled: bool = section_field(True, boolean, "run the nonlinear comparison")
+    period: float = section_field(0.001, positive, "sampling period of F1's feedback [s]")
+    substeps: int = section_field(4, integer(1), "RK4 steps per period")
 
 
 @dataclass(frozen=True)
-class KnownScenario(_Document):
+class KnownScenario(Document):
     name: str = "known"
     description: str = ""
     robot: Parameters = field(default_factory=Parameters)
@@ -90,6 +92,37 @@ class KnownScenario(_Document):
 
 def load_known(document, source):
     return KnownScenario.from_dict(document, source)
+
+
+def _interpolate(t_grid, values, t):
+    k = min(max(np.searchsorted(t_grid, t, side="right") - 1, 0), len(t_grid) - 2)
+    s = min(max((t - t_grid[k]) / (t_grid[k + 1] - t_grid[k]), 0.0), 1.0)
+    return (1 - s) * values[k] + s * values[k + 1]
+
+
+def open_loop_law(motion: ZeroOrderMotion, Q0, system: FirstOrderSystem, K=None, R=None):
+    """A control law (spacerobot.control.controller) applying Q = [Q0; 0] + u_p + u_c to the full model.
+
+    u_p = -d (Eq. 3.35) and u_c = -R^-1 B^T K x1 (Eq. 3.38), with the first-order state
+    x1 = [q - q0; qd - qd0] measured on the nonlinear plant (q0 has no elastic part).
+    Used to compare the first-order prediction with the nonlinear response.
+    """
+    n = system.B.shape[2]
+    lay = measurement_layout((n - 6) // 2)
+    Rinv = None if R is None else np.linalg.inv(R)
+    x1 = np.zeros(2 * n)
+
+    def law(t, meas, params, Q):
+        A, B, d = system.at(t)
+        x1[:6] = meas[lay["q_r"]] - _interpolate(motion.t, motion.q, t)
+        x1[6:n] = meas[lay["q_e"]]
+        x1[n:n + 6] = meas[lay["qd_r"]] - _interpolate(motion.t, motion.qd, t)
+        x1[n + 6:] = meas[lay["qd_e"]]
+        Q[:] = -d
+        Q[:6] += _interpolate(motion.t, Q0, t)
+        if K is not None:
+            Q -= Rinv @ (B.T @ (_interpolate(system.t, K, t) @ x1))
+    return law
 
 
 def _rigid6(q5):
@@ -195,3 +228,12 @@ def _desired_angles(planner, t):
     y = np.array(y, dtype=float)
     y[:, 2] = np.arccos(np.clip(y[:, 2], -1, 1))
     return y
+
+
+def load_any(name_or_path):
+    """A Chapter 4 Scenario or a Chapter 3 KnownScenario, by the file's ``kind``."""
+    from spacerobot.simulation.scenario import load_scenario, read_document
+    document = read_document(name_or_path)
+    if document.get("kind") == "known-target":
+        return KnownScenario.from_dict(document, source=str(name_or_path))
+    return load_scenario(name_or_path)

@@ -1,4 +1,4 @@
-"""``python -m spacerobot.bench [--quick] [--out bench.json]``: the compiled pipeline against the naive one.
+"""``python -m benchmarks.bench [--quick] [--out bench.json]``: the compiled pipeline against the naive one.
 
 Measures, for the default robot (N = 5) unless said otherwise, each figure the
 median over repeated runs after a warm-up call (JIT compilation, caches):
@@ -6,7 +6,7 @@ median over repeated runs after a warm-up call (JIT compilation, caches):
 1. **Kernels**, per call [us]: M, C qd, forward dynamics, the partitioned
    matrices, the tracking kinematics and the Jacobian: the generated kernel
    inside a compiled loop and called from Python, beside ``sympy.lambdify``
-   (numpy backend, ``cse=True``) of the same expressions (``spacerobot.naive``),
+   (numpy backend, ``cse=True``) of the same expressions (``benchmarks.naive``),
    and the ratio.
 2. **One sample** of the shipped ``unknown-case2`` (N = 5, the measured tip
    accelerations, the full modification), per part [us]: the compiled parts
@@ -54,6 +54,8 @@ import numpy as np
 from numba import njit, types
 
 from spacerobot import simulation
+from spacerobot.simulation import loop
+from spacerobot.simulation.workspace import buffers
 from spacerobot.control import riccati
 from spacerobot.control import tracking
 from spacerobot.control import vibration
@@ -62,9 +64,9 @@ from spacerobot.model.dynamics import forward_dynamics
 from spacerobot.model.dynamics import rk4_step
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.robot import Robot
-from spacerobot.results import atomic_write, versions
-from spacerobot.scenario import load_scenario
-from spacerobot.summary import _repeat_forward_dynamics
+from spacerobot.simulation.results import atomic_write, versions
+from spacerobot.simulation.scenario import load_scenario
+from spacerobot.cli.summary import _repeat_forward_dynamics
 
 __all__ = ["main", "run", "REQUIRED_KEYS"]
 
@@ -348,18 +350,19 @@ def _loop_gain(Ad, Bd, R, X, Kd, ric, count):
 
 
 def _loop_control_impl(kern, w, x, Q_prev, X_prev, t, count):
-    """Measurement and controller of one sample (the loop's _measure and _control), `count`
+    """Measurement and controller of one sample (the loop's measure and control), `count`
     times, each from the previous sample's Riccati solution as in the loop."""
     s = 0.0
     nx = X_prev.shape[0]
+    X, have_X = w.state.X, w.state.have_X
     for _ in range(count):
         for i in range(nx):
             for j in range(nx):
-                w.X[i, j] = X_prev[i, j]
-        w.config[simulation.C_HAVE_X] = 1
-        simulation._measure(kern, w, x, Q_prev)
-        code = simulation._control(kern, w, t, x, True, False)
-        s += w.Q[0] + code
+                X[i, j] = X_prev[i, j]
+        have_X[0] = 1
+        loop.measure(kern, w, x, Q_prev)
+        code = loop.control(kern, w, t, x, True, False)
+        s += w.state.Q[0] + code
     return s
 
 
@@ -369,23 +372,17 @@ _LAZY = {}
 def _loop_control(w):
     """_loop_control_impl compiled with an explicit signature (cached on disk, every N)."""
     if "control" not in _LAZY:
-        sig = f8(simulation.KERNEL_TUPLE, numba.typeof(w), VEC, VEC, MAT, f8, i8)
+        sig = f8(loop.KERNEL_TUPLE, numba.typeof(w), VEC, VEC, MAT, f8, i8)
         d = njit(sig, cache=True)(_loop_control_impl)
         _refresh_if_stale(d)
         _LAZY["control"] = d
     return _LAZY["control"]
 
 
-#: The modules whose compiled functions the harnesses call (and so carry in their caches).
-DEPENDENCIES = ("riccati", "simulation", "tracking", "vibration", "integrate", "dynamics",
-                "linalg", "controller", "kernels", "summary")
-
-
 def _dependencies_mtime():
-    """Newest modification time of the runtime sources the harnesses compile in."""
-    here = Path(__file__).resolve().parent
-    return max((here / f"{m}.py").stat().st_mtime for m in DEPENDENCIES
-               if (here / f"{m}.py").exists())
+    """Newest modification time of the package sources the harnesses compile in."""
+    import spacerobot
+    return max(f.stat().st_mtime for f in Path(spacerobot.__file__).parent.rglob("*.py"))
 
 
 def _refresh_if_stale(dispatcher, newest=None):
@@ -458,7 +455,7 @@ class Sample:
             sim.advance(1)
         if sim.status == simulation.RUNNING:
             self.k = sim.k
-            self.x, self.Q_prev, self.X_prev = w.x.copy(), w.Q.copy(), w.X.copy()
+            self.x, self.Q_prev, self.X_prev = w.state.x.copy(), w.state.Q.copy(), w.state.X.copy()
             sim.advance(1)
         if sim.status != simulation.RUNNING:
             if not allow_failure:
@@ -466,7 +463,7 @@ class Sample:
                                    f"{k + 1}: {sim.message()}")
             self._stand_in(sc, sim)
         else:
-            self.Q, self.X, self.Kd = w.Q.copy(), w.X.copy(), w.Kd.copy()
+            self.Q, self.X, self.Kd = w.state.Q.copy(), w.state.X.copy(), w.riccati.Kd.copy()
         self.t = self.k * sc.simulation.period
 
     def _stand_in(self, sc, sim):
@@ -478,12 +475,12 @@ class Sample:
             again.advance(failed)
         w = again.w
         self.sim, self.w, self.k = again, w, failed
-        self.x, self.Q_prev, self.X_prev = w.x.copy(), w.Q.copy(), w.X.copy()
-        simulation._entry("begin")(again.kernels, w, failed)      # fails in the Riccati solve
-        X = scipy.linalg.solve_discrete_are(w.Ad, w.Bd, w.Qw, w.Rw)
-        riccati.dare_gain(w.Ad, w.Bd, w.Rw, X, w.Kd, w.ric)
-        w.X[:, :] = X
-        self.X, self.Kd, self.Q = X.copy(), w.Kd.copy(), w.Q.copy()
+        self.x, self.Q_prev, self.X_prev = w.state.x.copy(), w.state.Q.copy(), w.state.X.copy()
+        loop.entry("begin")(again.kernels, w, failed)      # fails in the Riccati solve
+        X = scipy.linalg.solve_discrete_are(w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw)
+        riccati.dare_gain(w.riccati.Ad, w.riccati.Bd, w.model.Rw, X, w.riccati.Kd, w.riccati.ric)
+        w.state.X[:, :] = X
+        self.X, self.Kd, self.Q = X.copy(), w.riccati.Kd.copy(), w.state.Q.copy()
         if failed == 0 or not np.any(self.X_prev):
             self.X_prev = X.copy()
         self.stand_in = (f"the loop fails at sample {failed} ({sim.message()}): parts timed on "
@@ -503,8 +500,8 @@ def bench_kernels(cfg, nm, sample, log=print):
     m = n - 6
     x = sample.x
     q, qd = x[:n].copy(), x[n:].copy()
-    q_r, qd_r, qdd_r = q[:6].copy(), qd[:6].copy(), w.u_r.copy()
-    u, ud = w.u.copy(), w.ud.copy()
+    q_r, qd_r, qdd_r = q[:6].copy(), qd[:6].copy(), w.tracking.u_r.copy()
+    u, ud = w.measurement.u.copy(), w.measurement.ud.copy()
     p, pl = model.p, nm.p_list
     Q = sample.Q_prev.copy()
     z = np.zeros
@@ -513,7 +510,7 @@ def bench_kernels(cfg, nm, sample, log=print):
     Mr, Cr = z((6, 6)), z((6, 6))
     cpl = [z((6, m)), z((m, 6)), z((6, m)), z((6, m)), z((m, 6))]
     ela = [z((m, m)), z((m, m)), z((m, m))]
-    from spacerobot import naive
+    from benchmarks import naive
     robot = Robot(n_modes=model.n_modes, params=model.params)
     F = model.G_inv @ Q if model.G_inv is not None else np.zeros(n)
     rows = {
@@ -562,8 +559,8 @@ def bench_kernels(cfg, nm, sample, log=print):
             _py(lambda: nm.jacobian.function(q, p))),
     }
     out = {}
-    for name, (loop, call, lam, lam_arrays) in rows.items():
-        r = {"compiled_loop_us": _median_us(loop, cfg),
+    for name, (in_loop, call, lam, lam_arrays) in rows.items():
+        r = {"compiled_loop_us": _median_us(in_loop, cfg),
              "compiled_python_us": _median_us(call, cfg),
              "lambdify_us": _median_us(lam, cfg, naive=True)}
         if lam_arrays is not None:
@@ -612,7 +609,7 @@ def compiled_parts(cfg, sample, log=print):
     z = np.zeros
     x0 = sample.x
     q, qd = x0[:n].copy(), x0[n:].copy()
-    q_r, qd_r, qdd_r = q[:6].copy(), qd[:6].copy(), w.u_r.copy()
+    q_r, qd_r, qdd_r = q[:6].copy(), qd[:6].copy(), w.tracking.u_r.copy()
     kst, xs, M, h, L, qdd, xb = z((4, 2 * n)), z(2 * n), z((n, n)), z(n), z((n, n)), z(n), z(2 * n)
     y, Jr, Ju, Jdq = z(3), z((3, 6)), z((3, 2)), z(3)
     Mr, Cr = z((6, 6)), z((6, 6))
@@ -625,7 +622,7 @@ def compiled_parts(cfg, sample, log=print):
     Ad, Bd, X, Kd = z((nx, nx)), z((nx, m)), z((nx, nx)), z((m, nx))
     disc = zoh.DiscretizeWorkspace.allocate(nx, m)
     ric = riccati.RiccatiWorkspace.allocate(nx, m)
-    A, B = w.A.copy(), w.B.copy()
+    A, B = w.vibration.A.copy(), w.vibration.B.copy()
     Ms, Cs, Ks, L_s, L_r, Y = z((m, m)), z((m, m)), z((m, m)), z((m, m)), z((6, 6)), z((6, m))
     col, Q_er = z(max(m, 6)), z(m)
     s3, A3, LU3, piv3, b3, u_r, V = z(3), z((3, 3)), z((3, 3)), np.zeros(3, np.int64), z(3), z(6), z(3)
@@ -634,7 +631,7 @@ def compiled_parts(cfg, sample, log=print):
     tr = sc.tracking
     u_pre = z(3)
     tracking.prescribed_acceleration(sample.t, 0 if tr.redundancy == "zero" else 1,
-                                     tr.bang_bang_time, w.change, u_pre)
+                                     tr.bang_bang_time, w.model.change, u_pre)
     out, info = {}, {}
     out["measure"] = _median_us(lambda c: _repeat_forward_dynamics(
         k.mass_matrix, k.velocity_term, q, qd, Q_prev, p, model.K, M, h, L, qdd, c), cfg)
@@ -642,7 +639,7 @@ def compiled_parts(cfg, sample, log=print):
                                                    model.K, T / steps, steps, kst, xs, M, h, L,
                                                    qdd, c), cfg)
     kern_us = [
-        _median_us(lambda c: _loop_tracking_kinematics(k.tracking_kinematics, q_r, qd_r, w.u, w.ud,
+        _median_us(lambda c: _loop_tracking_kinematics(k.tracking_kinematics, q_r, qd_r, w.measurement.u, w.measurement.ud,
                                                        p, y, Jr, Ju, Jdq, c), cfg),
         _median_us(lambda c: _loop_partition_rigid(k.partition_rigid, q_r, qd_r, p, Mr, Cr, c), cfg),
     ]
@@ -654,28 +651,28 @@ def compiled_parts(cfg, sample, log=print):
                                                          *ela, c), cfg)]
     out["controller_kernels"] = sum(kern_us)
     out["tracking_law"] = _median_us(lambda c: _loop_modified_law(
-        w.z, z(3), w.ed, w.ydd_t, w.Jdot_qd, w.J_r, w.J_u, w.udd, tr.beta, w.alpha, w.delta,
-        w.prescribed, w.free, u_pre, s3, A3, LU3, piv3, b3, u_r, V, c), cfg)
+        w.tracking.z, z(3), w.tracking.ed, w.tracking.ydd_t, w.tracking.Jdot_qd, w.tracking.J_r, w.tracking.J_u, w.measurement.udd, tr.beta, w.state.alpha, w.model.delta,
+        w.model.prescribed, w.model.free, u_pre, s3, A3, LU3, piv3, b3, u_r, V, c), cfg)
     out["vibration_system"] = _median_us(lambda c: _loop_system_matrices(
-        law, full, w.M_r, w.M_re, w.C_re, w.K_re, w.M_e, w.C_e, w.K_e, L_r, Y, Ms, Cs, Ks, L_s,
-        col, A, B, w.M_er, w.C_er, w.u_r, qd_r, Q_er, c), cfg)
+        law, full, w.tracking.M_r, w.vibration.M_re, w.vibration.C_re, w.vibration.K_re, w.vibration.M_e, w.vibration.C_e, w.vibration.K_e, L_r, Y, Ms, Cs, Ks, L_s,
+        col, A, B, w.vibration.M_er, w.vibration.C_er, w.tracking.u_r, qd_r, Q_er, c), cfg)
     out["discretize"] = _median_us(lambda c: _loop_discretize(A, B, T, Ad, Bd, disc, c), cfg)
     warm = getattr(vb, "riccati", "warm") == "warm"
     out["riccati_warm"] = _median_us(lambda c: _loop_newton_warm(
-        w.Ad, w.Bd, w.Qw, w.Rw, X, sample.X_prev, ric, newton_tol, 4, vb.riccati_tol,
+        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, sample.X_prev, ric, newton_tol, 4, vb.riccati_tol,
         vb.riccati_max_iter, c), cfg)
     info["newton_steps"], info["stein_doublings"] = (int(v) for v in _loop_newton_warm(
-        w.Ad, w.Bd, w.Qw, w.Rw, X, sample.X_prev, ric, newton_tol, 4, vb.riccati_tol,
+        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, sample.X_prev, ric, newton_tol, 4, vb.riccati_tol,
         vb.riccati_max_iter, 1))
     out["riccati_sda"] = _median_us(lambda c: _loop_sda(
-        w.Ad, w.Bd, w.Qw, w.Rw, X, ric, vb.riccati_tol, vb.riccati_max_iter, 0, c), cfg)
+        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, ric, vb.riccati_tol, vb.riccati_max_iter, 0, c), cfg)
     out["riccati_cold"] = _median_us(lambda c: _loop_sda(
-        w.Ad, w.Bd, w.Qw, w.Rw, X, ric, vb.riccati_tol, vb.riccati_max_iter, 1, c), cfg)
+        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, ric, vb.riccati_tol, vb.riccati_max_iter, 1, c), cfg)
     info["sda_doublings"], info["sda_refine_stein_doublings"] = (int(v) for v in _loop_sda(
-        w.Ad, w.Bd, w.Qw, w.Rw, X, ric, vb.riccati_tol, vb.riccati_max_iter, 1, 1))
+        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, ric, vb.riccati_tol, vb.riccati_max_iter, 1, 1))
     out["riccati"] = out["riccati_warm"] if warm else out["riccati_cold"]
     X[:, :] = sample.X
-    out["gain"] = _median_us(lambda c: _loop_gain(w.Ad, w.Bd, w.Rw, X, Kd, ric, c), cfg)
+    out["gain"] = _median_us(lambda c: _loop_gain(w.riccati.Ad, w.riccati.Bd, w.model.Rw, X, Kd, ric, c), cfg)
     out["sum_of_parts"] = sum(out[p_] for p_ in PARTS)
     ctl = _loop_control(w)
     kern = sample.sim.kernels
@@ -690,22 +687,22 @@ def compiled_parts(cfg, sample, log=print):
 
 def naive_parts(cfg, sample, nm, log=print):
     """Per-sample times [us] of the naive parts on the same inputs as compiled_parts."""
-    from spacerobot import naive
+    from benchmarks import naive
     sc = sample.sim.scenario
     w = sample.w
     n = nm.n
     T = sc.simulation.period
     x0 = sample.x
     q, qd = x0[:n].copy(), x0[n:].copy()
-    q_r, qd_r, qdd_r = q[:6].copy(), qd[:6].copy(), w.u_r.copy()
+    q_r, qd_r, qdd_r = q[:6].copy(), qd[:6].copy(), w.tracking.u_r.copy()
     pl = nm.p_list
     Q_prev, Q = sample.Q_prev.copy(), sample.Q.copy()
     tr, vb = sc.tracking, sc.vibration
     ctrl = naive.NaiveController(sc, nm)
-    ctrl.alpha = w.alpha.copy()
+    ctrl.alpha = w.state.alpha.copy()
     u_pre = naive.prescribed_acceleration(sample.t, tr.redundancy != "zero", tr.bang_bang_time,
                                           tr.bang_bang_change)
-    arr = {k: getattr(w, k).copy() for k in ("z", "ed", "ydd_t", "Jdot_qd", "J_r", "J_u", "udd",
+    arr = {k: buffers(w)[k].copy() for k in ("z", "ed", "ydd_t", "Jdot_qd", "J_r", "J_u", "udd",
                                              "alpha", "delta", "u", "ud", "M_r", "M_re", "C_re",
                                              "K_re", "M_e", "C_e", "K_e", "M_er", "C_er", "A",
                                              "B", "Ad", "Bd", "Qw", "Rw", "X")}
@@ -764,7 +761,7 @@ def riccati_accuracy(cfg, sc, sample, log=print):
            "riccati_iterations_median": float(np.median(r.riccati_iterations)),
            "riccati_iterations_max": float(np.max(r.riccati_iterations))}
     w = sample.w
-    Ad, Bd, Q, R = w.Ad, w.Bd, w.Qw, w.Rw
+    Ad, Bd, Q, R = w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw
     Xs = scipy.linalg.solve_discrete_are(Ad, Bd, Q, R)
     Ks = np.linalg.solve(R + Bd.T @ Xs @ Bd, Bd.T @ Xs @ Ad)
 
@@ -859,7 +856,7 @@ def _run_figures(wall, cpu, samples, simulated, message, **extra):
 
 
 def naive_run(sc, nm, horizon):
-    from spacerobot.naive import simulate_naive
+    from benchmarks.naive import simulate_naive
     c = time.process_time()
     o = simulate_naive(sc, duration=horizon, model=nm)
     cpu = time.process_time() - c
@@ -893,7 +890,7 @@ def one_off(cfg, log=print):
     repo = Path(__file__).resolve().parents[1]
     env = dict(os.environ)
     out = {}
-    sim_cmd = [sys.executable, "-m", "spacerobot.sim", SCENARIO, "--no-plots", "--duration", "0.01"]
+    sim_cmd = [sys.executable, "-m", "spacerobot.cli.sim", SCENARIO, "--no-plots", "--duration", "0.01"]
     with tempfile.TemporaryDirectory(prefix="spacerobot-bench-") as tmp:
         tmp = Path(tmp)
         if cfg["one_off"]:
@@ -1039,7 +1036,7 @@ def run(quick=False, log=print, with_modes=True, with_one_off=True, clock="cpu")
 
 
 def _run(cfg, quick, blas, log, with_modes, with_one_off):
-    from spacerobot.naive import naive_model
+    from benchmarks.naive import naive_model
     doc = {"quick": quick, "machine": {
         "cpus": os.cpu_count(), "platform": platform.platform(), "processor": platform.processor(),
         "load_average_start": _load(), "blas_threads": 1, "blas_libraries": blas},
@@ -1255,7 +1252,7 @@ def _jsonable(v):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m spacerobot.bench", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small repetition counts (a smoke test)")
     ap.add_argument("--out", default="bench.json", help="output JSON (default bench.json); the "
                     "plot bench_modes.png is written beside it")

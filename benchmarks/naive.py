@@ -2,7 +2,7 @@
 
 Every element is the straightforward version of what the compiled simulator
 does, so that both can be compared in accuracy and in speed
-(``python -m spacerobot.bench``):
+(``python -m benchmarks.bench``):
 
 - the model is ``sympy.lambdify`` (numpy backend, ``cse=True``) of the same
   SymPy expressions the generated kernels are printed from (``derive``):
@@ -28,8 +28,8 @@ them: about 10 s for N = 5, done once per process and N.
 
 Example::
 
-    from spacerobot.scenario import load_scenario
-    from spacerobot.naive import simulate_naive
+    from spacerobot.simulation.scenario import load_scenario
+    from benchmarks.naive import simulate_naive
     sc = load_scenario("unknown-case2").override("tracking.tip_acceleration", "none")
     out = simulate_naive(sc, duration=0.05)
     out["t"], out["q"], out["F"], out["message"]
@@ -37,31 +37,27 @@ Example::
 from __future__ import annotations
 
 import math
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import scipy.integrate
 import scipy.linalg
 
+import derive
+from spacerobot.codes import STATUS_MESSAGES, Status
 from spacerobot.errors import ParameterError
 from spacerobot.model.robot import Model
-from spacerobot.scenario import RIGID_NAMES, Scenario
+from spacerobot.simulation.scenario import RIGID_NAMES, Scenario
 
 __all__ = ["NaiveModel", "naive_model", "simulate_naive", "NaiveController",
            "forward_dynamics", "plant_period", "discretize", "solve_riccati", "gain",
            "tracking_law_modified", "tracking_law_original", "vibration_system",
            "PART_NAMES"]
 
-#: status codes, as in spacerobot.simulation
-FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR = 0, 1, 2, 3
-STATUS = {
-    FINISHED: "reached the end of the simulation",
-    DIVERGED: "the state diverged",
-    RICCATI_FAILED: "the Riccati solver did not converge",
-    SINGULAR: "a mass matrix or the tracking system was singular",
-}
+#: status codes of the compiled loop's (spacerobot.codes.Status)
+FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR = (Status.FINISHED, Status.DIVERGED,
+                                               Status.RICCATI_FAILED, Status.SINGULAR)
+STATUS = STATUS_MESSAGES
 
 #: the parts of a sample timed by simulate_naive (keys of its "timers")
 PART_NAMES = ("measure", "plant", "kinematics", "tracking", "vibration_system",
@@ -70,20 +66,6 @@ PART_NAMES = ("measure", "plant", "kinematics", "tracking", "vibration_system",
 
 class _Singular(Exception):
     pass
-
-
-def _import_derive():
-    """The ``derive`` package (it sits beside ``spacerobot/`` in the repository)."""
-    try:
-        import derive
-    except ImportError:
-        root = Path(__file__).resolve().parents[1]
-        if not (root / "derive" / "__init__.py").exists():
-            raise ImportError("spacerobot.naive needs the derivation sources (derive/) and SymPy: "
-                              "run from a clone of the repository with the [derive] extra") from None
-        sys.path.insert(0, str(root))
-        import derive
-    return derive
 
 
 def _lambdify(args, expr):
@@ -187,7 +169,6 @@ def _lambdified(n_modes):
     """
     if n_modes not in _SYMBOLIC:
         t0 = time.perf_counter()
-        derive = _import_derive()
         sym = derive.Model(n_modes)
         s, lag = sym.s, sym.lagrange
         q, qd, p = list(s.q), list(s.qd), list(sym.p)

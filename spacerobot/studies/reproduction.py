@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from spacerobot.metrics import RIGID_FORCES, Docking, bursting, true_outcome
+from spacerobot.simulation.metrics import RIGID_FORCES, Docking, bursting, true_outcome
 from spacerobot.simulation import DIVERGED, FINISHED, RICCATI_FAILED, SINGULAR
 
 __all__ = ["Variant", "VARIANTS", "Judgement", "judge", "judge_known", "exit_status",

@@ -5,23 +5,11 @@ import argparse
 import time
 
 import numpy as np
-from numba import njit, types
 
-from spacerobot.model.dynamics import forward_dynamics
-from spacerobot.model.kernels import MAT, SIGNATURES, VEC
+from spacerobot.model.dynamics import repeat_forward_dynamics
 from spacerobot.model.robot import Robot
 
 __all__ = ["main", "time_kernels"]
-
-
-@njit(types.float64(SIGNATURES["mass_matrix"], SIGNATURES["velocity_term"], VEC, VEC, VEC, VEC,
-                    MAT, MAT, VEC, MAT, VEC, types.int64), cache=True)
-def _repeat_forward_dynamics(mass_matrix, velocity_term, q, qd, Q, p, K, M, h, L, qdd, count):
-    s = 0.0
-    for _ in range(count):
-        forward_dynamics(mass_matrix, velocity_term, q, qd, Q, p, K, M, h, L, qdd)
-        s += qdd[0]
-    return s
 
 
 def _per_call(f, count):
@@ -45,9 +33,9 @@ def time_kernels(robot: Robot, count=2000):
     qd = np.full(robot.n, 0.1)
     Q = np.zeros(robot.n)
     args = (q, qd, Q, m.p, m.K, d.M, d.h, d.L, d.qdd)
-    _repeat_forward_dynamics(k.mass_matrix, k.velocity_term, *args, 1)
+    repeat_forward_dynamics(k.mass_matrix, k.velocity_term, *args, 1)
     t = time.perf_counter()
-    _repeat_forward_dynamics(k.mass_matrix, k.velocity_term, *args, 100 * count)
+    repeat_forward_dynamics(k.mass_matrix, k.velocity_term, *args, 100 * count)
     fd = (time.perf_counter() - t) / (100 * count) * 1e6
     return {
         "mass_matrix_us": _per_call(lambda: k.mass_matrix(q, m.p, d.M), count),

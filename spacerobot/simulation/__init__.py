@@ -1,0 +1,39 @@
+"""The closed-loop simulator of Chapter 4: the full nonlinear plant (Eq. 2.19) under on-line
+control, its scenarios, results and measures.
+
+The plant is integrated with fixed-step RK4, ``substeps`` steps per sampling
+period T. The controller (Sec. 4.1-4.2) runs in discrete time with a
+zero-order hold (default), or in continuous time: evaluated at every RK4
+stage, its LQR gain refreshed once per period.
+
+What the controller sees (Sec. 4.1.2, conditions 1-5): q_r, qd_r; the tip
+deflections u12, u23, their rates and accelerations (the accelerations are the
+plant's at the sample instant under the held input); the elastic state
+[q_e; qd_e] for the LQR (Sec. 4.2.2); the target's y_t, yd_t, ydd_t.
+
+Model mismatch (the scenario's ``[plant]``): the plant integrates its own
+constants, the controller keeps the ``[robot]`` model. Sensor noise
+(``[noise]``): the controller sees the state plus a per-sample draw, held over
+the sample; the plant and the logged states are the true ones, the logged
+errors e, ed those the controller saw.
+
+``scenario``
+    Scenario files (TOML) and their checked sections.
+``workspace``
+    The loop's data by role (settings, constants, state, buffers, logs).
+``loop``
+    The compiled sample: measure, control, log, plant.
+``simulator``
+    :class:`Simulator`, :func:`simulate`, :class:`SimulationResult`.
+``metrics``
+    Docking, the true outcome, bursting.
+``results``
+    results.npz, summary.json, scenario.toml, written atomically.
+"""
+from spacerobot.codes import Status
+from spacerobot.simulation.simulator import STATUS, SimulationResult, Simulator, simulate
+
+RUNNING, FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR, INTERRUPTED = Status
+
+__all__ = ["simulate", "Simulator", "SimulationResult", "STATUS", "Status", "RUNNING",
+           "FINISHED", "DIVERGED", "RICCATI_FAILED", "SINGULAR", "INTERRUPTED"]

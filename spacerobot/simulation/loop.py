@@ -1,0 +1,450 @@
+"""The compiled closed loop: measure, control, log and advance the plant, sample by sample.
+
+Every function here runs in compiled code on the parts of one
+``LoopWorkspace`` (``spacerobot.simulation.workspace``) and allocates
+nothing. ``kern`` is the tuple of the kernels of one N (:data:`LOOP_KERNELS`)
+and the law of one's own (a no-op unless the run has one), passed as Numba
+first-class functions, so one cached compilation serves every N.
+
+The entry points compiled for Python (:func:`entry`) are ``run`` (samples
+k0..k1-1), ``begin`` and ``end`` (one sample around a Python law) and, for the
+loop diagnosis, ``measure``, ``control`` and ``map`` (one sample of plant and
+controller without logging).
+"""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numba import njit, types
+
+from spacerobot.codes import Redundancy, Status, TrackingLaw
+from spacerobot.control import controller, riccati, tracking, vibration, zoh
+from spacerobot.model.dynamics import RK4_NODES, forward_dynamics, rk4_combine, rk4_stage_state
+from spacerobot.model.kernels import SIGNATURES
+
+__all__ = ["LOOP_KERNELS", "KERNEL_TUPLE", "entry", "RUNNING", "FINISHED", "DIVERGED",
+           "RICCATI_FAILED", "SINGULAR", "INTERRUPTED"]
+
+#: Kernels the loop calls, in the order of the kernel tuple.
+LOOP_KERNELS = ("mass_matrix", "velocity_term", "tracking_kinematics", "partition_rigid",
+                "partition_coupling", "partition_elastic")
+KERNEL_TUPLE = types.Tuple([SIGNATURES[k] for k in LOOP_KERNELS] + [controller.LAW_SIGNATURE])
+
+# the codes as plain integers for compiled code (spacerobot.codes names them)
+RUNNING, FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR, INTERRUPTED = map(int, Status)
+ORIGINAL, MODIFIED, USER_COMPILED, USER_PYTHON = map(int, TrackingLaw)
+ZERO, BANG_BANG = map(int, Redundancy)
+
+
+# ---------------------------------------------------------------------------
+# measurement
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def target_motion(model, t, tr):
+    """y_t, yd_t, ydd_t of Eq. (4.57) at t, into the tracking buffers."""
+    tg = model.target
+    for i in range(3):
+        arg = tg[2, i] * t + tg[3, i]
+        a, om = tg[1, i], tg[2, i]
+        tr.y_t[i] = tg[0, i] + a * math.sin(arg) + tg[4, i] * t
+        tr.yd_t[i] = a * om * math.cos(arg) + tg[4, i]
+        tr.ydd_t[i] = -a * om * om * math.sin(arg)
+
+
+@njit(cache=True)
+def tip_values(tip1, tip2, v, out):
+    """[Phi_1(L1) . v_1, Phi_2(L2) . v_2] for the elastic part v = [v_1 (N); v_2 (N)]."""
+    N = tip1.shape[0]
+    a = 0.0
+    b = 0.0
+    for k in range(N):
+        a += tip1[k] * v[k]
+        b += tip2[k] * v[N + k]
+    out[0] = a
+    out[1] = b
+
+
+@njit(cache=True)
+def sense_tips(w, x):
+    """Tip deflections u12, u23 and their rates at x, accelerations from qdd (Eq. 2.9)."""
+    n = x.shape[0] // 2
+    md, ms = w.model, w.measurement
+    tip_values(md.tip1, md.tip2, x[6:n], ms.u)
+    tip_values(md.tip1, md.tip2, x[n + 6:], ms.ud)
+    tip_values(md.tip1, md.tip2, ms.qdd[6:], ms.udd)
+    if not w.settings.tip_acceleration:
+        ms.udd[0] = 0.0
+        ms.udd[1] = 0.0
+
+
+@njit(cache=True)
+def measure(kern, w, x, Q):
+    """The plant's accelerations at x under Q, and the tip deflections, rates, accelerations."""
+    n = x.shape[0] // 2
+    ib, pl = w.integrator, w.plant
+    ok = forward_dynamics(kern[0], kern[1], x[:n], x[n:], Q, pl.p, pl.K, ib.M, ib.h, ib.L,
+                          w.measurement.qdd)
+    sense_tips(w, x)
+    return ok
+
+
+@njit(cache=True)
+def seen_state(w, x, k):
+    """The state the controller sees at sample k: x, or x plus that sample's noise (the tip
+    deflections, rates and accelerations made noisy to match)."""
+    if not w.settings.noise:
+        return x
+    ms, noise = w.measurement, w.plant.noise
+    m2 = x.shape[0]
+    for i in range(m2):
+        ms.xm[i] = x[i] + noise[k, i]
+    sense_tips(w, ms.xm)
+    ms.udd[0] += noise[k, m2]
+    ms.udd[1] += noise[k, m2 + 1]
+    return ms.xm
+
+
+# ---------------------------------------------------------------------------
+# the controller
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def solve_riccati(w):
+    """Solve the DARE (4.47) for state.X at this sample. False if it failed.
+
+    Warm start (default): Newton-Hewer steps from the previous sample's X, each
+    a Stein equation solved by doubling, until X changes by less than the
+    Newton tolerance. Cold start (first sample, a failed warm start, or
+    ``riccati = "sda"``): structure-preserving doubling, which alone is
+    accurate to about 1e-6 on this robot (its early doublings lose digits),
+    then one Newton step (about 1e-11, see spacerobot.control.riccati).
+    """
+    st, rb, md, state = w.settings, w.riccati, w.model, w.state
+    iterations = w.report.riccati_iterations
+    if st.warm_start and state.have_X[0] == 1:
+        ok, _, stein, _ = riccati.newton_dare(rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, rb.ric,
+                                              st.newton_tol, 4, st.riccati_tol,
+                                              st.riccati_max_iter)
+        iterations[0] = stein
+        if ok:
+            return True
+    ok, iters, _ = riccati.sda(rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, rb.ric, st.riccati_tol,
+                               st.riccati_max_iter)
+    iterations[0] = iters
+    state.have_X[0] = 0
+    if not ok:
+        return False
+    _, _, stein, change = riccati.newton_dare(rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, rb.ric,
+                                              st.riccati_tol, 1, st.riccati_tol,
+                                              st.riccati_max_iter)
+    iterations[0] += stein
+    if not math.isfinite(change):
+        return False
+    state.have_X[0] = 1
+    return True
+
+
+@njit(cache=True)
+def gain_error(w):
+    """max |Kd - Kd_ref| / max |Kd_ref| against a fully converged solution (SDA + 2 Newton steps)."""
+    st, rb, md = w.settings, w.riccati, w.model
+    ok, _, _ = riccati.sda(rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, st.riccati_tol,
+                           st.riccati_max_iter)
+    riccati.newton_dare(rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, 0.0, 2, st.riccati_tol,
+                        st.riccati_max_iter)
+    riccati.dare_gain(rb.Ad, rb.Bd, md.Rw, rb.X_ref, rb.Kd_ref, rb.ric)
+    big, diff = 0.0, 0.0
+    for i in range(rb.Kd.shape[0]):
+        for j in range(rb.Kd.shape[1]):
+            big = max(big, abs(rb.Kd_ref[i, j]))
+            diff = max(diff, abs(rb.Kd[i, j] - rb.Kd_ref[i, j]))
+    return diff / big if ok and big > 0.0 else np.inf
+
+
+@njit(cache=True)
+def control(kern, w, t, x, update_gain, first):
+    """Generalized forces Q (into state.Q) from the measurements at state x and time t.
+
+    Returns a status code (RUNNING when all went well).
+    """
+    n = x.shape[0] // 2
+    m = n - 6
+    st, md, tr, vb, rb, ms = w.settings, w.model, w.tracking, w.vibration, w.riccati, w.measurement
+    state = w.state
+    Q = state.Q
+    q_r, qd_r = x[:6], x[n:n + 6]
+    target_motion(md, t, tr)
+    kern[2](q_r, qd_r, ms.u, ms.ud, md.p, tr.y_e, tr.J_r, tr.J_u, tr.Jdot_qd)
+    tracking.tracking_errors(tr.y_t, tr.yd_t, tr.y_e, tr.J_r, tr.J_u, qd_r, ms.ud, st.beta,
+                             tr.e, tr.ed, tr.z)
+    alpha = state.alpha
+    if first:
+        # decay rates alpha = ln(V0 / eps) / t_s (Eq. 4.3), from the initial errors
+        Vt = 0.0
+        for i in range(3):
+            Vi = 0.5 * tr.z[i] * tr.z[i]
+            Vt += Vi
+            alpha[i] = max(math.log(Vi / st.eps), 0.0) / st.t_s if Vi > 0.0 else 0.0
+        if st.tracking == ORIGINAL:
+            alpha[0] = max(math.log(Vt / st.eps), 0.0) / st.t_s if Vt > 0.0 else 0.0
+    if st.tracking >= USER_COMPILED:
+        controller.fill_measurements(x, ms.u, ms.ud, ms.udd, tr.y_t, tr.yd_t, tr.ydd_t, ms.meas)
+        if st.tracking == USER_COMPILED:
+            kern[6](t, ms.meas, tr.law_params, Q)
+        # (a Python law has written Q already, see Simulator._advance_python)
+        for i in range(6):
+            tr.Q_r[i] = Q[i]
+        for i in range(m):
+            vb.Q_er[i] = 0.0
+            vb.Q_ec[i] = Q[6 + i]
+        return RUNNING
+    kern[3](q_r, qd_r, md.p, tr.M_r, tr.C_r)
+    if st.tracking == ORIGINAL:
+        tr.V[0] = tracking.original_law(tr.z, tr.ed, tr.ydd_t, tr.Jdot_qd, tr.J_r, st.beta,
+                                        alpha[0], tr.u_r)
+        tr.V[1] = 0.0
+        tr.V[2] = 0.0
+    else:
+        tracking.prescribed_acceleration(t, st.redundancy, st.bang_bang_time, md.change, tr.u_pre)
+        if not st.freeze_sgn:
+            tracking.signs(tr.z, state.sgn)
+        if not tracking.modified_law(tr.z, state.sgn, tr.ed, tr.ydd_t, tr.Jdot_qd, tr.J_r,
+                                     tr.J_u, ms.udd, st.beta, alpha, md.delta, md.prescribed,
+                                     md.free, tr.u_pre, tr.s3, tr.A3, tr.LU3, tr.piv3, tr.b3,
+                                     tr.u_r, tr.V):
+            return SINGULAR
+    # Q_r = M_r u_r + C_r qd_r (Eqs. 4.4, 4.17)
+    for i in range(6):
+        s = 0.0
+        for j in range(6):
+            s += tr.M_r[i, j] * tr.u_r[j] + tr.C_r[i, j] * qd_r[j]
+        tr.Q_r[i] = s
+        Q[i] = s
+    law = st.vibration
+    if law == vibration.NONE:
+        for i in range(m):
+            vb.Q_er[i] = 0.0
+            vb.Q_ec[i] = 0.0
+            Q[6 + i] = 0.0
+        return RUNNING
+    # qdd*: measured rigid acceleration (naive, Eq. 4.43) or commanded u_r (modified, Eq. 4.50)
+    qdd_star = ms.qdd[:6] if law == vibration.NAIVE else tr.u_r
+    kern[4](q_r, qd_r, qdd_star, md.p, vb.M_re, vb.M_er, vb.C_re, vb.K_re, vb.C_er)
+    vibration.disturbance_rejection(vb.M_er, vb.C_er, qdd_star, qd_r, vb.Q_er)
+    if update_gain:
+        kern[5](q_r, qd_r, qdd_star, md.p, vb.M_e, vb.C_e, vb.K_e)
+        if not vibration.system_matrices(law, st.full_modification, tr.M_r, vb.M_re, vb.C_re,
+                                         vb.K_re, vb.M_e, vb.C_e, vb.K_e, vb.L_r, vb.Y, vb.Ms,
+                                         vb.Cs, vb.Ks, vb.L_s, vb.col, vb.A, vb.B):
+            return SINGULAR
+        zoh.discretize(vb.A, vb.B, st.period, rb.Ad, rb.Bd, rb.disc)
+        if not solve_riccati(w):
+            return RICCATI_FAILED
+        if not riccati.dare_gain(rb.Ad, rb.Bd, md.Rw, state.X, rb.Kd, rb.ric):
+            return RICCATI_FAILED
+        if st.check_gain:
+            state.gain_error[0] = gain_error(w)
+    for i in range(m):
+        vb.xe[i] = x[6 + i]
+        vb.xe[m + i] = x[n + 6 + i]
+    vibration.feedback(rb.Kd, vb.xe, vb.Q_ec)
+    for i in range(m):
+        Q[6 + i] = vb.Q_er[i] + vb.Q_ec[i]
+    return RUNNING
+
+
+# ---------------------------------------------------------------------------
+# logs, checks, the plant
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def log_sample(w, k, x):
+    """Row k of the logs: the state, the real forces and their parts, errors, deflections."""
+    n = x.shape[0] // 2
+    m = n - 6
+    Gi = w.model.G_inv
+    lg, tr, vb, ms = w.logs, w.tracking, w.vibration, w.measurement
+    Q = w.state.Q
+    for i in range(n):
+        lg.q[k, i] = x[i]
+        lg.qd[k, i] = x[n + i]
+        f = 0.0
+        fr = 0.0
+        fd = 0.0
+        fl = 0.0
+        for j in range(6):
+            fr += Gi[i, j] * tr.Q_r[j]
+        for j in range(m):
+            fd += Gi[i, 6 + j] * vb.Q_er[j]
+            fl += Gi[i, 6 + j] * vb.Q_ec[j]
+        for j in range(n):
+            f += Gi[i, j] * Q[j]
+        lg.F[k, i] = f
+        lg.F_rigid[k, i] = fr
+        lg.F_disturbance[k, i] = fd
+        lg.F_lqr[k, i] = fl
+    for i in range(3):
+        lg.e[k, i] = tr.e[i]
+        lg.ed[k, i] = tr.ed[i]
+        lg.y_t[k, i] = tr.y_t[i]
+        lg.y_e[k, i] = tr.y_e[i]
+        lg.V[k, i] = tr.V[i]
+    lg.u12[k] = ms.u[0]
+    lg.u23[k] = ms.u[1]
+    lg.riccati_iterations[k] = w.report.riccati_iterations[0]
+    lg.gain_error[k] = w.state.gain_error[0]
+
+
+@njit(cache=True)
+def first_bad_entry(w, x):
+    """Index of the first state entry that is not finite or beyond the bound, or -1."""
+    bound = w.settings.divergence_bound
+    for i in range(x.shape[0]):
+        if not (abs(x[i]) <= bound):
+            return i
+    return -1
+
+
+@njit(cache=True)
+def plant_period(kern, w, sample):
+    """Advance the plant over one period from sample `sample`: RK4 substeps with the input held
+    (discrete) or recomputed at every stage (continuous). Returns a status code."""
+    st, ib, pl, ms = w.settings, w.integrator, w.plant, w.measurement
+    x, xs, k = w.state.x, ib.xs, ib.k
+    Q = w.state.Q
+    t = sample * st.period
+    n = x.shape[0] // 2
+    dt = st.period / st.substeps
+    for j in range(st.substeps):
+        for s in range(4):
+            rk4_stage_state(x, k, s, dt, xs)
+            if st.continuous and (j > 0 or s > 0):
+                # the controller at this stage, with the accelerations of the previous stage
+                sense_tips(w, xs)
+                code = control(kern, w, t + (j + RK4_NODES[s]) * dt,
+                               seen_state(w, xs, sample), False, False)
+                if code != RUNNING:
+                    return code
+            if not forward_dynamics(kern[0], kern[1], xs[:n], xs[n:], Q, pl.p, pl.K, ib.M, ib.h,
+                                    ib.L, ms.qdd):
+                return SINGULAR
+            for i in range(n):
+                k[s, i] = xs[n + i]
+                k[s, n + i] = ms.qdd[i]
+        rk4_combine(x, k, dt)
+    return RUNNING
+
+
+# ---------------------------------------------------------------------------
+# samples
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def sample_begin(kern, w, k):
+    """Measure at sample k and compute the control (a Python law acts in between). Status code."""
+    x = w.state.x
+    if not measure(kern, w, x, w.state.Q):
+        return SINGULAR
+    return control(kern, w, k * w.settings.period, seen_state(w, x, k), True, k == 0)
+
+
+@njit(cache=True)
+def sample_end(kern, w, k, n_samples):
+    """Log sample k and advance the plant to k + 1. Status code (RUNNING to go on)."""
+    log_sample(w, k, w.state.x)
+    if k == n_samples:
+        return FINISHED
+    code = plant_period(kern, w, k)
+    bad = first_bad_entry(w, w.state.x)
+    w.report.state_index[0] = bad
+    if code != RUNNING:
+        return code
+    return DIVERGED if bad >= 0 else RUNNING
+
+
+def _run_samples(kern, w, k0, k1, n_samples):
+    """Samples k0..k1-1 of the loop: measure, control, log, plant.
+
+    On a failure the rows up to the failing sample are complete and state.x
+    holds the state reached; the report holds the status, the last sample
+    logged and the offending state entry.
+    """
+    rep = w.report
+    for k in range(k0, k1):
+        code = sample_begin(kern, w, k)
+        if code != RUNNING:
+            log_sample(w, k, w.state.x)
+        else:
+            code = sample_end(kern, w, k, n_samples)
+        if code != RUNNING:
+            rep.status[0] = code
+            rep.sample[0] = k
+            return code
+    rep.status[0] = RUNNING
+    rep.sample[0] = k1
+    return RUNNING
+
+
+def _measure_only(kern, w):
+    """Measure at the current state under the held input (the loop diagnosis' entry)."""
+    return RUNNING if measure(kern, w, w.state.x, w.state.Q) else SINGULAR
+
+
+def _control_only(kern, w, k, first):
+    """The controller alone at sample k on the measurements in w (the loop diagnosis' entry)."""
+    return control(kern, w, k * w.settings.period, w.state.x, True, first)
+
+
+def _sample_map(kern, w, k, first):
+    """One sample of the closed loop, (x_k, a_k) -> (x_k+1, a_k+1), in place (the loop
+    diagnosis' entry). x is state.x; a the measured accelerations qdd[:6] and udd (under the
+    input held before the sample). Control, the plant over the period, then the measurement at
+    the new state under the new input. Nothing is logged. Status code."""
+    x = w.state.x
+    n = x.shape[0] // 2
+    md, ms = w.model, w.measurement
+    tip_values(md.tip1, md.tip2, x[6:n], ms.u)
+    tip_values(md.tip1, md.tip2, x[n + 6:], ms.ud)
+    code = control(kern, w, k * w.settings.period, x, True, first)
+    if code != RUNNING:
+        return code
+    code = plant_period(kern, w, k)
+    if code != RUNNING:
+        return code
+    return RUNNING if measure(kern, w, x, w.state.Q) else SINGULAR
+
+
+_COMPILED = {}
+
+
+def _example_type():
+    """The Numba type of every LoopWorkspace (one for every N and every run)."""
+    from spacerobot.model.parameters import Parameters
+    from spacerobot.model.robot import Model
+    from spacerobot.simulation.workspace import Settings, allocate
+    return numba.typeof(allocate(Settings.zero(), Model(Parameters(n_modes=1)), 1))
+
+
+def entry(name):
+    """A loop entry point compiled with an explicit signature (cached for every N).
+
+    ``run(kern, w, k0, k1, n_samples)``, ``begin(kern, w, k)``,
+    ``end(kern, w, k, n_samples)``, ``measure(kern, w)``,
+    ``control(kern, w, k, first)``, ``map(kern, w, k, first)``; each returns a
+    status code.
+    """
+    if name not in _COMPILED:
+        kern, ws = KERNEL_TUPLE, _example_type()
+        i8, b1 = types.int64, types.boolean
+        table = {"run": (_run_samples, types.int64(kern, ws, i8, i8, i8)),
+                 "begin": (sample_begin.py_func, types.int64(kern, ws, i8)),
+                 "end": (sample_end.py_func, types.int64(kern, ws, i8, i8)),
+                 "measure": (_measure_only, types.int64(kern, ws)),
+                 "control": (_control_only, types.int64(kern, ws, i8, b1)),
+                 "map": (_sample_map, types.int64(kern, ws, i8, b1))}
+        f, sig = table[name]
+        _COMPILED[name] = njit(sig, cache=True)(f)
+    return _COMPILED[name]

@@ -1,0 +1,561 @@
+"""Scenarios: everything a run needs, read from TOML (READING.md section 7).
+
+A scenario file has the tables ``[robot]`` (``spacerobot.Parameters``),
+``[simulation]``, ``[initial]``, ``[target]``, ``[tracking]``,
+``[vibration]``, and optionally ``[plant]`` (model mismatch) and ``[noise]``
+(sensor noise); keys left out keep the defaults below, which are those of
+Sec. 4.3 (case 1). Unknown keys, wrong types and out-of-range values raise
+``ScenarioError`` naming the file, the key, the value and what was expected.
+
+The shipped scenarios live in ``spacerobot/scenarios/*.toml``; see
+:func:`list_scenarios`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+import re
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from spacerobot.errors import ParameterError, ScenarioError
+from spacerobot.model.parameters import Parameters
+
+__all__ = ["Scenario", "Simulation", "Initial", "Target", "Tracking", "Vibration", "Plant", "Noise",
+           "load_scenario", "list_scenarios", "scenario_path", "read_document", "read_toml",
+           "Document", "Section", "section_field", "document_values", "RIGID_NAMES"]
+
+PI = math.pi
+RIGID_NAMES = ("x0", "y0", "th0", "th1", "th2", "th3")
+
+
+# --- field checks -------------------------------------------------------------
+
+def _number(value, where):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ScenarioError(f"{where} = {value!r}: expected a number, got {type(value).__name__}")
+    try:
+        value = float(value)
+    except OverflowError:                   # an integer beyond the floats
+        raise ScenarioError(f"{where} = {value!r}: expected a finite number") from None
+    if not math.isfinite(value):
+        raise ScenarioError(f"{where} = {value!r}: expected a finite number")
+    return value
+
+
+def positive(value, where):
+    value = _number(value, where)
+    if value <= 0:
+        raise ScenarioError(f"{where} = {value!r}: expected a positive number")
+    return value
+
+
+def nonnegative(value, where):
+    value = _number(value, where)
+    if value < 0:
+        raise ScenarioError(f"{where} = {value!r}: expected a number >= 0")
+    return value
+
+
+def finite(value, where):
+    return _number(value, where)
+
+
+def integer(low, high=None):
+    def check(value, where):
+        if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+            raise ScenarioError(f"{where} = {value!r}: expected an integer, got {type(value).__name__}")
+        if value < low or (high is not None and value > high):
+            span = f">= {low}" if high is None else f"in {low}..{high}"
+            raise ScenarioError(f"{where} = {value!r}: expected an integer {span}")
+        return int(value)
+    return check
+
+
+def boolean(value, where):
+    if not isinstance(value, bool):
+        raise ScenarioError(f"{where} = {value!r}: expected true or false")
+    return value
+
+
+def choice(*options):
+    def check(value, where):
+        if value not in options:
+            raise ScenarioError(f"{where} = {value!r}: expected one of {', '.join(map(repr, options))}")
+        return value
+    return check
+
+
+def vector(length, item=finite):
+    def check(value, where):
+        if not isinstance(value, (list, tuple)) or len(value) != length:
+            raise ScenarioError(f"{where} = {value!r}: expected a list of {length} numbers")
+        return tuple(item(v, f"{where}[{k}]") for k, v in enumerate(value))
+    return check
+
+
+def number_or_vector(value, where):
+    """A finite number, or a non-empty list of finite numbers (its length checked elsewhere)."""
+    if isinstance(value, (list, tuple)):
+        if not value:
+            raise ScenarioError(f"{where} = []: expected a number or a list of numbers")
+        return tuple(finite(v, f"{where}[{k}]") for k, v in enumerate(value))
+    return finite(value, where)
+
+
+def text(value, where):
+    if not isinstance(value, str):
+        raise ScenarioError(f"{where} = {value!r}: expected a string")
+    return value
+
+
+def _origin(source, key):
+    """'--set tracking.beta' for an option, 'file: set.tracking.beta = 1: tracking.beta' otherwise."""
+    return f"{source} {key}" if source.startswith("--") else f"{source}: {key}"
+
+
+def section_field(default, check, doc):
+    return field(default=default, metadata={"check": check, "doc": doc})
+
+
+class Section:
+    """A table of a scenario file: typed, checked fields."""
+
+    @classmethod
+    def from_dict(cls, table, source, section):
+        """Checked section from a table; errors read ``source: section.key = value: ...``."""
+        names = [f.name for f in dataclasses.fields(cls)]
+        _check_table(table, source, section, names)
+        values = {}
+        for f in dataclasses.fields(cls):
+            if f.name in table:
+                values[f.name] = f.metadata["check"](table[f.name], f"{source}: {section}.{f.name}")
+        return cls(**values)
+
+    def to_dict(self):
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+
+def _check_table(table, source, section, names):
+    """ScenarioError unless `table` is a table whose keys are all in `names`."""
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{source}: {section} = {table!r}: expected a table [{section}], "
+                            f"got {type(table).__name__}")
+    for key, value in table.items():
+        if key not in names:
+            raise ScenarioError(f"{source}: [{section}] unknown key {key!r} = {value!r}: expected keys "
+                                f"are {', '.join(names)}")
+
+
+@dataclass(frozen=True)
+class Simulation(Section):
+    """Time discretisation of a run (Sec. 4.3: T = 1 ms, 5 s)."""
+
+    duration: float = section_field(5.0, positive, "simulated time [s]")
+    period: float = section_field(0.001, positive, "sampling period T of the controller [s]")
+    substeps: int = section_field(4, integer(1), "RK4 steps of the plant per sample")
+    continuous: bool = section_field(False, boolean, "evaluate the controller at every integrator stage")
+    divergence_bound: float = section_field(1.0e3, positive, "a state entry beyond this stops the run")
+
+
+@dataclass(frozen=True)
+class Initial(Section):
+    """Initial state (Sec. 4.3)."""
+
+    q_r: tuple = section_field((0.0, -15.0, 0.0, 0.5 * PI, 0.4775 * PI, 0.25 * PI), vector(6),
+                        "rigid coordinates [x0, y0, th0, th1, th2, th3] [m, rad]")
+    qd_r: tuple = section_field((0.0,) * 6, vector(6), "rigid rates")
+    xi: float = section_field(0.01, number_or_vector,
+                       "every elastic coordinate xi, or a list of 2N [xi1 (N), xi2 (N)]")
+    xi_rate: float = section_field(0.0, number_or_vector, "every elastic rate, or a list of 2N")
+
+
+@dataclass(frozen=True)
+class Target(Section):
+    """Target output y_t = offset + amplitude sin(frequency t + phase) + rate t (Eq. 4.57).
+
+    Components are [x, y, th]. The Sec. 4.3 target is x = 10 sin(pi t / 10),
+    y = 10 + 10 sin(pi t / 10), th = 3 pi t / 20 (READING.md section 7: the
+    argument of the sine is garbled in the scan).
+    """
+
+    offset: tuple = section_field((0.0, 10.0, 0.0), vector(3), "[m, m, rad]")
+    amplitude: tuple = section_field((10.0, 10.0, 0.0), vector(3), "[m, m, rad]")
+    frequency: tuple = section_field((PI / 10, PI / 10, 0.0), vector(3), "[rad/s]")
+    phase: tuple = section_field((0.0, 0.0, 0.0), vector(3), "[rad]")
+    rate: tuple = section_field((0.0, 0.0, 3 * PI / 20), vector(3), "[m/s, m/s, rad/s]")
+
+    def evaluate(self, t):
+        """(y_t, yd_t, ydd_t) at time t, each (3,)."""
+        a, w = np.array(self.amplitude), np.array(self.frequency)
+        arg = w * t + np.array(self.phase)
+        y = np.array(self.offset) + a * np.sin(arg) + np.array(self.rate) * t
+        return y, a * w * np.cos(arg) + np.array(self.rate), -a * w**2 * np.sin(arg)
+
+
+@dataclass(frozen=True)
+class Tracking(Section):
+    """Tracking law of Sec. 4.1 and its constants (Sec. 4.3)."""
+
+    law: str = section_field("modified", choice("original", "modified"),
+                      "original: Eqs. (4.4), (4.9), (4.10); modified: Eqs. (4.17), (4.22)-(4.34)")
+    beta: float = section_field(20.0, positive, "beta of z = ed + beta e")
+    eps: float = section_field(1.0e-6, positive, "eps-neighbourhood of V (READING.md sec. 7)")
+    t_s: float = section_field(2.5, positive, "settling time t_s [s]")
+    delta: tuple = section_field((20.0, 20.0, 20.0), vector(3, nonnegative), "bounds delta_i of Eq. (4.24)")
+    tip_acceleration: str = section_field("measured", choice("measured", "none"),
+                                   "the [J_u qdd_u] term of Eq. (4.30): measured tip accelerations, "
+                                   "or none (left to the delta bound)")
+    prescribed: tuple = section_field(("th0", "th1", "th2"), vector(3, choice(*RIGID_NAMES)),
+                               "the three prescribed components of u_r (the redundancy)")
+    redundancy: str = section_field("zero", choice("zero", "bang-bang"),
+                             "prescribed accelerations: zero (case 1, Eq. 4.58) or bang-bang (case 2, Eq. 4.59)")
+    bang_bang_time: float = section_field(4.0, positive, "t_f of Eq. (4.59) [s]")
+    bang_bang_change: tuple = section_field((PI / 6, PI / 4, -PI / 4), vector(3),
+                                     "total changes D of the prescribed coordinates (READING.md sec. 7)")
+
+
+@dataclass(frozen=True)
+class Vibration(Section):
+    """Vibration control of Sec. 4.2 and its weights (Sec. 4.3)."""
+
+    law: str = section_field("modified", choice("none", "naive", "modified"),
+                      "none; naive: Eqs. (4.43)-(4.48); modified: Eqs. (4.50)-(4.56)")
+    modification: str = section_field("full", choice("mass", "full"),
+                               "full: M*, C*, K* of Eqs. (4.53), (4.54a-c); mass: M_e* only "
+                               "(Eq. 4.55), unstable at N = 5 (README, results)")
+    q_weight: tuple = section_field((2.0e4, 1.0e4, 2.0e4, 1.0e4), vector(4, nonnegative),
+                             "LQR Q on [xi1, xi2, xi1', xi2'] (READING.md sec. 7)")
+    r_weight: float = section_field(1.0, positive, "LQR R = r_weight I")
+    riccati: str = section_field("warm", choice("warm", "sda"),
+                          "warm: Newton-Hewer steps from the previous sample's solution; "
+                          "sda: doubling from scratch every sample")
+    riccati_tol: float = section_field(1.0e-12, positive, "relative convergence of the doubling iterations")
+    newton_tol: float = section_field(1.0e-6, positive,
+                               "relative change of X ending the warm-started Newton steps")
+    riccati_max_iter: int = section_field(200, integer(1), "iteration cap of the Riccati solver")
+
+
+@dataclass(frozen=True)
+class Plant(Section):
+    """Model mismatch: the simulated plant's parameters as factors on the ``[robot]`` values.
+
+    The controller keeps the ``[robot]`` model; the plant integrated by the
+    simulator multiplies some of its constants by these factors (1 = no
+    mismatch). The arm lengths and mode count are shared, so the measured
+    coordinates mean the same in both.
+    """
+
+    base_mass: float = section_field(1.0, positive, "factor on m0, S0x, S0y, I0 (the base)")
+    arm_mass: float = section_field(1.0, positive, "factor on m1, m2 (the arms' masses)")
+    EI: float = section_field(1.0, positive, "factor on EI1, EI2 (the arms' stiffnesses)")
+    payload: float = section_field(1.0, positive, "factor on m3, S3, I3 (a denser payload of the same shape)")
+    I3: float = section_field(1.0, positive, "factor on I3 alone (the payload's inertia)")
+
+    FACTORS = {"base_mass": ("m0", "S0x", "S0y", "I0"), "arm_mass": ("m1", "m2"),
+               "EI": ("EI1", "EI2"), "payload": ("m3", "S3", "I3"), "I3": ("I3",)}
+
+    @property
+    def matches(self):
+        """True when the plant is the controller's model."""
+        return all(getattr(self, k) == 1.0 for k in self.FACTORS)
+
+    def parameters(self, robot: Parameters, source="plant"):
+        """The plant's Parameters: `robot` with the factors applied (ScenarioError if invalid).
+
+        The message names the factors behind the invalid parameter, e.g.
+        ``"run.toml: plant.I3 = 0.001: expected factors giving valid plant
+        parameters, got the plant's I3 = 0.333: expected at least ..."``.
+        """
+        values = robot.to_dict()
+        for factor, names in self.FACTORS.items():
+            for name in names:
+                values[name] = values[name] * getattr(self, factor)
+        try:
+            return Parameters(**values)
+        except ParameterError as exc:
+            # Parameters' messages start with the parameter's name: "I3 = ...", "m1 = ..."
+            name = re.match(r"\w*", str(exc)).group()
+            changed = [f for f in self.FACTORS if getattr(self, f) != 1.0]
+            culprits = [f for f in changed if name in self.FACTORS[f]] or changed
+            shown = ", ".join(f"plant.{f} = {getattr(self, f)!r}" for f in culprits) or "[plant]"
+            raise ScenarioError(f"{source}: {shown}: expected factors giving valid plant parameters, "
+                                f"got the plant's {exc}") from None
+
+
+@dataclass(frozen=True)
+class Noise(Section):
+    """Zero-mean Gaussian noise on the measurements of Sec. 4.1.2 (standard deviations).
+
+    Drawn once per sample from ``numpy.random.default_rng(seed)`` and held for
+    the sample (and for its integrator stages with ``continuous = true``). The
+    tip deflections u12, u23 and their rates follow from the noisy elastic
+    coordinates; the plant itself is unaffected.
+    """
+
+    seed: int = section_field(0, integer(0), "seed of the noise generator")
+    q_r: float = section_field(0.0, nonnegative, "on the rigid coordinates x0, y0, th0..th3 [m, rad]")
+    qd_r: float = section_field(0.0, nonnegative, "on the rigid rates [m/s, rad/s]")
+    xi: float = section_field(0.0, nonnegative, "on the elastic coordinates xi [m]")
+    xi_rate: float = section_field(0.0, nonnegative, "on the elastic rates [m/s]")
+    tip_acceleration: float = section_field(0.0, nonnegative, "on the tip accelerations u12'', u23'' [m/s^2]")
+
+    GROUPS = ("q_r", "qd_r", "xi", "xi_rate", "tip_acceleration")
+
+    @property
+    def active(self):
+        return any(getattr(self, k) > 0.0 for k in self.GROUPS)
+
+    def draw(self, n_modes, rows):
+        """(rows, 2n + 2) noise: on q, on qd (n = 6 + 2 n_modes each), then on the tip accelerations."""
+        m = 2 * n_modes
+        std = np.concatenate([np.full(6, self.q_r), np.full(m, self.xi), np.full(6, self.qd_r),
+                              np.full(m, self.xi_rate), np.full(2, self.tip_acceleration)])
+        return np.random.default_rng(self.seed).standard_normal((rows, std.size)) * std
+
+
+SECTIONS = {"simulation": Simulation, "initial": Initial, "target": Target,
+            "tracking": Tracking, "vibration": Vibration, "plant": Plant, "noise": Noise}
+
+
+def document_values(document, source, sections, extra=()):
+    """Checked constructor arguments from a parsed scenario document.
+
+    Top-level keys other than name, description, robot, the tables of
+    `sections` and `extra` are rejected; each table is checked by its section.
+    """
+    top = {"name", "description", "robot", *sections, *extra}
+    for key, value in document.items():
+        if key not in top:
+            what = f"section [{key}]" if isinstance(value, dict) else f"key {key!r} = {value!r}"
+            raise ScenarioError(f"{source}: unknown {what}: expected keys are "
+                                f"{', '.join(sorted(top))}")
+    values = {k: text(document[k], f"{source}: {k}") for k in ("name", "description")
+              if k in document}
+    if "robot" in document:
+        values["robot"] = _robot(document["robot"], source)
+    for key, section in sections.items():
+        if key in document:
+            values[key] = section.from_dict(document[key], source, key)
+    return values
+
+
+def _robot(table, source):
+    """Checked Parameters of a ``[robot]`` table; errors read ``source: robot.key = value: ...``."""
+    _check_table(table, source, "robot", [f.name for f in dataclasses.fields(Parameters)])
+    try:
+        return Parameters(**table)
+    except ParameterError as exc:
+        # Parameters' messages start with the field: "m1 = -1.0: expected ..."
+        raise ScenarioError(f"{source}: robot.{exc}") from None
+
+
+#: The tables of a Chapter 3 (known-target) file, which needs ``kind = "known-target"``.
+_KNOWN_ONLY = ("plan", "control")
+
+
+class Document:
+    """What both kinds of scenario file share: their dict and TOML forms and overrides.
+
+    A subclass is a frozen dataclass with the fields name, description, robot
+    and one per table of SECTIONS (table name -> Section class); KIND is the
+    file's ``kind`` (None: none written).
+    """
+
+    SECTIONS: dict = {}
+    KIND = None
+
+    def replace(self, **sections):
+        """A copy with whole sections or top-level fields replaced."""
+        return dataclasses.replace(self, **sections)
+
+    def override(self, key, value, source="--set"):
+        """A copy with one dotted key ('tracking.beta', 'robot.m1', 'name') set to value.
+
+        Errors begin with `source`, where the change came from (an option, a
+        sweep's axis).
+        """
+        section, _, name = key.partition(".")
+        doc = self.to_dict()
+        if not name and section in ("name", "description"):
+            doc[section] = value
+        elif name and isinstance(doc.get(section), dict):
+            doc[section][name] = value
+        else:
+            what = f"unknown section {section!r}: " if name else ""
+            raise ScenarioError(f"{_origin(source, key)}: {what}expected 'section.key' with a section "
+                                f"of robot, {', '.join(self.SECTIONS)}, or name/description")
+        return self.from_dict(doc, source=source)
+
+    def to_dict(self):
+        d = {} if self.KIND is None else {"kind": self.KIND}
+        d.update(name=self.name, description=self.description,
+                 robot={k: v for k, v in self.robot.to_dict().items() if v is not None})
+        for key in self.SECTIONS:
+            d[key] = getattr(self, key).to_dict()
+        return d
+
+    def to_toml(self):
+        """TOML text that reads back to an equal scenario."""
+        d = self.to_dict()
+        lines = [f"{k} = {_toml_value(d[k])}" for k in ("kind", "name", "description") if k in d]
+        for key in ("robot", *self.SECTIONS):
+            lines += ["", f"[{key}]"]
+            lines += [f"{k} = {_toml_value(v)}" for k, v in d[key].items()]
+        return "\n".join(lines) + "\n"
+
+
+@dataclass(frozen=True)
+class Scenario(Document):
+    """A complete, validated run description."""
+
+    SECTIONS = SECTIONS
+
+    name: str = "custom"
+    description: str = ""
+    robot: Parameters = field(default_factory=Parameters)
+    simulation: Simulation = field(default_factory=Simulation)
+    initial: Initial = field(default_factory=Initial)
+    target: Target = field(default_factory=Target)
+    tracking: Tracking = field(default_factory=Tracking)
+    vibration: Vibration = field(default_factory=Vibration)
+    plant: Plant = field(default_factory=Plant)
+    noise: Noise = field(default_factory=Noise)
+
+    @classmethod
+    def from_dict(cls, document, source="<dict>"):
+        """Build a scenario from a parsed TOML document (unknown tables rejected)."""
+        if "kind" in document:
+            kind = document["kind"]
+            if kind == "known-target":
+                raise ScenarioError(f"{source}: kind = {kind!r}: a Chapter 3 file, expected a "
+                                    "Chapter 4 scenario (no kind); spacerobot.cli.sim.load_any reads both")
+            raise ScenarioError(f"{source}: kind = {kind!r}: expected 'known-target' (a Chapter 3 "
+                                "file) or no kind (a Chapter 4 scenario)")
+        for key in _KNOWN_ONLY:
+            if key in document:
+                raise ScenarioError(f"{source}: unknown section [{key}] without kind: expected "
+                                    "kind = \"known-target\" (a Chapter 3 file), or the sections of "
+                                    f"a Chapter 4 scenario: robot, {', '.join(SECTIONS)}")
+        values = document_values(document, source, SECTIONS)
+        scenario = cls(**values)
+        scenario.check(source)
+        return scenario
+
+    def check(self, source=None):
+        """Cross-field checks (raise ScenarioError, naming `source` if given)."""
+        at = "" if source is None else f"{source}: "
+        s = self.simulation
+        if s.period > s.duration:
+            raise ScenarioError(f"{at}simulation.period = {s.period!r}: expected at most "
+                                f"simulation.duration = {s.duration!r}")
+        if len(set(self.tracking.prescribed)) != 3:
+            raise ScenarioError(f"{at}tracking.prescribed = {list(self.tracking.prescribed)!r}: "
+                                "expected three different coordinates")
+        m = 2 * self.robot.n_modes
+        for name in ("xi", "xi_rate"):
+            value = getattr(self.initial, name)
+            if isinstance(value, tuple) and len(value) != m:
+                raise ScenarioError(f"{at}initial.{name} = {list(value)!r}: expected one number or "
+                                    f"a list of 2 N = {m} numbers (robot.n_modes = "
+                                    f"{self.robot.n_modes})")
+        free = [n for n in RIGID_NAMES if n not in self.tracking.prescribed]
+        self.plant.parameters(self.robot, source="plant" if source is None else source)
+        if "th3" not in free:
+            raise ScenarioError(f"{at}tracking.prescribed = {list(self.tracking.prescribed)!r}: th3 is "
+                                "the output angle th_e and cannot be prescribed (J_r would be singular)")
+
+
+def _toml_value(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def _shipped():
+    return resources.files("spacerobot") / "scenarios"
+
+
+def list_scenarios():
+    """{name: description} of the shipped scenarios."""
+    out = {}
+    for f in sorted(_shipped().iterdir(), key=lambda p: p.name):
+        if f.name.endswith(".toml"):
+            with f.open("rb") as fh:
+                out[f.name[:-5]] = tomllib.load(fh).get("description", "")
+    return out
+
+
+def scenario_path(name):
+    """Path of a shipped scenario by name (ScenarioError listing the known ones)."""
+    f = _shipped() / f"{name}.toml"
+    if not f.is_file():
+        known = ", ".join(list_scenarios())
+        raise ScenarioError(f"unknown scenario {name!r}: known scenarios are {known}")
+    return f
+
+
+def read_document(name_or_path):
+    """The parsed TOML of a shipped scenario (by name) or of a scenario file (by path).
+
+    Every failure (no such file, a folder, unreadable, not UTF-8, not TOML)
+    raises ScenarioError naming the file.
+    """
+    p = Path(str(name_or_path))
+    f = p if (p.suffix == ".toml" or p.exists()) else scenario_path(str(name_or_path))
+    return read_toml(f, str(name_or_path))
+
+
+def read_toml(path, source, kind="scenario"):
+    """The parsed TOML file at `path`; every failure a ScenarioError naming `source`.
+
+    `kind` names the file in the messages ("scenario", "sweep spec").
+    """
+    try:
+        data = Path(path).read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(f"{source}: no such {kind} file: expected an existing .toml file or a "
+                            f"shipped {kind} name (see --list)") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{source}: is a directory: expected a {kind} file (.toml)") from None
+    except OSError as exc:
+        raise ScenarioError(f"{source}: cannot be read ({exc.strerror or exc}): expected a readable "
+                            f"{kind} file") from None
+    try:
+        document = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise ScenarioError(f"{source}: byte {data[exc.start:exc.start + 1]!r} on line {line} is not "
+                            "UTF-8: expected a TOML text file") from None
+    try:
+        return tomllib.loads(document)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: invalid TOML: {exc}{_quoted_line(document, exc)}") from None
+    except ValueError as exc:           # e.g. an integer of more than 4300 digits
+        raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
+
+
+def _quoted_line(document, exc):
+    """": line N reads '...'" for a TOML error that gives its line, else ""."""
+    found = re.search(r"at line (\d+)", str(exc))
+    lines = document.splitlines()
+    if found is None or not 1 <= int(found.group(1)) <= len(lines):
+        return ""
+    shown = lines[int(found.group(1)) - 1].strip()
+    return f": line {found.group(1)} reads {shown[:80]!r}"
+
+
+def load_scenario(name_or_path):
+    """A shipped scenario by name, or a scenario file by path."""
+    return Scenario.from_dict(read_document(name_or_path), source=str(name_or_path))

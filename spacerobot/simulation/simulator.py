@@ -1,0 +1,290 @@
+"""The closed-loop simulator's Python side: a configured run, its advance and its result.
+
+:class:`Simulator` builds the model, the plant, the workspace and the settings
+of one scenario, then hands the compiled loop (``spacerobot.simulation.loop``)
+chunks of samples; :func:`simulate` runs it to the end and returns a
+:class:`SimulationResult`, as ``scipy.integrate.solve_ivp`` returns its result.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spacerobot.codes import STATUS_MESSAGES, Redundancy, Status, TrackingLaw
+from spacerobot.control import controller, tracking, vibration
+from spacerobot.errors import ParameterError
+from spacerobot.model.robot import Model
+from spacerobot.simulation import loop
+from spacerobot.simulation.scenario import RIGID_NAMES, Scenario
+from spacerobot.simulation.workspace import Settings, allocate
+
+__all__ = ["simulate", "SimulationResult", "Simulator", "STATUS"]
+
+#: Messages of the run statuses (``spacerobot.codes.Status``).
+STATUS = STATUS_MESSAGES
+
+
+@dataclass
+class SimulationResult:
+    """Outcome of a run, as ``scipy.integrate.solve_ivp`` reports one.
+
+    Attributes
+    ----------
+    t : (K+1,) sample times [s]
+    q, qd : (K+1, n) states at the samples
+    F, F_rigid, F_disturbance, F_lqr : (K+1, n) real forces and their parts
+    e, ed, y_t, y_e, V : (K+1, 3)
+    u12, u23 : (K+1,) tip deflections [m]
+    riccati_iterations : (K+1,) doublings of the Riccati solver per sample
+    gain_error : (K+1,) relative gain error per sample (zero unless check_gain)
+    final_state : (2n,) the last plant state [q; qd] (past the last row if the run diverged)
+    status : Status (0 finished, 1 diverged, 2 Riccati failure, 3 singular, 4 interrupted)
+    message : str
+    success : bool
+    wall_time : float [s]; realtime_factor : simulated over wall time
+    scenario : Scenario
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    F: np.ndarray
+    F_rigid: np.ndarray
+    F_disturbance: np.ndarray
+    F_lqr: np.ndarray
+    e: np.ndarray
+    ed: np.ndarray
+    y_t: np.ndarray
+    y_e: np.ndarray
+    V: np.ndarray
+    u12: np.ndarray
+    u23: np.ndarray
+    riccati_iterations: np.ndarray
+    gain_error: np.ndarray
+    status: int
+    message: str
+    wall_time: float
+    final_state: np.ndarray
+    scenario: Scenario = field(repr=False)
+
+    #: The arrays of results.npz.
+    ARRAYS = ("t", "q", "qd", "F", "F_rigid", "F_disturbance", "F_lqr", "e", "ed", "y_t", "y_e",
+              "V", "u12", "u23", "riccati_iterations", "final_state")
+
+    @property
+    def success(self):
+        return self.status == Status.FINISHED
+
+    @property
+    def realtime_factor(self):
+        return (self.t[-1] - self.t[0]) / self.wall_time if self.wall_time > 0 else math.inf
+
+    def arrays(self):
+        """The arrays saved in results.npz."""
+        return {k: getattr(self, k) for k in self.ARRAYS}
+
+
+def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
+    """The loop's :class:`~spacerobot.simulation.workspace.Settings` for a scenario."""
+    sim, tr, vb = scenario.simulation, scenario.tracking, scenario.vibration
+    if tracking_law is None:
+        tracking_law = TrackingLaw.ORIGINAL if tr.law == "original" else TrackingLaw.MODIFIED
+    redundancy = Redundancy.ZERO if tr.redundancy == "zero" else Redundancy.BANG_BANG
+    return Settings(
+        tracking=int(tracking_law), vibration=int(vibration.LAWS[vb.law]),
+        full_modification=vb.modification == "full", continuous=bool(sim.continuous),
+        redundancy=int(redundancy), substeps=int(sim.substeps),
+        tip_acceleration=tr.tip_acceleration == "measured", warm_start=vb.riccati == "warm",
+        check_gain=bool(check_gain), noise=bool(scenario.noise.active), freeze_sgn=False,
+        riccati_max_iter=int(vb.riccati_max_iter), period=float(sim.period),
+        beta=float(tr.beta), eps=float(tr.eps), t_s=float(tr.t_s),
+        bang_bang_time=float(tr.bang_bang_time), divergence_bound=float(sim.divergence_bound),
+        riccati_tol=float(vb.riccati_tol), newton_tol=float(vb.newton_tol))
+
+
+class Simulator:
+    """A configured run of one scenario: model, workspace, compiled loop.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    law : callable, optional
+        A control law of one's own, ``law(t, meas, params, Q)`` writing the
+        generalized forces Q (see ``spacerobot.control.controller``); it replaces the
+        scenario's tracking and vibration control. A Numba-compiled law runs
+        inside the compiled loop at full speed; a plain Python function is
+        called once per sample from Python (discrete time only).
+    law_params : array_like, optional
+        The ``params`` vector handed to the law.
+    check_gain : bool
+        Also solve every sample's Riccati equation to full convergence and log
+        the relative gain error of the solution the loop uses (``gain_error``).
+
+    Attributes
+    ----------
+    w : LoopWorkspace
+        The loop's data (``spacerobot.simulation.workspace``).
+    k : int
+        The next sample to compute (or, once the run has ended, the last one).
+    status : Status
+    """
+
+    def __init__(self, scenario: Scenario, law=None, law_params=None, check_gain=False):
+        self.scenario = sc = scenario
+        self.model = model = Model(sc.robot)
+        if sc.vibration.law != "none" and model.G_inv is None:
+            raise ParameterError(
+                f"G is singular (condition {model.G_condition:.1e}) with the actuators of "
+                f"N = {model.n_modes}: the real forces F = G^-1 Q are undefined; choose other "
+                "actuator abscissae ([robot] actuators1, actuators2)")
+        sim = sc.simulation
+        self.n_samples = int(round(sim.duration / sim.period))
+        law_params = None if law_params is None else np.ascontiguousarray(law_params, dtype=float)
+        self.python_law = None
+        if law is None:
+            compiled_law, code = controller.no_law, None
+        elif controller.is_compiled(law):
+            compiled_law, code = law, TrackingLaw.USER_COMPILED
+        elif callable(law):
+            if sim.continuous:
+                raise ParameterError("a Python control law runs in discrete time only: "
+                                     "compile it with numba.njit for --continuous")
+            compiled_law, code, self.python_law = controller.no_law, TrackingLaw.USER_PYTHON, law
+        else:
+            raise TypeError(f"law = {law!r}: expected a function law(t, meas, params, Q)")
+        # model mismatch ([plant]) and sensor noise ([noise])
+        self.plant = model if sc.plant.matches else Model(sc.plant.parameters(sc.robot))
+        noise = sc.noise.draw(model.n_modes, self.n_samples + 1) if sc.noise.active else None
+        self.w = w = allocate(settings_of(sc, code, check_gain), model, self.n_samples,
+                              self.plant, noise, 1 if law_params is None else len(law_params))
+        if law_params is not None:
+            w.tracking.law_params[:len(law_params)] = law_params
+        N, n = model.n_modes, model.n
+        tr, vb, md = sc.tracking, sc.vibration, w.model
+        tg = sc.target
+        md.target[:] = [tg.offset, tg.amplitude, tg.frequency, tg.phase, tg.rate]
+        md.delta[:] = tr.delta
+        md.change[:] = tr.bang_bang_change
+        md.prescribed[:], md.free[:] = tracking.index_arrays(tr.prescribed, RIGID_NAMES)
+        qw = vb.q_weight
+        md.Qw[:] = np.diag(np.concatenate([np.full(N, qw[0]), np.full(N, qw[1]),
+                                           np.full(N, qw[2]), np.full(N, qw[3])]))
+        md.Rw[:] = vb.r_weight * np.eye(2 * N)
+        ini, x = sc.initial, w.state.x
+        x[:6] = ini.q_r
+        x[6:n] = ini.xi
+        x[n:n + 6] = ini.qd_r
+        x[n + 6:] = ini.xi_rate
+        self.kernels = tuple(getattr(model.kernels, k) for k in loop.LOOP_KERNELS) + (compiled_law,)
+        self.k = 0
+        self.status = Status.RUNNING
+        self.wall_time = 0.0
+
+    def advance(self, samples):
+        """Run up to `samples` more samples; returns the status (RUNNING if not done)."""
+        if self.status != Status.RUNNING:
+            return self.status
+        k1 = min(self.k + samples, self.n_samples + 1)
+        t = time.perf_counter()
+        if self.python_law is None:
+            code = loop.entry("run")(self.kernels, self.w, self.k, k1, self.n_samples)
+        else:
+            code = self._advance_python(k1)
+        self.wall_time += time.perf_counter() - t
+        self.k = int(self.w.report.sample[0])
+        self.status = Status(int(code))
+        return self.status
+
+    def _advance_python(self, k1):
+        """The loop with a Python law: compiled measurement and plant, the law in between."""
+        w, kern, law = self.w, self.kernels, self.python_law
+        begin, end = loop.entry("begin"), loop.entry("end")
+        T = self.scenario.simulation.period
+        Q, rep = w.state.Q, w.report
+        for k in range(self.k, k1):
+            code = begin(kern, w, k)
+            if code == Status.RUNNING:
+                law(k * T, w.measurement.meas, w.tracking.law_params, Q)
+                w.tracking.Q_r[:] = Q[:6]          # its parts, for the logs
+                w.vibration.Q_ec[:] = Q[6:]
+                code = end(kern, w, k, self.n_samples)
+            if code != Status.RUNNING:
+                rep.status[0], rep.sample[0] = code, k
+                return code
+        rep.status[0], rep.sample[0] = Status.RUNNING, k1
+        return Status.RUNNING
+
+    def interrupt(self):
+        if self.status == Status.RUNNING:
+            self.status = Status.INTERRUPTED
+
+    def message(self):
+        sc, w = self.scenario, self.w
+        T = sc.simulation.period
+        if self.status == Status.FINISHED:
+            return f"{STATUS[Status.FINISHED]} (t = {self.n_samples * T:.3f} s)"
+        t = self.k * T
+        if self.status == Status.DIVERGED:
+            t = (self.k + 1) * T
+            i = int(w.report.state_index[0])
+            names = self.model.coordinates
+            n = self.model.n
+            name = names[i] if i < n else names[i - n] + "_d"
+            value = float(w.state.x[i])
+            return (f"{STATUS[Status.DIVERGED]} at t = {t:.4f} s: {name} = {value:.6g} "
+                    f"(bound {sc.simulation.divergence_bound!r})")
+        if self.status == Status.RICCATI_FAILED:
+            return (f"{STATUS[Status.RICCATI_FAILED]} at t = {t:.4f} s (after "
+                    f"{int(w.report.riccati_iterations[0])} doublings, cap "
+                    f"{sc.vibration.riccati_max_iter})")
+        if self.status in STATUS:
+            return f"{STATUS[self.status]} at t = {t:.4f} s"
+        return f"running (t = {t:.4f} s)"
+
+    def result(self):
+        """The result so far (rows up to the last sample reached)."""
+        w, lg = self.w, self.w.logs
+        # finished or failed at sample k: rows 0..k are logged; running or
+        # interrupted: k is the next sample to compute
+        done = self.status not in (Status.RUNNING, Status.INTERRUPTED)
+        rows = max(1, min(self.k + 1 if done else self.k, self.n_samples + 1))
+        T = self.scenario.simulation.period
+        logged = {name: getattr(lg, name)[:rows].copy() for name in lg._fields}
+        return SimulationResult(t=np.arange(rows) * T, **logged, status=self.status,
+                                message=self.message(), wall_time=self.wall_time,
+                                final_state=w.state.x.copy(), scenario=self.scenario)
+
+
+def simulate(scenario: Scenario, chunk=250, progress=None, law=None, law_params=None,
+             check_gain=False):
+    """Run a scenario to its end (or until it fails) and return a SimulationResult.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    chunk : int
+        Samples per compiled call between progress reports.
+    progress : callable(done_samples, total_samples) or None
+    law, law_params : optional
+        A control law of one's own and its parameters (see ``Simulator`` and
+        ``spacerobot.control.controller``).
+
+    Notes
+    -----
+    Ctrl-C stops the run between chunks; the result then has status 4
+    (interrupted) and holds every sample computed so far.
+    """
+    sim = Simulator(scenario, law=law, law_params=law_params, check_gain=check_gain)
+    total = sim.n_samples + 1
+    try:
+        while sim.advance(chunk) == Status.RUNNING:
+            if progress is not None:
+                progress(sim.k, total)
+    except KeyboardInterrupt:
+        sim.interrupt()
+    if progress is not None:
+        progress(sim.k, total)
+    return sim.result()

@@ -1,0 +1,2 @@
+"""The package's version (one place)."""
+__version__ = "0.1.0"

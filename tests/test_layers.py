@@ -1,0 +1,133 @@
+"""The package's layers: data flows one way, and no module reaches into another's private names.
+
+From the bottom: errors and codes; model; planning and control (neither imports the other);
+simulation; plots; studies; cli; the entry modules at the package's top. A module imports only
+from its own package or a lower layer. Read from the AST of every module, so a new import that
+breaks the order fails here.
+"""
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1] / "spacerobot"
+
+#: Package -> layer (higher may import lower; equal layers only within one package).
+LAYERS = {
+    "spacerobot.errors": 0, "spacerobot.codes": 0, "spacerobot.version": 0,
+    "spacerobot.generated": 0,
+    "spacerobot.model": 1,
+    "spacerobot.planning": 2, "spacerobot.control": 2,
+    "spacerobot.simulation": 3,
+    "spacerobot.plots": 4,
+    "spacerobot.studies": 5,
+    "spacerobot.cli": 6,
+}
+TOP = 7          # spacerobot/__init__, __main__, the entry modules and the kept old names
+
+
+def _modules():
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT.parent).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        yield ".".join(parts), path
+
+
+def _unit(name):
+    """The layer unit of a module name (its package in LAYERS, or the top)."""
+    for unit in sorted(LAYERS, key=len, reverse=True):
+        if name == unit or name.startswith(unit + "."):
+            return unit
+    return None
+
+
+def _layer(name):
+    unit = _unit(name)
+    return LAYERS[unit] if unit else TOP
+
+
+def _imports(module, path):
+    """(line, imported module, names) of every spacerobot import in the module's AST."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.startswith("spacerobot"):
+                    yield node.lineno, alias.name, ()
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join(package.split(".")[:len(package.split(".")) - node.level + 1]
+                                + ([base] if base else []))
+            if base.startswith("spacerobot"):
+                names = tuple(a.name for a in node.names)
+                modules = [n for n in names if _is_module(f"{base}.{n}")]
+                for n in modules:                  # from package import module
+                    yield node.lineno, f"{base}.{n}", ()
+                if len(modules) < len(names):      # from module import names
+                    yield node.lineno, base, tuple(n for n in names if n not in modules)
+
+
+def _is_module(name):
+    if name == "spacerobot.generated":
+        return True                                # shipped from generated/ (pyproject)
+    path = ROOT.parent / Path(*name.split("."))
+    return path.with_suffix(".py").exists() or (path / "__init__.py").exists()
+
+
+def test_every_module_has_a_layer():
+    units = {_unit(m) for m, _ in _modules()}
+    assert units - {None} <= set(LAYERS)
+    tops = sorted(m for m, _ in _modules() if _unit(m) is None)
+    assert set(tops) <= {"spacerobot", "spacerobot.__main__", "spacerobot.sim", "spacerobot.sweep",
+                         "spacerobot.scenario", "spacerobot.controller", "spacerobot.riccati",
+                         "spacerobot.metrics", "spacerobot.scenarios", "spacerobot.sweeps"}, tops
+
+
+def test_data_flows_one_way():
+    """No import from a lower layer to a higher one, nor between the two packages of layer 2."""
+    bad = []
+    for module, path in _modules():
+        here, unit = _layer(module), _unit(module)
+        for line, target, _ in _imports(module, path):
+            there, tunit = _layer(target), _unit(target)
+            if there > here or (there == here and tunit != unit and unit is not None):
+                bad.append(f"{module}:{line} imports {target} (layer {there} from layer {here})")
+    assert not bad, "\n".join(bad)
+
+
+def test_no_private_name_crosses_a_module():
+    """``from m import _x`` and ``m._x`` only within m itself."""
+    bad = []
+    for module, path in _modules():
+        tree = ast.parse(path.read_text())
+        bound = {}
+        for line, target, names in _imports(module, path):
+            for n in names:
+                if n.startswith("_") and not n.startswith("__"):
+                    bad.append(f"{module}:{line} imports {target}.{n}")
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("spacerobot"):
+                for a in node.names:
+                    bound[a.asname or a.name] = f"{node.module}.{a.name}"
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name.startswith("spacerobot"):
+                        bound[a.asname or a.name.split(".")[0]] = a.name
+        for node in ast.walk(tree):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                    and node.value.id in bound and node.attr.startswith("_")
+                    and not node.attr.startswith("__")):
+                bad.append(f"{module}:{node.lineno} uses {bound[node.value.id]}.{node.attr}")
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("name", ["spacerobot.scenario", "spacerobot.controller",
+                                  "spacerobot.riccati", "spacerobot.metrics"])
+def test_the_old_module_names_keep_working(name):
+    import importlib
+    module = importlib.import_module(name)
+    assert module.__all__ and all(hasattr(module, n) for n in module.__all__)
