@@ -2,7 +2,7 @@
 PYTHON ?= python3
 N_MODES ?= 1 2 3 4 5 6 7 8
 
-.PHONY: help install derive test test-fast summary bench sweeps clean
+.PHONY: help install derive test test-fast lint summary bench sweeps clean
 
 help:
 	@echo "make install   install the package with its test dependencies (editable)"
@@ -12,8 +12,9 @@ help:
 	@echo "make summary   print the model summary (sizes, frequencies, kernel timings)"
 	@echo "make bench     run the benchmark: prints a table, writes bench.json and bench_modes.png"
 	@echo "make sweeps    run the shipped sweeps (mismatch, docking) on 2 local workers into sweeps/"
-	@echo "make clean     remove build files and Numba caches (needed after editing a compiled"
-	@echo "               module that others call: Numba does not notice a callee's change)"
+	@echo "make lint      ruff: lint and check the formatting"
+	@echo "make clean     remove build files and Numba caches (the source-keyed ones in"
+	@echo "               XDG_CACHE_HOME/spacerobot, ~/.cache/spacerobot by default)"
 
 install:
 	$(PYTHON) -m pip install -e ".[test]"
@@ -34,10 +35,15 @@ bench:
 	$(PYTHON) -m benchmarks.bench --out bench.json
 
 sweeps:
-	$(PYTHON) -m spacerobot.studies.sweep mismatch --out sweeps/mismatch
-	$(PYTHON) -m spacerobot.studies.sweep docking --out sweeps/docking
+	$(PYTHON) -m spacerobot.sweep mismatch --out sweeps/mismatch
+	$(PYTHON) -m spacerobot.sweep docking --out sweeps/docking
+
+lint:
+	$(PYTHON) -m ruff check .
+	$(PYTHON) -m ruff format --check .
 
 clean:
-	rm -rf build dist *.egg-info .pytest_cache .hypothesis
+	rm -rf build dist *.egg-info .pytest_cache .hypothesis .ruff_cache
 	find . -name __pycache__ -type d -prune -exec rm -rf {} +
 	find . -name "*.nbi" -o -name "*.nbc" | xargs rm -f
+	rm -rf "$${XDG_CACHE_HOME:-$$HOME/.cache}/spacerobot"

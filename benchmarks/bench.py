@@ -1,4 +1,5 @@
-"""``python -m benchmarks.bench [--quick] [--out bench.json]``: the compiled pipeline against the naive one.
+"""``python -m benchmarks.bench [--quick] [--out bench.json]``: the compiled pipeline against a
+naive one.
 
 Measures, for the default robot (N = 5) unless said otherwise, each figure the
 median over repeated runs after a warm-up call (JIT compilation, caches):
@@ -33,6 +34,7 @@ core slow ``scipy.linalg.expm`` down by two orders of magnitude.
 long one-off measurements (derive, cold compile): a smoke test, not a
 measurement.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -54,27 +56,31 @@ import numpy as np
 from numba import njit, types
 
 from spacerobot import simulation
-from spacerobot.simulation import loop
-from spacerobot.simulation.workspace import buffers
-from spacerobot.control import riccati
-from spacerobot.control import tracking
-from spacerobot.control import vibration
-from spacerobot.control import zoh
-from spacerobot.model.dynamics import forward_dynamics
-from spacerobot.model.dynamics import rk4_step
+from spacerobot.cli.summary import _repeat_forward_dynamics
+from spacerobot.control import riccati, tracking, vibration, zoh
+from spacerobot.model.dynamics import forward_dynamics, rk4_step
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.robot import Robot
+from spacerobot.simulation import loop
 from spacerobot.simulation.results import atomic_write, versions
 from spacerobot.simulation.scenario import load_scenario
-from spacerobot.cli.summary import _repeat_forward_dynamics
+from spacerobot.simulation.workspace import buffers
 
 __all__ = ["main", "run", "REQUIRED_KEYS"]
 
 warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
 
 #: Keys of bench.json that are always finite positive numbers (also with --quick).
-REQUIRED_KEYS = ("forward_dynamics_us", "sample_us", "realtime_factor", "ratio_vs_naive",
-                 "ratio_kernels_vs_lambdify", "riccati_us", "riccati_rel_error", "cached_start_s")
+REQUIRED_KEYS = (
+    "forward_dynamics_us",
+    "sample_us",
+    "realtime_factor",
+    "ratio_vs_naive",
+    "ratio_kernels_vs_lambdify",
+    "riccati_us",
+    "riccati_rel_error",
+    "cached_start_s",
+)
 
 SCENARIO = "unknown-case2"
 i8, f8 = types.int64, types.float64
@@ -84,12 +90,34 @@ i8, f8 = types.int64, types.float64
 # settings, timing
 # ---------------------------------------------------------------------------
 
-FULL = dict(repeats=7, target=0.1, naive_target=0.3, naive_horizon=0.1, whole_repeats=3,
-            sample_at=200, sweep_horizon=0.2, sweep_repeats=5, cached_repeats=3, one_off=True,
-            reference_digits=40, whole_duration=None)
-QUICK = dict(repeats=3, target=0.01, naive_target=0.005, naive_horizon=0.005, whole_repeats=1,
-             sample_at=20, sweep_horizon=0.01, sweep_repeats=1, cached_repeats=1, one_off=False,
-             reference_digits=0, whole_duration=0.05)
+FULL = dict(
+    repeats=7,
+    target=0.1,
+    naive_target=0.3,
+    naive_horizon=0.1,
+    whole_repeats=3,
+    sample_at=200,
+    sweep_horizon=0.2,
+    sweep_repeats=5,
+    cached_repeats=3,
+    one_off=True,
+    reference_digits=40,
+    whole_duration=None,
+)
+QUICK = dict(
+    repeats=3,
+    target=0.01,
+    naive_target=0.005,
+    naive_horizon=0.005,
+    whole_repeats=1,
+    sample_at=20,
+    sweep_horizon=0.01,
+    sweep_repeats=1,
+    cached_repeats=1,
+    one_off=False,
+    reference_digits=0,
+    whole_duration=0.05,
+)
 
 
 #: The clock of the per-call and per-part figures: the process's CPU time (default) or wall
@@ -108,7 +136,7 @@ def _median_us(run, cfg, naive=False):
     """
     clock = _CLOCK[0]
     target = cfg["naive_target" if naive else "target"]
-    run(1)                      # warm-up: compilation or loading from the cache, first calls
+    run(1)  # warm-up: compilation or loading from the cache, first calls
     count = 1
     while True:
         t = time.perf_counter()
@@ -128,9 +156,11 @@ def _median_us(run, cfg, naive=False):
 
 def _py(f):
     """``run(count)`` for a Python callable."""
+
     def run(count):
         for _ in range(count):
             f()
+
     return run
 
 
@@ -138,10 +168,18 @@ def _ratio(a, b):
     return a / b if b > 0 else math.inf
 
 
-_BLAS_SET = ("scipy_openblas_set_num_threads64_", "scipy_openblas_set_num_threads",
-             "openblas_set_num_threads64_", "openblas_set_num_threads")
-_BLAS_GET = ("scipy_openblas_get_num_threads64_", "scipy_openblas_get_num_threads",
-             "openblas_get_num_threads64_", "openblas_get_num_threads")
+_BLAS_SET = (
+    "scipy_openblas_set_num_threads64_",
+    "scipy_openblas_set_num_threads",
+    "openblas_set_num_threads64_",
+    "openblas_set_num_threads",
+)
+_BLAS_GET = (
+    "scipy_openblas_get_num_threads64_",
+    "scipy_openblas_get_num_threads",
+    "openblas_get_num_threads64_",
+    "openblas_get_num_threads",
+)
 _THREAD_VARS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
@@ -149,8 +187,13 @@ def _openblas_handles():
     """(name, set, get) of every OpenBLAS loaded in this process (numpy's and scipy's)."""
     try:
         with open("/proc/self/maps") as f:
-            libs = sorted({line.split()[-1] for line in f if "openblas" in line.lower()
-                           and line.split()[-1].startswith("/")})
+            libs = sorted(
+                {
+                    line.split()[-1]
+                    for line in f
+                    if "openblas" in line.lower() and line.split()[-1].startswith("/")
+                }
+            )
     except OSError:
         return []
     out = []
@@ -188,6 +231,7 @@ def limit_blas_threads(n=1):
                 os.environ.pop(v, None)
             else:
                 os.environ[v] = value
+
     return [name for name, _, _ in handles], restore
 
 
@@ -224,8 +268,10 @@ def _loop_velocity(f, q, qd, p, h, count):
     return s
 
 
-@njit(f8(SIGNATURES["tracking_kinematics"], VEC, VEC, VEC, VEC, VEC, VEC, MAT, MAT, VEC, i8),
-      cache=True)
+@njit(
+    f8(SIGNATURES["tracking_kinematics"], VEC, VEC, VEC, VEC, VEC, VEC, MAT, MAT, VEC, i8),
+    cache=True,
+)
 def _loop_tracking_kinematics(f, qr, qdr, u, ud, p, y, Jr, Ju, Jdq, count):
     s = 0.0
     for _ in range(count):
@@ -243,8 +289,10 @@ def _loop_partition_rigid(f, qr, qdr, p, Mr, Cr, count):
     return s
 
 
-@njit(f8(SIGNATURES["partition_coupling"], VEC, VEC, VEC, VEC, MAT, MAT, MAT, MAT, MAT, i8),
-      cache=True)
+@njit(
+    f8(SIGNATURES["partition_coupling"], VEC, VEC, VEC, VEC, MAT, MAT, MAT, MAT, MAT, i8),
+    cache=True,
+)
 def _loop_partition_coupling(f, qr, qdr, qddr, p, a, b, c, d, e, count):
     s = 0.0
     for _ in range(count):
@@ -276,25 +324,93 @@ def _loop_rk4(mass, vel, x0, x, Q, p, K, dt, steps, k, xs, M, h, L, qdd, count):
 
 
 @njit(cache=True)
-def _loop_modified_law(z, sgn, ed, ydd_t, Jdq, J_r, J_u, udd, beta, alpha, delta, pre, free,
-                       u_pre, s3, A3, LU3, piv3, b3, u_r, V, count):
+def _loop_modified_law(
+    z,
+    sgn,
+    ed,
+    ydd_t,
+    Jdq,
+    J_r,
+    J_u,
+    udd,
+    beta,
+    alpha,
+    delta,
+    pre,
+    free,
+    u_pre,
+    s3,
+    A3,
+    LU3,
+    piv3,
+    b3,
+    u_r,
+    V,
+    count,
+):
     s = 0.0
     for _ in range(count):
         tracking.signs(z, sgn)
-        tracking.modified_law(z, sgn, ed, ydd_t, Jdq, J_r, J_u, udd, beta, alpha, delta, pre, free,
-                              u_pre, s3, A3, LU3, piv3, b3, u_r, V)
+        tracking.modified_law(
+            z,
+            sgn,
+            ed,
+            ydd_t,
+            Jdq,
+            J_r,
+            J_u,
+            udd,
+            beta,
+            alpha,
+            delta,
+            pre,
+            free,
+            u_pre,
+            s3,
+            A3,
+            LU3,
+            piv3,
+            b3,
+            u_r,
+            V,
+        )
         s += u_r[0]
     return s
 
 
 @njit(cache=True)
-def _loop_system_matrices(law, full, M_r, M_re, C_re, K_re, M_e, C_e, K_e, L_r, Y, Ms, Cs, Ks,
-                          L_s, col, A, B, M_er, C_er, qdd_star, qd_r, Q_er, count):
+def _loop_system_matrices(
+    law,
+    full,
+    M_r,
+    M_re,
+    C_re,
+    K_re,
+    M_e,
+    C_e,
+    K_e,
+    L_r,
+    Y,
+    Ms,
+    Cs,
+    Ks,
+    L_s,
+    col,
+    A,
+    B,
+    M_er,
+    C_er,
+    qdd_star,
+    qd_r,
+    Q_er,
+    count,
+):
     """The vibration system (4.39) and the disturbance rejection (4.50), `count` times."""
     s = 0.0
     for _ in range(count):
-        vibration.system_matrices(law, full, M_r, M_re, C_re, K_re, M_e, C_e, K_e, L_r, Y, Ms,
-                                  Cs, Ks, L_s, col, A, B)
+        vibration.system_matrices(
+            law, full, M_r, M_re, C_re, K_re, M_e, C_e, K_e, L_r, Y, Ms, Cs, Ks, L_s, col, A, B
+        )
         vibration.disturbance_rejection(M_er, C_er, qdd_star, qd_r, Q_er)
         s += A[-1, 0]
     return s
@@ -321,8 +437,9 @@ def _loop_newton_warm(Ad, Bd, Q, R, X, X_prev, ric, tol, max_steps, stein_tol, m
         for i in range(n):
             for j in range(m):
                 X[i, j] = X_prev[i, j]
-        _, steps, stein, _ = riccati.newton_dare(Ad, Bd, Q, R, X, ric, tol, max_steps,
-                                                 stein_tol, max_iter)
+        _, steps, stein, _ = riccati.newton_dare(
+            Ad, Bd, Q, R, X, ric, tol, max_steps, stein_tol, max_iter
+        )
     return steps, stein
 
 
@@ -382,6 +499,7 @@ def _loop_control(w):
 def _dependencies_mtime():
     """Newest modification time of the package sources the harnesses compile in."""
     import spacerobot
+
     return max(f.stat().st_mtime for f in Path(spacerobot.__file__).parent.rglob("*.py"))
 
 
@@ -401,7 +519,7 @@ def _refresh_if_stale(dispatcher, newest=None):
     if not index.exists() or index.stat().st_mtime >= newest:
         return False
     if dispatcher.signatures:
-        dispatcher.recompile()          # flushes the on-disk index, compiles and saves anew
+        dispatcher.recompile()  # flushes the on-disk index, compiles and saves anew
     else:
         cache.flush()
     return True
@@ -420,6 +538,7 @@ def refresh_stale_harnesses():
 # ---------------------------------------------------------------------------
 # scenario and a real sample
 # ---------------------------------------------------------------------------
+
 
 def scenario(n_modes=5, substeps=None):
     """The shipped unknown-case2 with N modes."""
@@ -459,8 +578,10 @@ class Sample:
             sim.advance(1)
         if sim.status != simulation.RUNNING:
             if not allow_failure:
-                raise RuntimeError(f"{sc.name} N = {sc.robot.n_modes} stopped before sample "
-                                   f"{k + 1}: {sim.message()}")
+                raise RuntimeError(
+                    f"{sc.name} N = {sc.robot.n_modes} stopped before sample "
+                    f"{k + 1}: {sim.message()}"
+                )
             self._stand_in(sc, sim)
         else:
             self.Q, self.X, self.Kd = w.state.Q.copy(), w.state.X.copy(), w.riccati.Kd.copy()
@@ -469,6 +590,7 @@ class Sample:
     def _stand_in(self, sc, sim):
         """Replay the failing sample up to its Riccati solve; scipy's solution in its place."""
         import scipy.linalg
+
         failed = sim.k
         again = simulation.Simulator(sc)
         if failed > 0:
@@ -476,21 +598,24 @@ class Sample:
         w = again.w
         self.sim, self.w, self.k = again, w, failed
         self.x, self.Q_prev, self.X_prev = w.state.x.copy(), w.state.Q.copy(), w.state.X.copy()
-        loop.entry("begin")(again.kernels, w, failed)      # fails in the Riccati solve
+        loop.entry("begin")(again.kernels, w, failed)  # fails in the Riccati solve
         X = scipy.linalg.solve_discrete_are(w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw)
         riccati.dare_gain(w.riccati.Ad, w.riccati.Bd, w.model.Rw, X, w.riccati.Kd, w.riccati.ric)
         w.state.X[:, :] = X
         self.X, self.Kd, self.Q = X.copy(), w.riccati.Kd.copy(), w.state.Q.copy()
         if failed == 0 or not np.any(self.X_prev):
             self.X_prev = X.copy()
-        self.stand_in = (f"the loop fails at sample {failed} ({sim.message()}): parts timed on "
-                         "that sample's matrices, the Riccati solve from scipy's "
-                         "solve_discrete_are solution (an estimate)")
+        self.stand_in = (
+            f"the loop fails at sample {failed} ({sim.message()}): parts timed on "
+            "that sample's matrices, the Riccati solve from scipy's "
+            "solve_discrete_are solution (an estimate)"
+        )
 
 
 # ---------------------------------------------------------------------------
 # 1. kernels
 # ---------------------------------------------------------------------------
+
 
 def bench_kernels(cfg, nm, sample, log=print):
     """Per-call times [us] of the generated kernels against lambdify, at a real state."""
@@ -511,6 +636,7 @@ def bench_kernels(cfg, nm, sample, log=print):
     cpl = [z((6, m)), z((m, 6)), z((6, m)), z((6, m)), z((m, 6))]
     ela = [z((m, m)), z((m, m)), z((m, m))]
     from benchmarks import naive
+
     robot = Robot(n_modes=model.n_modes, params=model.params)
     F = model.G_inv @ Q if model.G_inv is not None else np.zeros(n)
     rows = {
@@ -518,60 +644,79 @@ def bench_kernels(cfg, nm, sample, log=print):
             lambda c: _loop_vec_p_mat(k.mass_matrix, q, p, M, c),
             _py(lambda: k.mass_matrix(q, p, M)),
             _py(lambda: nm.mass_matrix(q)),
-            _py(lambda: nm._f_M(q, p))),
+            _py(lambda: nm._f_M(q, p)),
+        ),
         "velocity_term": (
             lambda c: _loop_velocity(k.velocity_term, q, qd, p, h, c),
             _py(lambda: k.velocity_term(q, qd, p, h)),
             _py(lambda: nm.velocity_term(q, qd)),
-            _py(lambda: nm._f_h(q, qd, p))),
+            _py(lambda: nm._f_h(q, qd, p)),
+        ),
         "forward_dynamics": (
-            lambda c: _repeat_forward_dynamics(k.mass_matrix, k.velocity_term, q, qd, Q, p,
-                                               model.K, M, h, L, qdd, c),
-            _py(lambda: forward_dynamics(k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K,
-                                         M, h, L, qdd)),
+            lambda c: _repeat_forward_dynamics(
+                k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K, M, h, L, qdd, c
+            ),
+            _py(
+                lambda: forward_dynamics(
+                    k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K, M, h, L, qdd
+                )
+            ),
             _py(lambda: naive.forward_dynamics(nm, q, qd, Q)),
-            None),
+            None,
+        ),
         "partition_rigid": (
             lambda c: _loop_partition_rigid(k.partition_rigid, q_r, qd_r, p, Mr, Cr, c),
             _py(lambda: k.partition_rigid(q_r, qd_r, p, Mr, Cr)),
             _py(lambda: nm.partition_rigid(q_r, qd_r, pl)),
-            _py(lambda: nm.partition_rigid.function(q_r, qd_r, p))),
+            _py(lambda: nm.partition_rigid.function(q_r, qd_r, p)),
+        ),
         "partition_coupling": (
             lambda c: _loop_partition_coupling(k.partition_coupling, q_r, qd_r, qdd_r, p, *cpl, c),
             _py(lambda: k.partition_coupling(q_r, qd_r, qdd_r, p, *cpl)),
             _py(lambda: nm.partition_coupling(q_r, qd_r, qdd_r, pl)),
-            _py(lambda: nm.partition_coupling.function(q_r, qd_r, qdd_r, p))),
+            _py(lambda: nm.partition_coupling.function(q_r, qd_r, qdd_r, p)),
+        ),
         "partition_elastic": (
             lambda c: _loop_partition_elastic(k.partition_elastic, q_r, qd_r, qdd_r, p, *ela, c),
             _py(lambda: k.partition_elastic(q_r, qd_r, qdd_r, p, *ela)),
             _py(lambda: nm.partition_elastic(q_r, qd_r, qdd_r, pl)),
-            _py(lambda: nm.partition_elastic.function(q_r, qd_r, qdd_r, p))),
+            _py(lambda: nm.partition_elastic.function(q_r, qd_r, qdd_r, p)),
+        ),
         "tracking_kinematics": (
-            lambda c: _loop_tracking_kinematics(k.tracking_kinematics, q_r, qd_r, u, ud, p, y, Jr,
-                                                Ju, Jdq, c),
+            lambda c: _loop_tracking_kinematics(
+                k.tracking_kinematics, q_r, qd_r, u, ud, p, y, Jr, Ju, Jdq, c
+            ),
             _py(lambda: k.tracking_kinematics(q_r, qd_r, u, ud, p, y, Jr, Ju, Jdq)),
             _py(lambda: nm.tracking_kinematics(q_r, qd_r, u, ud, pl)),
-            _py(lambda: nm.tracking_kinematics.function(q_r, qd_r, u, ud, p))),
+            _py(lambda: nm.tracking_kinematics.function(q_r, qd_r, u, ud, p)),
+        ),
         "jacobian": (
             lambda c: _loop_vec_p_mat(k.jacobian, q, p, J, c),
             _py(lambda: k.jacobian(q, p, J)),
             _py(lambda: nm.jacobian(q, pl)),
-            _py(lambda: nm.jacobian.function(q, p))),
+            _py(lambda: nm.jacobian.function(q, p)),
+        ),
     }
     out = {}
     for name, (in_loop, call, lam, lam_arrays) in rows.items():
-        r = {"compiled_loop_us": _median_us(in_loop, cfg),
-             "compiled_python_us": _median_us(call, cfg),
-             "lambdify_us": _median_us(lam, cfg, naive=True)}
+        r = {
+            "compiled_loop_us": _median_us(in_loop, cfg),
+            "compiled_python_us": _median_us(call, cfg),
+            "lambdify_us": _median_us(lam, cfg, naive=True),
+        }
         if lam_arrays is not None:
             r["lambdify_arrays_us"] = _median_us(lam_arrays, cfg, naive=True)
         r["ratio"] = _ratio(r["lambdify_us"], r["compiled_python_us"])
         r["ratio_vs_loop"] = _ratio(r["lambdify_us"], r["compiled_loop_us"])
         out[name] = r
-        log(f"  {name:<22} loop {r['compiled_loop_us']:9.3f} us  call {r['compiled_python_us']:9.3f} us"
-            f"  lambdify {r['lambdify_us']:9.1f} us  x{r['ratio']:.0f}")
-    out["forward_dynamics_facade"] = {"compiled_python_us": _median_us(
-        _py(lambda: robot.forward_dynamics(q, qd, F)), cfg)}
+        log(
+            f"  {name:<22} loop {r['compiled_loop_us']:9.3f} us"
+            f"  call {r['compiled_python_us']:9.3f} us"
+            f"  lambdify {r['lambdify_us']:9.1f} us  x{r['ratio']:.0f}"
+        )
+    out["forward_dynamics_facade"] = {
+        "compiled_python_us": _median_us(_py(lambda: robot.forward_dynamics(q, qd, F)), cfg)
+    }
     return out
 
 
@@ -579,8 +724,16 @@ def bench_kernels(cfg, nm, sample, log=print):
 # 2. one sample, by parts
 # ---------------------------------------------------------------------------
 
-PARTS = ("measure", "plant", "controller_kernels", "tracking_law", "vibration_system",
-         "discretize", "riccati", "gain")
+PARTS = (
+    "measure",
+    "plant",
+    "controller_kernels",
+    "tracking_law",
+    "vibration_system",
+    "discretize",
+    "riccati",
+    "gain",
+)
 PART_LABELS = {
     "measure": "measurement (1 forward dynamics)",
     "plant": "plant over T",
@@ -625,69 +778,249 @@ def compiled_parts(cfg, sample, log=print):
     A, B = w.vibration.A.copy(), w.vibration.B.copy()
     Ms, Cs, Ks, L_s, L_r, Y = z((m, m)), z((m, m)), z((m, m)), z((m, m)), z((6, 6)), z((6, m))
     col, Q_er = z(max(m, 6)), z(m)
-    s3, A3, LU3, piv3, b3, u_r, V = z(3), z((3, 3)), z((3, 3)), np.zeros(3, np.int64), z(3), z(6), z(3)
+    s3, A3, LU3, piv3, b3, u_r, V = (
+        z(3),
+        z((3, 3)),
+        z((3, 3)),
+        np.zeros(3, np.int64),
+        z(3),
+        z(6),
+        z(3),
+    )
     law = vibration.LAWS[vb.law]
     full = vb.modification == "full"
     tr = sc.tracking
     u_pre = z(3)
-    tracking.prescribed_acceleration(sample.t, 0 if tr.redundancy == "zero" else 1,
-                                     tr.bang_bang_time, w.model.change, u_pre)
+    tracking.prescribed_acceleration(
+        sample.t, 0 if tr.redundancy == "zero" else 1, tr.bang_bang_time, w.model.change, u_pre
+    )
     out, info = {}, {}
-    out["measure"] = _median_us(lambda c: _repeat_forward_dynamics(
-        k.mass_matrix, k.velocity_term, q, qd, Q_prev, p, model.K, M, h, L, qdd, c), cfg)
-    out["plant"] = _median_us(lambda c: _loop_rk4(k.mass_matrix, k.velocity_term, x0, xb, Q, p,
-                                                   model.K, T / steps, steps, kst, xs, M, h, L,
-                                                   qdd, c), cfg)
+    out["measure"] = _median_us(
+        lambda c: _repeat_forward_dynamics(
+            k.mass_matrix, k.velocity_term, q, qd, Q_prev, p, model.K, M, h, L, qdd, c
+        ),
+        cfg,
+    )
+    out["plant"] = _median_us(
+        lambda c: _loop_rk4(
+            k.mass_matrix,
+            k.velocity_term,
+            x0,
+            xb,
+            Q,
+            p,
+            model.K,
+            T / steps,
+            steps,
+            kst,
+            xs,
+            M,
+            h,
+            L,
+            qdd,
+            c,
+        ),
+        cfg,
+    )
     kern_us = [
-        _median_us(lambda c: _loop_tracking_kinematics(k.tracking_kinematics, q_r, qd_r, w.measurement.u, w.measurement.ud,
-                                                       p, y, Jr, Ju, Jdq, c), cfg),
-        _median_us(lambda c: _loop_partition_rigid(k.partition_rigid, q_r, qd_r, p, Mr, Cr, c), cfg),
+        _median_us(
+            lambda c: _loop_tracking_kinematics(
+                k.tracking_kinematics,
+                q_r,
+                qd_r,
+                w.measurement.u,
+                w.measurement.ud,
+                p,
+                y,
+                Jr,
+                Ju,
+                Jdq,
+                c,
+            ),
+            cfg,
+        ),
+        _median_us(
+            lambda c: _loop_partition_rigid(k.partition_rigid, q_r, qd_r, p, Mr, Cr, c), cfg
+        ),
     ]
     if law != vibration.NONE:
         kern_us += [
-            _median_us(lambda c: _loop_partition_coupling(k.partition_coupling, q_r, qd_r, qdd_r, p,
-                                                          *cpl, c), cfg),
-            _median_us(lambda c: _loop_partition_elastic(k.partition_elastic, q_r, qd_r, qdd_r, p,
-                                                         *ela, c), cfg)]
+            _median_us(
+                lambda c: _loop_partition_coupling(
+                    k.partition_coupling, q_r, qd_r, qdd_r, p, *cpl, c
+                ),
+                cfg,
+            ),
+            _median_us(
+                lambda c: _loop_partition_elastic(
+                    k.partition_elastic, q_r, qd_r, qdd_r, p, *ela, c
+                ),
+                cfg,
+            ),
+        ]
     out["controller_kernels"] = sum(kern_us)
-    out["tracking_law"] = _median_us(lambda c: _loop_modified_law(
-        w.tracking.z, z(3), w.tracking.ed, w.tracking.ydd_t, w.tracking.Jdot_qd, w.tracking.J_r, w.tracking.J_u, w.measurement.udd, tr.beta, w.state.alpha, w.model.delta,
-        w.model.prescribed, w.model.free, u_pre, s3, A3, LU3, piv3, b3, u_r, V, c), cfg)
-    out["vibration_system"] = _median_us(lambda c: _loop_system_matrices(
-        law, full, w.tracking.M_r, w.vibration.M_re, w.vibration.C_re, w.vibration.K_re, w.vibration.M_e, w.vibration.C_e, w.vibration.K_e, L_r, Y, Ms, Cs, Ks, L_s,
-        col, A, B, w.vibration.M_er, w.vibration.C_er, w.tracking.u_r, qd_r, Q_er, c), cfg)
+    out["tracking_law"] = _median_us(
+        lambda c: _loop_modified_law(
+            w.tracking.z,
+            z(3),
+            w.tracking.ed,
+            w.tracking.ydd_t,
+            w.tracking.Jdot_qd,
+            w.tracking.J_r,
+            w.tracking.J_u,
+            w.measurement.udd,
+            tr.beta,
+            w.state.alpha,
+            w.model.delta,
+            w.model.prescribed,
+            w.model.free,
+            u_pre,
+            s3,
+            A3,
+            LU3,
+            piv3,
+            b3,
+            u_r,
+            V,
+            c,
+        ),
+        cfg,
+    )
+    out["vibration_system"] = _median_us(
+        lambda c: _loop_system_matrices(
+            law,
+            full,
+            w.tracking.M_r,
+            w.vibration.M_re,
+            w.vibration.C_re,
+            w.vibration.K_re,
+            w.vibration.M_e,
+            w.vibration.C_e,
+            w.vibration.K_e,
+            L_r,
+            Y,
+            Ms,
+            Cs,
+            Ks,
+            L_s,
+            col,
+            A,
+            B,
+            w.vibration.M_er,
+            w.vibration.C_er,
+            w.tracking.u_r,
+            qd_r,
+            Q_er,
+            c,
+        ),
+        cfg,
+    )
     out["discretize"] = _median_us(lambda c: _loop_discretize(A, B, T, Ad, Bd, disc, c), cfg)
     warm = getattr(vb, "riccati", "warm") == "warm"
-    out["riccati_warm"] = _median_us(lambda c: _loop_newton_warm(
-        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, sample.X_prev, ric, newton_tol, 4, vb.riccati_tol,
-        vb.riccati_max_iter, c), cfg)
-    info["newton_steps"], info["stein_doublings"] = (int(v) for v in _loop_newton_warm(
-        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, sample.X_prev, ric, newton_tol, 4, vb.riccati_tol,
-        vb.riccati_max_iter, 1))
-    out["riccati_sda"] = _median_us(lambda c: _loop_sda(
-        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, ric, vb.riccati_tol, vb.riccati_max_iter, 0, c), cfg)
-    out["riccati_cold"] = _median_us(lambda c: _loop_sda(
-        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, ric, vb.riccati_tol, vb.riccati_max_iter, 1, c), cfg)
-    info["sda_doublings"], info["sda_refine_stein_doublings"] = (int(v) for v in _loop_sda(
-        w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw, X, ric, vb.riccati_tol, vb.riccati_max_iter, 1, 1))
+    out["riccati_warm"] = _median_us(
+        lambda c: _loop_newton_warm(
+            w.riccati.Ad,
+            w.riccati.Bd,
+            w.model.Qw,
+            w.model.Rw,
+            X,
+            sample.X_prev,
+            ric,
+            newton_tol,
+            4,
+            vb.riccati_tol,
+            vb.riccati_max_iter,
+            c,
+        ),
+        cfg,
+    )
+    info["newton_steps"], info["stein_doublings"] = (
+        int(v)
+        for v in _loop_newton_warm(
+            w.riccati.Ad,
+            w.riccati.Bd,
+            w.model.Qw,
+            w.model.Rw,
+            X,
+            sample.X_prev,
+            ric,
+            newton_tol,
+            4,
+            vb.riccati_tol,
+            vb.riccati_max_iter,
+            1,
+        )
+    )
+    out["riccati_sda"] = _median_us(
+        lambda c: _loop_sda(
+            w.riccati.Ad,
+            w.riccati.Bd,
+            w.model.Qw,
+            w.model.Rw,
+            X,
+            ric,
+            vb.riccati_tol,
+            vb.riccati_max_iter,
+            0,
+            c,
+        ),
+        cfg,
+    )
+    out["riccati_cold"] = _median_us(
+        lambda c: _loop_sda(
+            w.riccati.Ad,
+            w.riccati.Bd,
+            w.model.Qw,
+            w.model.Rw,
+            X,
+            ric,
+            vb.riccati_tol,
+            vb.riccati_max_iter,
+            1,
+            c,
+        ),
+        cfg,
+    )
+    info["sda_doublings"], info["sda_refine_stein_doublings"] = (
+        int(v)
+        for v in _loop_sda(
+            w.riccati.Ad,
+            w.riccati.Bd,
+            w.model.Qw,
+            w.model.Rw,
+            X,
+            ric,
+            vb.riccati_tol,
+            vb.riccati_max_iter,
+            1,
+            1,
+        )
+    )
     out["riccati"] = out["riccati_warm"] if warm else out["riccati_cold"]
     X[:, :] = sample.X
-    out["gain"] = _median_us(lambda c: _loop_gain(w.riccati.Ad, w.riccati.Bd, w.model.Rw, X, Kd, ric, c), cfg)
+    out["gain"] = _median_us(
+        lambda c: _loop_gain(w.riccati.Ad, w.riccati.Bd, w.model.Rw, X, Kd, ric, c), cfg
+    )
     out["sum_of_parts"] = sum(out[p_] for p_ in PARTS)
     ctl = _loop_control(w)
     kern = sample.sim.kernels
     x_c = x0.copy()
-    out["controller"] = _median_us(lambda c: ctl(kern, w, x_c, Q_prev, sample.X_prev, sample.t, c),
-                                   cfg)
+    out["controller"] = _median_us(
+        lambda c: ctl(kern, w, x_c, Q_prev, sample.X_prev, sample.t, c), cfg
+    )
     info["riccati_mode"] = "warm" if warm else "sda"
-    log(f"  parts at t = {sample.t:.3f} s: " + ", ".join(f"{p_} {out[p_]:.1f}" for p_ in PARTS)
-        + f" us; controller {out['controller']:.1f} us")
+    log(
+        f"  parts at t = {sample.t:.3f} s: "
+        + ", ".join(f"{p_} {out[p_]:.1f}" for p_ in PARTS)
+        + f" us; controller {out['controller']:.1f} us"
+    )
     return out, info
 
 
 def naive_parts(cfg, sample, nm, log=print):
     """Per-sample times [us] of the naive parts on the same inputs as compiled_parts."""
     from benchmarks import naive
+
     sc = sample.sim.scenario
     w = sample.w
     n = nm.n
@@ -700,12 +1033,41 @@ def naive_parts(cfg, sample, nm, log=print):
     tr, vb = sc.tracking, sc.vibration
     ctrl = naive.NaiveController(sc, nm)
     ctrl.alpha = w.state.alpha.copy()
-    u_pre = naive.prescribed_acceleration(sample.t, tr.redundancy != "zero", tr.bang_bang_time,
-                                          tr.bang_bang_change)
-    arr = {k: buffers(w)[k].copy() for k in ("z", "ed", "ydd_t", "Jdot_qd", "J_r", "J_u", "udd",
-                                             "alpha", "delta", "u", "ud", "M_r", "M_re", "C_re",
-                                             "K_re", "M_e", "C_e", "K_e", "M_er", "C_er", "A",
-                                             "B", "Ad", "Bd", "Qw", "Rw", "X")}
+    u_pre = naive.prescribed_acceleration(
+        sample.t, tr.redundancy != "zero", tr.bang_bang_time, tr.bang_bang_change
+    )
+    arr = {
+        k: buffers(w)[k].copy()
+        for k in (
+            "z",
+            "ed",
+            "ydd_t",
+            "Jdot_qd",
+            "J_r",
+            "J_u",
+            "udd",
+            "alpha",
+            "delta",
+            "u",
+            "ud",
+            "M_r",
+            "M_re",
+            "C_re",
+            "K_re",
+            "M_e",
+            "C_e",
+            "K_e",
+            "M_er",
+            "C_er",
+            "A",
+            "B",
+            "Ad",
+            "Bd",
+            "Qw",
+            "Rw",
+            "X",
+        )
+    }
     pre, free = ctrl.prescribed, ctrl.free
     out, info = {}, {}
     out["measure"] = _median_us(_py(lambda: naive.forward_dynamics(nm, q, qd, Q_prev)), cfg, True)
@@ -717,26 +1079,58 @@ def naive_parts(cfg, sample, nm, log=print):
         nm.partition_rigid(q_r, qd_r, pl)
         nm.partition_coupling(q_r, qd_r, qdd_r, pl)
         nm.partition_elastic(q_r, qd_r, qdd_r, pl)
+
     out["controller_kernels"] = _median_us(_py(kernels), cfg, True)
-    out["tracking_law"] = _median_us(_py(lambda: naive.tracking_law_modified(
-        arr["z"], arr["ed"], arr["ydd_t"], arr["Jdot_qd"], arr["J_r"], arr["J_u"], arr["udd"],
-        tr.beta, arr["alpha"], arr["delta"], pre, free, u_pre)), cfg, True)
+    out["tracking_law"] = _median_us(
+        _py(
+            lambda: naive.tracking_law_modified(
+                arr["z"],
+                arr["ed"],
+                arr["ydd_t"],
+                arr["Jdot_qd"],
+                arr["J_r"],
+                arr["J_u"],
+                arr["udd"],
+                tr.beta,
+                arr["alpha"],
+                arr["delta"],
+                pre,
+                free,
+                u_pre,
+            )
+        ),
+        cfg,
+        True,
+    )
 
     def system():
-        naive.vibration_system(vb.law, vb.modification == "full", arr["M_r"], arr["M_re"],
-                               arr["C_re"], arr["K_re"], arr["M_e"], arr["C_e"], arr["K_e"])
+        naive.vibration_system(
+            vb.law,
+            vb.modification == "full",
+            arr["M_r"],
+            arr["M_re"],
+            arr["C_re"],
+            arr["K_re"],
+            arr["M_e"],
+            arr["C_e"],
+            arr["K_e"],
+        )
         return arr["M_er"] @ qdd_r + arr["C_er"] @ qd_r
+
     out["vibration_system"] = _median_us(_py(system), cfg, True)
     out["discretize"] = _median_us(_py(lambda: naive.discretize(arr["A"], arr["B"], T)), cfg, True)
-    out["riccati"] = _median_us(_py(lambda: naive.solve_riccati(arr["Ad"], arr["Bd"], arr["Qw"],
-                                                                arr["Rw"])), cfg, True)
-    out["gain"] = _median_us(_py(lambda: naive.gain(arr["Ad"], arr["Bd"], arr["Rw"], arr["X"])),
-                             cfg, True)
+    out["riccati"] = _median_us(
+        _py(lambda: naive.solve_riccati(arr["Ad"], arr["Bd"], arr["Qw"], arr["Rw"])), cfg, True
+    )
+    out["gain"] = _median_us(
+        _py(lambda: naive.gain(arr["Ad"], arr["Bd"], arr["Rw"], arr["X"])), cfg, True
+    )
     out["sum_of_parts"] = sum(out[p_] for p_ in PARTS)
 
     def controller():
         qdd = naive.forward_dynamics(nm, q, qd, Q_prev)
         return ctrl.control(sample.t, x0, qdd, False)
+
     out["controller"] = _median_us(_py(controller), cfg, True)
     log("  naive parts: " + ", ".join(f"{p_} {out[p_]:.0f}" for p_ in PARTS) + " us")
     return out, info
@@ -751,15 +1145,20 @@ def riccati_accuracy(cfg, sc, sample, log=print):
     steps from the double one), with scipy's solve_discrete_are beside it.
     """
     import scipy.linalg
+
     s = simulation.Simulator(sc, check_gain=True)
     while s.advance(500) == simulation.RUNNING:
         pass
     r = s.result()
     g = r.gain_error[1:] if len(r.gain_error) > 1 else r.gain_error
-    out = {"max_over_run": float(np.max(g)), "median_over_run": float(np.median(g)),
-           "samples_checked": int(len(g)), "run_message": s.message(),
-           "riccati_iterations_median": float(np.median(r.riccati_iterations)),
-           "riccati_iterations_max": float(np.max(r.riccati_iterations))}
+    out = {
+        "max_over_run": float(np.max(g)),
+        "median_over_run": float(np.median(g)),
+        "samples_checked": int(len(g)),
+        "run_message": s.message(),
+        "riccati_iterations_median": float(np.median(r.riccati_iterations)),
+        "riccati_iterations_max": float(np.max(r.riccati_iterations)),
+    }
     w = sample.w
     Ad, Bd, Q, R = w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw
     Xs = scipy.linalg.solve_discrete_are(Ad, Bd, Q, R)
@@ -767,13 +1166,16 @@ def riccati_accuracy(cfg, sc, sample, log=print):
 
     def rel(a, b):
         return float(np.abs(a - b).max() / np.abs(b).max())
+
     if cfg["reference_digits"]:
         K_exact = _reference_gain(Ad, Bd, Q, R, sample.X, cfg["reference_digits"])
         out["sample_vs_40_digits"] = rel(sample.Kd, K_exact)
         out["scipy_vs_40_digits"] = rel(Ks, K_exact)
     out["scipy_vs_loop_reference"] = rel(Ks, sample.Kd)
-    log(f"  gain error over {out['samples_checked']} samples: max {out['max_over_run']:.2e}, "
-        f"median {out['median_over_run']:.2e}")
+    log(
+        f"  gain error over {out['samples_checked']} samples: max {out['max_over_run']:.2e}, "
+        f"median {out['median_over_run']:.2e}"
+    )
     return out
 
 
@@ -781,7 +1183,7 @@ def run_profile(sc, window=100):
     """CPU time per sample in windows of `window` samples along one run, beside the Riccati
     iterations the loop logged (Stein doublings of the warm start, or SDA doublings)."""
     s = simulation.Simulator(sc)
-    s.advance(2)                                   # compiled entry loaded
+    s.advance(2)  # compiled entry loaded
     s = simulation.Simulator(sc)
     rows = []
     while s.status == simulation.RUNNING:
@@ -791,8 +1193,13 @@ def run_profile(sc, window=100):
         dt = time.process_time() - c
         k1 = s.k if s.status == simulation.RUNNING else s.k + 1
         if k1 > k0:
-            rows.append({"t0": k0 * sc.simulation.period, "t1": k1 * sc.simulation.period,
-                         "us_per_sample": dt / (k1 - k0) * 1e6})
+            rows.append(
+                {
+                    "t0": k0 * sc.simulation.period,
+                    "t1": k1 * sc.simulation.period,
+                    "us_per_sample": dt / (k1 - k0) * 1e6,
+                }
+            )
     its = s.result().riccati_iterations
     T = sc.simulation.period
     for r in rows:
@@ -804,6 +1211,7 @@ def run_profile(sc, window=100):
 def _reference_gain(Ad, Bd, Q, R, X, digits):
     """Gain of two Newton-Hewer steps in `digits`-digit arithmetic from X (24 Stein doublings)."""
     import mpmath as mp
+
     with mp.workdps(digits):
         mAd, mBd, mQ, mR = (mp.matrix(a.tolist()) for a in (Ad, Bd, Q, R))
         mX = mp.matrix(X.tolist())
@@ -823,6 +1231,7 @@ def _reference_gain(Ad, Bd, Q, R, X, digits):
 # 3. whole runs
 # ---------------------------------------------------------------------------
 
+
 def compiled_run(sc, repeats, duration=None):
     """Median wall and CPU time of a whole compiled run (after a warm-up of 2 samples)."""
     if duration is not None:
@@ -841,40 +1250,65 @@ def compiled_run(sc, repeats, duration=None):
     # rows 0..k were computed (k = n_samples when finished, the failing sample otherwise)
     samples = last.k + 1
     simulated = max(last.k * sc.simulation.period, sc.simulation.period)
-    return _run_figures(statistics.median(walls), statistics.median(cpus), samples, simulated,
-                        last.message(), finished=last.status == simulation.FINISHED)
+    return _run_figures(
+        statistics.median(walls),
+        statistics.median(cpus),
+        samples,
+        simulated,
+        last.message(),
+        finished=last.status == simulation.FINISHED,
+    )
 
 
 def _run_figures(wall, cpu, samples, simulated, message, **extra):
     primary = cpu if _CLOCK[0] is time.process_time else wall
-    return {"wall_s": wall, "cpu_s": cpu, "samples": int(samples), "simulated_s": simulated,
-            "us_per_sample": primary / samples * 1e6,
-            "us_per_sample_wall": wall / samples * 1e6, "us_per_sample_cpu": cpu / samples * 1e6,
-            "wall_per_simulated_s": wall / simulated, "cpu_per_simulated_s": cpu / simulated,
-            "realtime_factor": simulated / wall, "realtime_factor_cpu": simulated / cpu,
-            "message": message, **extra}
+    return {
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "samples": int(samples),
+        "simulated_s": simulated,
+        "us_per_sample": primary / samples * 1e6,
+        "us_per_sample_wall": wall / samples * 1e6,
+        "us_per_sample_cpu": cpu / samples * 1e6,
+        "wall_per_simulated_s": wall / simulated,
+        "cpu_per_simulated_s": cpu / simulated,
+        "realtime_factor": simulated / wall,
+        "realtime_factor_cpu": simulated / cpu,
+        "message": message,
+        **extra,
+    }
 
 
 def naive_run(sc, nm, horizon):
     from benchmarks.naive import simulate_naive
+
     c = time.process_time()
     o = simulate_naive(sc, duration=horizon, model=nm)
     cpu = time.process_time() - c
     samples = o["samples"]
     simulated = max((samples - 1) * sc.simulation.period, sc.simulation.period)
     parts = {k: v / samples * 1e6 for k, v in o["timers"].items()}
-    return _run_figures(o["wall_time"], cpu, samples, simulated, o["message"],
-                        nfev_per_sample=float(np.mean(o["nfev"][:-1])) if samples > 1 else 0.0,
-                        parts_us_per_sample_wall=parts, model_build_s=o["model_build_time"])
+    return _run_figures(
+        o["wall_time"],
+        cpu,
+        samples,
+        simulated,
+        o["message"],
+        nfev_per_sample=float(np.mean(o["nfev"][:-1])) if samples > 1 else 0.0,
+        parts_us_per_sample_wall=parts,
+        model_build_s=o["model_build_time"],
+    )
 
 
 # ---------------------------------------------------------------------------
 # 4. one-off costs (subprocesses)
 # ---------------------------------------------------------------------------
 
+
 def _timed(cmd, env=None, cwd=None, ok=(0,)):
     """Wall time of a subprocess (its CPU time, user + system, in _timed.cpu)."""
     import resource
+
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     p = subprocess.run(cmd, env=env, cwd=cwd, capture_output=True, text=True)
@@ -890,13 +1324,32 @@ def one_off(cfg, log=print):
     repo = Path(__file__).resolve().parents[1]
     env = dict(os.environ)
     out = {}
-    sim_cmd = [sys.executable, "-m", "spacerobot.cli.sim", SCENARIO, "--no-plots", "--duration", "0.01"]
+    sim_cmd = [
+        sys.executable,
+        "-m",
+        "spacerobot.cli.sim",
+        SCENARIO,
+        "--no-plots",
+        "--duration",
+        "0.01",
+    ]
     with tempfile.TemporaryDirectory(prefix="spacerobot-bench-") as tmp:
         tmp = Path(tmp)
         if cfg["one_off"]:
             if (repo / "derive" / "__init__.py").exists():
-                out["derive_n5_s"] = _timed([sys.executable, "-m", "derive", "--modes", "5",
-                                             "--out", str(tmp / "generated")], env=env, cwd=repo)
+                out["derive_n5_s"] = _timed(
+                    [
+                        sys.executable,
+                        "-m",
+                        "derive",
+                        "--modes",
+                        "5",
+                        "--out",
+                        str(tmp / "generated"),
+                    ],
+                    env=env,
+                    cwd=repo,
+                )
                 out["derive_n5_cpu_s"] = _timed.cpu
                 log(f"  make derive (N = 5): {out['derive_n5_s']:.1f} s")
             else:
@@ -904,17 +1357,22 @@ def one_off(cfg, log=print):
                 out["derive_note"] = "derive/ not found beside spacerobot/"
             cache = tmp / "numba-cache"
             cache.mkdir()
-            out["cold_compile_s"] = _timed(sim_cmd + ["--out", str(tmp / "cold")],
-                                           env={**env, "NUMBA_CACHE_DIR": str(cache)}, ok=(0, 1))
+            out["cold_compile_s"] = _timed(
+                sim_cmd + ["--out", str(tmp / "cold")],
+                env={**env, "NUMBA_CACHE_DIR": str(cache)},
+                ok=(0, 1),
+            )
             out["cold_compile_cpu_s"] = _timed.cpu
             log(f"  cold start (empty Numba cache): {out['cold_compile_s']:.1f} s")
         else:
             out["derive_n5_s"] = out["cold_compile_s"] = None
             out["note"] = "derive and cold compile skipped with --quick"
-        _timed(sim_cmd + ["--out", str(tmp / "warm0")], env=env, ok=(0, 1))   # fills the cache
+        _timed(sim_cmd + ["--out", str(tmp / "warm0")], env=env, ok=(0, 1))  # fills the cache
         starts, cpus = [], []
         for i in range(cfg["cached_repeats"]):
-            starts.append(_timed(sim_cmd + ["--out", str(tmp / f"warm{i + 1}")], env=env, ok=(0, 1)))
+            starts.append(
+                _timed(sim_cmd + ["--out", str(tmp / f"warm{i + 1}")], env=env, ok=(0, 1))
+            )
             cpus.append(_timed.cpu)
         out["cached_start_s"] = statistics.median(starts)
         out["cached_start_cpu_s"] = statistics.median(cpus)
@@ -929,10 +1387,12 @@ def one_off(cfg, log=print):
 # 5. N = 1..8
 # ---------------------------------------------------------------------------
 
+
 def substeps_for(n_modes, period=1e-3, default=4, limit=0.5):
     """Substeps so that omega_max dt <= limit, omega_max the highest natural frequency (rigid
     coordinates locked, Robot.natural_frequencies, and free-floating, at the Sec. 4.3 start)."""
     import scipy.linalg
+
     sc = scenario(n_modes)
     robot = Robot(n_modes=n_modes, params=sc.robot)
     q = np.zeros(robot.n)
@@ -958,9 +1418,13 @@ def sweep_modes(cfg, modes=range(1, 9), log=print):
         except (ValueError, np.linalg.LinAlgError) as exc:
             # the loop fails at its first samples and scipy's DARE solver on the same matrices
             row.update({f"{p}_us": math.nan for p in PARTS + ("sum_of_parts", "controller")})
-            row.update(us_per_sample=None, sample_t=math.nan, riccati_info={},
-                       note=f"{run_['message']}; scipy's solve_discrete_are fails on that "
-                            f"sample's matrices too ({str(exc).split(';')[0]}): no parts timed")
+            row.update(
+                us_per_sample=None,
+                sample_t=math.nan,
+                riccati_info={},
+                note=f"{run_['message']}; scipy's solve_discrete_are fails on that "
+                f"sample's matrices too ({str(exc).split(';')[0]}): no parts timed",
+            )
             rows[N] = row
             log(f"  N = {N}: fails: {row['note']}")
             continue
@@ -976,33 +1440,57 @@ def sweep_modes(cfg, modes=range(1, 9), log=print):
             row["note"] = sample.stand_in or run_["message"]
         rows[N] = row
         total = row["us_per_sample"]
-        log(f"  N = {N}: " + (f"{total:.1f} us/sample" if total else "fails: " + row["note"])
+        log(
+            f"  N = {N}: "
+            + (f"{total:.1f} us/sample" if total else "fails: " + row["note"])
             + f" ({steps} substeps, omega dt {freq['omega_dt']:.2f}); sum of parts "
             f"{row['sum_of_parts_us']:.1f}, plant {row['plant_us']:.1f}, Riccati "
-            f"{row['riccati_us']:.1f}, discretisation {row['discretize_us']:.1f} us")
+            f"{row['riccati_us']:.1f}, discretisation {row['discretize_us']:.1f} us"
+        )
     return rows
 
 
 def plot_modes(rows, path):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
     Ns = sorted(rows)
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     totals = [rows[N]["us_per_sample"] for N in Ns]
-    ax.plot([N for N, v in zip(Ns, totals) if v], [v for v in totals if v], "o-", color="k",
-            label="sample total (Simulator.advance)")
-    ax.plot(Ns, [rows[N]["sum_of_parts_us"] for N in Ns], "s:", color="0.4",
-            label="sum of the parts (harnesses)")
-    for key, label in (("plant_us", "plant (RK4 substeps)"), ("riccati_us", "Riccati solve"),
-                       ("discretize_us", "discretisation"),
-                       ("controller_kernels_us", "controller kernels")):
+    ax.plot(
+        [N for N, v in zip(Ns, totals) if v],
+        [v for v in totals if v],
+        "o-",
+        color="k",
+        label="sample total (Simulator.advance)",
+    )
+    ax.plot(
+        Ns,
+        [rows[N]["sum_of_parts_us"] for N in Ns],
+        "s:",
+        color="0.4",
+        label="sum of the parts (harnesses)",
+    )
+    for key, label in (
+        ("plant_us", "plant (RK4 substeps)"),
+        ("riccati_us", "Riccati solve"),
+        ("discretize_us", "discretisation"),
+        ("controller_kernels_us", "controller kernels"),
+    ):
         ys = [rows[N].get(key, np.nan) for N in Ns]
         ax.plot(Ns, ys, ".--", label=label)
     failed = [N for N in Ns if rows[N].get("note")]
     if failed:
-        ax.plot(failed, [rows[N]["sum_of_parts_us"] for N in failed], "s", mfc="w", mec="r",
-                label="the loop fails: parts on its last sample (estimate)")
+        ax.plot(
+            failed,
+            [rows[N]["sum_of_parts_us"] for N in failed],
+            "s",
+            mfc="w",
+            mec="r",
+            label="the loop fails: parts on its last sample (estimate)",
+        )
     ax.set_yscale("log")
     ax.set_xlabel("modes per arm N")
     ax.set_ylabel("time per sample [us]")
@@ -1018,6 +1506,7 @@ def plot_modes(rows, path):
 # ---------------------------------------------------------------------------
 # driver
 # ---------------------------------------------------------------------------
+
 
 def run(quick=False, log=print, with_modes=True, with_one_off=True, clock="cpu"):
     """Every measurement; returns the bench.json document."""
@@ -1037,10 +1526,20 @@ def run(quick=False, log=print, with_modes=True, with_one_off=True, clock="cpu")
 
 def _run(cfg, quick, blas, log, with_modes, with_one_off):
     from benchmarks.naive import naive_model
-    doc = {"quick": quick, "machine": {
-        "cpus": os.cpu_count(), "platform": platform.platform(), "processor": platform.processor(),
-        "load_average_start": _load(), "blas_threads": 1, "blas_libraries": blas},
-        "versions": versions(), "settings": cfg}
+
+    doc = {
+        "quick": quick,
+        "machine": {
+            "cpus": os.cpu_count(),
+            "platform": platform.platform(),
+            "processor": platform.processor(),
+            "load_average_start": _load(),
+            "blas_threads": 1,
+            "blas_libraries": blas,
+        },
+        "versions": versions(),
+        "settings": cfg,
+    }
     t_start = time.perf_counter()
 
     log("building the naive model (derive + lambdify), N = 5 ...")
@@ -1059,10 +1558,12 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
     comp, comp_info = compiled_parts(cfg, sample, log)
     nav, nav_info = naive_parts(cfg, sample, nm5, log)
     log("whole runs:")
-    D = cfg["whole_duration"]       # None: the scenario's 5 s (--quick: a short run)
+    D = cfg["whole_duration"]  # None: the scenario's 5 s (--quick: a short run)
     run5 = compiled_run(sc5, cfg["whole_repeats"], duration=D)
-    log(f"  compiled N = 5: {run5['wall_s']:.3f} s for {run5['simulated_s']:.3f} s simulated "
-        f"({run5['message']})")
+    log(
+        f"  compiled N = 5: {run5['wall_s']:.3f} s for {run5['simulated_s']:.3f} s simulated "
+        f"({run5['message']})"
+    )
     run3 = compiled_run(scenario(3), cfg["whole_repeats"], duration=D)
     log(f"  compiled N = 3: {run3['wall_s']:.3f} s for {run3['simulated_s']:.3f} s simulated")
     H = cfg["naive_horizon"]
@@ -1070,7 +1571,7 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
     log(f"  naive N = 5 over {H} s: {nrun5['wall_s']:.2f} s")
     same5 = compiled_run(sc5, cfg["whole_repeats"], duration=H)
     if quick:
-        nrun3 = same3 = None        # (saves building the N = 3 naive model)
+        nrun3 = same3 = None  # (saves building the N = 3 naive model)
     else:
         nm3 = naive_model(3)
         doc["naive_model_build_s"]["3"] = nm3.build_time
@@ -1081,16 +1582,22 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
     comp["total_same_horizon"] = same5["us_per_sample"]
     nav["total"] = nav["total_same_horizon"] = nrun5["us_per_sample"]
     doc["sample_us"] = comp["total"]
-    doc["sample_parts_us"] = {"compiled": comp, "naive": nav,
-                              "ratio": {k: _ratio(nav[k], comp[k]) for k in nav if k in comp},
-                              "share_of_total": {k: comp[k] / comp["total"] for k in PARTS},
-                              "sample_t": sample.t, "compiled_info": comp_info,
-                              "naive_info": nav_info,
-                              "total_note": (f"compiled: Simulator.advance over the "
-                                             f"{run5['samples']} samples of the run "
-                                             f"({run5['message']}); first samples: the "
-                                             f"first {nrun5['samples']} ({H} s) in both "
-                                             "pipelines")}
+    doc["sample_parts_us"] = {
+        "compiled": comp,
+        "naive": nav,
+        "ratio": {k: _ratio(nav[k], comp[k]) for k in nav if k in comp},
+        "share_of_total": {k: comp[k] / comp["total"] for k in PARTS},
+        "sample_t": sample.t,
+        "compiled_info": comp_info,
+        "naive_info": nav_info,
+        "total_note": (
+            f"compiled: Simulator.advance over the "
+            f"{run5['samples']} samples of the run "
+            f"({run5['message']}); first samples: the "
+            f"first {nrun5['samples']} ({H} s) in both "
+            "pipelines"
+        ),
+    }
     doc["riccati_us"] = comp["riccati"]
     doc["riccati_parts_us"] = {k: comp[k] for k in ("riccati_warm", "riccati_cold", "riccati_sda")}
     doc["riccati_parts_us"]["scipy_solve_discrete_are"] = nav["riccati"]
@@ -1098,33 +1605,48 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
         late = Sample(sc5, 1500)
         doc["sample_parts_late_us"], doc["sample_parts_late_info"] = compiled_parts(cfg, late, log)
         doc["run_profile"] = prof = run_profile(sc5)
-        log("  per 100 samples [us/sample]: " + ", ".join(f"{r['us_per_sample']:.0f}" for r in prof))
+        log(
+            "  per 100 samples [us/sample]: " + ", ".join(f"{r['us_per_sample']:.0f}" for r in prof)
+        )
     log("Riccati accuracy:")
-    acc = riccati_accuracy(cfg, sc5 if D is None else sc5.override("simulation.duration", D),
-                           sample, log)
+    acc = riccati_accuracy(
+        cfg, sc5 if D is None else sc5.override("simulation.duration", D), sample, log
+    )
     doc["riccati_accuracy"] = acc
     doc["riccati_rel_error"] = max(acc["max_over_run"], 1e-300)
 
-    wr = doc["whole_run"] = {"compiled_n5": run5, "compiled_n3": run3, "naive_n5": nrun5,
-                             "compiled_n5_same_horizon": same5,
-                             "naive_n5_5s_estimate_s": nrun5["wall_per_simulated_s"] * 5.0,
-                             "compiled_n5_5s_estimate_s": run5["wall_per_simulated_s"] * 5.0}
+    wr = doc["whole_run"] = {
+        "compiled_n5": run5,
+        "compiled_n3": run3,
+        "naive_n5": nrun5,
+        "compiled_n5_same_horizon": same5,
+        "naive_n5_5s_estimate_s": nrun5["wall_per_simulated_s"] * 5.0,
+        "compiled_n5_5s_estimate_s": run5["wall_per_simulated_s"] * 5.0,
+    }
     doc["realtime_factor"] = run5["realtime_factor"]
     doc["realtime_factor_n3"] = run3["realtime_factor"]
     doc["ratio_vs_naive"] = _ratio(nrun5["wall_per_simulated_s"], run5["wall_per_simulated_s"])
-    doc["ratio_vs_naive_cpu"] = {"5": _ratio(nrun5["cpu_per_simulated_s"],
-                                             run5["cpu_per_simulated_s"])}
-    doc["ratio_vs_naive_same_horizon"] = {"5": _ratio(nrun5["wall_per_simulated_s"],
-                                                      same5["wall_per_simulated_s"])}
+    doc["ratio_vs_naive_cpu"] = {
+        "5": _ratio(nrun5["cpu_per_simulated_s"], run5["cpu_per_simulated_s"])
+    }
+    doc["ratio_vs_naive_same_horizon"] = {
+        "5": _ratio(nrun5["wall_per_simulated_s"], same5["wall_per_simulated_s"])
+    }
     if nrun3 is not None:
-        wr.update(naive_n3=nrun3, compiled_n3_same_horizon=same3,
-                  naive_n3_5s_estimate_s=nrun3["wall_per_simulated_s"] * 5.0)
-        doc["ratio_vs_naive_n3"] = _ratio(nrun3["wall_per_simulated_s"],
-                                          run3["wall_per_simulated_s"])
-        doc["ratio_vs_naive_cpu"]["3"] = _ratio(nrun3["cpu_per_simulated_s"],
-                                                run3["cpu_per_simulated_s"])
-        doc["ratio_vs_naive_same_horizon"]["3"] = _ratio(nrun3["wall_per_simulated_s"],
-                                                         same3["wall_per_simulated_s"])
+        wr.update(
+            naive_n3=nrun3,
+            compiled_n3_same_horizon=same3,
+            naive_n3_5s_estimate_s=nrun3["wall_per_simulated_s"] * 5.0,
+        )
+        doc["ratio_vs_naive_n3"] = _ratio(
+            nrun3["wall_per_simulated_s"], run3["wall_per_simulated_s"]
+        )
+        doc["ratio_vs_naive_cpu"]["3"] = _ratio(
+            nrun3["cpu_per_simulated_s"], run3["cpu_per_simulated_s"]
+        )
+        doc["ratio_vs_naive_same_horizon"]["3"] = _ratio(
+            nrun3["wall_per_simulated_s"], same3["wall_per_simulated_s"]
+        )
 
     if with_one_off:
         log("one-off costs:")
@@ -1149,18 +1671,22 @@ def _f(v, unit="", digits=3):
 def format_table(doc):
     """The report printed at the end."""
     L = []
-    L.append(f"spacerobot benchmark{' (--quick: smoke test, not a measurement)' if doc['quick'] else ''}"
-             f": {doc['machine']['cpus']} CPUs, load {doc['machine']['load_average_start']} -> "
-             f"{doc['machine'].get('load_average_end')}, BLAS single-threaded; per-call and "
-             f"per-part figures on {doc['settings']['clock']} time")
+    L.append(
+        f"spacerobot benchmark{' (--quick: smoke test, not a measurement)' if doc['quick'] else ''}"
+        f": {doc['machine']['cpus']} CPUs, load {doc['machine']['load_average_start']} -> "
+        f"{doc['machine'].get('load_average_end')}, BLAS single-threaded; per-call and "
+        f"per-part figures on {doc['settings']['clock']} time"
+    )
     L.append("")
     L.append("Kernels, N = 5, per call [us]      compiled loop  compiled call  lambdify  ratio")
     for name, r in doc["kernels_us"].items():
         if "lambdify_us" not in r:
             L.append(f"  {name:<32} {'':>13}  {_f(r['compiled_python_us']):>13}")
             continue
-        L.append(f"  {name:<32} {_f(r['compiled_loop_us']):>13}  {_f(r['compiled_python_us']):>13}"
-                 f"  {_f(r['lambdify_us']):>8}  {_f(r['ratio'])}")
+        L.append(
+            f"  {name:<32} {_f(r['compiled_loop_us']):>13}  {_f(r['compiled_python_us']):>13}"
+            f"  {_f(r['lambdify_us']):>8}  {_f(r['ratio'])}"
+        )
     sp = doc["sample_parts_us"]
     c, n, rt = sp["compiled"], sp["naive"], sp["ratio"]
     L.append("")
@@ -1168,70 +1694,111 @@ def format_table(doc):
     L.append(f"  {'part':<34} {'compiled':>9} {'share':>6} {'naive':>9} {'ratio':>7}")
     for k in PARTS + ("sum_of_parts", "controller", "total", "total_same_horizon"):
         share = f"{100 * c[k] / c['total']:.0f}%" if k in PARTS else ""
-        L.append(f"  {PART_LABELS[k]:<34} {_f(c[k]):>9} {share:>6} {_f(n.get(k)):>9} {_f(rt.get(k)):>7}")
+        L.append(
+            f"  {PART_LABELS[k]:<34} {_f(c[k]):>9} {share:>6} {_f(n.get(k)):>9} {_f(rt.get(k)):>7}"
+        )
     ci = sp["compiled_info"]
-    L.append(f"  Riccati: warm start {_f(c['riccati_warm'])} us ({ci['newton_steps']} Newton steps, "
-             f"{ci['stein_doublings']} Stein doublings); cold SDA + 1 Newton {_f(c['riccati_cold'])} us "
-             f"(SDA alone {_f(c['riccati_sda'])} us, {ci['sda_doublings']} doublings)")
+    L.append(
+        f"  Riccati: warm start {_f(c['riccati_warm'])} us ({ci['newton_steps']} Newton steps, "
+        f"{ci['stein_doublings']} Stein doublings); cold SDA + 1 Newton {_f(c['riccati_cold'])} us "
+        f"(SDA alone {_f(c['riccati_sda'])} us, {ci['sda_doublings']} doublings)"
+    )
     L.append(f"  total: {sp['total_note']}")
     if "sample_parts_late_us" in doc:
         lt = doc["sample_parts_late_us"]
         li = doc["sample_parts_late_info"]
-        L.append("  the same parts at t = 1.5 s [us]: " + ", ".join(
-            f"{k} {_f(lt[k])}" for k in PARTS) + f"; sum {_f(lt['sum_of_parts'])}, controller "
+        L.append(
+            "  the same parts at t = 1.5 s [us]: "
+            + ", ".join(f"{k} {_f(lt[k])}" for k in PARTS)
+            + f"; sum {_f(lt['sum_of_parts'])}, controller "
             f"{_f(lt['controller'])} (warm start: {li['newton_steps']} Newton steps, "
-            f"{li['stein_doublings']} Stein doublings)")
+            f"{li['stein_doublings']} Stein doublings)"
+        )
     if "run_profile" in doc:
-        L.append("  along the run, per 100 samples [us/sample (Riccati iterations)]: " + ", ".join(
-            f"{_f(r['us_per_sample'])} ({r['riccati_iterations_mean']:.0f})"
-            for r in doc["run_profile"]))
+        L.append(
+            "  along the run, per 100 samples [us/sample (Riccati iterations)]: "
+            + ", ".join(
+                f"{_f(r['us_per_sample'])} ({r['riccati_iterations_mean']:.0f})"
+                for r in doc["run_profile"]
+            )
+        )
     acc = doc["riccati_accuracy"]
-    L.append(f"  gain error of the loop's Riccati solution: max {acc['max_over_run']:.2e} over "
-             f"{acc['samples_checked']} samples (median {acc['median_over_run']:.2e})"
-             + (f"; at the sample vs 40 digits {acc['sample_vs_40_digits']:.1e}, scipy "
-                f"{acc['scipy_vs_40_digits']:.1e}" if "sample_vs_40_digits" in acc else ""))
+    L.append(
+        f"  gain error of the loop's Riccati solution: max {acc['max_over_run']:.2e} over "
+        f"{acc['samples_checked']} samples (median {acc['median_over_run']:.2e})"
+        + (
+            f"; at the sample vs 40 digits {acc['sample_vs_40_digits']:.1e}, scipy "
+            f"{acc['scipy_vs_40_digits']:.1e}"
+            if "sample_vs_40_digits" in acc
+            else ""
+        )
+    )
     wr = doc["whole_run"]
     L.append("")
-    L.append("Whole runs               simulated  wall [s]  CPU [s]  wall/sim s  real-time factor "
-             "(wall, CPU)")
-    for key, label in (("compiled_n3", "compiled N = 3"), ("compiled_n5", "compiled N = 5"),
-                       ("naive_n3", "naive N = 3"), ("naive_n5", "naive N = 5")):
+    L.append(
+        "Whole runs               simulated  wall [s]  CPU [s]  wall/sim s  real-time factor "
+        "(wall, CPU)"
+    )
+    for key, label in (
+        ("compiled_n3", "compiled N = 3"),
+        ("compiled_n5", "compiled N = 5"),
+        ("naive_n3", "naive N = 3"),
+        ("naive_n5", "naive N = 5"),
+    ):
         if key not in wr:
             continue
         r = wr[key]
-        L.append(f"  {label:<22} {r['simulated_s']:>8.3f}s  {_f(r['wall_s']):>8}  {_f(r['cpu_s']):>7}  "
-                 f"{_f(r['wall_per_simulated_s']):>10}  {_f(r['realtime_factor'])}, "
-                 f"{_f(r['realtime_factor_cpu'])}")
-    L.append(f"  5 simulated seconds: compiled N = 3 {_f(wr['compiled_n3']['wall_s'])} s"
-             + (f", naive N = 3 {_f(wr['naive_n3_5s_estimate_s'])} s (scaled)" if "naive_n3" in wr
-                else "")
-             + f"; compiled N = 5 {_f(wr['compiled_n5_5s_estimate_s'])} s, naive N = 5 "
-             f"{_f(wr['naive_n5_5s_estimate_s'])} s (both scaled)")
+        L.append(
+            f"  {label:<22} {r['simulated_s']:>8.3f}s  {_f(r['wall_s']):>8}  {_f(r['cpu_s']):>7}  "
+            f"{_f(r['wall_per_simulated_s']):>10}  {_f(r['realtime_factor'])}, "
+            f"{_f(r['realtime_factor_cpu'])}"
+        )
+    L.append(
+        f"  5 simulated seconds: compiled N = 3 {_f(wr['compiled_n3']['wall_s'])} s"
+        + (
+            f", naive N = 3 {_f(wr['naive_n3_5s_estimate_s'])} s (scaled)"
+            if "naive_n3" in wr
+            else ""
+        )
+        + f"; compiled N = 5 {_f(wr['compiled_n5_5s_estimate_s'])} s, naive N = 5 "
+        f"{_f(wr['naive_n5_5s_estimate_s'])} s (both scaled)"
+    )
     same, cpu = doc["ratio_vs_naive_same_horizon"], doc["ratio_vs_naive_cpu"]
-    L.append(f"  naive / compiled per simulated second, N = 5: {_f(doc['ratio_vs_naive'])} (wall), "
-             f"{_f(cpu['5'])} (CPU), {_f(same['5'])} (compiled over the same first "
-             f"{doc['settings']['naive_horizon']} s)"
-             + (f"; N = 3: {_f(doc['ratio_vs_naive_n3'])}, {_f(cpu['3'])}, {_f(same['3'])}"
-                if "3" in same else ""))
+    L.append(
+        f"  naive / compiled per simulated second, N = 5: {_f(doc['ratio_vs_naive'])} (wall), "
+        f"{_f(cpu['5'])} (CPU), {_f(same['5'])} (compiled over the same first "
+        f"{doc['settings']['naive_horizon']} s)"
+        + (
+            f"; N = 3: {_f(doc['ratio_vs_naive_n3'])}, {_f(cpu['3'])}, {_f(same['3'])}"
+            if "3" in same
+            else ""
+        )
+    )
     if "one_off" in doc:
         o = doc["one_off"]
         L.append("")
-        L.append(f"One-off: derive N = 5 {_f(o.get('derive_n5_s'), ' s')}, cold start with an empty "
-                 f"Numba cache {_f(o.get('cold_compile_s'), ' s')}, cached start "
-                 f"{_f(o['cached_start_s'], ' s')} ({o['command']})")
+        L.append(
+            f"One-off: derive N = 5 {_f(o.get('derive_n5_s'), ' s')}, cold start with an empty "
+            f"Numba cache {_f(o.get('cold_compile_s'), ' s')}, cached start "
+            f"{_f(o['cached_start_s'], ' s')} ({o['command']})"
+        )
     if "modes" in doc:
         L.append("")
-        L.append("N   substeps  omega dt  us/sample  sum of parts  plant  controller kernels  "
-                 "discretise  Riccati  gain")
+        L.append(
+            "N   substeps  omega dt  us/sample  sum of parts  plant  controller kernels  "
+            "discretise  Riccati  gain"
+        )
         notes = []
         for N, r in doc["modes"].items():
             if r.get("note"):
                 notes.append(f"  N = {N}: {r['note']}")
-            L.append(f"{N:<3} {r['substeps']:>8}  {r['omega_dt']:8.2f}  {_f(r['us_per_sample']):>9}  "
-                     f"{_f(r['sum_of_parts_us']):>12}  "
-                     f"{_f(r.get('plant_us')):>5}  {_f(r.get('controller_kernels_us')):>18}  "
-                     f"{_f(r.get('discretize_us')):>10}  {_f(r.get('riccati_us')):>7}  "
-                     f"{_f(r.get('gain_us')):>4}")
+            L.append(
+                f"{N:<3} {r['substeps']:>8}  {r['omega_dt']:8.2f}  {_f(r['us_per_sample']):>9}  "
+                f"{_f(r['sum_of_parts_us']):>12}  "
+                f"{_f(r.get('plant_us')):>5}  {_f(r.get('controller_kernels_us')):>18}  "
+                f"{_f(r.get('discretize_us')):>10}  {_f(r.get('riccati_us')):>7}  "
+                f"{_f(r.get('gain_us')):>4}"
+            )
         L.extend(notes)
     return "\n".join(L)
 
@@ -1252,19 +1819,30 @@ def _jsonable(v):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.bench", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(
+        prog="python -m benchmarks.bench", description=__doc__.splitlines()[0]
+    )
     ap.add_argument("--quick", action="store_true", help="small repetition counts (a smoke test)")
-    ap.add_argument("--out", default="bench.json", help="output JSON (default bench.json); the "
-                    "plot bench_modes.png is written beside it")
+    ap.add_argument(
+        "--out",
+        default="bench.json",
+        help="output JSON (default bench.json); the plot bench_modes.png is written beside it",
+    )
     ap.add_argument("--no-modes", action="store_true", help="skip the N = 1..8 sweep")
-    ap.add_argument("--clock", choices=sorted(CLOCKS), default="cpu",
-                    help="clock of the per-call and per-part figures (default cpu: the process's "
-                         "CPU time; whole runs report wall and CPU time both)")
+    ap.add_argument(
+        "--clock",
+        choices=sorted(CLOCKS),
+        default="cpu",
+        help="clock of the per-call and per-part figures (default cpu: the process's "
+        "CPU time; whole runs report wall and CPU time both)",
+    )
     args = ap.parse_args(argv)
     doc = _jsonable(run(quick=args.quick, with_modes=not args.no_modes, clock=args.clock))
     out = Path(args.out)
     if "modes" in doc:
-        png = plot_modes({int(k): v for k, v in doc["modes"].items()}, out.with_name("bench_modes.png"))
+        png = plot_modes(
+            {int(k): v for k, v in doc["modes"].items()}, out.with_name("bench_modes.png")
+        )
         doc["modes_plot"] = str(png)
     text = json.dumps(doc, indent=1, allow_nan=False)
     atomic_write(out, lambda tmp: Path(tmp).write_text(text + "\n"))

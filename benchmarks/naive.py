@@ -34,6 +34,7 @@ Example::
     out = simulate_naive(sc, duration=0.05)
     out["t"], out["q"], out["F"], out["message"]
 """
+
 from __future__ import annotations
 
 import math
@@ -49,19 +50,42 @@ from spacerobot.errors import ParameterError
 from spacerobot.model.robot import Model
 from spacerobot.simulation.scenario import RIGID_NAMES, Scenario
 
-__all__ = ["NaiveModel", "naive_model", "simulate_naive", "NaiveController",
-           "forward_dynamics", "plant_period", "discretize", "solve_riccati", "gain",
-           "tracking_law_modified", "tracking_law_original", "vibration_system",
-           "PART_NAMES"]
+__all__ = [
+    "NaiveModel",
+    "naive_model",
+    "simulate_naive",
+    "NaiveController",
+    "forward_dynamics",
+    "plant_period",
+    "discretize",
+    "solve_riccati",
+    "gain",
+    "tracking_law_modified",
+    "tracking_law_original",
+    "vibration_system",
+    "PART_NAMES",
+]
 
 #: status codes of the compiled loop's (spacerobot.codes.Status)
-FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR = (Status.FINISHED, Status.DIVERGED,
-                                               Status.RICCATI_FAILED, Status.SINGULAR)
+FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR = (
+    Status.FINISHED,
+    Status.DIVERGED,
+    Status.RICCATI_FAILED,
+    Status.SINGULAR,
+)
 STATUS = STATUS_MESSAGES
 
 #: the parts of a sample timed by simulate_naive (keys of its "timers")
-PART_NAMES = ("measure", "plant", "kinematics", "tracking", "vibration_system",
-              "discretize", "riccati", "gain")
+PART_NAMES = (
+    "measure",
+    "plant",
+    "kinematics",
+    "tracking",
+    "vibration_system",
+    "discretize",
+    "riccati",
+    "gain",
+)
 
 
 class _Singular(Exception):
@@ -70,6 +94,7 @@ class _Singular(Exception):
 
 def _lambdify(args, expr):
     import sympy as sp
+
     return sp.lambdify(args, expr, modules="numpy", cse=True)
 
 
@@ -121,6 +146,7 @@ class NaiveModel:
 
     def __init__(self, n_modes: int, params=None):
         from spacerobot.model.parameters import Parameters
+
         params = params if params is not None else Parameters(n_modes=n_modes)
         if params.n_modes != n_modes:
             params = params.replace(n_modes=n_modes)
@@ -128,8 +154,10 @@ class NaiveModel:
         self.n_modes, self.n = n_modes, model.n
         sym, f = _lambdified(n_modes)
         if tuple(str(s) for s in sym.p) != tuple(model.kernels.constants):
-            raise RuntimeError("the constant order of derive/ differs from the generated kernels: "
-                               "regenerate generated/ (make derive)")
+            raise RuntimeError(
+                "the constant order of derive/ differs from the generated kernels: "
+                "regenerate generated/ (make derive)"
+            )
         self.symbolic = sym
         self.build_time = f["build_time"]
         self.p = np.array(model.p, dtype=float)
@@ -153,11 +181,18 @@ class NaiveModel:
     def velocity_term(self, q, qd, p=None):
         """h = C(q, qd) qd, (n,)."""
         p = self.p_list if p is None else p
-        return np.asarray(self._f_h(_listed(q), _listed(qd), _listed(p)), dtype=float).reshape(self.n)
+        return np.asarray(self._f_h(_listed(q), _listed(qd), _listed(p)), dtype=float).reshape(
+            self.n
+        )
 
 
-_KERNELS = ("tracking_kinematics", "jacobian", "partition_rigid", "partition_coupling",
-            "partition_elastic")
+_KERNELS = (
+    "tracking_kinematics",
+    "jacobian",
+    "partition_rigid",
+    "partition_coupling",
+    "partition_elastic",
+)
 _SYMBOLIC = {}
 
 
@@ -172,10 +207,12 @@ def _lambdified(n_modes):
         sym = derive.Model(n_modes)
         s, lag = sym.s, sym.lagrange
         q, qd, p = list(s.q), list(s.qd), list(sym.p)
-        f = {"mass_matrix": _lambdify([q, p], lag.mass_matrix),
-             "velocity_term": _lambdify([q, qd, p], lag.velocity_term),
-             "stiffness_matrix": _lambdify([p], lag.stiffness_matrix),
-             "input_matrix": _lambdify([p], lag.input_matrix)}
+        f = {
+            "mass_matrix": _lambdify([q, p], lag.mass_matrix),
+            "velocity_term": _lambdify([q, qd, p], lag.velocity_term),
+            "stiffness_matrix": _lambdify([p], lag.stiffness_matrix),
+            "input_matrix": _lambdify([p], lag.input_matrix),
+        }
         kernels = {k.name: k for k in sym.kinematics() + sym.partition()}
         for name in _KERNELS:
             f[name] = _Lambdified(kernels[name])
@@ -196,6 +233,7 @@ def naive_model(n_modes: int, params=None) -> NaiveModel:
 # ---------------------------------------------------------------------------
 # plant
 # ---------------------------------------------------------------------------
+
 
 def forward_dynamics(nm: NaiveModel, q, qd, Q):
     """qdd = M^-1 (Q - C qd - K q) (Eq. 2.19); raises _Singular if M is not positive definite."""
@@ -218,14 +256,16 @@ def plant_period(nm: NaiveModel, x, Q, T, method="DOP853", rtol=1e-10, atol=1e-1
     def rhs(_t, y):
         return np.concatenate([y[n:], forward_dynamics(nm, y[:n], y[n:], Q)])
 
-    sol = scipy.integrate.solve_ivp(rhs, (0.0, T), x, method=method, rtol=rtol, atol=atol,
-                                    t_eval=None, dense_output=False)
+    sol = scipy.integrate.solve_ivp(
+        rhs, (0.0, T), x, method=method, rtol=rtol, atol=atol, t_eval=None, dense_output=False
+    )
     return sol.y[:, -1].copy(), sol.nfev, sol.status == 0
 
 
 # ---------------------------------------------------------------------------
 # controller pieces (Sec. 4.1, 4.2)
 # ---------------------------------------------------------------------------
+
 
 def tracking_law_original(z, ed, ydd_t, Jdot_qd, J_r, beta, alpha):
     """u_r of Eqs. (4.9), (4.10) with w = 0 and J = J_r; returns (u_r, V)."""
@@ -237,8 +277,9 @@ def tracking_law_original(z, ed, ydd_t, Jdot_qd, J_r, beta, alpha):
     return u_r, V
 
 
-def tracking_law_modified(z, ed, ydd_t, Jdot_qd, J_r, J_u, udd, beta, alpha, delta,
-                          prescribed, free, u_prescribed):
+def tracking_law_modified(
+    z, ed, ydd_t, Jdot_qd, J_r, J_u, udd, beta, alpha, delta, prescribed, free, u_prescribed
+):
     """u_r of Eqs. (4.29)-(4.32): [J_r u_r]_i = s_i with three components prescribed.
 
     Returns (u_r, V) with V_i = 1/2 z_i^2; raises _Singular if J_r[:, free] is singular.
@@ -271,7 +312,7 @@ def vibration_system(law, full, M_r, M_re, C_re, K_re, M_e, C_e, K_e):
     try:
         if law == "modified":
             c = scipy.linalg.cho_factor(M_r, check_finite=False)
-            Ms -= M_re.T @ scipy.linalg.cho_solve(c, M_re, check_finite=False)     # (4.54a)
+            Ms -= M_re.T @ scipy.linalg.cho_solve(c, M_re, check_finite=False)  # (4.54a)
             if full:
                 Cs -= M_re.T @ scipy.linalg.cho_solve(c, C_re, check_finite=False)  # (4.54b)
                 Ks -= M_re.T @ scipy.linalg.cho_solve(c, K_re, check_finite=False)  # (4.54c)
@@ -334,8 +375,11 @@ class NaiveController:
         self.bang_bang = tr.redundancy != "zero"
         self.t_f, self.change = tr.bang_bang_time, np.array(tr.bang_bang_change, dtype=float)
         qw = vb.q_weight
-        self.Qw = np.diag(np.concatenate([np.full(N, qw[0]), np.full(N, qw[1]),
-                                          np.full(N, qw[2]), np.full(N, qw[3])]))
+        self.Qw = np.diag(
+            np.concatenate(
+                [np.full(N, qw[0]), np.full(N, qw[1]), np.full(N, qw[2]), np.full(N, qw[3])]
+            )
+        )
         self.Rw = vb.r_weight * np.eye(2 * N)
         self.alpha = np.zeros(3)
         self.timers = dict.fromkeys(PART_NAMES, 0.0)
@@ -344,10 +388,10 @@ class NaiveController:
     def tips(self, x, qdd):
         """u = [u12, u23], their rates and (measured or zero) accelerations (Eq. 2.9)."""
         nm, N, n = self.nm, self.nm.n_modes, self.nm.n
-        u = np.array([nm.tip1 @ x[6:6 + N], nm.tip2 @ x[6 + N:n]])
-        ud = np.array([nm.tip1 @ x[n + 6:n + 6 + N], nm.tip2 @ x[n + 6 + N:]])
+        u = np.array([nm.tip1 @ x[6 : 6 + N], nm.tip2 @ x[6 + N : n]])
+        ud = np.array([nm.tip1 @ x[n + 6 : n + 6 + N], nm.tip2 @ x[n + 6 + N :]])
         if self.tip_acc:
-            udd = np.array([nm.tip1 @ qdd[6:6 + N], nm.tip2 @ qdd[6 + N:]])
+            udd = np.array([nm.tip1 @ qdd[6 : 6 + N], nm.tip2 @ qdd[6 + N :]])
         else:
             udd = np.zeros(2)
         return u, ud, udd
@@ -357,7 +401,7 @@ class NaiveController:
         nm, n, tm = self.nm, self.nm.n, self.timers
         m = n - 6
         c0 = time.perf_counter()
-        q_r, qd_r = x[:6], x[n:n + 6]
+        q_r, qd_r = x[:6], x[n : n + 6]
         u, ud, udd = self.tips(x, qdd)
         y_t, yd_t, ydd_t = self.sc.target.evaluate(t)
         y_e, J_r, J_u, Jdq = nm.tracking_kinematics(q_r, qd_r, u, ud, nm.p_list)
@@ -366,8 +410,9 @@ class NaiveController:
         z = ed + self.beta * e
         if first:
             Vi = 0.5 * z * z
-            self.alpha = np.array([max(math.log(v / self.eps), 0.0) / self.t_s if v > 0 else 0.0
-                                   for v in Vi])
+            self.alpha = np.array(
+                [max(math.log(v / self.eps), 0.0) / self.t_s if v > 0 else 0.0 for v in Vi]
+            )
             if self.law == "original":
                 Vt = Vi.sum()
                 self.alpha[0] = max(math.log(Vt / self.eps), 0.0) / self.t_s if Vt > 0 else 0.0
@@ -381,9 +426,22 @@ class NaiveController:
             V = np.array([Vt, 0.0, 0.0])
         else:
             u_pre = prescribed_acceleration(t, self.bang_bang, self.t_f, self.change)
-            u_r, V = tracking_law_modified(z, ed, ydd_t, Jdq, J_r, J_u, udd, self.beta, self.alpha,
-                                           self.delta, self.prescribed, self.free, u_pre)
-        Q_r = M_r @ u_r + C_r @ qd_r                                   # (4.4), (4.17)
+            u_r, V = tracking_law_modified(
+                z,
+                ed,
+                ydd_t,
+                Jdq,
+                J_r,
+                J_u,
+                udd,
+                self.beta,
+                self.alpha,
+                self.delta,
+                self.prescribed,
+                self.free,
+                u_pre,
+            )
+        Q_r = M_r @ u_r + C_r @ qd_r  # (4.4), (4.17)
         c2 = time.perf_counter()
         tm["tracking"] += c2 - c1
         log.update(V=V, Q_r=Q_r, Q_er=np.zeros(m), Q_ec=np.zeros(m))
@@ -391,9 +449,9 @@ class NaiveController:
         Q[:6] = Q_r
         if self.vib == "none":
             return Q
-        qdd_star = qdd[:6].copy() if self.vib == "naive" else u_r     # (4.43) or (4.50)
+        qdd_star = qdd[:6].copy() if self.vib == "naive" else u_r  # (4.43) or (4.50)
         M_re, M_er, C_re, K_re, C_er = nm.partition_coupling(q_r, qd_r, qdd_star, nm.p_list)
-        Q_er = M_er @ qdd_star + C_er @ qd_r                           # (C.14)
+        Q_er = M_er @ qdd_star + C_er @ qd_r  # (C.14)
         M_e, C_e, K_e = nm.partition_elastic(q_r, qd_r, qdd_star, nm.p_list)
         A, B = vibration_system(self.vib, self.full, M_r, M_re, C_re, K_re, M_e, C_e, K_e)
         c3 = time.perf_counter()
@@ -408,8 +466,8 @@ class NaiveController:
         c5 = time.perf_counter()
         tm["riccati"] += c5 - c4
         Kd = gain(Ad, Bd, self.Rw, X)
-        xe = np.concatenate([x[6:n], x[n + 6:]])
-        Q_ec = -Kd @ xe                                                # (4.48)
+        xe = np.concatenate([x[6:n], x[n + 6 :]])
+        Q_ec = -Kd @ xe  # (4.48)
         Q[6:] = Q_er + Q_ec
         tm["gain"] += time.perf_counter() - c5
         log.update(Q_er=Q_er, Q_ec=Q_ec, A=A, B=B, Ad=Ad, Bd=Bd, X=X, Kd=Kd)
@@ -420,8 +478,14 @@ class _RiccatiFailed(Exception):
     pass
 
 
-def simulate_naive(scenario: Scenario, duration=None, method="DOP853", rtol=1e-10, atol=1e-12,
-                   model: NaiveModel | None = None):
+def simulate_naive(
+    scenario: Scenario,
+    duration=None,
+    method="DOP853",
+    rtol=1e-10,
+    atol=1e-12,
+    model: NaiveModel | None = None,
+):
     """Run a scenario through the naive pipeline; returns a dict of arrays and figures.
 
     Parameters
@@ -449,8 +513,10 @@ def simulate_naive(scenario: Scenario, duration=None, method="DOP853", rtol=1e-1
     sc = scenario
     sim = sc.simulation
     if sim.continuous:
-        raise ParameterError("simulate_naive runs the controller in discrete time only "
-                             "(simulation.continuous = false)")
+        raise ParameterError(
+            "simulate_naive runs the controller in discrete time only "
+            "(simulation.continuous = false)"
+        )
     if method not in ("RK45", "DOP853"):
         raise ValueError(f"method = {method!r}: expected 'RK45' or 'DOP853'")
     N = sc.robot.n_modes
@@ -458,8 +524,10 @@ def simulate_naive(scenario: Scenario, duration=None, method="DOP853", rtol=1e-1
     if nm.n_modes != N:
         raise ValueError(f"model has N = {nm.n_modes}, the scenario N = {N}")
     if sc.vibration.law != "none" and nm.G_inv is None:
-        raise ParameterError(f"G is singular with the actuators of N = {N}: the real forces "
-                             "F = G^-1 Q are undefined; choose other actuator abscissae")
+        raise ParameterError(
+            f"G is singular with the actuators of N = {N}: the real forces "
+            "F = G^-1 Q are undefined; choose other actuator abscissae"
+        )
     T = sim.period
     duration = sim.duration if duration is None else float(duration)
     K = int(round(duration / T))
@@ -470,8 +538,8 @@ def simulate_naive(scenario: Scenario, duration=None, method="DOP853", rtol=1e-1
     x = np.zeros(2 * n)
     x[:6] = ini.q_r
     x[6:n] = ini.xi
-    x[n:n + 6] = ini.qd_r
-    x[n + 6:] = ini.xi_rate
+    x[n : n + 6] = ini.qd_r
+    x[n + 6 :] = ini.xi_rate
     Q = np.zeros(n)
     rows = K + 1
     log = {k: np.zeros((rows, n)) for k in ("q", "qd", "F", "F_rigid", "F_disturbance", "F_lqr")}
@@ -488,7 +556,7 @@ def simulate_naive(scenario: Scenario, duration=None, method="DOP853", rtol=1e-1
         try:
             c = time.perf_counter()
             try:
-                qdd = forward_dynamics(nm, x[:n], x[n:], Q)      # measured under the held input
+                qdd = forward_dynamics(nm, x[:n], x[n:], Q)  # measured under the held input
             finally:
                 tm["measure"] += time.perf_counter() - c
             Q = ctrl.control(t, x, qdd, k == 0)
@@ -536,13 +604,27 @@ def simulate_naive(scenario: Scenario, duration=None, method="DOP853", rtol=1e-1
     elif status == DIVERGED:
         names = nm.model.coordinates
         name = names[bad] if bad < n else names[bad - n] + "_d"
-        message = (f"{STATUS[DIVERGED]} at t = {(last + 1) * T:.4f} s: {name} = {x[bad]:.6g} "
-                   f"(bound {sim.divergence_bound!r})")
+        message = (
+            f"{STATUS[DIVERGED]} at t = {(last + 1) * T:.4f} s: {name} = {x[bad]:.6g} "
+            f"(bound {sim.divergence_bound!r})"
+        )
     else:
         message = f"{STATUS[status]} at t = {last * T:.4f} s" + (f" ({message})" if message else "")
     r = last + 1
     out = {key: v[:r].copy() for key, v in log.items()}
-    out.update(t=np.arange(r) * T, final_state=x.copy(), status=status, message=message,
-               success=status == FINISHED, wall_time=wall, samples=r, nfev=nfev[:r].copy(),
-               timers=dict(tm), model_build_time=nm.build_time, method=method, rtol=rtol, atol=atol)
+    out.update(
+        t=np.arange(r) * T,
+        final_state=x.copy(),
+        status=status,
+        message=message,
+        success=status == FINISHED,
+        wall_time=wall,
+        samples=r,
+        nfev=nfev[:r].copy(),
+        timers=dict(tm),
+        model_build_time=nm.build_time,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+    )
     return out

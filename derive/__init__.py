@@ -2,4 +2,5 @@
 
 Run ``python -m derive`` (or ``make derive``) to regenerate ``generated/``.
 """
+
 from .generate import Model, generate  # noqa: F401

@@ -6,6 +6,7 @@ their operation count) and outputs. A kernel whose expressions exceed
 ``MAX_OPS`` operations is split into parts compiled separately, because
 Numba's compile time grows faster than linearly with a function's length.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -104,8 +105,9 @@ def _body(kernel, items):
     """Lines of one function body computing ``items`` (CSE over them all)."""
     exprs = [e for _, _, _, e in items]
     nonzero = [k for k, e in enumerate(exprs) if e != 0]
-    replacements, reduced = sp.cse([exprs[k] for k in nonzero],
-                                   symbols=sp.numbered_symbols("t_"), order="canonical")
+    replacements, reduced = sp.cse(
+        [exprs[k] for k in nonzero], symbols=sp.numbered_symbols("t_"), order="canonical"
+    )
     ops = sum(sp.count_ops(e) for _, e in replacements) + sum(sp.count_ops(e) for e in reduced)
     used = set()
     for _, e in replacements:
@@ -151,7 +153,10 @@ def _docstring(kernel, indent="    "):
         lines.append(f"{indent}    [{names}]" if len(names) < 400 else f"{indent}    see CONSTANTS")
     for o in kernel.outputs:
         shape = ", ".join(str(d) for d in o.shape)
-        lines.append(f"{indent}{o.name} : float64 array ({shape},), written{' (' + o.doc + ')' if o.doc else ''}")
+        lines.append(
+            f"{indent}{o.name} : float64 array ({shape},), written"
+            f"{' (' + o.doc + ')' if o.doc else ''}"
+        )
     lines.append(f'{indent}"""')
     return lines
 
@@ -163,8 +168,12 @@ def emit_kernel(kernel: Kernel, max_ops: int = MAX_OPS):
     body, ops = _body(kernel, items)
     kernel.ops = ops
     if ops <= max_ops:
-        return "\n".join(["@njit(cache=True)", f"def {kernel.name}({sig}):"]
-                         + _docstring(kernel) + body) + "\n"
+        return (
+            "\n".join(
+                ["@njit(cache=True)", f"def {kernel.name}({sig}):"] + _docstring(kernel) + body
+            )
+            + "\n"
+        )
     raw = sum(sp.count_ops(e) for *_, e in items)
     n_parts = -(-ops // max_ops)
     parts, calls, total = [], [], 0
@@ -172,19 +181,40 @@ def emit_kernel(kernel: Kernel, max_ops: int = MAX_OPS):
         body, ops = _body(kernel, group)
         total += ops
         part = f"_{kernel.name}_part{k + 1}"
-        parts.append("\n".join(["@njit(cache=True)", f"def {part}({sig}):",
-                                f'    """Part {k + 1} of {kernel.name}."""'] + body) + "\n")
+        parts.append(
+            "\n".join(
+                [
+                    "@njit(cache=True)",
+                    f"def {part}({sig}):",
+                    f'    """Part {k + 1} of {kernel.name}."""',
+                ]
+                + body
+            )
+            + "\n"
+        )
         calls.append(f"    {part}({sig})")
     kernel.ops = total
-    main = "\n".join(["@njit(cache=True)", f"def {kernel.name}({sig}):"]
-                     + _docstring(kernel) + calls) + "\n"
+    main = (
+        "\n".join(["@njit(cache=True)", f"def {kernel.name}({sig}):"] + _docstring(kernel) + calls)
+        + "\n"
+    )
     return "\n\n".join(parts + [main])
 
 
 def emit_module(title, banner, kernels, max_ops: int = MAX_OPS):
     """Source of a module of kernels with its banner."""
     chunks = [emit_kernel(k, max_ops) for k in kernels]
-    head = [f'"""{title}', "", banner, '"""', "import math  # noqa: F401", "",
-            "from numba import njit", "",
-            f"__all__ = {[k.name for k in kernels]!r}", "", ""]
+    head = [
+        f'"""{title}',
+        "",
+        banner,
+        '"""',
+        "import math  # noqa: F401",
+        "",
+        "from numba import njit",
+        "",
+        f"__all__ = {[k.name for k in kernels]!r}",
+        "",
+        "",
+    ]
     return "\n".join(head) + "\n\n".join(chunks)

@@ -9,6 +9,7 @@ so that Mdot - 2 C is skew-symmetric; the velocity term is ``h = C qd``.
 Expressions are not expanded: common subexpression elimination in the
 emitter finds the shared terms of the unexpanded products.
 """
+
 from __future__ import annotations
 
 from functools import cached_property
@@ -75,9 +76,9 @@ class Lagrange:
         C = sp.zeros(n, n)
         for i in range(n):
             for j in range(n):
-                C[i, j] = sum(
-                    (dM[k][i, j] + dM[j][i, k] - dM[i][j, k]) * s.qd[k]
-                    for k in range(n)) / 2
+                C[i, j] = (
+                    sum((dM[k][i, j] + dM[j][i, k] - dM[i][j, k]) * s.qd[k] for k in range(n)) / 2
+                )
         return C
 
     @cached_property

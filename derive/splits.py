@@ -18,6 +18,7 @@ Both splits are evaluated on rigid arguments only: every function here
 returns expressions in ``q_r``, ``qd_r``, ``qdd_r`` (the elastic symbols set
 to zero).
 """
+
 from __future__ import annotations
 
 from functools import cached_property
@@ -131,7 +132,7 @@ class Splits:
 
     @cached_property
     def C_er(self):
-        """C_er, elastic rows and rigid columns of the Christoffel C at zero elastic motion (Eq. C.15)."""
+        """C_er: elastic rows, rigid columns of the Christoffel C at zero elastic motion (C.15)."""
         return self._at_rigid(self.lag.coriolis_matrix[6:, :6])
 
     @cached_property

@@ -9,6 +9,7 @@ them as Phi, Lambda, E, ...): the derivation never integrates a shape
 function. Their numeric values come from ``spacerobot.model.modes`` at run time, in
 the order of :func:`constant_symbols`, which the generated code records.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -19,8 +20,25 @@ RIGID_NAMES = ("x0", "y0", "th0", "th1", "th2", "th3")
 
 #: Body constants (READING.md section 3): masses, lengths, first and second
 #: moments. S1, I1, S2, I2 are the arms' moments about their roots.
-BODY_CONSTANTS = ("m0", "m1", "m2", "m3", "L0", "L1", "L2", "L3",
-                  "S0x", "S0y", "I0", "S1", "I1", "S2", "I2", "S3", "I3")
+BODY_CONSTANTS = (
+    "m0",
+    "m1",
+    "m2",
+    "m3",
+    "L0",
+    "L1",
+    "L2",
+    "L3",
+    "S0x",
+    "S0y",
+    "I0",
+    "S1",
+    "I1",
+    "S2",
+    "I2",
+    "S3",
+    "I3",
+)
 
 
 @dataclass(frozen=True)
@@ -81,7 +99,9 @@ def _arm(i, n):
         stiffness=_symmetric(f"K{i}", n),
         tip=_vector(f"Pt{i}", n),
         tip_slope=_vector(f"Ps{i}", n),
-        actuator_slopes=sp.Matrix(n, n, lambda k, j: sp.Symbol(f"Ga{i}_{k + 1}_{j + 1}", real=True)),
+        actuator_slopes=sp.Matrix(
+            n, n, lambda k, j: sp.Symbol(f"Ga{i}_{k + 1}_{j + 1}", real=True)
+        ),
     )
 
 

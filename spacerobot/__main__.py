@@ -1,4 +1,5 @@
 """``python -m spacerobot``: model summary."""
+
 import sys
 
 from spacerobot.cli.summary import main

@@ -4,13 +4,24 @@ They are ``IntEnum`` members: plain integers to compiled code (Numba compares
 and returns them as int64) and named values to people (``Status(3).name`` is
 ``"SINGULAR"``). Each enumeration has its messages beside it.
 """
+
 from __future__ import annotations
 
 from enum import IntEnum
 
-__all__ = ["Status", "STATUS_MESSAGES", "TrackingLaw", "VibrationLaw", "Redundancy",
-           "PlanStatus", "PLAN_MESSAGES", "HomotopyStatus", "HOMOTOPY_MESSAGES", "Formulation",
-           "ShootingStep"]
+__all__ = [
+    "Status",
+    "STATUS_MESSAGES",
+    "TrackingLaw",
+    "VibrationLaw",
+    "Redundancy",
+    "PlanStatus",
+    "PLAN_MESSAGES",
+    "HomotopyStatus",
+    "HOMOTOPY_MESSAGES",
+    "Formulation",
+    "ShootingStep",
+]
 
 
 class Status(IntEnum):
@@ -36,25 +47,25 @@ STATUS_MESSAGES = {
 class TrackingLaw(IntEnum):
     """The law that sets the rigid generalized force in the loop (Sec. 4.1), or a user's law."""
 
-    ORIGINAL = 0          # Eqs. (4.4), (4.9), (4.10)
-    MODIFIED = 1          # Eqs. (4.17), (4.22)-(4.34)
-    USER_COMPILED = 2     # law(t, meas, params, Q), compiled with numba.njit
-    USER_PYTHON = 3       # the same, a Python function called once per sample
+    ORIGINAL = 0  # Eqs. (4.4), (4.9), (4.10)
+    MODIFIED = 1  # Eqs. (4.17), (4.22)-(4.34)
+    USER_COMPILED = 2  # law(t, meas, params, Q), compiled with numba.njit
+    USER_PYTHON = 3  # the same, a Python function called once per sample
 
 
 class VibrationLaw(IntEnum):
     """The vibration control of Sec. 4.2."""
 
     NONE = 0
-    NAIVE = 1             # Eqs. (4.43)-(4.48)
-    MODIFIED = 2          # Eqs. (4.50)-(4.56)
+    NAIVE = 1  # Eqs. (4.43)-(4.48)
+    MODIFIED = 2  # Eqs. (4.50)-(4.56)
 
 
 class Redundancy(IntEnum):
     """The prescribed components of u_r (Sec. 4.3)."""
 
-    ZERO = 0              # case 1, Eq. (4.58)
-    BANG_BANG = 1         # case 2, Eq. (4.59)
+    ZERO = 0  # case 1, Eq. (4.58)
+    BANG_BANG = 1  # case 2, Eq. (4.59)
 
 
 class PlanStatus(IntEnum):
@@ -69,7 +80,7 @@ class PlanStatus(IntEnum):
 
 PLAN_MESSAGES = {
     PlanStatus.CONVERGED: "converged: the plan meets the end conditions and realises the "
-                          "desired output",
+    "desired output",
     PlanStatus.NOT_CONVERGED: "the solver stopped before the end conditions were met",
     PlanStatus.SINGULAR: "J W^-1 J^T became singular along the trajectory",
     PlanStatus.UNREACHABLE: "the desired output leaves the reachable workspace",
@@ -95,24 +106,24 @@ HOMOTOPY_MESSAGES = {
     HomotopyStatus.CONVERGED: "reached lambda = 1 and solved F(w) = 0",
     HomotopyStatus.STEP_BUDGET: "the step budget (max_steps) ran out before lambda reached 1",
     HomotopyStatus.ARC_BUDGET: "the arc-length budget (max_arclength) ran out before lambda "
-                               "reached 1; the zero curve may go to infinity",
+    "reached 1; the zero curve may go to infinity",
     HomotopyStatus.STEP_TOO_SMALL: "the step size fell below its minimum: the correction failed "
-                                   "at every step size tried",
+    "at every step size tried",
     HomotopyStatus.RANK_DEFICIENT: "the Jacobian [d rho/d lambda, d rho/d w] lost full rank",
     HomotopyStatus.NON_FINITE: "a non-finite value appeared",
     HomotopyStatus.JACOBIAN_BUDGET: "the Jacobian-evaluation budget (max_jev) ran out",
     HomotopyStatus.CURVE_LOST: "the tracker lost the zero curve: every shorter step landed at "
-                               "lambda < 0",
+    "lambda < 0",
     HomotopyStatus.END_GAME_FAILED: "the end game at lambda = 1 did not reach the tolerance on "
-                                    "|F(w)|",
+    "|F(w)|",
 }
 
 
 class Formulation(IntEnum):
     """The optimality conditions the planner integrates (Sec. 3.1)."""
 
-    EULER = 0             # Eq. (3.21)
-    PONTRYAGIN = 1        # Eq. (3.14)
+    EULER = 0  # Eq. (3.21)
+    PONTRYAGIN = 1  # Eq. (3.14)
 
 
 class ShootingStep(IntEnum):

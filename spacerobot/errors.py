@@ -245,7 +245,7 @@ def _real_or_none(value):
         return None
     try:
         return float(value)
-    except OverflowError:           # an integer beyond the floats: not finite
+    except OverflowError:  # an integer beyond the floats: not finite
         return math.inf if value > 0 else -math.inf
 
 
@@ -268,7 +268,7 @@ def check_choice(value, options, name):
 
 
 def check_count(value, name):
-    """Return `value` as an int if it is a positive integer (not a bool), else raise ParameterError."""
+    """`value` as an int if it is a positive integer (not a bool), else ParameterError."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or value < 1:
         raise ParameterError(f"{name} = {value!r}: expected a positive integer")
     return int(value)

@@ -1,4 +1,5 @@
 """``python -m spacerobot.sim``: the simulation command (``spacerobot.cli.sim``)."""
+
 import sys
 
 from spacerobot.cli.sim import main

@@ -1,4 +1,5 @@
 """``python -m spacerobot.sweep``: the sweep command (``spacerobot.cli.sweep``)."""
+
 import sys
 
 from spacerobot.cli.sweep import main

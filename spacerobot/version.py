@@ -1,2 +1,3 @@
 """The package's version (one place)."""
+
 __version__ = "0.1.0"

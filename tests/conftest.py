@@ -1,23 +1,33 @@
-"""Shared fixtures: the Sec. 4.3 runs, each simulated once a session."""
+"""Shared fixtures: what several test files build, built once a session.
+
+- ``sec43(case, variant, **changes)``: a run of the Sec. 4.3 example (simulated once);
+- ``symbolic(n_modes)``: ``derive.Model(n_modes)`` (tens of seconds at N = 5, built once);
+- ``asymmetric``: parameters with no symmetry between the arms and an off-centre base,
+  so that every term of the equations shows up in the checks.
+"""
+
 import functools
 import warnings
 
 import pytest
+from models import ASYMMETRIC, symbolic_model
 
 warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def sec43_run(case, variant, **changes):
     """A run of unknown-case{case} as `variant` of spacerobot.studies.reproduction.VARIANTS, at the
     dissertation's values (N = 5), with extra `changes` (keys with "__" for "."), once."""
-    from spacerobot.studies import reproduction
-    from spacerobot.simulation.scenario import load_scenario
     from spacerobot.simulation import simulate
+    from spacerobot.simulation.scenario import load_scenario
+    from spacerobot.studies import reproduction
+
     sc = load_scenario(f"unknown-case{case}")
     spec = {v.label: v for v in reproduction.VARIANTS}[variant]
-    for key, value in list(spec.changes.items()) + [(k.replace("__", "."), v)
-                                                     for k, v in changes.items()]:
+    for key, value in list(spec.changes.items()) + [
+        (k.replace("__", "."), v) for k, v in changes.items()
+    ]:
         sc = sc.override(key, value)
     return simulate(sc)
 
@@ -26,3 +36,15 @@ def sec43_run(case, variant, **changes):
 def sec43():
     """``sec43(case, variant, **changes)``: a cached run (see :func:`sec43_run`)."""
     return sec43_run
+
+
+@pytest.fixture(scope="session")
+def symbolic():
+    """``symbolic(n_modes)``: derive.Model(n_modes), built once a session (models.py)."""
+    return symbolic_model
+
+
+@pytest.fixture(scope="session")
+def asymmetric():
+    """A copy of models.ASYMMETRIC, keyword arguments of Parameters."""
+    return dict(ASYMMETRIC)

@@ -39,11 +39,11 @@ unpacked to full matrices.
 
 ``python tests/darex_cases.py`` prints the table of the solver's results.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Optional
 
 import numpy as np
 
@@ -93,17 +93,17 @@ class Case:
     B: np.ndarray
     Q: np.ndarray
     R: np.ndarray
-    S: Optional[np.ndarray]
+    S: np.ndarray | None
     source: str
     solvable: bool = True
-    reason: Optional[str] = None
-    X_exact: Optional[np.ndarray] = None
+    reason: str | None = None
+    X_exact: np.ndarray | None = None
     in_1995: bool = True
     scipy_rtol: float = 1e-10
     exact_rtol: float = 1e-10
     note: str = ""
-    darex: Optional[int] = None
-    bb02ad: Optional[str] = None
+    darex: int | None = None
+    bb02ad: str | None = None
 
     @property
     def n(self):
@@ -117,6 +117,7 @@ class Case:
 # ---------------------------------------------------------------------------
 # helpers for transcription
 # ---------------------------------------------------------------------------
+
 
 def fortran_numbers(text):
     """The numbers of a list-directed Fortran data file, in order (D exponents allowed)."""
@@ -323,6 +324,7 @@ BB02113_DAT = """
 # the cases, in the order of BB02AD; (i, j) in comments are BB02AD's 1-based indices
 # ---------------------------------------------------------------------------
 
+
 def _bb02ad_1_1():
     # darex #3 = BB02AD 1.1 (Van Dooren 1981, Ex. II: "singular R matrix"), BB02AD.f:
     # A(1,1) = 2, A(2,1) = 1, A(1,2) = -1; B(1,1) = 1; Q0 = 1, C(1,2) = 1 (p = 1);
@@ -330,10 +332,19 @@ def _bb02ad_1_1():
     A = np.array([[2.0, -1.0], [1.0, 0.0]])
     B = np.array([[1.0], [0.0]])
     C = np.array([[0.0, 1.0]])
-    return Case("bb02ad_1_1", A, B, C.T @ C, np.zeros((1, 1)), None,
-                "darex #3; BB02AD 1.1 (Van Dooren 1981, Ex. II); src/BB02AD.f",
-                solvable=False, reason=SINGULAR_R, X_exact=np.eye(2),
-                note="R = 0; scipy (darex #3, its test case 6) solves it with the same data")
+    return Case(
+        "bb02ad_1_1",
+        A,
+        B,
+        C.T @ C,
+        np.zeros((1, 1)),
+        None,
+        "darex #3; BB02AD 1.1 (Van Dooren 1981, Ex. II); src/BB02AD.f",
+        solvable=False,
+        reason=SINGULAR_R,
+        X_exact=np.eye(2),
+        note="R = 0; scipy (darex #3, its test case 6) solves it with the same data",
+    )
 
 
 def _bb02ad_1_2():
@@ -346,11 +357,19 @@ def _bb02ad_1_2():
     R = unpack_lower([9.0, 3.0, 1.0], 2)
     Q = unpack_lower([-4.0, -4.0, 7.0], 2) / 11.0
     S = np.array([[3.0, 1.0], [-1.0, 7.0]])
-    return Case("bb02ad_1_2", A, B, Q, R, S,
-                "darex #4; BB02AD 1.2 (Ionescu/Weiss 1992); src/BB02AD.f",
-                solvable=False, reason=SINGULAR_R,
-                note="scipy's darex #4 (its test case 7) leaves out S ('skipped the gen. Ric. "
-                     "term S'); here S is kept, and scipy is compared on the full problem")
+    return Case(
+        "bb02ad_1_2",
+        A,
+        B,
+        Q,
+        R,
+        S,
+        "darex #4; BB02AD 1.2 (Ionescu/Weiss 1992); src/BB02AD.f",
+        solvable=False,
+        reason=SINGULAR_R,
+        note="scipy's darex #4 (its test case 7) leaves out S ('skipped the gen. Ric. "
+        "term S'); here S is kept, and scipy is compared on the full problem",
+    )
 
 
 def _bb02ad_1_3():
@@ -361,8 +380,16 @@ def _bb02ad_1_3():
     B = np.array([[0.0], [1.0]])
     Q = unpack_lower([1.0, 2.0, 4.0], 2)
     X = np.array([[1.0, 2.0], [2.0, 2.0 + math.sqrt(5.0)]])
-    return Case("bb02ad_1_3", A, B, Q, np.eye(1), None,
-                "darex #5; BB02AD 1.3 (Jonckheere 1981); src/BB02AD.f", X_exact=X)
+    return Case(
+        "bb02ad_1_3",
+        A,
+        B,
+        Q,
+        np.eye(1),
+        None,
+        "darex #5; BB02AD 1.3 (Jonckheere 1981); src/BB02AD.f",
+        X_exact=X,
+    )
 
 
 def _bb02ad_1_4():
@@ -379,11 +406,21 @@ def _bb02ad_1_4():
     B[0, 0] = B[2, 1] = 1.0
     R = unpack_lower(packed(2, {3: 1.0}), 2)
     Q = unpack_lower(packed(3, {1: 1e5, 4: 1e3, 6: -10.0}), 3)
-    return Case("bb02ad_1_4", A, B, Q, R, None,
-                "BB02AD 1.4 (Sun 1998), DAREX 2.0 only; src/BB02AD.f",
-                solvable=False, reason=SINGULAR_R, X_exact=np.diag([1e5, 1e3, 0.0]),
-                in_1995=False, note="R = diag(0, 1); BB02AD's stated X does not solve its "
-                                    "data, whose solution is diag(1e5, 1e3, -9.9)")
+    return Case(
+        "bb02ad_1_4",
+        A,
+        B,
+        Q,
+        R,
+        None,
+        "BB02AD 1.4 (Sun 1998), DAREX 2.0 only; src/BB02AD.f",
+        solvable=False,
+        reason=SINGULAR_R,
+        X_exact=np.diag([1e5, 1e3, 0.0]),
+        in_1995=False,
+        note="R = diag(0, 1); BB02AD's stated X does not solve its "
+        "data, whose solution is diag(1e5, 1e3, -9.9)",
+    )
 
 
 def _bb02ad_1_5():
@@ -393,10 +430,16 @@ def _bb02ad_1_5():
     nums = fortran_numbers(BB02105_DAT)
     A, k = read_rows(nums, 0, 4, 4)
     B, _ = read_rows(nums, k, 4, 2)
-    Q = unpack_lower(packed(4, {1: 1.87, 4: -0.244, 5: 0.744, 6: 0.205, 8: 0.589,
-                                10: 1.048}), 4)
-    return Case("bb02ad_1_5", A, B, Q, np.eye(2), None,
-                "darex #6; BB02AD 1.5 (Ackerson/Fu 1970); benchmark_data/BB02105.dat")
+    Q = unpack_lower(packed(4, {1: 1.87, 4: -0.244, 5: 0.744, 6: 0.205, 8: 0.589, 10: 1.048}), 4)
+    return Case(
+        "bb02ad_1_5",
+        A,
+        B,
+        Q,
+        np.eye(2),
+        None,
+        "darex #6; BB02AD 1.5 (Ackerson/Fu 1970); benchmark_data/BB02105.dat",
+    )
 
 
 def _bb02ad_1_6():
@@ -407,8 +450,15 @@ def _bb02ad_1_6():
     A, k = read_rows(nums, 0, 4, 4)
     B, _ = read_rows(nums, k, 4, 2)
     Q = unpack_lower(packed(4, {1: 0.01, 5: 0.01, 8: 0.01, 10: 0.01}), 4)
-    return Case("bb02ad_1_6", A, B, Q, np.eye(2), None,
-                "darex #7; BB02AD 1.6 (Litkouhi 1983); benchmark_data/BB02106.dat")
+    return Case(
+        "bb02ad_1_6",
+        A,
+        B,
+        Q,
+        np.eye(2),
+        None,
+        "darex #7; BB02AD 1.6 (Litkouhi 1983); benchmark_data/BB02106.dat",
+    )
 
 
 def _bb02ad_1_7():
@@ -422,8 +472,15 @@ def _bb02ad_1_7():
     C = np.triu(np.ones((4, 4)))
     C[0, 2], C[0, 3], C[1, 3] = 2.0, 4.0, 2.0
     Q0 = unpack_lower(packed(4, {1: 2.0, 2: -1.0, 5: 2.0, 6: -1.0, 8: 2.0}), 4)
-    return Case("bb02ad_1_7", A, B, C.T @ Q0 @ C, np.eye(4), None,
-                "darex #8; BB02AD 1.7 (Lu/Lin 1993, Ex. 4.3); benchmark_data/BB02107.dat")
+    return Case(
+        "bb02ad_1_7",
+        A,
+        B,
+        C.T @ Q0 @ C,
+        np.eye(4),
+        None,
+        "darex #8; BB02AD 1.7 (Lu/Lin 1993, Ex. 4.3); benchmark_data/BB02107.dat",
+    )
 
 
 def _bb02ad_1_8():
@@ -433,8 +490,15 @@ def _bb02ad_1_8():
     nums = fortran_numbers(BB02108_DAT)
     A, k = read_rows(nums, 0, 5, 5)
     B, _ = read_rows(nums, k, 5, 2)
-    return Case("bb02ad_1_8", A, B, np.eye(5), np.eye(2), None,
-                "darex #9; BB02AD 1.8 (Gajic/Shen 1993); benchmark_data/BB02108.dat")
+    return Case(
+        "bb02ad_1_8",
+        A,
+        B,
+        np.eye(5),
+        np.eye(2),
+        None,
+        "darex #9; BB02AD 1.8 (Gajic/Shen 1993); benchmark_data/BB02108.dat",
+    )
 
 
 def _bb02ad_1_9():
@@ -453,9 +517,16 @@ def _bb02ad_1_9():
     S[0, 0] = S[1, 0] = S[3, 0] = 1.0
     S[4, 0] = -1.0
     R = unpack_lower([3.0, 0.0, 1.0], 2)
-    return Case("bb02ad_1_9", A, B, C.T @ C, R, S,
-                "darex #10; BB02AD 1.9 (Davison/Wang 1974); src/BB02AD.f",
-                note="scipy's darex #10 (its test case 13) leaves out S; here S is kept")
+    return Case(
+        "bb02ad_1_9",
+        A,
+        B,
+        C.T @ C,
+        R,
+        S,
+        "darex #10; BB02AD 1.9 (Davison/Wang 1974); src/BB02AD.f",
+        note="scipy's darex #10 (its test case 13) leaves out S; here S is kept",
+    )
 
 
 def _bb02ad_1_10(scipy_b=False):
@@ -472,12 +543,26 @@ def _bb02ad_1_10(scipy_b=False):
     C[0, 0] = C[1, 4] = 1.0
     Q = C.T @ np.diag([50.0, 50.0]) @ C
     if scipy_b:
-        return Case("darex_11_scipy_b", A, 10.0 * B, Q, np.eye(3), None,
-                    "darex #11 with B as in scipy/linalg/tests/test_solvers.py (test case 14)",
-                    note="B = 10 x BB02110.dat's B, as scipy transcribes it")
-    return Case("bb02ad_1_10", A, B, Q, np.eye(3), None,
-                "darex #11; BB02AD 1.10 (Patnaik et al. 1980); benchmark_data/BB02110.dat",
-                note="scipy's B is 10 x this B (see case darex_11_scipy_b)")
+        return Case(
+            "darex_11_scipy_b",
+            A,
+            10.0 * B,
+            Q,
+            np.eye(3),
+            None,
+            "darex #11 with B as in scipy/linalg/tests/test_solvers.py (test case 14)",
+            note="B = 10 x BB02110.dat's B, as scipy transcribes it",
+        )
+    return Case(
+        "bb02ad_1_10",
+        A,
+        B,
+        Q,
+        np.eye(3),
+        None,
+        "darex #11; BB02AD 1.10 (Patnaik et al. 1980); benchmark_data/BB02110.dat",
+        note="scipy's B is 10 x this B (see case darex_11_scipy_b)",
+    )
 
 
 def _paper_machine_q_r(n):
@@ -501,9 +586,16 @@ def _bb02ad_1_11():
     C[0, 5], C[1, 6], C[1, 7], C[1, 8] = 15.0, 7.0, -5.357, -3.943
     C[2, 9] = C[3, 10] = 1.0
     Q0, R = _paper_machine_q_r(11)
-    return Case("bb02ad_1_11", A, B, C.T @ Q0 @ C, R, None,
-                "BB02AD 1.11 (Sima 1996, Sec. 1.2.2), DAREX 2.0 only; "
-                "benchmark_data/BB02111.dat", in_1995=False)
+    return Case(
+        "bb02ad_1_11",
+        A,
+        B,
+        C.T @ Q0 @ C,
+        R,
+        None,
+        "BB02AD 1.11 (Sima 1996, Sec. 1.2.2), DAREX 2.0 only; benchmark_data/BB02111.dat",
+        in_1995=False,
+    )
 
 
 def _bb02ad_1_12():
@@ -519,20 +611,42 @@ def _bb02ad_1_12():
         A[i, i + 1] = 1.0
     A[5, 6] = A[7, 8] = 0.0
     A[11, 11] = A[12, 12] = 1.0
-    for (i, j), v in {(12, 1): -3.318, (13, 1): -1.5484, (6, 6): 0.7788, (8, 7): -0.4724,
-                      (13, 7): 0.3981, (8, 8): 1.3746, (13, 8): 0.5113, (13, 9): 5.7865,
-                      (11, 11): 0.8071}.items():
+    for (i, j), v in {
+        (12, 1): -3.318,
+        (13, 1): -1.5484,
+        (6, 6): 0.7788,
+        (8, 7): -0.4724,
+        (13, 7): 0.3981,
+        (8, 8): 1.3746,
+        (13, 8): 0.5113,
+        (13, 9): 5.7865,
+        (11, 11): 0.8071,
+    }.items():
         A[i - 1, j - 1] = v
     B = np.zeros((13, 2))
     B[5, 0] = B[7, 1] = 1.0
     C = np.zeros((4, 13))
-    for (i, j), v in {(1, 1): 3.318, (2, 1): 1.5484, (2, 7): -0.3981, (2, 8): -0.5113,
-                      (2, 9): -5.7865, (3, 12): 1.0, (4, 13): 1.0}.items():
+    for (i, j), v in {
+        (1, 1): 3.318,
+        (2, 1): 1.5484,
+        (2, 7): -0.3981,
+        (2, 8): -0.5113,
+        (2, 9): -5.7865,
+        (3, 12): 1.0,
+        (4, 13): 1.0,
+    }.items():
         C[i - 1, j - 1] = v
     Q0, R = _paper_machine_q_r(13)
-    return Case("bb02ad_1_12", A, B, C.T @ Q0 @ C, R, None,
-                "BB02AD 1.12 (Sima 1996, Ex. 2.6), DAREX 2.0 only; src/BB02AD.f",
-                in_1995=False)
+    return Case(
+        "bb02ad_1_12",
+        A,
+        B,
+        C.T @ Q0 @ C,
+        R,
+        None,
+        "BB02AD 1.12 (Sima 1996, Ex. 2.6), DAREX 2.0 only; src/BB02AD.f",
+        in_1995=False,
+    )
 
 
 def _bb02ad_1_13():
@@ -546,8 +660,8 @@ def _bb02ad_1_13():
     A20, k = read_rows(nums, 0, 20, 20)
     B20, k = read_rows(nums, k, 20, 6)
     C20, k = read_rows(nums, k, 6, 20)
-    q0_diag = nums[k:k + 6]
-    r_diag = nums[k + 6:k + 12]
+    q0_diag = nums[k : k + 6]
+    r_diag = nums[k + 6 : k + 12]
     assert k + 12 == nums.size
     A = np.zeros((26, 26))
     A[:20, :20] = A20
@@ -560,9 +674,17 @@ def _bb02ad_1_13():
         C[6 + i, 20 + i] = 1.0
     A[20:26, :20] = -C[:6, :20]
     Q0 = np.diag(np.r_[np.zeros(6), q0_diag])
-    return Case("bb02ad_1_13", A, B, C.T @ Q0 @ C, np.diag(r_diag), None,
-                "BB02AD 1.13 (Katayama et al. 1985, power plant), DAREX 2.0 only; "
-                "benchmark_data/BB02113.dat", in_1995=False)
+    return Case(
+        "bb02ad_1_13",
+        A,
+        B,
+        C.T @ Q0 @ C,
+        np.diag(r_diag),
+        None,
+        "BB02AD 1.13 (Katayama et al. 1985, power plant), DAREX 2.0 only; "
+        "benchmark_data/BB02113.dat",
+        in_1995=False,
+    )
 
 
 def _bb02ad_2_1(r):
@@ -575,14 +697,31 @@ def _bb02ad_2_1(r):
     Q = unpack_lower([9.0, 6.0, 4.0], 2)
     X = (1.0 + math.sqrt(1.0 + 4.0 * r)) / 2.0 * Q
     if r == 1.0:
-        return Case("darex_1", A, B, Q, np.array([[r]]), None,
-                    "darex #1 (r = 1, as in scipy/linalg/tests/test_solvers.py test case 4); "
-                    "BB02AD 2.1 (Laub 1979, Ex. 2) with DPAR(1) = 1", X_exact=X)
-    return Case("bb02ad_2_1", A, B, Q, np.array([[r]]), None,
-                "BB02AD 2.1 (Laub 1979, Ex. 2), default DPAR(1) = 1e6; src/BB02AD.f",
-                X_exact=X, in_1995=False, scipy_rtol=1e-8,
-                note="the 2.0 default r = 1e6; darex #1 is this example with r = 1. "
-                     "scipy's X is off the exact one by ~3e-10 (relative), X here by ~1e-12")
+        return Case(
+            "darex_1",
+            A,
+            B,
+            Q,
+            np.array([[r]]),
+            None,
+            "darex #1 (r = 1, as in scipy/linalg/tests/test_solvers.py test case 4); "
+            "BB02AD 2.1 (Laub 1979, Ex. 2) with DPAR(1) = 1",
+            X_exact=X,
+        )
+    return Case(
+        "bb02ad_2_1",
+        A,
+        B,
+        Q,
+        np.array([[r]]),
+        None,
+        "BB02AD 2.1 (Laub 1979, Ex. 2), default DPAR(1) = 1e6; src/BB02AD.f",
+        X_exact=X,
+        in_1995=False,
+        scipy_rtol=1e-8,
+        note="the 2.0 default r = 1e6; darex #1 is this example with r = 1. "
+        "scipy's X is off the exact one by ~3e-10 (relative), X here by ~1e-12",
+    )
 
 
 def _bb02ad_2_2(eps):
@@ -596,13 +735,27 @@ def _bb02ad_2_2(eps):
     R = np.diag([1.0 / (3.0 * eps), 3.0 * eps])
     Q = np.diag([0.005, 0.02])
     if eps == 1.0:
-        return Case("darex_2", A, B, Q, R, None,
-                    "darex #2 (eps = 1, as in scipy test case 5); BB02AD 2.2 (Laub 1979, "
-                    "Ex. 3) with DPAR(1) = 1")
-    return Case("bb02ad_2_2", A, B, Q, R, None,
-                "BB02AD 2.2 (Laub 1979, Ex. 3), default DPAR(1) = 1e6; src/BB02AD.f",
-                in_1995=False,
-                note="the 2.0 default eps = 1e6 (cond R = 9e12); darex #2 has eps = 1")
+        return Case(
+            "darex_2",
+            A,
+            B,
+            Q,
+            R,
+            None,
+            "darex #2 (eps = 1, as in scipy test case 5); BB02AD 2.2 (Laub 1979, "
+            "Ex. 3) with DPAR(1) = 1",
+        )
+    return Case(
+        "bb02ad_2_2",
+        A,
+        B,
+        Q,
+        R,
+        None,
+        "BB02AD 2.2 (Laub 1979, Ex. 3), default DPAR(1) = 1e6; src/BB02AD.f",
+        in_1995=False,
+        note="the 2.0 default eps = 1e6 (cond R = 9e12); darex #2 has eps = 1",
+    )
 
 
 def _bb02ad_2_3():
@@ -612,11 +765,18 @@ def _bb02ad_2_3():
     eps = 1e6
     A = np.array([[0.0, eps], [0.0, 0.0]])
     B = np.array([[0.0], [1.0]])
-    return Case("bb02ad_2_3", A, B, np.eye(2), np.eye(1), None,
-                "darex #12; BB02AD 2.3, default DPAR(1) = 1e6; src/BB02AD.f",
-                X_exact=np.diag([1.0, 1.0 + eps**2]),
-                note="scipy calls it the numerically least accurate example; its own test "
-                     "allows an absolute residual of 2e-2 (X_22 = 1e12)")
+    return Case(
+        "bb02ad_2_3",
+        A,
+        B,
+        np.eye(2),
+        np.eye(1),
+        None,
+        "darex #12; BB02AD 2.3, default DPAR(1) = 1e6; src/BB02AD.f",
+        X_exact=np.diag([1.0, 1.0 + eps**2]),
+        note="scipy calls it the numerically least accurate example; its own test "
+        "allows an absolute residual of 2e-2 (X_22 = 1e12)",
+    )
 
 
 def _bb02ad_2_4():
@@ -630,9 +790,16 @@ def _bb02ad_2_4():
     V = np.eye(3) - 2.0 / 3.0 * np.ones((3, 3))
     A = V @ np.diag([0.0, 1.0, 3.0]) @ V
     X = V @ np.diag([eps, eps * (1 + math.sqrt(5.0)) / 2, eps * (9 + math.sqrt(85.0)) / 2]) @ V
-    return Case("bb02ad_2_4", A, np.eye(3), V.T @ (eps * np.eye(3)) @ V, eps * np.eye(3),
-                None, "darex #13; BB02AD 2.4 (Petkov et al. 1989), default DPAR(1) = 1e6; "
-                "src/BB02AD.f", X_exact=X)
+    return Case(
+        "bb02ad_2_4",
+        A,
+        np.eye(3),
+        V.T @ (eps * np.eye(3)) @ V,
+        eps * np.eye(3),
+        None,
+        "darex #13; BB02AD 2.4 (Petkov et al. 1989), default DPAR(1) = 1e6; src/BB02AD.f",
+        X_exact=X,
+    )
 
 
 def _bb02ad_2_5():
@@ -653,12 +820,21 @@ def _bb02ad_2_5():
     b2 = beta * beta
     t = r * (alpha + 1.0) * (alpha - 1.0) + b2
     X[0, 0] = (t + math.sqrt(t * t + 4.0 * b2 * r)) / 2.0 / b2
-    return Case("bb02ad_2_5", A, B, C.T @ C, np.array([[r]]), None,
-                "darex #14; BB02AD 2.5 (Pappas et al. 1980), default DPAR = (1e8, 1, 1, "
-                ".25); src/BB02AD.f", X_exact=X, scipy_rtol=1e-7, exact_rtol=1e-8,
-                note="closed loop rho = 1 - 2.2e-8, so X is known only to about "
-                     "eps / (1 - rho^2) = 5e-9 relative; scipy's X is off the exact one "
-                     "by ~2e-8, X here by ~2e-9")
+    return Case(
+        "bb02ad_2_5",
+        A,
+        B,
+        C.T @ C,
+        np.array([[r]]),
+        None,
+        "darex #14; BB02AD 2.5 (Pappas et al. 1980), default DPAR = (1e8, 1, 1, .25); src/BB02AD.f",
+        X_exact=X,
+        scipy_rtol=1e-7,
+        exact_rtol=1e-8,
+        note="closed loop rho = 1 - 2.2e-8, so X is known only to about "
+        "eps / (1 - rho^2) = 5e-9 relative; scipy's X is off the exact one "
+        "by ~2e-8, X here by ~2e-9",
+    )
 
 
 def _bb02ad_4_1(n=100):
@@ -667,32 +843,70 @@ def _bb02ad_4_1(n=100):
     A = np.eye(n, k=1)
     B = np.zeros((n, 1))
     B[n - 1, 0] = 1.0
-    return Case("bb02ad_4_1", A, B, np.eye(n), np.eye(1), None,
-                "darex #15; BB02AD 4.1 (Pappas et al. 1980, Ex. 3), default n = 100; "
-                "src/BB02AD.f", X_exact=np.diag(np.arange(1.0, n + 1.0)))
+    return Case(
+        "bb02ad_4_1",
+        A,
+        B,
+        np.eye(n),
+        np.eye(1),
+        None,
+        "darex #15; BB02AD 4.1 (Pappas et al. 1980, Ex. 3), default n = 100; src/BB02AD.f",
+        X_exact=np.diag(np.arange(1.0, n + 1.0)),
+    )
 
 
 #: case name: (darex #k of the 1995 collection or None, BB02AD's NR), as in the comments above.
 NUMBERS = {
-    "bb02ad_1_1": (3, "1.1"), "bb02ad_1_2": (4, "1.2"), "bb02ad_1_3": (5, "1.3"),
-    "bb02ad_1_4": (None, "1.4"), "bb02ad_1_5": (6, "1.5"), "bb02ad_1_6": (7, "1.6"),
-    "bb02ad_1_7": (8, "1.7"), "bb02ad_1_8": (9, "1.8"), "bb02ad_1_9": (10, "1.9"),
-    "bb02ad_1_10": (11, "1.10"), "darex_11_scipy_b": (11, None),
-    "bb02ad_1_11": (None, "1.11"), "bb02ad_1_12": (None, "1.12"),
-    "bb02ad_1_13": (None, "1.13"), "darex_1": (1, "2.1"), "bb02ad_2_1": (None, "2.1"),
-    "darex_2": (2, "2.2"), "bb02ad_2_2": (None, "2.2"), "bb02ad_2_3": (12, "2.3"),
-    "bb02ad_2_4": (13, "2.4"), "bb02ad_2_5": (14, "2.5"), "bb02ad_4_1": (15, "4.1"),
+    "bb02ad_1_1": (3, "1.1"),
+    "bb02ad_1_2": (4, "1.2"),
+    "bb02ad_1_3": (5, "1.3"),
+    "bb02ad_1_4": (None, "1.4"),
+    "bb02ad_1_5": (6, "1.5"),
+    "bb02ad_1_6": (7, "1.6"),
+    "bb02ad_1_7": (8, "1.7"),
+    "bb02ad_1_8": (9, "1.8"),
+    "bb02ad_1_9": (10, "1.9"),
+    "bb02ad_1_10": (11, "1.10"),
+    "darex_11_scipy_b": (11, None),
+    "bb02ad_1_11": (None, "1.11"),
+    "bb02ad_1_12": (None, "1.12"),
+    "bb02ad_1_13": (None, "1.13"),
+    "darex_1": (1, "2.1"),
+    "bb02ad_2_1": (None, "2.1"),
+    "darex_2": (2, "2.2"),
+    "bb02ad_2_2": (None, "2.2"),
+    "bb02ad_2_3": (12, "2.3"),
+    "bb02ad_2_4": (13, "2.4"),
+    "bb02ad_2_5": (14, "2.5"),
+    "bb02ad_4_1": (15, "4.1"),
 }
 
 
 def all_cases():
     """Every case, in BB02AD order (the variants after the example they vary)."""
     cases = [
-        _bb02ad_1_1(), _bb02ad_1_2(), _bb02ad_1_3(), _bb02ad_1_4(), _bb02ad_1_5(),
-        _bb02ad_1_6(), _bb02ad_1_7(), _bb02ad_1_8(), _bb02ad_1_9(), _bb02ad_1_10(),
-        _bb02ad_1_10(scipy_b=True), _bb02ad_1_11(), _bb02ad_1_12(), _bb02ad_1_13(),
-        _bb02ad_2_1(1.0), _bb02ad_2_1(1e6), _bb02ad_2_2(1.0), _bb02ad_2_2(1e6),
-        _bb02ad_2_3(), _bb02ad_2_4(), _bb02ad_2_5(), _bb02ad_4_1(),
+        _bb02ad_1_1(),
+        _bb02ad_1_2(),
+        _bb02ad_1_3(),
+        _bb02ad_1_4(),
+        _bb02ad_1_5(),
+        _bb02ad_1_6(),
+        _bb02ad_1_7(),
+        _bb02ad_1_8(),
+        _bb02ad_1_9(),
+        _bb02ad_1_10(),
+        _bb02ad_1_10(scipy_b=True),
+        _bb02ad_1_11(),
+        _bb02ad_1_12(),
+        _bb02ad_1_13(),
+        _bb02ad_2_1(1.0),
+        _bb02ad_2_1(1e6),
+        _bb02ad_2_2(1.0),
+        _bb02ad_2_2(1e6),
+        _bb02ad_2_3(),
+        _bb02ad_2_4(),
+        _bb02ad_2_5(),
+        _bb02ad_4_1(),
     ]
     return [replace(c, darex=NUMBERS[c.name][0], bb02ad=NUMBERS[c.name][1]) for c in cases]
 
@@ -703,6 +917,7 @@ CASES = all_cases()
 # ---------------------------------------------------------------------------
 # measures and the table
 # ---------------------------------------------------------------------------
+
 
 def cross(case):
     """S, or zeros (n, m) where the case has none."""
@@ -739,38 +954,46 @@ def max_rel_diff(X, Y):
 def solve(case):
     """X, K, info of :func:`spacerobot.control.riccati.dare` for the case."""
     from spacerobot.control.riccati import dare
+
     return dare(case.A, case.B, case.Q, case.R, S=case.S)
 
 
 def solve_scipy(case):
     """scipy.linalg.solve_discrete_are's X for the case (with its S)."""
     import scipy.linalg
+
     return scipy.linalg.solve_discrete_are(case.A, case.B, case.Q, case.R, s=case.S)
 
 
 def markdown_table(cases=None):
     """The results of the solver on every case, as a Markdown table (runs the solvers)."""
     from spacerobot.errors import SolverError
+
     cases = CASES if cases is None else cases
-    lines = ["| case | darex # (1995) | BB02AD | n | m | solved? | relative residual "
-             "| rho(A - B K) | max rel. diff. to scipy | max rel. diff. to exact X |",
-             "| --- | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |"]
+    lines = [
+        "| case | darex # (1995) | BB02AD | n | m | solved? | relative residual "
+        "| rho(A - B K) | max rel. diff. to scipy | max rel. diff. to exact X |",
+        "| --- | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |",
+    ]
     for case in cases:
         darex = "-" if case.darex is None else str(case.darex)
         if case.name == "darex_11_scipy_b":
             darex += " (scipy's B)"
-        head = (f"| {case.name} | {darex} | {case.bb02ad or '-'} | {case.n} | {case.m} |")
+        head = f"| {case.name} | {darex} | {case.bb02ad or '-'} | {case.n} | {case.m} |"
         try:
             X, K, _ = solve(case)
         except SolverError as err:
             why = str(err).split(": ", 1)[-1].split(";")[0]
-            lines.append(f"{head} no: {case.reason or 'unexpected failure'} ({why}) "
-                         f"| - | - | - | - |")
+            lines.append(
+                f"{head} no: {case.reason or 'unexpected failure'} ({why}) | - | - | - | - |"
+            )
             continue
         exact = "-" if case.X_exact is None else f"{max_rel_diff(X, case.X_exact):.1e}"
-        lines.append(f"{head} yes | {relative_residual(case, X):.1e} | "
-                     f"{closed_loop_radius(case, K):.10g} | "
-                     f"{max_rel_diff(X, solve_scipy(case)):.1e} | {exact} |")
+        lines.append(
+            f"{head} yes | {relative_residual(case, X):.1e} | "
+            f"{closed_loop_radius(case, K):.10g} | "
+            f"{max_rel_diff(X, solve_scipy(case)):.1e} | {exact} |"
+        )
     return "\n".join(lines)
 
 

@@ -7,6 +7,7 @@ with status 2 and write exactly one non-empty line to stderr, without a
 traceback, naming the file (or the option), the offending field and its value.
 No case may get as far as a run: loading and validation raise the errors.
 """
+
 import json
 import math
 import subprocess
@@ -32,7 +33,7 @@ def _value(v):
     if isinstance(v, str):
         return json.dumps(v)
     if isinstance(v, float):
-        return repr(v)            # nan, inf and -inf are TOML too
+        return repr(v)  # nan, inf and -inf are TOML too
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(_value(x) for x in v) + "]"
     if isinstance(v, dict):
@@ -73,11 +74,11 @@ class Case:
 
     id: str
     words: list
-    base: str | None = "U"        # "U", "K" or None (no file: argv only)
+    base: str | None = "U"  # "U", "K" or None (no file: argv only)
     changes: dict = field(default_factory=dict)
-    raw: bytes | None = None      # the file's bytes, instead of an edited base
-    argv: list = field(default_factory=list)   # after the file (or the whole argv)
-    make: str = "file"            # file, dir or none (the path given does not exist)
+    raw: bytes | None = None  # the file's bytes, instead of an edited base
+    argv: list = field(default_factory=list)  # after the file (or the whole argv)
+    make: str = "file"  # file, dir or none (the path given does not exist)
 
 
 def U(id, changes, *words, argv=()):
@@ -104,14 +105,26 @@ CASES = [
     U("kind-not-a-string", {"kind": 3}, "kind", "3", "known-target"),
     # missing fields
     K("known-target-without-kind", {"kind": DELETE}, "plan", "kind"),
-    CLI("set-without-equals", ["unknown-case1", "--set", "tracking.beta"],
-        "--set", "tracking.beta", "KEY=VALUE"),
+    CLI(
+        "set-without-equals",
+        ["unknown-case1", "--set", "tracking.beta"],
+        "--set",
+        "tracking.beta",
+        "KEY=VALUE",
+    ),
     CLI("set-without-key", ["unknown-case1", "--set", "=5"], "--set", "=5", "KEY=VALUE"),
-    CLI("set-without-section", ["unknown-case1", "--set", "beta=1"], "--set", "beta", "section.key"),
+    CLI(
+        "set-without-section", ["unknown-case1", "--set", "beta=1"], "--set", "beta", "section.key"
+    ),
     CLI("config-without-file", ["--config"], "--config", "expected one argument"),
     CLI("no-scenario", [], "scenario", "--config"),
-    CLI("scenario-and-config", ["unknown-case1", "--config", "unknown-case2"],
-        "unknown-case1", "--config", "unknown-case2"),
+    CLI(
+        "scenario-and-config",
+        ["unknown-case1", "--config", "unknown-case2"],
+        "unknown-case1",
+        "--config",
+        "unknown-case2",
+    ),
     # wrong types
     U("string-for-number", {"tracking.beta": "big"}, "tracking.beta", "'big'", "number"),
     U("list-for-scalar", {"tracking.beta": [20.0]}, "tracking.beta", "[20.0]", "number"),
@@ -120,8 +133,19 @@ CASES = [
     U("short-list", {"target.offset": [0.0, 10.0]}, "target.offset", "[0.0, 10.0]", "3 numbers"),
     U("long-list", {"initial.q_r": [0.0] * 7}, "initial.q_r", "0.0", "6 numbers"),
     U("scalar-for-list", {"target.rate": 1.0}, "target.rate", "1.0", "3 numbers"),
-    U("string-in-list", {"vibration.q_weight": [1.0, "a", 1.0, 1.0]}, "vibration.q_weight[1]", "'a'"),
-    U("number-for-bool", {"simulation.continuous": 1}, "simulation.continuous", "1", "true or false"),
+    U(
+        "string-in-list",
+        {"vibration.q_weight": [1.0, "a", 1.0, 1.0]},
+        "vibration.q_weight[1]",
+        "'a'",
+    ),
+    U(
+        "number-for-bool",
+        {"simulation.continuous": 1},
+        "simulation.continuous",
+        "1",
+        "true or false",
+    ),
     U("unknown-choice", {"tracking.law": "fast"}, "tracking.law", "'fast'", "'original'"),
     U("number-for-name", {"name": 5}, "name", "5", "string"),
     U("section-not-a-table", {"simulation": 5}, "simulation", "5", "table"),
@@ -130,14 +154,32 @@ CASES = [
     U("bool-for-mass", {"robot.m2": True}, "robot.m2", "True", "number"),
     U("list-for-length", {"robot.L1": [10.0]}, "robot.L1", "[10.0]", "number"),
     U("integer-too-large", {"robot.m1": 10**400}, "robot.m1", "1000000000", "finite"),
-    U("integer-too-large-for-a-section", {"tracking.beta": -10**400}, "tracking.beta", "-100000",
-      "finite"),
+    U(
+        "integer-too-large-for-a-section",
+        {"tracking.beta": -(10**400)},
+        "tracking.beta",
+        "-100000",
+        "finite",
+    ),
     U("first-moment-too-large", {"robot.S0x": 1.0e200}, "robot.I0", "83.333", "S0x^2"),
     # physical parameters: positive masses, lengths, stiffnesses, inertias
-    *[U(f"nonpositive-{k}", {f"robot.{k}": v}, f"robot.{k}", repr(v), "positive")
-      for k, v in [("m0", 0.0), ("m1", -1.0), ("m2", 0), ("m3", -2.0), ("L0", 0.0),
-                   ("L1", -10.0), ("L2", 0.0), ("L3", -2), ("EI1", 0.0), ("EI2", -1.0e4),
-                   ("I0", 0.0), ("I3", -1.0)]],
+    *[
+        U(f"nonpositive-{k}", {f"robot.{k}": v}, f"robot.{k}", repr(v), "positive")
+        for k, v in [
+            ("m0", 0.0),
+            ("m1", -1.0),
+            ("m2", 0),
+            ("m3", -2.0),
+            ("L0", 0.0),
+            ("L1", -10.0),
+            ("L2", 0.0),
+            ("L3", -2),
+            ("EI1", 0.0),
+            ("EI2", -1.0e4),
+            ("I0", 0.0),
+            ("I3", -1.0),
+        ]
+    ],
     U("nan-mass", {"robot.m3": math.nan}, "robot.m3", "nan", "finite"),
     U("inf-stiffness", {"robot.EI1": math.inf}, "robot.EI1", "inf", "finite"),
     U("I3-below-S3-squared-over-m3", {"robot.I3": 1.0}, "robot.I3", "1.0", "S3^2 / m3"),
@@ -149,43 +191,126 @@ CASES = [
     U("n_modes-float", {"robot.n_modes": 2.5}, "robot.n_modes", "2.5", "int"),
     U("n_modes-string", {"robot.n_modes": "five"}, "robot.n_modes", "'five'", "int"),
     # actuators
-    U("actuator-beyond-the-tip", {"robot.actuators1": [2.0, 4.0, 6.0, 8.0, 11.0]},
-      "robot.actuators1", "11.0", "(0, L1]"),
-    U("actuator-at-the-root", {"robot.actuators2": [0.0, 4.0, 6.0, 8.0, 10.0]},
-      "robot.actuators2", "0.0", "(0, L2]"),
-    U("actuators-duplicated", {"robot.actuators1": [2.0, 4.0, 4.0, 8.0, 10.0]},
-      "robot.actuators1", "4.0", "distinct"),
-    U("actuators-wrong-count", {"robot.actuators1": [5.0, 10.0]},
-      "robot.actuators1", "[5.0, 10.0]", "5 abscissae"),
+    U(
+        "actuator-beyond-the-tip",
+        {"robot.actuators1": [2.0, 4.0, 6.0, 8.0, 11.0]},
+        "robot.actuators1",
+        "11.0",
+        "(0, L1]",
+    ),
+    U(
+        "actuator-at-the-root",
+        {"robot.actuators2": [0.0, 4.0, 6.0, 8.0, 10.0]},
+        "robot.actuators2",
+        "0.0",
+        "(0, L2]",
+    ),
+    U(
+        "actuators-duplicated",
+        {"robot.actuators1": [2.0, 4.0, 4.0, 8.0, 10.0]},
+        "robot.actuators1",
+        "4.0",
+        "distinct",
+    ),
+    U(
+        "actuators-wrong-count",
+        {"robot.actuators1": [5.0, 10.0]},
+        "robot.actuators1",
+        "[5.0, 10.0]",
+        "5 abscissae",
+    ),
     U("actuators-not-a-list", {"robot.actuators2": "tip"}, "robot.actuators2", "'tip'", "sequence"),
-    U("actuator-not-a-number", {"robot.actuators1": [2.0, 4.0, "x", 8.0, 10.0]},
-      "robot.actuators1[2]", "'x'"),
+    U(
+        "actuator-not-a-number",
+        {"robot.actuators1": [2.0, 4.0, "x", 8.0, 10.0]},
+        "robot.actuators1[2]",
+        "'x'",
+    ),
     # time discretisation
     U("period-zero", {"simulation.period": 0.0}, "simulation.period", "0.0", "positive"),
     U("period-negative", {"simulation.period": -0.001}, "simulation.period", "-0.001", "positive"),
     U("duration-zero", {"simulation.duration": 0.0}, "simulation.duration", "0.0", "positive"),
-    U("duration-negative", {"simulation.duration": -5.0}, "simulation.duration", "-5.0", "positive"),
-    U("period-above-duration", {"simulation.period": 10.0}, "simulation.period", "10.0", "duration"),
+    U(
+        "duration-negative",
+        {"simulation.duration": -5.0},
+        "simulation.duration",
+        "-5.0",
+        "positive",
+    ),
+    U(
+        "period-above-duration",
+        {"simulation.period": 10.0},
+        "simulation.period",
+        "10.0",
+        "duration",
+    ),
     U("substeps-zero", {"simulation.substeps": 0}, "simulation.substeps", "0", ">= 1"),
     U("substeps-float", {"simulation.substeps": 4.0}, "simulation.substeps", "4.0", "integer"),
-    U("divergence-bound-zero", {"simulation.divergence_bound": 0.0},
-      "simulation.divergence_bound", "0.0", "positive"),
+    U(
+        "divergence-bound-zero",
+        {"simulation.divergence_bound": 0.0},
+        "simulation.divergence_bound",
+        "0.0",
+        "positive",
+    ),
     # targets, initial state, tracking, vibration
     U("target-nan", {"target.offset": [math.nan, 10.0, 0.0]}, "target.offset[0]", "nan", "finite"),
-    U("target-inf", {"target.amplitude": [10.0, math.inf, 0.0]}, "target.amplitude[1]", "inf", "finite"),
-    U("target-minus-inf", {"target.rate": [0.0, 0.0, -math.inf]}, "target.rate[2]", "-inf", "finite"),
+    U(
+        "target-inf",
+        {"target.amplitude": [10.0, math.inf, 0.0]},
+        "target.amplitude[1]",
+        "inf",
+        "finite",
+    ),
+    U(
+        "target-minus-inf",
+        {"target.rate": [0.0, 0.0, -math.inf]},
+        "target.rate[2]",
+        "-inf",
+        "finite",
+    ),
     U("initial-nan", {"initial.xi": math.nan}, "initial.xi", "nan", "finite"),
-    U("initial-xi-short-list", {"initial.xi": [0.01, 0.0]}, "initial.xi", "[0.01, 0.0]",
-      "2 N = 10"),
-    U("initial-xi-rate-nan-entry", {"initial.xi_rate": [0.0] * 9 + [math.nan]},
-      "initial.xi_rate[9]", "nan"),
+    U(
+        "initial-xi-short-list",
+        {"initial.xi": [0.01, 0.0]},
+        "initial.xi",
+        "[0.01, 0.0]",
+        "2 N = 10",
+    ),
+    U(
+        "initial-xi-rate-nan-entry",
+        {"initial.xi_rate": [0.0] * 9 + [math.nan]},
+        "initial.xi_rate[9]",
+        "nan",
+    ),
     U("initial-xi-empty-list", {"initial.xi": []}, "initial.xi", "[]", "list of numbers"),
-    U("prescribed-twice", {"tracking.prescribed": ["th0", "th0", "th1"]},
-      "tracking.prescribed", "'th0', 'th0'", "different"),
-    U("prescribed-th3", {"tracking.prescribed": ["th0", "th1", "th3"]}, "tracking.prescribed", "th3"),
-    U("negative-delta", {"tracking.delta": [-1.0, 20.0, 20.0]}, "tracking.delta[0]", "-1.0", ">= 0"),
+    U(
+        "prescribed-twice",
+        {"tracking.prescribed": ["th0", "th0", "th1"]},
+        "tracking.prescribed",
+        "'th0', 'th0'",
+        "different",
+    ),
+    U(
+        "prescribed-th3",
+        {"tracking.prescribed": ["th0", "th1", "th3"]},
+        "tracking.prescribed",
+        "th3",
+    ),
+    U(
+        "negative-delta",
+        {"tracking.delta": [-1.0, 20.0, 20.0]},
+        "tracking.delta[0]",
+        "-1.0",
+        ">= 0",
+    ),
     U("zero-r-weight", {"vibration.r_weight": 0.0}, "vibration.r_weight", "0.0", "positive"),
-    U("riccati-max-iter-zero", {"vibration.riccati_max_iter": 0}, "vibration.riccati_max_iter", "0"),
+    U(
+        "riccati-max-iter-zero",
+        {"vibration.riccati_max_iter": 0},
+        "vibration.riccati_max_iter",
+        "0",
+    ),
     # [plant]
     U("plant-factor-zero", {"plant.EI": 0.0}, "plant.EI", "0.0", "positive"),
     U("plant-factor-negative", {"plant.base_mass": -1.0}, "plant.base_mass", "-1.0", "positive"),
@@ -203,17 +328,34 @@ CASES = [
     K("known-unknown-key", {"plan.steps": 5}, "plan", "steps", "5"),
     K("known-unknown-section", {"tracking": {"law": "original"}}, "tracking"),
     K("known-chapter-4-key", {"simulation.duration": 3.0}, "simulation", "duration", "3.0"),
-    K("known-short-c", {"plan.c": [0.0, 0.0, 0.0, 0.0]}, "plan.c", "[0.0, 0.0, 0.0, 0.0]", "5 numbers"),
+    K(
+        "known-short-c",
+        {"plan.c": [0.0, 0.0, 0.0, 0.0]},
+        "plan.c",
+        "[0.0, 0.0, 0.0, 0.0]",
+        "5 numbers",
+    ),
     K("known-nan-c", {"plan.c": [-6.4142, math.nan, 0.0, 0.0, 0.78]}, "plan.c[1]", "nan", "finite"),
     K("known-method", {"plan.method": "fast"}, "plan.method", "'fast'", "'homotopy'"),
     K("known-n-steps-small", {"plan.n_steps": 5}, "plan.n_steps", "5", ">= 10"),
     K("known-n-steps-float", {"plan.n_steps": 100.5}, "plan.n_steps", "100.5", "integer"),
     K("known-grid", {"control.grid": 2}, "control.grid", "2", ">= 3"),
     K("known-r-weight", {"control.r_weight": 0.0}, "control.r_weight", "0.0", "positive"),
-    K("known-position-weight", {"control.position_weight": -1.0}, "control.position_weight", "-1.0"),
+    K(
+        "known-position-weight",
+        {"control.position_weight": -1.0},
+        "control.position_weight",
+        "-1.0",
+    ),
     K("known-period", {"simulation.period": 0.0}, "simulation.period", "0.0", "positive"),
     K("known-substeps", {"simulation.substeps": 0}, "simulation.substeps", "0", ">= 1"),
-    K("known-enabled", {"simulation.enabled": "yes"}, "simulation.enabled", "'yes'", "true or false"),
+    K(
+        "known-enabled",
+        {"simulation.enabled": "yes"},
+        "simulation.enabled",
+        "'yes'",
+        "true or false",
+    ),
     K("known-mass", {"robot.m1": -1.0}, "robot.m1", "-1.0", "positive"),
     K("known-n-modes", {"robot.n_modes": 9}, "robot.n_modes", "9", "1..8"),
     K("known-inertia", {"robot.I3": 1.0}, "robot.I3", "1.0", "S3^2 / m3"),
@@ -226,11 +368,19 @@ CASES = [
     # files that cannot be read
     Case("invalid-toml", ["invalid TOML", "line 2"], "U", raw=b"name = 'x'\nbeta = = 3\n"),
     Case("unclosed-list", ["invalid TOML"], "U", raw=b"[target]\noffset = [0.0, 10.0\n"),
-    Case("duplicate-key", ["invalid TOML", "line 3", "beta = 2.0"], "U",
-         raw=b"[tracking]\nbeta = 1.0\nbeta = 2.0\n"),
-    Case("integer-of-5000-digits", ["invalid TOML", "4300 digits"], "U",
-         raw=b"[tracking]\nbeta = " + b"1" * 5000 + b"\n"),
-    Case("not-utf-8", ["UTF-8", "line 2", "xff"], "U", raw=b"\nname = \"\xff\xfe\"\n"),
+    Case(
+        "duplicate-key",
+        ["invalid TOML", "line 3", "beta = 2.0"],
+        "U",
+        raw=b"[tracking]\nbeta = 1.0\nbeta = 2.0\n",
+    ),
+    Case(
+        "integer-of-5000-digits",
+        ["invalid TOML", "4300 digits"],
+        "U",
+        raw=b"[tracking]\nbeta = " + b"1" * 5000 + b"\n",
+    ),
+    Case("not-utf-8", ["UTF-8", "line 2", "xff"], "U", raw=b'\nname = "\xff\xfe"\n'),
     Case("nonexistent-file", ["no such"], "U", make="none"),
     Case("directory", ["directory"], "U", make="dir"),
     CLI("unknown-shipped-name", ["unknown-case9"], "'unknown-case9'", "unknown-case1"),
@@ -238,50 +388,119 @@ CASES = [
     # --set
     CLI("set-unknown-key", ["unknown-case1", "--set", "tracking.betta=1"], "--set", "betta", "1"),
     CLI("set-unknown-section", ["unknown-case1", "--set", "trackin.beta=1"], "--set", "trackin"),
-    CLI("set-bad-value", ["unknown-case1", "--set", "tracking.beta=big"],
-        "--set", "tracking.beta", "'big'", "number"),
+    CLI(
+        "set-bad-value",
+        ["unknown-case1", "--set", "tracking.beta=big"],
+        "--set",
+        "tracking.beta",
+        "'big'",
+        "number",
+    ),
     CLI("set-negative-mass", ["unknown-case1", "--set", "robot.m1=-1"], "--set", "robot.m1", "-1"),
-    CLI("set-nan", ["unknown-case1", "--set", "target.offset=[nan, 0.0, 0.0]"],
-        "--set", "target.offset[0]", "nan"),
-    CLI("set-period-above-duration", ["unknown-case1", "--set", "simulation.period=10.0"],
-        "--set", "simulation.period", "10.0", "duration"),
-    CLI("set-plant-inertia", ["unknown-case1", "--set", "plant.I3=0.001"],
-        "--set", "plant.I3", "0.001", "plant's"),
+    CLI(
+        "set-nan",
+        ["unknown-case1", "--set", "target.offset=[nan, 0.0, 0.0]"],
+        "--set",
+        "target.offset[0]",
+        "nan",
+    ),
+    CLI(
+        "set-period-above-duration",
+        ["unknown-case1", "--set", "simulation.period=10.0"],
+        "--set",
+        "simulation.period",
+        "10.0",
+        "duration",
+    ),
+    CLI(
+        "set-plant-inertia",
+        ["unknown-case1", "--set", "plant.I3=0.001"],
+        "--set",
+        "plant.I3",
+        "0.001",
+        "plant's",
+    ),
     CLI("set-noise-seed", ["unknown-case1", "--set", "noise.seed=-3"], "--set", "noise.seed", "-3"),
     # options
     CLI("modes-not-a-number", ["unknown-case1", "--modes", "abc"], "--modes", "'abc'", "integer"),
     CLI("modes-float", ["unknown-case1", "--modes", "2.5"], "--modes", "'2.5'", "integer"),
     CLI("modes-zero", ["unknown-case1", "--modes", "0"], "--modes", "0", "1..8"),
     CLI("modes-nine", ["unknown-case1", "--modes", "9"], "--modes", "9", "1..8"),
-    CLI("duration-negative-option", ["unknown-case1", "--duration", "-1"], "--duration", "-1", "positive"),
-    CLI("duration-nan-option", ["unknown-case1", "--duration", "nan"], "--duration", "nan", "finite"),
+    CLI(
+        "duration-negative-option",
+        ["unknown-case1", "--duration", "-1"],
+        "--duration",
+        "-1",
+        "positive",
+    ),
+    CLI(
+        "duration-nan-option", ["unknown-case1", "--duration", "nan"], "--duration", "nan", "finite"
+    ),
     CLI("duration-word-option", ["unknown-case1", "--duration", "long"], "--duration", "'long'"),
     CLI("period-zero-option", ["unknown-case1", "--period", "0"], "--period", "0", "positive"),
-    CLI("period-above-duration-option", ["unknown-case1", "--period", "10"],
-        "--period", "10", "duration"),
+    CLI(
+        "period-above-duration-option",
+        ["unknown-case1", "--period", "10"],
+        "--period",
+        "10",
+        "duration",
+    ),
     CLI("substeps-zero-option", ["unknown-case1", "--substeps", "0"], "--substeps", "0", ">= 1"),
     CLI("known-modes-option", ["known-case1", "--modes", "9"], "--modes", "9", "1..8"),
-    CLI("singular-G", ["unknown-case1", "--modes", "2"], "unknown-case1", "robot.n_modes = 2",
-        "robot.actuators1 = [5.0, 10.0] (the default)", "invertible"),
-    CLI("known-singular-G", ["known-case1", "--modes", "2"], "known-case1", "robot.n_modes = 2",
-        "invertible"),
+    CLI(
+        "singular-G",
+        ["unknown-case1", "--modes", "2"],
+        "unknown-case1",
+        "robot.n_modes = 2",
+        "robot.actuators1 = [5.0, 10.0] (the default)",
+        "invertible",
+    ),
+    CLI(
+        "known-singular-G",
+        ["known-case1", "--modes", "2"],
+        "known-case1",
+        "robot.n_modes = 2",
+        "invertible",
+    ),
     CLI("case-mode-singular-G", ["case1", "--modes", "2"], "known-case1", "robot.n_modes = 2"),
     U("singular-G-in-a-file", {"robot.n_modes": 2}, "robot.n_modes = 2", "robot.actuators2"),
-    CLI("tracking-option", ["unknown-case1", "--tracking", "fast"], "--tracking", "'fast'", "original"),
+    CLI(
+        "tracking-option",
+        ["unknown-case1", "--tracking", "fast"],
+        "--tracking",
+        "'fast'",
+        "original",
+    ),
     CLI("vibration-option", ["unknown-case1", "--vibration", "strong"], "--vibration", "'strong'"),
     CLI("unknown-option", ["unknown-case1", "--frobnicate"], "--frobnicate"),
     CLI("two-scenarios", ["unknown-case1", "unknown-case2"], "unknown-case2"),
     U("out-is-a-file", {}, "--out", "out-is-a-file.toml", "folder", argv=["--out", "{path}"]),
     CLI("case-mode-bad-option", ["case1", "--period", "10"], "--period", "10", "duration"),
     CLI("case-mode-bad-set", ["case2", "--set", "control.grid=2"], "--set", "control.grid", "2"),
-    CLI("diagnose-not-a-time", ["unknown-case1", "--diagnose", "soon"], "--diagnose", "'soon'",
-        "seconds"),
-    CLI("diagnose-negative", ["unknown-case1", "--diagnose", "0.1,-1"], "--diagnose", "-1.0",
-        ">= 0"),
-    CLI("diagnose-after-the-end", ["unknown-case1", "--duration", "1", "--diagnose", "2"],
-        "--diagnose", "2.0", "duration 1.0 s"),
-    CLI("diagnose-known-target", ["known-case1", "--diagnose", "0.1"], "--diagnose",
-        "known-case1", "Chapter 4"),
+    CLI(
+        "diagnose-not-a-time",
+        ["unknown-case1", "--diagnose", "soon"],
+        "--diagnose",
+        "'soon'",
+        "seconds",
+    ),
+    CLI(
+        "diagnose-negative", ["unknown-case1", "--diagnose", "0.1,-1"], "--diagnose", "-1.0", ">= 0"
+    ),
+    CLI(
+        "diagnose-after-the-end",
+        ["unknown-case1", "--duration", "1", "--diagnose", "2"],
+        "--diagnose",
+        "2.0",
+        "duration 1.0 s",
+    ),
+    CLI(
+        "diagnose-known-target",
+        ["known-case1", "--diagnose", "0.1"],
+        "--diagnose",
+        "known-case1",
+        "Chapter 4",
+    ),
 ]
 
 
@@ -294,8 +513,9 @@ def _materialise(case, tmp_path):
     if case.make == "dir":
         path.mkdir()
     elif case.make == "file":
-        path.write_bytes(case.raw if case.raw is not None
-                         else _dumps(_edited(case.base, case.changes)).encode())
+        path.write_bytes(
+            case.raw if case.raw is not None else _dumps(_edited(case.base, case.changes)).encode()
+        )
     # a bad option on a good file: stderr names the option (in case.words), not the file
     return [str(path), *argv], None if case.argv else str(path)
 
@@ -308,6 +528,7 @@ class _Reached(Exception):
 def no_runs(monkeypatch):
     def refuse(*args, **kwargs):
         raise _Reached("the scenario was accepted and its run started")
+
     monkeypatch.setattr(sim, "run_scenario", refuse)
     monkeypatch.setattr(sim, "run_known_target", refuse)
 
@@ -318,11 +539,11 @@ def _run(argv, capsys):
     problem = None
     try:
         code = main(argv)
-    except SystemExit as exc:          # argparse
+    except SystemExit as exc:  # argparse
         code = exc.code
     except _Reached as exc:
         code, problem = None, str(exc)
-    except Exception as exc:           # a traceback for the user
+    except Exception as exc:  # a traceback for the user
         code, problem = None, f"raised {type(exc).__name__}: {exc}"
     return code, capsys.readouterr().err, problem
 
@@ -350,7 +571,7 @@ def test_there_are_enough_distinct_cases():
     ids = [c.id for c in CASES]
     assert len(ids) == len(set(ids))
     assert len(CASES) >= 30
-    assert sum(c.base == "K" for c in CASES) >= 10      # known-target files too
+    assert sum(c.base == "K" for c in CASES) >= 10  # known-target files too
 
 
 @pytest.mark.parametrize("name", ["U", "K"])
@@ -382,19 +603,26 @@ def test_debug_shows_the_traceback(tmp_path, capsys):
     assert err.splitlines()[-1].startswith("error: ") and "robot.m1 = -1.0" in err.splitlines()[-1]
 
 
-@pytest.mark.parametrize("argv, words", [
-    (["{file}"], ["{file}", "robot.m0", "-40.0", "positive"]),
-    (["unknown-case1", "--modes", "abc"], ["--modes", "'abc'", "integer"]),
-    (["{missing}"], ["{missing}", "no such"]),
-])
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["{file}"], ["{file}", "robot.m0", "-40.0", "positive"]),
+        (["unknown-case1", "--modes", "abc"], ["--modes", "'abc'", "integer"]),
+        (["{missing}"], ["{missing}", "no such"]),
+    ],
+)
 def test_end_to_end(argv, words, tmp_path):
     bad, missing = tmp_path / "bad.toml", tmp_path / "missing.toml"
     bad.write_text(_dumps(_edited("U", {"robot.m0": -40.0})))
     fill = {"file": str(bad), "missing": str(missing)}
     argv = [a.format(**fill) for a in argv]
     words = [w.format(**fill) for w in words]
-    p = subprocess.run([sys.executable, "-m", "spacerobot.cli.sim", *argv], capture_output=True,
-                       text=True, timeout=120)
+    p = subprocess.run(
+        [sys.executable, "-m", "spacerobot.cli.sim", *argv],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 2, p.stderr
     assert p.stdout == ""
     lines = p.stderr.splitlines()
@@ -406,11 +634,19 @@ def test_end_to_end(argv, words, tmp_path):
 # --- sweep specs (python -m spacerobot.sweep) ----------------------------------------
 
 SWEEP_BASE = {
-    "name": "study", "base": "unknown-case2", "seed": 0, "draws": 2,
+    "name": "study",
+    "base": "unknown-case2",
+    "seed": 0,
+    "draws": 2,
     "set": {"robot.n_modes": 3},
-    "axis": [{"key": "plant.EI", "values": [0.5, 1.0]},
-             {"key": ["target.amplitude[0]", "target.amplitude[1]"], "label": "amplitude",
-              "uniform": [2.0, 15.0]}],
+    "axis": [
+        {"key": "plant.EI", "values": [0.5, 1.0]},
+        {
+            "key": ["target.amplitude[0]", "target.amplitude[1]"],
+            "label": "amplitude",
+            "uniform": [2.0, 15.0],
+        },
+    ],
 }
 
 
@@ -418,7 +654,9 @@ def _sweep_text(doc):
     lines = [f"{k} = {_value(v)}" for k, v in doc.items() if k not in ("set", "axis", "success")]
     for table in ("set", "success"):
         if table in doc:
-            lines += ["", f"[{table}]"] + [f"{json.dumps(k)} = {_value(v)}" for k, v in doc[table].items()]
+            lines += ["", f"[{table}]"] + [
+                f"{json.dumps(k)} = {_value(v)}" for k, v in doc[table].items()
+            ]
     for axis in doc.get("axis", []):
         lines += ["", "[[axis]]"] + [f"{k} = {_value(v)}" for k, v in axis.items()]
     return "\n".join(lines) + "\n"
@@ -439,23 +677,70 @@ SWEEP_CASES = [
     ("sweep-seed-negative", {"seed": -1}, ["seed = -1"], []),
     ("sweep-seed-text", {"seed": "one"}, ["seed = 'one'", "integer"], []),
     ("sweep-axis-no-kind", _axis(), ["axis[0]", "exactly one of values"], []),
-    ("sweep-axis-two-kinds", _axis(values=[1.0], uniform=[0.5, 2.0]), ["axis[0]", "values, uniform"], []),
+    (
+        "sweep-axis-two-kinds",
+        _axis(values=[1.0], uniform=[0.5, 2.0]),
+        ["axis[0]", "values, uniform"],
+        [],
+    ),
     ("sweep-axis-no-key", {"axis": [{"values": [1.0]}]}, ["axis[0]", "'key'"], []),
     ("sweep-axis-key-not-dotted", _axis(key="EI", values=[1.0]), ["axis[0].key = 'EI'"], []),
-    ("sweep-axis-unknown-field", _axis(key="plant.stiffness", values=[1.0]), ["stiffness", "1.0"], []),
+    (
+        "sweep-axis-unknown-field",
+        _axis(key="plant.stiffness", values=[1.0]),
+        ["stiffness", "1.0"],
+        [],
+    ),
     ("sweep-axis-empty-values", _axis(values=[]), ["axis[0].values = []"], []),
-    ("sweep-axis-reversed-range", _axis(uniform=[2.0, 0.5]), ["axis[0].uniform = [2.0, 0.5]", "low < high"], []),
+    (
+        "sweep-axis-reversed-range",
+        _axis(uniform=[2.0, 0.5]),
+        ["axis[0].uniform = [2.0, 0.5]", "low < high"],
+        [],
+    ),
     ("sweep-axis-one-bound", _axis(uniform=[2.0]), ["axis[0].uniform = [2.0]", "two numbers"], []),
-    ("sweep-axis-loguniform-zero", _axis(loguniform=[0.0, 2.0]), ["axis[0].loguniform", "0 < low"], []),
-    ("sweep-axis-normal-negative-std", _axis(normal=[1.0, -0.1]), ["axis[0].normal", "deviation"], []),
-    ("sweep-axis-nan-bound", _axis(uniform=[0.5, math.nan]), ["axis[0].uniform[1] = nan", "finite"], []),
+    (
+        "sweep-axis-loguniform-zero",
+        _axis(loguniform=[0.0, 2.0]),
+        ["axis[0].loguniform", "0 < low"],
+        [],
+    ),
+    (
+        "sweep-axis-normal-negative-std",
+        _axis(normal=[1.0, -0.1]),
+        ["axis[0].normal", "deviation"],
+        [],
+    ),
+    (
+        "sweep-axis-nan-bound",
+        _axis(uniform=[0.5, math.nan]),
+        ["axis[0].uniform[1] = nan", "finite"],
+        [],
+    ),
     ("sweep-axis-negative-factor", _axis(values=[1.0, -1.0]), ["plant.EI = -1.0", "positive"], []),
-    ("sweep-axis-index-out-of-range", _axis(key="target.amplitude[3]", values=[1.0]),
-     ["target.amplitude[3]", "entry 3"], []),
-    ("sweep-axis-bad-index", _axis(key="target.amplitude[x]", values=[1.0]), ["target.amplitude[x]"], []),
-    ("sweep-axis-duplicate-label", {"axis": [{"key": "plant.EI", "label": "a", "values": [1.0]},
-                                             {"key": "plant.I3", "label": "a", "values": [1.0]}]},
-     ["label 'a'"], []),
+    (
+        "sweep-axis-index-out-of-range",
+        _axis(key="target.amplitude[3]", values=[1.0]),
+        ["target.amplitude[3]", "entry 3"],
+        [],
+    ),
+    (
+        "sweep-axis-bad-index",
+        _axis(key="target.amplitude[x]", values=[1.0]),
+        ["target.amplitude[x]"],
+        [],
+    ),
+    (
+        "sweep-axis-duplicate-label",
+        {
+            "axis": [
+                {"key": "plant.EI", "label": "a", "values": [1.0]},
+                {"key": "plant.I3", "label": "a", "values": [1.0]},
+            ]
+        },
+        ["label 'a'"],
+        [],
+    ),
     ("sweep-set-zero-mass", {"set": {"robot.m1": 0.0}}, ["set.robot.m1 = 0.0", "positive"], []),
     ("sweep-set-n-modes", {"set": {"robot.n_modes": 12}}, ["set.robot.n_modes = 12"], []),
     ("sweep-success-negative", {"success": {"position": -1.0}}, ["success.position = -1.0"], []),
@@ -469,6 +754,7 @@ SWEEP_CASES = [
 
 def _sweep_offence(case, tmp_path, capsys):
     from spacerobot.cli import sweep
+
     id_, changes, words, argv = case
     path = tmp_path / f"{id_}.toml"
     if isinstance(changes, bytes):
@@ -481,7 +767,7 @@ def _sweep_offence(case, tmp_path, capsys):
         code = sweep.main([str(path), "--dry-run", *argv])
     except SystemExit as exc:
         code = exc.code
-    except Exception as exc:                        # a traceback for the user
+    except Exception as exc:  # a traceback for the user
         return f"raised {type(exc).__name__}: {exc}"
     err = capsys.readouterr().err
     lines = err.splitlines()
@@ -495,9 +781,12 @@ def _sweep_offence(case, tmp_path, capsys):
 
 def test_every_bad_sweep_spec_is_one_line_naming_file_field_and_value(tmp_path, capsys):
     from spacerobot.cli import sweep
+
     good = tmp_path / "good.toml"
     good.write_text(_sweep_text(SWEEP_BASE))
-    assert sweep.main([str(good), "--dry-run"]) == 0       # the base spec is valid
+    assert sweep.main([str(good), "--dry-run"]) == 0  # the base spec is valid
     assert len(SWEEP_CASES) >= 25 and len({c[0] for c in SWEEP_CASES}) == len(SWEEP_CASES)
     offenders = [f"{c[0]}: {o}" for c in SWEEP_CASES if (o := _sweep_offence(c, tmp_path, capsys))]
-    assert len(offenders) == 0, f"{len(offenders)} of {len(SWEEP_CASES)} cases:\n" + "\n".join(offenders)
+    assert len(offenders) == 0, f"{len(offenders)} of {len(SWEEP_CASES)} cases:\n" + "\n".join(
+        offenders
+    )

@@ -10,14 +10,23 @@ scipy, which shows that the failure is the method's and not the problem's.
 The cross term of ``dare(..., S=...)`` and the norm-wise symmetry check are
 tested on their own at the end.
 """
+
 import numpy as np
 import pytest
 import scipy.linalg
+from darex_cases import (
+    CASES,
+    SINGULAR_R,
+    closed_loop_radius,
+    gain,
+    max_rel_diff,
+    relative_residual,
+    solve,
+    solve_scipy,
+)
 
-from darex_cases import (CASES, SINGULAR_R, closed_loop_radius, gain, max_rel_diff,
-                         relative_residual, solve, solve_scipy)
-from spacerobot.errors import DimensionError, ParameterError, SolverError
 from spacerobot.control.riccati import RiccatiWorkspace, dare, sda
+from spacerobot.errors import DimensionError, ParameterError, SolverError
 
 EPS = 2.0**-52
 #: Bound on the relative residual of a solved case: ~450 unit roundoffs. Both methods
@@ -36,6 +45,7 @@ def ids(cases):
 # ---------------------------------------------------------------------------
 # the collection itself
 # ---------------------------------------------------------------------------
+
 
 def test_every_example_of_the_1995_collection_is_there():
     assert {c.darex for c in CASES if c.in_1995} == set(range(1, 16))
@@ -78,8 +88,9 @@ def test_exact_solutions_solve_their_equations():
 def test_bb02ad_1_4_stated_solution_does_not_solve_its_data():
     """BB02AD 1.4 states X = diag(1e5, 1e3, 0), but its data give X33 = 1e-4 X22 + Q33."""
     c = BY_NAME["bb02ad_1_4"]
-    residual = (c.A.T @ c.X_exact @ c.A - c.X_exact
-                - (c.A.T @ c.X_exact @ c.B) @ gain(c, c.X_exact) + c.Q)
+    residual = (
+        c.A.T @ c.X_exact @ c.A - c.X_exact - (c.A.T @ c.X_exact @ c.B) @ gain(c, c.X_exact) + c.Q
+    )
     assert residual[2, 2] == pytest.approx(1e-4 * 1e3 - 10.0, rel=1e-12)
     assert np.max(np.abs(np.delete(residual.ravel(), 8))) < 1e-10
     X = np.diag([1e5, 1e3, 1e-4 * 1e3 - 10.0])
@@ -90,6 +101,7 @@ def test_bb02ad_1_4_stated_solution_does_not_solve_its_data():
 # ---------------------------------------------------------------------------
 # the cases the method solves
 # ---------------------------------------------------------------------------
+
 
 @pytest.fixture(scope="module")
 def solutions():
@@ -129,6 +141,7 @@ def test_closer_to_the_exact_solution_than_scipy(case, solutions):
 # the cases it does not solve
 # ---------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("case", UNSOLVABLE, ids=ids(UNSOLVABLE))
 def test_unsolved_case(case):
     assert case.reason == SINGULAR_R
@@ -160,14 +173,15 @@ def test_van_dooren_example_has_the_exact_solution_identity():
 # the cross term S of dare() and the symmetry check
 # ---------------------------------------------------------------------------
 
+
 def random_problem(rng, n, m):
     A = rng.standard_normal((n, n))
-    A *= 1.2 / max(abs(np.linalg.eigvals(A)))       # unstable, stabilisable (B random)
+    A *= 1.2 / max(abs(np.linalg.eigvals(A)))  # unstable, stabilisable (B random)
     B = rng.standard_normal((n, m))
     C = rng.standard_normal((n, n))
     R = np.eye(m) + 0.1 * np.ones((m, m))
     S = 0.2 * rng.standard_normal((n, m))
-    Q = C @ C.T + S @ np.linalg.solve(R, S.T)        # Q - S R^-1 S' >= 0
+    Q = C @ C.T + S @ np.linalg.solve(R, S.T)  # Q - S R^-1 S' >= 0
     return A, B, 0.5 * (Q + Q.T), R, S
 
 

@@ -6,15 +6,16 @@ the arms' mass matrices E_i while the design model's loop eig(Ad - Bd Kd) stays 
 the unit circle; the full modification (Eqs. 4.54a-c) brings that eigenvalue inside at
 the same states; and the eigenvalue predicts the growth the simulation shows.
 """
+
 import json
 
 import numpy as np
 import pytest
 
-from spacerobot.studies import diagnosis
-from spacerobot.simulation.scenario import load_scenario
 from spacerobot.cli.sim import main
 from spacerobot.simulation import Simulator, simulate
+from spacerobot.simulation.scenario import load_scenario
+from spacerobot.studies import diagnosis
 
 
 def _scenario(case, modification, tip="none", **changes):
@@ -35,20 +36,20 @@ def test_mass_only_design_has_a_real_eigenvalue_above_one_along_E_null(spectra):
     s = spectra["mass"]
     assert s.success, s.message
     lam = s.elastic_eigenvalue
-    assert abs(lam.imag) < 1e-9 and 1.005 < lam.real < 1.05, lam      # measured: 1.0162
-    assert s.radius == pytest.approx(abs(lam))                         # it leads the spectrum
+    assert abs(lam.imag) < 1e-9 and 1.005 < lam.real < 1.05, lam  # measured: 1.0162
+    assert s.radius == pytest.approx(abs(lam))  # it leads the spectrum
     assert s.elastic_share > 0.98 and s.rigid_share < 0.2
-    assert s.elastic_null_alignment > 0.9                              # measured: 0.977
-    assert s.design_radius < 1.0                                       # the design model is stable
-    assert s.E_condition[0] > 1e5                                      # cond E_1 = 3.1e5 at N = 5
+    assert s.elastic_null_alignment > 0.9  # measured: 0.977
+    assert s.design_radius < 1.0  # the design model is stable
+    assert s.E_condition[0] > 1e5  # cond E_1 = 3.1e5 at N = 5
     assert s.fd_change < 1e-6
 
 
 def test_full_modification_keeps_the_vibration_loop_inside(spectra):
     s = spectra["full"]
     assert s.success, s.message
-    assert s.elastic_radius < 1.0                                      # measured: 0.99899
-    assert s.radius < 1.001                                            # near-neutral rigid motion
+    assert s.elastic_radius < 1.0  # measured: 0.99899
+    assert s.radius < 1.001  # near-neutral rigid motion
     assert s.rigid_share > 0.9
     assert s.design_radius < 1.0
 
@@ -62,7 +63,7 @@ def test_eigenvalue_predicts_the_simulated_growth():
     r = simulate(sc.override("simulation.duration", 0.36))
     (n1, n2), _ = diagnosis.near_null_vectors(Simulator(sc).model)
     N = 5
-    c = np.abs(r.q[:, 6:6 + N] @ n1) + np.abs(r.q[:, 6 + N:] @ n2)
+    c = np.abs(r.q[:, 6 : 6 + N] @ n1) + np.abs(r.q[:, 6 + N :] @ n2)
     observed = np.log(c[350] / c[250]) / 0.1
     predicted = np.log(lam) / 1e-3
     assert 0.5 * predicted < observed < 1.5 * predicted, (observed, predicted)
@@ -86,11 +87,14 @@ def test_a_time_after_the_run_stopped_is_reported():
     assert "stopped before t = 0.02 s" in s.message and "diverged at t = 0.0090 s" in s.message
 
 
-@pytest.mark.parametrize("modification, t, gain, without", [
-    ("mass", 0.0, (1.6, 1.7), (1.6, 1.7)),
-    ("full", 0.0, (0.45, 0.52), (1.6, 1.7)),
-    ("full", 0.3, (0.1, 0.3), (0.5, 2.0)),
-])
+@pytest.mark.parametrize(
+    "modification, t, gain, without",
+    [
+        ("mass", 0.0, (1.6, 1.7), (1.6, 1.7)),
+        ("full", 0.0, (0.45, 0.52), (1.6, 1.7)),
+        ("full", 0.3, (0.1, 0.3), (0.5, 2.0)),
+    ],
+)
 def test_acceleration_loop_gain_against_finite_differences(modification, t, gain, without):
     """The tip-acceleration loop of Eq. (4.30) at N = 5, case 2. Through M_r u_r and M_er u_r
     alone its gain is 1.64 at the start (what made the scheme diverge in 9 ms); the path
@@ -126,9 +130,21 @@ def test_no_measured_accelerations_no_loop():
 
 
 def test_cli_diagnose_writes_diagnosis_json(tmp_path, capsys):
-    code = main(["unknown-case1", "--set", "vibration.modification=mass", "--set",
-                 "tracking.tip_acceleration=none", "--duration", "0.35", "--diagnose", "0.3",
-                 "--out", str(tmp_path)])
+    code = main(
+        [
+            "unknown-case1",
+            "--set",
+            "vibration.modification=mass",
+            "--set",
+            "tracking.tip_acceleration=none",
+            "--duration",
+            "0.35",
+            "--diagnose",
+            "0.3",
+            "--out",
+            str(tmp_path),
+        ]
+    )
     assert code == 0
     out = capsys.readouterr().out
     assert "sampled-data loop: spectral radius 1.01" in out and "design model" in out
@@ -136,6 +152,17 @@ def test_cli_diagnose_writes_diagnosis_json(tmp_path, capsys):
     rec = d["times"][0]
     assert rec["status"] == 0 and rec["elastic_radius"] > 1.005
     assert rec["acceleration_loop"]["channels"] == []
-    code = main(["unknown-case1", "--set", "vibration.modification=mass", "--duration", "0.05",
-                 "--diagnose", "0.02", "--out", str(tmp_path / "late")])
-    assert code == 1                                  # the run stopped before the time asked
+    code = main(
+        [
+            "unknown-case1",
+            "--set",
+            "vibration.modification=mass",
+            "--duration",
+            "0.05",
+            "--diagnose",
+            "0.02",
+            "--out",
+            str(tmp_path / "late"),
+        ]
+    )
+    assert code == 1  # the run stopped before the time asked

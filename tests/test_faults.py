@@ -1,5 +1,6 @@
 """Faults: a failing solver stops a run with its status and message, Ctrl-C keeps what was
 computed, and no output file is ever half written."""
+
 import json
 import signal
 import subprocess
@@ -10,9 +11,9 @@ import time
 import numpy as np
 import pytest
 
+from spacerobot.simulation import RICCATI_FAILED, simulate
 from spacerobot.simulation.results import atomic_write
 from spacerobot.simulation.scenario import load_scenario
-from spacerobot.simulation import RICCATI_FAILED, simulate
 from spacerobot.studies.sweep import read_table
 
 
@@ -32,9 +33,24 @@ def test_a_riccati_failure_stops_the_run_with_its_time_and_the_cap():
 
 def test_the_cli_writes_a_failed_run_and_exits_1(tmp_path):
     from spacerobot.cli.sim import main
+
     out = tmp_path / "run"
-    code = main(["unknown-case2", "--modes", "3", "--duration", "0.05", "--no-plots", "--out", str(out),
-                 "--set", "tracking.tip_acceleration=none", "--set", "vibration.riccati_max_iter=1"])
+    code = main(
+        [
+            "unknown-case2",
+            "--modes",
+            "3",
+            "--duration",
+            "0.05",
+            "--no-plots",
+            "--out",
+            str(out),
+            "--set",
+            "tracking.tip_acceleration=none",
+            "--set",
+            "vibration.riccati_max_iter=1",
+        ]
+    )
     assert code == 1
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == RICCATI_FAILED and "did not converge" in s["message"]
@@ -91,9 +107,23 @@ def test_ctrl_c_in_a_run_writes_what_it_has(tmp_path):
         f"    pathlib.Path({str(started)!r}).touch()\n"
         "    return code\n"
         "S.Simulator.advance = advance\n"
-        "sys.exit(main(sys.argv[1:]))\n")
-    cmd = [sys.executable, "-c", script, "unknown-case2", "--modes", "3", "--duration", "600",
-           "--no-plots", "--out", str(out), "--set", "tracking.tip_acceleration=none"]
+        "sys.exit(main(sys.argv[1:]))\n"
+    )
+    cmd = [
+        sys.executable,
+        "-c",
+        script,
+        "unknown-case2",
+        "--modes",
+        "3",
+        "--duration",
+        "600",
+        "--no-plots",
+        "--out",
+        str(out),
+        "--set",
+        "tracking.tip_acceleration=none",
+    ]
     code, err = _interrupt_when(cmd, started.exists, tmp_path)
     assert code == 1, err
     s = json.loads((out / "summary.json").read_text())
@@ -105,14 +135,25 @@ def test_ctrl_c_in_a_run_writes_what_it_has(tmp_path):
 
 def test_ctrl_c_in_a_sweep_keeps_the_finished_rows(tmp_path):
     spec = tmp_path / "spec.toml"
-    spec.write_text('name = "ctrlc"\nbase = "unknown-case2"\ndraws = 40\n'
-                    '[set]\n"robot.n_modes" = 3\n"tracking.tip_acceleration" = "none"\n'
-                    '"simulation.duration" = 0.5\n'
-                    '[[axis]]\nkey = "plant.EI"\nuniform = [0.8, 1.2]\n')
+    spec.write_text(
+        'name = "ctrlc"\nbase = "unknown-case2"\ndraws = 40\n'
+        '[set]\n"robot.n_modes" = 3\n"tracking.tip_acceleration" = "none"\n'
+        '"simulation.duration" = 0.5\n'
+        '[[axis]]\nkey = "plant.EI"\nuniform = [0.8, 1.2]\n'
+    )
     out = tmp_path / "out"
     table = out / "results.csv"
-    cmd = [sys.executable, "-m", "spacerobot.sweep", str(spec), "--workers", "0", "--out", str(out),
-           "--no-plots"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "spacerobot.sweep",
+        str(spec),
+        "--workers",
+        "0",
+        "--out",
+        str(out),
+        "--no-plots",
+    ]
     code, err = _interrupt_when(cmd, lambda: len(read_table(table)) >= 2, tmp_path)
     assert code == 1, err
     assert "interrupted after" in err and "--resume" in err
@@ -129,6 +170,7 @@ def test_a_solver_error_outside_a_run_is_one_line_and_exit_1(monkeypatch, capsys
 
     def fail(*args, **kwargs):
         raise SolverError("homotopy: the curve left the domain of F at lambda = 0.4")
+
     monkeypatch.setattr(sim, "run_scenario", fail)
     assert sim.main(["unknown-case2", "--no-plots"]) == 1
     err = capsys.readouterr().err

@@ -31,6 +31,7 @@ Problems (each with its Jacobian, checked against finite differences):
   probability-one theorem holds for almost every a: the random-start test
   uses it.
 """
+
 import inspect
 import math
 
@@ -38,25 +39,25 @@ import numpy as np
 import pytest
 import scipy.optimize
 
+from spacerobot.errors import DimensionError, NonFiniteError, ParameterError, SolverError
 from spacerobot.planning import homotopy
-from spacerobot.errors import (DimensionError, NonFiniteError, ParameterError, SolverError)
 from spacerobot.planning.homotopy import STATUS, HomotopyResult, StepControl, homotopy_solve
-
 
 # ---------------------------------------------------------------------------
 # problems
 # ---------------------------------------------------------------------------
 
+
 def freudenstein_roth(x):
     x1, x2 = x
-    return np.array([-13.0 + x1 + ((5.0 - x2) * x2 - 2.0) * x2,
-                     -29.0 + x1 + ((x2 + 1.0) * x2 - 14.0) * x2])
+    return np.array(
+        [-13.0 + x1 + ((5.0 - x2) * x2 - 2.0) * x2, -29.0 + x1 + ((x2 + 1.0) * x2 - 14.0) * x2]
+    )
 
 
 def freudenstein_roth_jac(x):
     _, x2 = x
-    return np.array([[1.0, 10.0 * x2 - 3.0 * x2**2 - 2.0],
-                     [1.0, 3.0 * x2**2 + 2.0 * x2 - 14.0]])
+    return np.array([[1.0, 10.0 * x2 - 3.0 * x2**2 - 2.0], [1.0, 3.0 * x2**2 + 2.0 * x2 - 14.0]])
 
 
 def fold(w):
@@ -90,16 +91,18 @@ def brown_jac(x):
 
 def hompack8(x):
     x1, x2, x3, x4, x5, x6, x7, x8 = x
-    return np.array([
-        x1**3 + 6 * x2 * x3 - 1 + 2 * x1,
-        6 * x1 * x3 + x2**4 * x5 - 1 + 3 * x2,
-        6 * x1 * x2 + x3 * x5 - 1 + 4 * x3,
-        x4**3 * x8 - 1 + 2 * x4,
-        x2**5 / 5 + x3**2 / 2 + x8 * x5 - 1 + 3 * x5,
-        x6 * x8 - 1 + 4 * x6,
-        x7**2 * x8**3 - 1 + 2 * x7,
-        x4**4 / 4 + x5**2 / 2 + x6**2 / 2 + x7**3 * x8**2 - 1 + 3 * x8,
-    ])
+    return np.array(
+        [
+            x1**3 + 6 * x2 * x3 - 1 + 2 * x1,
+            6 * x1 * x3 + x2**4 * x5 - 1 + 3 * x2,
+            6 * x1 * x2 + x3 * x5 - 1 + 4 * x3,
+            x4**3 * x8 - 1 + 2 * x4,
+            x2**5 / 5 + x3**2 / 2 + x8 * x5 - 1 + 3 * x5,
+            x6 * x8 - 1 + 4 * x6,
+            x7**2 * x8**3 - 1 + 2 * x7,
+            x4**4 / 4 + x5**2 / 2 + x6**2 / 2 + x7**3 * x8**2 - 1 + 3 * x8,
+        ]
+    )
 
 
 def hompack8_jac(x):
@@ -117,8 +120,18 @@ def hompack8_jac(x):
 
 
 #: The solution printed by HOMPACK90's driver for FIXPNS (8 significant digits).
-HOMPACK8_SOLUTION = np.array([4.00864019e-01, 2.65454893e-01, 8.40421103e-02, 4.83042527e-01,
-                              3.01797132e-01, 2.32508994e-01, 4.96639853e-01, 3.00908894e-01])
+HOMPACK8_SOLUTION = np.array(
+    [
+        4.00864019e-01,
+        2.65454893e-01,
+        8.40421103e-02,
+        4.83042527e-01,
+        3.01797132e-01,
+        2.32508994e-01,
+        4.96639853e-01,
+        3.00908894e-01,
+    ]
+)
 
 
 def trig_exp(x):
@@ -171,12 +184,14 @@ def lambda_drop(path):
 # the problems themselves
 # ---------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("name", sorted(PROBLEMS))
 def test_problem_jacobians_match_finite_differences(name):
     F, DF, n = PROBLEMS[name]
     x = np.random.default_rng(7).uniform(0.2, 1.2, n)
-    numeric = np.array([scipy.optimize.approx_fprime(x, lambda z, i=i: F(z)[i], 1e-7)
-                        for i in range(n)])
+    numeric = np.array(
+        [scipy.optimize.approx_fprime(x, lambda z, i=i: F(z)[i], 1e-7) for i in range(n)]
+    )
     assert np.allclose(DF(x), numeric, rtol=1e-5, atol=1e-5)
 
 
@@ -184,12 +199,13 @@ def test_problem_jacobians_match_finite_differences(name):
 # Newton fails, the homotopy does not
 # ---------------------------------------------------------------------------
 
+
 def test_freudenstein_roth_where_hybr_stalls_at_a_local_minimiser():
     a = np.array([0.5, -2.0])
     hybr = scipy.optimize.root(freudenstein_roth, a, jac=freudenstein_roth_jac, method="hybr")
     assert not hybr.success
-    assert np.allclose(hybr.x, [11.41, -0.8968], atol=0.01)      # the local minimiser
-    assert np.linalg.norm(freudenstein_roth(hybr.x)) > 6.9        # |F|^2 = 48.98 there
+    assert np.allclose(hybr.x, [11.41, -0.8968], atol=0.01)  # the local minimiser
+    assert np.linalg.norm(freudenstein_roth(hybr.x)) > 6.9  # |F|^2 = 48.98 there
 
     result = homotopy_solve(freudenstein_roth, freudenstein_roth_jac, a, record_path=True)
     assert result.success, result.message
@@ -203,13 +219,13 @@ def test_freudenstein_roth_where_hybr_stalls_at_a_local_minimiser():
 
 def test_fold_lambda_turns_back_along_the_closed_form_curve():
     a = np.zeros(1)
-    assert fold_jac(a)[0, 0] == 0.0                   # Newton's first step divides by zero
+    assert fold_jac(a)[0, 0] == 0.0  # Newton's first step divides by zero
     assert not newton(fold, fold_jac, a)[0]
     assert not scipy.optimize.root(fold, a, jac=fold_jac, method="hybr").success
 
     result = homotopy_solve(fold, fold_jac, a, record_path=True)
     assert result.success, result.message
-    root = np.roots([0.3, 1.0, 1.0, 1.0])                  # w q(w) + 1 = 0
+    root = np.roots([0.3, 1.0, 1.0, 1.0])  # w q(w) + 1 = 0
     assert result.w[0] == pytest.approx(root[np.isreal(root)].real[0], abs=1e-10)
     # every point followed lies on lambda = -w q(w), the zero curve of rho_0
     lam, w = result.path[:, 0], result.path[:, 1]
@@ -218,7 +234,7 @@ def test_fold_lambda_turns_back_along_the_closed_form_curve():
     falling = np.diff(lam[:-1]) < 0.0
     assert falling.any()
     assert lambda_drop(result.path) > 0.02
-    ends = w[1:-1][falling]                  # where the falling segments end
+    ends = w[1:-1][falling]  # where the falling segments end
     assert np.all((ends < -0.6) & (ends > -1.6))
     # measured: 7 steps, njev = 21, nfev = 23; budgets about 25 % above
     assert result.njev <= 26
@@ -250,12 +266,12 @@ def test_trigonometric_exponential_where_hybr_fails():
 
 def test_brown_from_zero_matches_hompack90():
     a = np.zeros(5)
-    assert np.linalg.matrix_rank(brown_jac(a)) < 5            # Newton cannot start
+    assert np.linalg.matrix_rank(brown_jac(a)) < 5  # Newton cannot start
     # the tolerances of HOMPACK90's driver for FIXPNF
     result = homotopy_solve(brown, brown_jac, a, tol=1e-10, arc_tol=0.5e-4)
     assert result.success, result.message
     assert np.allclose(result.w, 1.0, atol=1e-10)
-    assert result.arclength == pytest.approx(2.676, abs=0.0015)   # HOMPACK90: ARCLEN = 2.676
+    assert result.arclength == pytest.approx(2.676, abs=0.0015)  # HOMPACK90: ARCLEN = 2.676
     # HOMPACK90 reports 19 Jacobian evaluations, its one at (0, a) included;
     # here the start costs one call of F and no DF: no more than FIXPNF.
     assert result.njev + 1 <= 19
@@ -266,13 +282,13 @@ def test_hompack90_eight_equation_problem():
     result = homotopy_solve(hompack8, hompack8_jac, np.full(8, 0.5), tol=1e-12, arc_tol=0.5e-4)
     assert result.success, result.message
     assert np.allclose(result.w, HOMPACK8_SOLUTION, rtol=1e-8, atol=1e-9)
-    assert result.arclength == pytest.approx(1.275, abs=0.0015)   # HOMPACK90: 1.275
-    assert result.njev + 1 <= 20                                   # HOMPACK90: 20
+    assert result.arclength == pytest.approx(1.275, abs=0.0015)  # HOMPACK90: 1.275
+    assert result.njev + 1 <= 20  # HOMPACK90: 20
 
 
 def test_brown_ten_from_five_where_newton_is_slow():
     a = np.full(10, 5.0)
-    assert not newton(brown, brown_jac, a, iterations=50)[0]     # it needs 103
+    assert not newton(brown, brown_jac, a, iterations=50)[0]  # it needs 103
     # At the start dlambda/ds ~ 1e-7: lambda stays near 0 while w_1 falls from 5
     # to about 5^-9, where the curve turns sharply towards lambda = 1. Steps of
     # the size taken before the bend land on the branch of rho's zeros with
@@ -288,6 +304,7 @@ def test_brown_ten_from_five_where_newton_is_slow():
 # ---------------------------------------------------------------------------
 # accuracy and counts
 # ---------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("tol", [1e-6, 1e-10, 1e-13])
 def test_solution_meets_the_tolerance_on_F(tol):
@@ -319,10 +336,10 @@ def test_path_lies_on_the_zero_curve():
     a = np.array([0.5, -2.0])
     result = homotopy_solve(freudenstein_roth, freudenstein_roth_jac, a, record_path=True)
     path = result.path
-    assert path.shape == (result.steps + 2, 3)   # start, one row per step, end game
+    assert path.shape == (result.steps + 2, 3)  # start, one row per step, end game
     assert np.array_equal(path[0], np.r_[0.0, a])
     assert np.array_equal(path[-1], np.r_[1.0, result.w])
-    assert path[1, 0] > 0.0                      # the first tangent has dlambda/ds > 0
+    assert path[1, 0] > 0.0  # the first tangent has dlambda/ds > 0
     assert np.all(path[:-2, 0] < 1.0) and path[-2, 0] >= 1.0
     lam, w = path[:, :1], path[:, 1:]
     rho = lam * np.array([freudenstein_roth(x) for x in w]) + (1.0 - lam) * (w - a)
@@ -341,10 +358,14 @@ def test_no_path_unless_asked():
 # many starts
 # ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name, F, DF, n, half_width, seed", [
-    ("trig_exp5", trig_exp, trig_exp_jac, 5, 3.0, 20240601),
-    ("freudenstein_roth", freudenstein_roth, freudenstein_roth_jac, 2, 10.0, 20240602),
-])
+
+@pytest.mark.parametrize(
+    "name, F, DF, n, half_width, seed",
+    [
+        ("trig_exp5", trig_exp, trig_exp_jac, 5, 3.0, 20240601),
+        ("freudenstein_roth", freudenstein_roth, freudenstein_roth_jac, 2, 10.0, 20240602),
+    ],
+)
 def test_success_rate_from_random_starts(name, F, DF, n, half_width, seed):
     """100 starts a drawn uniformly from the cube [-half_width, half_width]^n.
 
@@ -352,8 +373,7 @@ def test_success_rate_from_random_starts(name, F, DF, n, half_width, seed):
     largest 479 and 142).
     """
     rng = np.random.default_rng(seed)
-    results = [homotopy_solve(F, DF, rng.uniform(-half_width, half_width, n))
-               for _ in range(100)]
+    results = [homotopy_solve(F, DF, rng.uniform(-half_width, half_width, n)) for _ in range(100)]
     good = [r.success and residual_ok(F, r) for r in results]
     rate = sum(good) / len(good)
     failures = sorted({r.message for r in results if not r.success})
@@ -364,6 +384,7 @@ def test_success_rate_from_random_starts(name, F, DF, n, half_width, seed):
 # failures end with a status
 # ---------------------------------------------------------------------------
 
+
 def square_plus_one(w):
     return w**2 + 1.0
 
@@ -373,8 +394,9 @@ def square_plus_one_jac(w):
 
 
 def test_no_solution_ends_at_the_arc_length_budget():
-    result = homotopy_solve(square_plus_one, square_plus_one_jac, [0.3], max_arclength=100.0,
-                            record_path=True)
+    result = homotopy_solve(
+        square_plus_one, square_plus_one_jac, [0.3], max_arclength=100.0, record_path=True
+    )
     assert result.status == homotopy.ARC_BUDGET == 2
     assert not result.success
     assert "max_arclength" in result.message and "lambda = " in result.message
@@ -393,8 +415,9 @@ def test_no_solution_ends_at_the_step_budget():
 
 def test_raise_on_failure_raises_solver_error_with_the_message():
     with pytest.raises(SolverError, match="max_arclength"):
-        homotopy_solve(square_plus_one, square_plus_one_jac, [0.3], max_arclength=10.0,
-                       raise_on_failure=True)
+        homotopy_solve(
+            square_plus_one, square_plus_one_jac, [0.3], max_arclength=10.0, raise_on_failure=True
+        )
     # and a success does not raise
     assert homotopy_solve(fold, fold_jac, [0.0], raise_on_failure=True).success
 
@@ -413,7 +436,7 @@ def test_nan_function_value_gives_status_5():
     result = homotopy_solve(F, square_plus_one_jac, [0.3])
     assert result.status == 5
     assert "F(w) returned nan" in result.message
-    assert abs(result.w[0]) < 5.0                 # the last point on the curve
+    assert abs(result.w[0]) < 5.0  # the last point on the curve
 
 
 def test_jacobian_budget_gives_status_6():
@@ -472,28 +495,35 @@ def test_status_table():
 # bad inputs raise
 # ---------------------------------------------------------------------------
 
-@pytest.mark.parametrize("kwargs, error, text", [
-    (dict(a=[0.0, np.nan]), NonFiniteError, "a: entry 1 is nan"),
-    (dict(a=[[0.5, -2.0]]), DimensionError, "a: expected shape"),
-    (dict(a=[]), DimensionError, "n >= 1"),
-    (dict(a=[0.5, -2.0, 1.0], F=lambda w: np.ones(2)), DimensionError,
-     r"F\(w\): expected shape \(3,\), got \(2,\)"),
-    (dict(F="f"), ParameterError, "F: expected a callable"),
-    (dict(DF=None), ParameterError, "DF: expected a callable"),
-    (dict(F=lambda w: w[:1]), DimensionError, r"F\(w\): expected shape \(2,\), got \(1,\)"),
-    (dict(DF=lambda w: np.eye(3)), DimensionError, r"DF\(w\): expected shape \(2, 2\)"),
-    (dict(tol=0.0), ParameterError, "tol"),
-    (dict(tol=np.nan), ParameterError, "tol"),
-    (dict(arc_tol=-1.0), ParameterError, "arc_tol"),
-    (dict(max_steps=0), ParameterError, "max_steps"),
-    (dict(max_steps=10.5), ParameterError, "max_steps"),
-    (dict(max_steps=True), ParameterError, "max_steps"),
-    (dict(max_arclength=0.0), ParameterError, "max_arclength"),
-    (dict(max_jev=0), ParameterError, "max_jev"),
-    (dict(record_path="yes"), ParameterError, "record_path"),
-    (dict(raise_on_failure=1), ParameterError, "raise_on_failure"),
-    (dict(step_control={"hmax": 1.0}), ParameterError, "step_control"),
-])
+
+@pytest.mark.parametrize(
+    "kwargs, error, text",
+    [
+        (dict(a=[0.0, np.nan]), NonFiniteError, "a: entry 1 is nan"),
+        (dict(a=[[0.5, -2.0]]), DimensionError, "a: expected shape"),
+        (dict(a=[]), DimensionError, "n >= 1"),
+        (
+            dict(a=[0.5, -2.0, 1.0], F=lambda w: np.ones(2)),
+            DimensionError,
+            r"F\(w\): expected shape \(3,\), got \(2,\)",
+        ),
+        (dict(F="f"), ParameterError, "F: expected a callable"),
+        (dict(DF=None), ParameterError, "DF: expected a callable"),
+        (dict(F=lambda w: w[:1]), DimensionError, r"F\(w\): expected shape \(2,\), got \(1,\)"),
+        (dict(DF=lambda w: np.eye(3)), DimensionError, r"DF\(w\): expected shape \(2, 2\)"),
+        (dict(tol=0.0), ParameterError, "tol"),
+        (dict(tol=np.nan), ParameterError, "tol"),
+        (dict(arc_tol=-1.0), ParameterError, "arc_tol"),
+        (dict(max_steps=0), ParameterError, "max_steps"),
+        (dict(max_steps=10.5), ParameterError, "max_steps"),
+        (dict(max_steps=True), ParameterError, "max_steps"),
+        (dict(max_arclength=0.0), ParameterError, "max_arclength"),
+        (dict(max_jev=0), ParameterError, "max_jev"),
+        (dict(record_path="yes"), ParameterError, "record_path"),
+        (dict(raise_on_failure=1), ParameterError, "raise_on_failure"),
+        (dict(step_control={"hmax": 1.0}), ParameterError, "step_control"),
+    ],
+)
 def test_bad_inputs_raise(kwargs, error, text):
     arguments = dict(F=freudenstein_roth, DF=freudenstein_roth_jac, a=[0.5, -2.0])
     arguments.update(kwargs)
@@ -502,9 +532,18 @@ def test_bad_inputs_raise(kwargs, error, text):
         homotopy_solve(F, DF, a, **arguments)
 
 
-@pytest.mark.parametrize("kwargs", [dict(bmin=1.5), dict(bmax=0.5), dict(hmax=0.0),
-                                    dict(max_corrector=0), dict(curvature_switch=0.0),
-                                    dict(hmin=-1.0), dict(order=np.inf)])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(bmin=1.5),
+        dict(bmax=0.5),
+        dict(hmax=0.0),
+        dict(max_corrector=0),
+        dict(curvature_switch=0.0),
+        dict(hmin=-1.0),
+        dict(order=np.inf),
+    ],
+)
 def test_bad_step_control_raises(kwargs):
     with pytest.raises(ParameterError, match="StepControl"):
         StepControl(**kwargs)
@@ -525,9 +564,10 @@ def test_every_keyword_is_documented():
 # the parts
 # ---------------------------------------------------------------------------
 
+
 def test_hermite_predictor_reproduces_cubics():
     rng = np.random.default_rng(3)
-    c = rng.normal(size=(4, 3))                         # three cubic components
+    c = rng.normal(size=(4, 3))  # three cubic components
 
     def p(s):
         return c[0] + c[1] * s + c[2] * s**2 + c[3] * s**3
@@ -542,7 +582,7 @@ def test_hermite_predictor_reproduces_cubics():
 
 def test_tangent_and_newton_step_agree_with_the_svd():
     rng = np.random.default_rng(5)
-    D = rng.normal(size=(4, 5)) * np.array([[1e6], [1.0], [1e-3], [10.0]])   # badly scaled rows
+    D = rng.normal(size=(4, 5)) * np.array([[1e6], [1.0], [1e-3], [10.0]])  # badly scaled rows
     rho = rng.normal(size=4)
     tangent, step = homotopy._tangent_and_newton_step(D, rho, 1.0)
     kernel = np.linalg.svd(D)[2][-1]
@@ -550,50 +590,62 @@ def test_tangent_and_newton_step_agree_with_the_svd():
     assert abs(tangent @ kernel) == pytest.approx(1.0)
     assert np.linalg.det(np.vstack([D, tangent])) > 0.0
     assert np.allclose(homotopy._tangent_and_newton_step(D, rho, -1.0)[0], -tangent)
-    assert np.allclose(step, -np.linalg.pinv(D) @ rho)    # the minimum-norm Newton step
+    assert np.allclose(step, -np.linalg.pinv(D) @ rho)  # the minimum-norm Newton step
 
 
 def test_rejection_reasons():
     t = np.array([0.6, 0.8])
-    track = homotopy._Track(y=np.array([0.5, 1.0]), tangent=t, y_old=np.array([0.44, 0.92]),
-                            tangent_old=t, h=0.1)
+    track = homotopy._Track(
+        y=np.array([0.5, 1.0]), tangent=t, y_old=np.array([0.44, 0.92]), tangent_old=t, h=0.1
+    )
 
     def correction(y, tangent=t, converged=True):
-        return homotopy._Correction(converged, np.asarray(y), tangent, 2, np.asarray(y), 0.1,
-                                    0.01)
+        return homotopy._Correction(converged, np.asarray(y), tangent, 2, np.asarray(y), 0.1, 0.01)
 
     ahead = track.y + 0.1 * t
     assert homotopy._rejection(track, correction(ahead), ahead, 0.1) is None
-    assert homotopy._rejection(track, correction(ahead, converged=False), ahead,
-                               0.1) == "no convergence"
-    assert homotopy._rejection(track, correction(ahead), ahead + [0.0, 0.2],
-                               0.1) == "far from the prediction"
+    assert (
+        homotopy._rejection(track, correction(ahead, converged=False), ahead, 0.1)
+        == "no convergence"
+    )
+    assert (
+        homotopy._rejection(track, correction(ahead), ahead + [0.0, 0.2], 0.1)
+        == "far from the prediction"
+    )
     behind = track.y - 0.05 * t
     assert homotopy._rejection(track, correction(behind), behind, 0.1) == "behind"
     assert homotopy._rejection(track, correction(ahead, -t), ahead, 0.1) == "behind"
-    low = homotopy._Track(y=np.array([0.01, 1.0]), tangent=np.array([-0.6, 0.8]),
-                          y_old=None, tangent_old=t, h=0.1)
+    low = homotopy._Track(
+        y=np.array([0.01, 1.0]), tangent=np.array([-0.6, 0.8]), y_old=None, tangent_old=t, h=0.1
+    )
     below = low.y + 0.1 * low.tangent
     assert homotopy._rejection(low, correction(below, low.tangent), below, 0.1) == "lambda < 0"
 
 
 def test_next_step_size_follows_fixpnf():
-    control = StepControl()                         # lideal 0.5, rideal 0.01, dideal 0.5, p = 2
+    control = StepControl()  # lideal 0.5, rideal 0.01, dideal 0.5, p = 2
     hold, y = 0.1, np.array([0.5, 1.0])
     z0 = y + [0.0, 1e-3]
 
     def step(iterations, contraction, residual_ratio, first_offset, h_failed=None, hold=hold):
-        c = homotopy._Correction(True, y, np.array([0.6, 0.8]), iterations,
-                                 y + [0.0, first_offset], contraction, residual_ratio)
+        c = homotopy._Correction(
+            True,
+            y,
+            np.array([0.6, 0.8]),
+            iterations,
+            y + [0.0, first_offset],
+            contraction,
+            residual_ratio,
+        )
         return homotopy._next_step_size(control, hold, c, z0, 1e-15, h_failed)
 
     # l / lideal = 0.5, r / rideal = 0.25, d / dideal = 0.2: ht = hold 0.5 ** (-1/2)
     assert step(2, 0.25, 0.0025, 1e-4) == pytest.approx(hold / math.sqrt(0.5))
-    assert step(2, 500.0, 0.0, 0.0) == pytest.approx(control.bmin * hold)    # shrink bound
-    assert step(1, 0.0, 0.0, 0.0) == pytest.approx(control.bmax * hold)      # growth bound
-    assert step(1, 0.0, 0.0, 0.0, hold=0.9) == control.hmax                  # hmax
-    assert step(4, 0.01, 0.0, 0.0) == pytest.approx(hold)     # all iterations used: no growth
-    assert step(2, 0.01, 0.0, 0.0, h_failed=0.05) == 0.05     # never above a failed step
+    assert step(2, 500.0, 0.0, 0.0) == pytest.approx(control.bmin * hold)  # shrink bound
+    assert step(1, 0.0, 0.0, 0.0) == pytest.approx(control.bmax * hold)  # growth bound
+    assert step(1, 0.0, 0.0, 0.0, hold=0.9) == control.hmax  # hmax
+    assert step(4, 0.01, 0.0, 0.0) == pytest.approx(hold)  # all iterations used: no growth
+    assert step(2, 0.01, 0.0, 0.0, h_failed=0.05) == 0.05  # never above a failed step
 
 
 def test_one_large_equation_does_not_look_rank_deficient():
@@ -605,7 +657,6 @@ def test_one_large_equation_does_not_look_rank_deficient():
     assert residual_ok(brown, result)
 
 
-
 def test_end_game_estimate_on_the_hermite_cubic():
     # two exact points of the fold's zero curve bracketing lambda = 1, with
     # their unit tangents (w falls as s grows)
@@ -613,12 +664,13 @@ def test_end_game_estimate_on_the_hermite_cubic():
         tangent = -np.array([-(1.0 + 2.0 * w + 0.9 * w**2), 1.0])
         return np.array([fold_curve_lambda(w), w]), tangent / np.linalg.norm(tangent)
 
-    (y0, t0), (y1, t1) = point(-2.4), point(-2.7)     # lambda = 0.787 and 1.315
-    track = homotopy._Track(y=y1, tangent=t1, y_old=y0, tangent_old=t0, h=0.1,
-                            hold=float(np.linalg.norm(y1 - y0)))
+    (y0, t0), (y1, t1) = point(-2.4), point(-2.7)  # lambda = 0.787 and 1.315
+    track = homotopy._Track(
+        y=y1, tangent=t1, y_old=y0, tangent_old=t0, h=0.1, hold=float(np.linalg.norm(y1 - y0))
+    )
     root = np.roots([0.3, 1.0, 1.0, 1.0])
     root = root[np.isreal(root)].real[0]
     secant = y0[1] + (1.0 - y0[0]) / (y1[0] - y0[0]) * (y1[1] - y0[1])
     estimate = homotopy._estimate_at_lambda_one(track)[0]
-    assert abs(estimate - root) < 5e-4                       # measured 2.5e-4
-    assert abs(estimate - root) < abs(secant - root) / 20    # the secant: 1.6e-2
+    assert abs(estimate - root) < 5e-4  # measured 2.5e-4
+    assert abs(estimate - root) < abs(secant - root) / 20  # the secant: 1.6e-2

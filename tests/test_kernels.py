@@ -5,20 +5,20 @@ The expressions are rebuilt by ``derive`` and evaluated by ``sympy.lambdify``
 with the robot's real constant vector. Agreement is required to 1e-12 relative
 to the largest entry of each output.
 """
+
 import numpy as np
 import pytest
 import sympy as sp
 
-import derive
 import spacerobot
 
 MODES = [1, 2, 3, pytest.param(5, marks=pytest.mark.slow)]
 
 
 @pytest.fixture(scope="module", params=MODES)
-def case(request):
+def case(request, symbolic):
     n_modes = request.param
-    model = derive.Model(n_modes)
+    model = symbolic(n_modes)
     robot = spacerobot.Robot(n_modes=n_modes)
     kernels = [k for _, ks in model.modules().values() for k in ks]
     return model, robot, kernels

@@ -1,26 +1,45 @@
 """Chapter 3 end to end: plan, inverse dynamics, first-order design, nonlinear check, outputs."""
+
 import json
 
 import numpy as np
 
-from spacerobot.studies.known_target import KnownScenario, run_known_target
 from spacerobot.cli.sim import load_any, main
+from spacerobot.studies.known_target import KnownScenario, run_known_target
 
 
 def _small(case="known-case1"):
     sc = load_any(case)
-    return (sc.override("robot.n_modes", 1).override("control.grid", 101)
-            .override("control.riccati_substeps", 1).override("plan.n_steps", 500))
+    return (
+        sc.override("robot.n_modes", 1)
+        .override("control.grid", 101)
+        .override("control.riccati_substeps", 1)
+        .override("plan.n_steps", 500)
+    )
 
 
 def test_known_target_run_writes_the_plan_and_compares_with_the_nonlinear_model(tmp_path):
     sc = _small()
     assert isinstance(sc, KnownScenario)
-    summary, arrays = run_known_target(sc, tmp_path, plots=False, log=lambda m: None)
-    assert summary["success"], summary["message"]
+    result = run_known_target(sc, tmp_path, plots=False)
+    summary = result.summary
+    assert result.success and summary["success"], result.message
+    assert result.status == 0 and result.figures is not None
     d = np.load(tmp_path / "results.npz")
-    for key in ("t", "q_plan", "qd_plan", "qdd_plan", "cost", "Q0", "F0", "x_controlled",
-                "x_uncontrolled", "F_rejection", "F_lqr", "q_nonlinear"):
+    for key in (
+        "t",
+        "q_plan",
+        "qd_plan",
+        "qdd_plan",
+        "cost",
+        "Q0",
+        "F0",
+        "x_controlled",
+        "x_uncontrolled",
+        "F_rejection",
+        "F_lqr",
+        "q_nonlinear",
+    ):
         assert key in d.files, key
     assert d["q_plan"].shape[1] == 5 and float(d["cost"]) > 0
     assert summary["plan"]["output_error"] < 1e-8
@@ -37,9 +56,28 @@ def test_known_target_run_writes_the_plan_and_compares_with_the_nonlinear_model(
 
 def test_cli_known_target(tmp_path):
     out = tmp_path / "run"
-    code = main(["known-case2", "--modes", "1", "--set", "control.grid=101", "--set",
-                 "simulation.enabled=false", "--out", str(out)])
+    code = main(
+        [
+            "known-case2",
+            "--modes",
+            "1",
+            "--set",
+            "control.grid=101",
+            "--set",
+            "simulation.enabled=false",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     names = {p.name for p in out.iterdir()}
-    assert {"results.npz", "summary.json", "scenario.toml", "fig3_1b.png", "fig3_2a.png",
-            "fig3_3a.png", "fig3_4.png", "fig3_5d.png"} <= names
+    assert {
+        "results.npz",
+        "summary.json",
+        "scenario.toml",
+        "fig3_1b.png",
+        "fig3_2a.png",
+        "fig3_3a.png",
+        "fig3_4.png",
+        "fig3_5d.png",
+    } <= names

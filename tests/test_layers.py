@@ -5,6 +5,7 @@ simulation; plots; studies; cli; the entry modules at the package's top. A modul
 from its own package or a lower layer. Read from the AST of every module, so a new import that
 breaks the order fails here.
 """
+
 import ast
 from pathlib import Path
 
@@ -14,16 +15,19 @@ ROOT = Path(__file__).resolve().parents[1] / "spacerobot"
 
 #: Package -> layer (higher may import lower; equal layers only within one package).
 LAYERS = {
-    "spacerobot.errors": 0, "spacerobot.codes": 0, "spacerobot.version": 0,
+    "spacerobot.errors": 0,
+    "spacerobot.codes": 0,
+    "spacerobot.version": 0,
     "spacerobot.generated": 0,
     "spacerobot.model": 1,
-    "spacerobot.planning": 2, "spacerobot.control": 2,
+    "spacerobot.planning": 2,
+    "spacerobot.control": 2,
     "spacerobot.simulation": 3,
     "spacerobot.plots": 4,
     "spacerobot.studies": 5,
     "spacerobot.cli": 6,
 }
-TOP = 7          # spacerobot/__init__, __main__, the entry modules and the kept old names
+TOP = 7  # spacerobot/__init__, __main__, the entry modules and the kept old names
 
 
 def _modules():
@@ -60,20 +64,22 @@ def _imports(module, path):
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                base = ".".join(package.split(".")[:len(package.split(".")) - node.level + 1]
-                                + ([base] if base else []))
+                base = ".".join(
+                    package.split(".")[: len(package.split(".")) - node.level + 1]
+                    + ([base] if base else [])
+                )
             if base.startswith("spacerobot"):
                 names = tuple(a.name for a in node.names)
                 modules = [n for n in names if _is_module(f"{base}.{n}")]
-                for n in modules:                  # from package import module
+                for n in modules:  # from package import module
                     yield node.lineno, f"{base}.{n}", ()
-                if len(modules) < len(names):      # from module import names
+                if len(modules) < len(names):  # from module import names
                     yield node.lineno, base, tuple(n for n in names if n not in modules)
 
 
 def _is_module(name):
     if name == "spacerobot.generated":
-        return True                                # shipped from generated/ (pyproject)
+        return True  # shipped from generated/ (pyproject)
     path = ROOT.parent / Path(*name.split("."))
     return path.with_suffix(".py").exists() or (path / "__init__.py").exists()
 
@@ -82,9 +88,18 @@ def test_every_module_has_a_layer():
     units = {_unit(m) for m, _ in _modules()}
     assert units - {None} <= set(LAYERS)
     tops = sorted(m for m, _ in _modules() if _unit(m) is None)
-    assert set(tops) <= {"spacerobot", "spacerobot.__main__", "spacerobot.sim", "spacerobot.sweep",
-                         "spacerobot.scenario", "spacerobot.controller", "spacerobot.riccati",
-                         "spacerobot.metrics", "spacerobot.scenarios", "spacerobot.sweeps"}, tops
+    assert set(tops) <= {
+        "spacerobot",
+        "spacerobot.__main__",
+        "spacerobot.sim",
+        "spacerobot.sweep",
+        "spacerobot.scenario",
+        "spacerobot.controller",
+        "spacerobot.riccati",
+        "spacerobot.metrics",
+        "spacerobot.scenarios",
+        "spacerobot.sweeps",
+    }, tops
 
 
 def test_data_flows_one_way():
@@ -118,16 +133,23 @@ def test_no_private_name_crosses_a_module():
                     if a.name.startswith("spacerobot"):
                         bound[a.asname or a.name.split(".")[0]] = a.name
         for node in ast.walk(tree):
-            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
-                    and node.value.id in bound and node.attr.startswith("_")
-                    and not node.attr.startswith("__")):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.value, ast.Name)
+                and node.value.id in bound
+                and node.attr.startswith("_")
+                and not node.attr.startswith("__")
+            ):
                 bad.append(f"{module}:{node.lineno} uses {bound[node.value.id]}.{node.attr}")
     assert not bad, "\n".join(bad)
 
 
-@pytest.mark.parametrize("name", ["spacerobot.scenario", "spacerobot.controller",
-                                  "spacerobot.riccati", "spacerobot.metrics"])
+@pytest.mark.parametrize(
+    "name",
+    ["spacerobot.scenario", "spacerobot.controller", "spacerobot.riccati", "spacerobot.metrics"],
+)
 def test_the_old_module_names_keep_working(name):
     import importlib
+
     module = importlib.import_module(name)
     assert module.__all__ and all(hasattr(module, n) for n in module.__all__)

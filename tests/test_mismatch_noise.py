@@ -1,18 +1,22 @@
 """Model mismatch ([plant]) and sensor noise ([noise]) in the closed-loop simulator."""
+
 import numpy as np
 import pytest
 
 from spacerobot import Robot
 from spacerobot.errors import ScenarioError
-from spacerobot.simulation.scenario import load_scenario
 from spacerobot.simulation import simulate
+from spacerobot.simulation.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")
 def base():
     sc = load_scenario("unknown-case2")
-    for key, value in (("robot.n_modes", 3), ("tracking.tip_acceleration", "none"),
-                       ("simulation.duration", 0.1)):
+    for key, value in (
+        ("robot.n_modes", 3),
+        ("tracking.tip_acceleration", "none"),
+        ("simulation.duration", 0.1),
+    ):
         sc = sc.override(key, value)
     return sc
 
@@ -28,11 +32,14 @@ def test_neutral_mismatch_and_silent_noise_change_nothing(base):
     np.testing.assert_array_equal(same.F, plain.F)
 
 
-@pytest.mark.parametrize("factor, changes", [
-    ("EI", {"EI1": 2.0e4, "EI2": 2.0e4}),
-    ("payload", {"m3": 4.0, "S3": 4.0, "I3": 666.666}),
-    ("arm_mass", {"m1": 200.0, "m2": 200.0}),
-])
+@pytest.mark.parametrize(
+    "factor, changes",
+    [
+        ("EI", {"EI1": 2.0e4, "EI2": 2.0e4}),
+        ("payload", {"m3": 4.0, "S3": 4.0, "I3": 666.666}),
+        ("arm_mass", {"m1": 200.0, "m2": 200.0}),
+    ],
+)
 def test_the_plant_integrates_its_own_constants(base, factor, changes):
     """Under zero forces, a plant with factor 2 moves as the model with the doubled constants."""
     mismatched = simulate(base.override(f"plant.{factor}", 2.0), law=zero_law)

@@ -1,4 +1,5 @@
 """The Robot facade: shapes, consistency, bad input, property tests."""
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -55,10 +56,23 @@ def test_end_effector_matches_eq_4_12(robot3):
     P = robot3.params
     x0, y0, th0, th1, th2, th3 = q[:6]
     u12, u23 = robot3.tip_deflections(q)
-    want = [x0 - P.L0 * np.sin(th0) + P.L1 * np.cos(th1) + P.L2 * np.cos(th2) + P.L3 * np.cos(th3)
-            - u12 * np.sin(th1) - u23 * np.sin(th2),
-            y0 + P.L0 * np.cos(th0) + P.L1 * np.sin(th1) + P.L2 * np.sin(th2) + P.L3 * np.sin(th3)
-            + u12 * np.cos(th1) + u23 * np.cos(th2), th3]
+    want = [
+        x0
+        - P.L0 * np.sin(th0)
+        + P.L1 * np.cos(th1)
+        + P.L2 * np.cos(th2)
+        + P.L3 * np.cos(th3)
+        - u12 * np.sin(th1)
+        - u23 * np.sin(th2),
+        y0
+        + P.L0 * np.cos(th0)
+        + P.L1 * np.sin(th1)
+        + P.L2 * np.sin(th2)
+        + P.L3 * np.sin(th3)
+        + u12 * np.cos(th1)
+        + u23 * np.cos(th2),
+        th3,
+    ]
     np.testing.assert_allclose(robot3.end_effector(q), want, rtol=1e-14, atol=1e-13)
     np.testing.assert_allclose(robot3.joint_positions(q)[3], want[:2], rtol=1e-14, atol=1e-13)
 
@@ -78,8 +92,10 @@ def test_jacobian_matches_finite_differences(robot3):
 def test_dissertation_initial_tip():
     """Sec. 3.4: both initial configurations put the tip at (15, 0) at 45 deg."""
     robot = Robot(n_modes=1)
-    for x0, y0, th1, th2, th3 in [(-6.4142, -3.9142, 0, 0, np.pi / 4),
-                                   (-3.4853, -10.9853, 0, np.pi / 4, np.pi / 4)]:
+    for x0, y0, th1, th2, th3 in [
+        (-6.4142, -3.9142, 0, 0, np.pi / 4),
+        (-3.4853, -10.9853, 0, np.pi / 4, np.pi / 4),
+    ]:
         q = np.array([x0, y0, 0.0, th1, th2, th3, 0.0, 0.0])
         np.testing.assert_allclose(robot.end_effector(q), [15.0, 0.0, np.pi / 4], atol=1e-4)
 
@@ -97,12 +113,15 @@ def test_singular_actuators_are_reported():
         robot.real_forces(np.zeros(robot.n))
 
 
-@pytest.mark.parametrize("bad, exc, words", [
-    (np.zeros(15), DimensionError, ["q", "(16,)", "(15,)"]),
-    (np.zeros((16, 1)), DimensionError, ["q", "(16,)"]),
-    (np.r_[np.zeros(15), np.nan], NonFiniteError, ["q", "15"]),
-    (np.r_[np.inf, np.zeros(15)], NonFiniteError, ["q", "0"]),
-])
+@pytest.mark.parametrize(
+    "bad, exc, words",
+    [
+        (np.zeros(15), DimensionError, ["q", "(16,)", "(15,)"]),
+        (np.zeros((16, 1)), DimensionError, ["q", "(16,)"]),
+        (np.r_[np.zeros(15), np.nan], NonFiniteError, ["q", "15"]),
+        (np.r_[np.inf, np.zeros(15)], NonFiniteError, ["q", "0"]),
+    ],
+)
 def test_bad_state_is_named(bad, exc, words):
     robot = Robot()
     with pytest.raises(exc) as info:
@@ -143,10 +162,15 @@ def test_actuator_outside_arm():
 
 params_strategy = st.builds(
     dict,
-    m0=st.floats(1.0, 200.0), m1=st.floats(1.0, 200.0), m2=st.floats(1.0, 200.0),
-    m3=st.floats(0.1, 20.0), L1=st.floats(1.0, 20.0), L2=st.floats(1.0, 20.0),
-    EI1=st.floats(1e2, 1e6), I3=st.floats(0.1, 500.0)).map(
-        lambda d: {**d, "I3": max(d["I3"], 2.0**2 / d["m3"])})  # physical: I3 >= S3^2 / m3
+    m0=st.floats(1.0, 200.0),
+    m1=st.floats(1.0, 200.0),
+    m2=st.floats(1.0, 200.0),
+    m3=st.floats(0.1, 20.0),
+    L1=st.floats(1.0, 20.0),
+    L2=st.floats(1.0, 20.0),
+    EI1=st.floats(1e2, 1e6),
+    I3=st.floats(0.1, 500.0),
+).map(lambda d: {**d, "I3": max(d["I3"], 2.0**2 / d["m3"])})  # physical: I3 >= S3^2 / m3
 state_strategy = st.lists(st.floats(-3.0, 3.0), min_size=12, max_size=12)
 
 
@@ -168,8 +192,12 @@ def test_properties_over_states_and_parameters(pdict, rigid, seed):
     rhs = robot.input_matrix() @ F
     scale = np.abs(M).max() * np.abs(qdd).max() + np.abs(rhs).max()
     np.testing.assert_allclose(lhs, rhs, rtol=0, atol=1e-9 * scale)
-    np.testing.assert_allclose(robot.velocity_term(q, qd), robot.coriolis_matrix(q, qd) @ qd,
-                               rtol=1e-12, atol=1e-12 * (1 + np.abs(robot.velocity_term(q, qd)).max()))
+    np.testing.assert_allclose(
+        robot.velocity_term(q, qd),
+        robot.coriolis_matrix(q, qd) @ qd,
+        rtol=1e-12,
+        atol=1e-12 * (1 + np.abs(robot.velocity_term(q, qd)).max()),
+    )
 
 
 def test_package_exports():

@@ -33,14 +33,15 @@ comparison about 25 s (10 to 14 s of it deriving and lambdifying the model),
 the N = 3 cases 20 s together, ``bench --quick`` 40 to 50 s; the N = 5 case
 and the benchmark smoke test are marked slow.
 """
+
 import math
 import warnings
 
 import numpy as np
 import pytest
 
-from spacerobot.simulation.scenario import load_scenario
 from spacerobot.simulation import FINISHED, simulate
+from spacerobot.simulation.scenario import load_scenario
 
 warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
 
@@ -96,14 +97,22 @@ def test_the_elastic_state_moves(case2_n5):
 VARIANTS = {
     "case2-measured-tip-acc": ("unknown-case2", {}),
     "case1": ("unknown-case1", {"tracking.tip_acceleration": "none"}),
-    "original-law": ("unknown-case1", {"tracking.tip_acceleration": "none",
-                                       "tracking.law": "original"}),
-    "full-modification": ("unknown-case1", {"tracking.tip_acceleration": "none",
-                                            "vibration.modification": "full"}),
-    "naive-vibration": ("unknown-case1", {"tracking.tip_acceleration": "none",
-                                          "vibration.law": "naive"}),
-    "no-vibration-control": ("unknown-case1", {"tracking.tip_acceleration": "none",
-                                               "vibration.law": "none"}),
+    "original-law": (
+        "unknown-case1",
+        {"tracking.tip_acceleration": "none", "tracking.law": "original"},
+    ),
+    "full-modification": (
+        "unknown-case1",
+        {"tracking.tip_acceleration": "none", "vibration.modification": "full"},
+    ),
+    "naive-vibration": (
+        "unknown-case1",
+        {"tracking.tip_acceleration": "none", "vibration.law": "naive"},
+    ),
+    "no-vibration-control": (
+        "unknown-case1",
+        {"tracking.tip_acceleration": "none", "vibration.law": "none"},
+    ),
 }
 
 
@@ -140,15 +149,19 @@ def test_naive_checks_its_input():
 def test_naive_model_matches_the_kernels():
     """The lambdified model against the generated kernels at a state (1e-12 relative)."""
     from spacerobot import Robot
+
     nm = naive.naive_model(3)
     robot = Robot(n_modes=3)
     rng = np.random.default_rng(3)
     q = np.r_[rng.uniform(-1, 1, 6), rng.uniform(-0.05, 0.05, 6)]
     qd = rng.uniform(-1, 1, 12)
-    for a, b in ((nm.mass_matrix(q), robot.mass_matrix(q)),
-                 (nm.velocity_term(q, qd), robot.velocity_term(q, qd)),
-                 (nm.K, robot.stiffness_matrix()), (nm.G, robot.input_matrix()),
-                 (nm.jacobian(q, nm.p)[0], robot.jacobian(q))):
+    for a, b in (
+        (nm.mass_matrix(q), robot.mass_matrix(q)),
+        (nm.velocity_term(q, qd), robot.velocity_term(q, qd)),
+        (nm.K, robot.stiffness_matrix()),
+        (nm.G, robot.input_matrix()),
+        (nm.jacobian(q, nm.p)[0], robot.jacobian(q)),
+    ):
         assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
 
 
@@ -167,6 +180,7 @@ def test_bench_quick(tmp_path):
     import json
 
     from benchmarks import bench
+
     out = tmp_path / "bench.json"
     assert bench.main(["--quick", "--out", str(out)]) == 0
     doc = json.loads(out.read_text())

@@ -185,7 +185,12 @@ def test_from_dict_rejects_a_non_mapping():
     [
         Parameters(),
         Parameters(
-            m0=0.1 + 0.2, I0=7.5 + 1.0e-5, EI1=3.0e17, S0y=-1.5, n_modes=3, actuators2=(1 / 3, 5.0, 10.0)
+            m0=0.1 + 0.2,
+            I0=7.5 + 1.0e-5,
+            EI1=3.0e17,
+            S0y=-1.5,
+            n_modes=3,
+            actuators2=(1 / 3, 5.0, 10.0),
         ),
         Parameters(n_modes=8, actuators1=tuple(np.linspace(1.25, 10.0, 8))),
     ],

@@ -1,12 +1,19 @@
 """Inverse dynamics, disturbance rejection and finite-horizon LQR on the first-order system."""
+
 import numpy as np
 import pytest
 import scipy.linalg
 
 from spacerobot import Robot
-from spacerobot.planning.perturbation import (FirstOrderSystem, ZeroOrderMotion, first_order_system,
-                                             inverse_dynamics, riccati_differential,
-                                             simulate_first_order, weights)
+from spacerobot.planning.perturbation import (
+    FirstOrderSystem,
+    ZeroOrderMotion,
+    first_order_system,
+    inverse_dynamics,
+    riccati_differential,
+    simulate_first_order,
+    weights,
+)
 
 
 def _motion(T=2.0, K=201):
@@ -38,8 +45,11 @@ def test_inverse_dynamics_is_the_rigid_rows_of_the_full_model(setup):
         qdd = np.r_[motion.qdd[k], np.zeros(n - 6)]
         f = robot.mass_matrix(q) @ qdd + robot.velocity_term(q, qd)
         np.testing.assert_allclose(Q0[k], f[:6], rtol=1e-10, atol=1e-9)
-        np.testing.assert_allclose(robot.input_matrix() @ F0[k], np.r_[Q0[k], np.zeros(n - 6)],
-                                   atol=1e-8 * (1 + np.abs(Q0[k]).max()))
+        np.testing.assert_allclose(
+            robot.input_matrix() @ F0[k],
+            np.r_[Q0[k], np.zeros(n - 6)],
+            atol=1e-8 * (1 + np.abs(Q0[k]).max()),
+        )
 
 
 def test_disturbance_rejection_cancels_d(setup):
@@ -66,7 +76,7 @@ def test_lqr_reduces_the_elastic_response(setup):
     eu = np.sqrt((xu[:, 6:n] ** 2).sum(1))
     ec = np.sqrt((xc[:, 6:n] ** 2).sum(1))
     assert ec[-1] < 0.05 * eu[-1]
-    assert (ec ** 2).sum() < 0.1 * (eu ** 2).sum()
+    assert (ec**2).sum() < 0.1 * (eu**2).sum()
     assert np.abs(uc).max() > 0
 
 
@@ -74,12 +84,20 @@ def test_riccati_differential_tends_to_the_algebraic_solution():
     """With frozen coefficients and a long horizon, K(0) is the stabilising CARE solution."""
     robot = Robot(n_modes=1)
     motion = _motion()
-    frozen = first_order_system(robot, ZeroOrderMotion(
-        motion.t[:2], motion.q[:2] * 0 + motion.q[0], np.zeros((2, 6)), np.zeros((2, 6))))
+    frozen = first_order_system(
+        robot,
+        ZeroOrderMotion(
+            motion.t[:2], motion.q[:2] * 0 + motion.q[0], np.zeros((2, 6)), np.zeros((2, 6))
+        ),
+    )
     A, B = frozen.A[0], frozen.B[0]
     t = np.linspace(0, 20, 401)
-    system = FirstOrderSystem(t, np.repeat(A[None], len(t), 0), np.repeat(B[None], len(t), 0),
-                              np.zeros((len(t), B.shape[1])))
+    system = FirstOrderSystem(
+        t,
+        np.repeat(A[None], len(t), 0),
+        np.repeat(B[None], len(t), 0),
+        np.zeros((len(t), B.shape[1])),
+    )
     # heavy weights so that the slowest closed-loop pole (base rotation, about 1 rad/s
     # here) has converged over the 20 s horizon
     Qw, Rw = weights(robot.n, position=1e8, velocity=1e4)
@@ -95,9 +113,10 @@ def test_first_order_prediction_matches_the_nonlinear_model_to_second_order():
     second order in xi(0). The part common to every xi(0) (the zero-order motion under a
     sampled, held Q0: about 7e-4 here) is removed by differencing against xi(0) = 0; the
     remainder falls about four times when xi(0) halves."""
-    from spacerobot.studies.known_target import open_loop_law
-    from spacerobot.simulation.scenario import load_scenario
     from spacerobot.simulation import simulate
+    from spacerobot.simulation.scenario import load_scenario
+    from spacerobot.studies.known_target import open_loop_law
+
     robot = Robot(n_modes=1)
     n = robot.n
     motion = _motion(T=1.0, K=201)
@@ -111,16 +130,22 @@ def test_first_order_prediction_matches_the_nonlinear_model_to_second_order():
         x0 = np.zeros(2 * n)
         x0[6:n] = xi
         tc, xc, _, _ = simulate_first_order(system, x0, K=K, R=Rw, dt=1e-3)
-        sc = (load_scenario("unknown-case1").override("robot.n_modes", 1)
-              .override("simulation.duration", 1.0).override("initial.q_r", list(motion.q[0]))
-              .override("initial.xi", xi))
+        sc = (
+            load_scenario("unknown-case1")
+            .override("robot.n_modes", 1)
+            .override("simulation.duration", 1.0)
+            .override("initial.q_r", list(motion.q[0]))
+            .override("initial.xi", xi)
+        )
         r = simulate(sc, law=law)
         assert r.success, r.message
         q1 = np.array([np.interp(r.t, tc, xc[:, i]) for i in range(n)]).T
         runs[xi] = (r.q, q1)
     base_q, base_q1 = runs[0.0]
-    mismatch = [np.abs((runs[xi][0] - base_q) - (runs[xi][1] - base_q1)).max() for xi in (0.02, 0.01)]
+    mismatch = [
+        np.abs((runs[xi][0] - base_q) - (runs[xi][1] - base_q1)).max() for xi in (0.02, 0.01)
+    ]
     size = np.abs(runs[0.02][1] - base_q1).max()
-    assert mismatch[0] < 0.1 * size                 # the first-order part dominates
+    assert mismatch[0] < 0.1 * size  # the first-order part dominates
     ratio = mismatch[0] / mismatch[1]
     assert 3.0 < ratio < 5.0, (mismatch, ratio)

@@ -15,6 +15,7 @@ kinematics and mechanics alone:
 7. arm 1 with the rest locked against the exact clamped-free beam with a tip
    mass.
 """
+
 import math
 
 import numpy as np
@@ -29,12 +30,9 @@ from spacerobot.model.modes import shape_functions
 
 N_MODES = 3
 
+
 # Parameters with every body different from its neighbour (arm 1 != arm 2,
 # nonzero base first moment), so that a swapped index or a dropped term shows.
-ASYMMETRIC = dict(m0=40.0, m1=100.0, m2=80.0, m3=2.0, L0=2.5, L1=10.0, L2=8.0, L3=2.0,
-                  S0x=3.0, S0y=-2.0, I0=83.333, I3=333.333, S3=2.0, EI1=1.0e4, EI2=1.5e4)
-
-
 @pytest.fixture(scope="module")
 def robot():
     """Dissertation parameters, N = 3."""
@@ -42,23 +40,30 @@ def robot():
 
 
 @pytest.fixture(scope="module")
-def asym():
-    """Asymmetric parameters (ASYMMETRIC), N = 3."""
-    params = spacerobot.Parameters(n_modes=N_MODES, **ASYMMETRIC)
+def asym(asymmetric):
+    """Asymmetric parameters (conftest.ASYMMETRIC), N = 3."""
+    params = spacerobot.Parameters(n_modes=N_MODES, **asymmetric)
     return spacerobot.Robot(params=params)
 
 
 def random_state(rng, n, xi_scale=0.05, rate_scale=0.3):
     """A state with angles anywhere, deflections of order xi_scale."""
     N = (n - 6) // 2
-    q = np.concatenate([rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi, 4),
-                        xi_scale * rng.standard_normal(2 * N)])
-    qd = np.concatenate([rate_scale * rng.standard_normal(6),
-                         xi_scale * rng.standard_normal(2 * N)])
+    q = np.concatenate(
+        [
+            rng.uniform(-2, 2, 2),
+            rng.uniform(-np.pi, np.pi, 4),
+            xi_scale * rng.standard_normal(2 * N),
+        ]
+    )
+    qd = np.concatenate(
+        [rate_scale * rng.standard_normal(6), xi_scale * rng.standard_normal(2 * N)]
+    )
     return q, qd
 
 
 # ------------------------------------------------------------ kinematics by hand
+
 
 def rot(th):
     """C^T(th): body axes to inertial axes (READING.md sec. 1)."""
@@ -96,8 +101,8 @@ def mass_points(robot, q, qd, nodes=80):
     N = robot.n_modes
     R, Rd = q[0:2], qd[0:2]
     th, thd = q[2:6], qd[2:6]
-    xi = (q[6:6 + N], q[6 + N:])
-    xid = (qd[6:6 + N], qd[6 + N:])
+    xi = (q[6 : 6 + N], q[6 + N :])
+    xid = (qd[6 : 6 + N], qd[6 + N :])
     C = [rot(t) for t in th]
 
     masses, pos, vel = [], [], []
@@ -118,9 +123,9 @@ def mass_points(robot, q, qd, nodes=80):
         k = i + 1
         x = 0.5 * L * (t + 1.0)
         wx = 0.5 * L * w * (m / L)
-        phi = shape_functions(N, x, L)                # (N, nodes)
-        defl, defld = xi[i] @ phi, xid[i] @ phi          # w(x), dw/dt(x)
-        body = np.stack([x, defl])                       # body-axes positions (2, nodes)
+        phi = shape_functions(N, x, L)  # (N, nodes)
+        defl, defld = xi[i] @ phi, xid[i] @ phi  # w(x), dw/dt(x)
+        body = np.stack([x, defl])  # body-axes positions (2, nodes)
         bodyd = np.stack([np.zeros_like(x), defld])
         masses.extend(wx)
         pos.extend((root[:, None] + C[k] @ body).T)
@@ -162,6 +167,7 @@ def model_momenta(robot, q, qd):
 
 # ----------------------------------------------------------------- 1. energy
 
+
 def test_kinetic_energy_from_kinematics(asym):
     """1/2 qd' M qd = sum 1/2 m |V|^2 from the kinematics (READING.md sec. 1, 3).
 
@@ -193,8 +199,11 @@ def test_kinetic_energy_each_rate(asym):
     diag = np.array([2 * kinematic_energy(asym, q, eye[i]) for i in range(n)])
     for i in range(n):
         for j in range(n):
-            Mk[i, j] = diag[i] if i == j else (
-                kinematic_energy(asym, q, eye[i] + eye[j]) - 0.5 * (diag[i] + diag[j]))
+            Mk[i, j] = (
+                diag[i]
+                if i == j
+                else (kinematic_energy(asym, q, eye[i] + eye[j]) - 0.5 * (diag[i] + diag[j]))
+            )
     # Entries are compared to the scale of their row and column
     # (sqrt(M_ii M_jj) bounds |M_ij| for an SPD M). The polarisation
     # T(e_i + e_j) - T(e_i) - T(e_j) cancels up to the larger diagonal, so
@@ -205,6 +214,7 @@ def test_kinetic_energy_each_rate(asym):
 
 
 # ----------------------------------------------------------------- 2. M SPD
+
 
 def test_mass_matrix_symmetric_positive_definite(robot, asym):
     rng = np.random.default_rng(3)
@@ -222,6 +232,7 @@ def test_mass_matrix_symmetric_positive_definite(robot, asym):
 
 
 # ----------------------------------------------------------------- 3. Mdot - 2C
+
 
 def test_mdot_minus_2c_skew(robot, asym):
     """With C in Christoffel form, Mdot - 2C is skew-symmetric.
@@ -271,6 +282,7 @@ def test_velocity_term_from_lagrange(asym):
 
 # ----------------------------------------------------------------- integration helpers
 
+
 def integrate(robot, q0, qd0, F, dt, t_end):
     """RK4 with constant real forces F; returns the states (steps+1, 2n) including x0."""
     k = robot.model.kernels
@@ -281,8 +293,18 @@ def integrate(robot, q0, qd0, F, dt, t_end):
     out[0] = x
     Q = robot.generalized_forces(F)
     st = Stages(n)
-    taken = rk4_run(k.mass_matrix, k.velocity_term, x, Q, robot.model.p, robot.model.K,
-                    dt, steps, out[1:], *st.args())
+    taken = rk4_run(
+        k.mass_matrix,
+        k.velocity_term,
+        x,
+        Q,
+        robot.model.p,
+        robot.model.K,
+        dt,
+        steps,
+        out[1:],
+        *st.args(),
+    )
     assert taken == steps
     return out
 
@@ -296,9 +318,12 @@ def free_state(n):
 
 # ----------------------------------------------------------------- 4. energy conservation
 
+
 def highest_frequency(robot, q):
     """Largest omega of K x = omega^2 M(q) x (the unlocked, free-floating model)."""
-    return math.sqrt(scipy.linalg.eigh(robot.model.K, robot.mass_matrix(q), eigvals_only=True).max())
+    return math.sqrt(
+        scipy.linalg.eigh(robot.model.K, robot.mass_matrix(q), eigvals_only=True).max()
+    )
 
 
 DTS = (0.005, 0.0025, 0.00125)
@@ -331,6 +356,7 @@ def test_energy_conservation_rk4_order(asym):
 
 
 # ----------------------------------------------------------------- 5. momentum
+
 
 def test_momentum_formulas_from_kinematics(asym):
     """(M qd)[0:2] = sum m V and p_phi = sum m r x V, at random states.
@@ -381,10 +407,11 @@ def test_momentum_conservation_internal_torques(asym):
         assert d[-1] > 1e-12, "drift at rounding level: choose larger dts"
         assert min(d[i] / d[i + 1] for i in range(len(d) - 1)) > 10, d
     # The torques do move the system: the rigid rates change by O(1).
-    assert np.abs(out[-1, n + 2:n + 6] - qd0[2:6]).max() > 0.05
+    assert np.abs(out[-1, n + 2 : n + 6] - qd0[2:6]).max() > 0.05
 
 
 # ----------------------------------------------------------------- 6. rigid limit
+
 
 def rigid_dynamics(robot, qr, qdr, Qr):
     """Accelerations of the rigid robot M0 qdd + C0 qd = Q_r (partition_rigid)."""
@@ -397,8 +424,10 @@ def rigid_dynamics(robot, qr, qdr, Qr):
 def rigid_rk4(robot, qr, qdr, Qr, dt, t_end):
     x = np.concatenate([qr, qdr])
     for _ in range(int(round(t_end / dt))):
+
         def f(x):
             return np.concatenate([x[6:], rigid_dynamics(robot, x[:6], x[6:], Qr)])
+
         k1 = f(x)
         k2 = f(x + dt / 2 * k1)
         k3 = f(x + dt / 2 * k2)
@@ -413,8 +442,9 @@ STIFF = (1e4, 1e6)
 @pytest.fixture(scope="module")
 def stiff_robots():
     base = spacerobot.Parameters(n_modes=N_MODES)
-    return {f: spacerobot.Robot(params=base.replace(EI1=base.EI1 * f, EI2=base.EI2 * f))
-            for f in STIFF}
+    return {
+        f: spacerobot.Robot(params=base.replace(EI1=base.EI1 * f, EI2=base.EI2 * f)) for f in STIFF
+    }
 
 
 def joint_torques(N):
@@ -451,8 +481,10 @@ def test_stiff_arms_quasistatic_accelerations(stiff_robots, robot):
         Ke = r.model.K[6:, 6:]
         qe = np.linalg.solve(Ke, Q[6:] - h[6:] - M[6:, :6] @ a0)
         a = r.forward_dynamics(np.concatenate([qr, qe]), qd0, F)
-        errs[f] = (np.abs(a[:6] - a0).max() / np.abs(a0).max(),
-                   np.abs(a[6:]).max() / np.abs(a_soft[6:]).max())
+        errs[f] = (
+            np.abs(a[:6] - a0).max() / np.abs(a0).max(),
+            np.abs(a[6:]).max() / np.abs(a_soft[6:]).max(),
+        )
     print("quasi-static rigid limit: rel err of qdd_r, |qdd_e| / |qdd_e(EI)|", errs)
     lo, hi = STIFF
     assert errs[hi][0] < 1e-4 and errs[hi][1] < 1e-4
@@ -481,12 +513,20 @@ def test_stiff_arms_follow_rigid_motion(stiff_robots):
         n = r.n
         w_max = highest_frequency(r, np.concatenate([qr, np.zeros(2 * N)]))
         dt = t_end / math.ceil(t_end * w_max / 0.5)
-        out = integrate(r, np.concatenate([qr, np.zeros(2 * N)]),
-                        np.concatenate([qdr, np.zeros(2 * N)]), F, dt, t_end)
+        out = integrate(
+            r,
+            np.concatenate([qr, np.zeros(2 * N)]),
+            np.concatenate([qdr, np.zeros(2 * N)]),
+            F,
+            dt,
+            t_end,
+        )
         xr = rigid_rk4(r, qr, qdr, r.generalized_forces(F)[:6], 1e-3, t_end)
         disp = np.abs(xr[:6] - qr).max()
-        errs[f] = (np.abs(out[-1, :6] - xr[:6]).max() / disp,
-                   np.abs(out[-1, n:n + 6] - xr[6:]).max() / np.abs(xr[6:] - qdr).max())
+        errs[f] = (
+            np.abs(out[-1, :6] - xr[:6]).max() / disp,
+            np.abs(out[-1, n : n + 6] - xr[6:]).max() / np.abs(xr[6:] - qdr).max(),
+        )
     print("rigid-motion tracking: rel err of q_r, qd_r", errs)
     lo, hi = STIFF
     assert errs[hi][0] < 1e-5
@@ -496,15 +536,21 @@ def test_stiff_arms_follow_rigid_motion(stiff_robots):
 
 # ----------------------------------------------------------------- 7. frequencies
 
+
 def clamped_tip_mass_roots(mass_ratio, count):
     """Roots of 1 + cos l cosh l + mu l (cos l sinh l - sin l cosh l) = 0, mu = M_t / m.
 
     Divided by cosh l so the function stays O(1): the roots are bracketed by
     a fine scan for sign changes and refined with brentq.
     """
+
     def g(l):
-        return (1.0 / math.cosh(l) + math.cos(l)
-                + mass_ratio * l * (math.cos(l) * math.tanh(l) - math.sin(l)))
+        return (
+            1.0 / math.cosh(l)
+            + math.cos(l)
+            + mass_ratio * l * (math.cos(l) * math.tanh(l) - math.sin(l))
+        )
+
     grid = np.linspace(1e-3, 40.0, 40001)
     vals = np.array([g(l) for l in grid])
     roots = []
@@ -536,10 +582,12 @@ def test_arm1_block_is_beam_plus_tip_mass(frequency_robots):
         x = 0.5 * P.L1 * (t + 1)
         phi = shape_functions(N, x, P.L1)
         tip = shape_functions(N, P.L1, P.L1)[:, 0]
-        expected = (P.m1 / P.L1) * (phi * (0.5 * P.L1 * w)) @ phi.T + (P.m2 + P.m3) * np.outer(tip, tip)
+        expected = (P.m1 / P.L1) * (phi * (0.5 * P.L1 * w)) @ phi.T + (P.m2 + P.m3) * np.outer(
+            tip, tip
+        )
         rng = np.random.default_rng(7)
         for q in [np.zeros(r.n), np.concatenate([rng.uniform(-2, 2, 6), np.zeros(2 * N)])]:
-            block = r.mass_matrix(q)[6:6 + N, 6:6 + N]
+            block = r.mass_matrix(q)[6 : 6 + N, 6 : 6 + N]
             assert np.abs(block - expected).max() < 1e-12 * np.abs(expected).max()
 
 
@@ -562,11 +610,11 @@ def test_arm1_frequencies_clamped_beam_with_tip_mass(frequency_robots):
     exact = roots**2 * math.sqrt(P.EI1 / (rho * P.L1**4))
     errors = {}
     for N, r in frequency_robots.items():
-        M = r.mass_matrix(np.zeros(r.n))[6:6 + N, 6:6 + N]
-        K = r.model.K[6:6 + N, 6:6 + N]
+        M = r.mass_matrix(np.zeros(r.n))[6 : 6 + N, 6 : 6 + N]
+        K = r.model.K[6 : 6 + N, 6 : 6 + N]
         w = np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real))
         k = min(N, 2)
-        assert np.all(w[:k] >= exact[:k] * (1 - 1e-12)), (w, exact)   # Ritz upper bounds
+        assert np.all(w[:k] >= exact[:k] * (1 - 1e-12)), (w, exact)  # Ritz upper bounds
         errors[N] = (w[:k] - exact[:k]) / exact[:k]
     print("exact", exact, "Ritz relative errors", errors)
     assert errors[3][0] < 2e-3 and errors[3][1] < 2e-2

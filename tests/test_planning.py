@@ -7,6 +7,7 @@ form against the Pontryagin form, both against a direct transcription that
 knows nothing of the optimality conditions, and the integrator against its
 own order. Grids are as coarse as each claim allows.
 """
+
 import inspect
 import math
 
@@ -15,11 +16,21 @@ import pytest
 
 import spacerobot
 from spacerobot import planning
-from spacerobot.planning import shooting
 from spacerobot.errors import DimensionError, ParameterError
-from spacerobot.planning import (CASES, NOT_CONVERGED, OUTPUT_MISMATCH, SINGULAR,
-                                 UNREACHABLE, DesiredOutput, Planner, PlanningKinematics,
-                                 example_output, project_onto_output, transcribe)
+from spacerobot.planning import (
+    CASES,
+    NOT_CONVERGED,
+    OUTPUT_MISMATCH,
+    SINGULAR,
+    UNREACHABLE,
+    DesiredOutput,
+    Planner,
+    PlanningKinematics,
+    example_output,
+    project_onto_output,
+    shooting,
+    transcribe,
+)
 
 #: Costs of the minimum plans (W = I), measured at n_steps = 2000 (RK4 error below 1e-10).
 COST = {1: 1.6059115965, 2: 2.7061537429}
@@ -36,8 +47,9 @@ def homotopy_available():
     return hasattr(spacerobot.planning.homotopy, "homotopy_solve")
 
 
-needs_homotopy = pytest.mark.skipif(not homotopy_available(),
-                                    reason="spacerobot.planning.homotopy is not available")
+needs_homotopy = pytest.mark.skipif(
+    not homotopy_available(), reason="spacerobot.planning.homotopy is not available"
+)
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +59,7 @@ def plans():
 
 
 # -- kinematics -----------------------------------------------------------------
+
 
 def test_lengths_come_from_the_parameters():
     p = spacerobot.Parameters()
@@ -81,14 +94,17 @@ def test_derivatives_match_central_differences():
         E = np.eye(5)
         fd_J = np.stack([(KIN.output(q + h * e) - KIN.output(q - h * e)) / (2 * h) for e in E], -1)
         np.testing.assert_allclose(KIN.jacobian(q), fd_J, atol=1e-8)
-        fd_H = np.stack([(KIN.jacobian(q + h * e) - KIN.jacobian(q - h * e)) / (2 * h)
-                         for e in E], -1)
+        fd_H = np.stack(
+            [(KIN.jacobian(q + h * e) - KIN.jacobian(q - h * e)) / (2 * h) for e in E], -1
+        )
         np.testing.assert_allclose(KIN.jacobian_derivative(q), fd_H, atol=1e-8)
         dq, dv = KIN.jdot_v_derivatives(q, v)
-        fd_q = np.stack([(KIN.jdot_v(q + h * e, v) - KIN.jdot_v(q - h * e, v)) / (2 * h)
-                         for e in E], -1)
-        fd_v = np.stack([(KIN.jdot_v(q, v + h * e) - KIN.jdot_v(q, v - h * e)) / (2 * h)
-                         for e in E], -1)
+        fd_q = np.stack(
+            [(KIN.jdot_v(q + h * e, v) - KIN.jdot_v(q - h * e, v)) / (2 * h) for e in E], -1
+        )
+        fd_v = np.stack(
+            [(KIN.jdot_v(q, v + h * e) - KIN.jdot_v(q, v - h * e)) / (2 * h) for e in E], -1
+        )
         np.testing.assert_allclose(dq, fd_q, atol=1e-7)
         np.testing.assert_allclose(dv, fd_v, atol=1e-7)
         # Jdot = sum_k dJ/dq_k v_k is also d/dt J(q + t v)
@@ -100,25 +116,27 @@ def test_desired_output_is_eq_3_41_and_its_derivatives_agree():
     d = example_output()
     assert d.t_f == 5.0
     np.testing.assert_allclose(d.position(0.0), [15.0, 0.0, math.cos(math.pi / 4)], atol=1e-14)
-    np.testing.assert_allclose(d.position(5.0), [0.0, 15.0, math.cos(3 * math.pi / 4)],
-                               atol=1e-14)
+    np.testing.assert_allclose(d.position(5.0), [0.0, 15.0, math.cos(3 * math.pi / 4)], atol=1e-14)
     np.testing.assert_allclose(d.velocity(0.0)[:2], 0.0, atol=1e-14)
     np.testing.assert_allclose(d.velocity(5.0)[:2], 0.0, atol=1e-14)
     h = 1e-5
     for t in (0.7, 2.5, 4.1):
-        np.testing.assert_allclose(d.velocity(t),
-                                   (d.position(t + h) - d.position(t - h)) / (2 * h), atol=1e-8)
-        np.testing.assert_allclose(d.acceleration(t),
-                                   (d.velocity(t + h) - d.velocity(t - h)) / (2 * h), atol=1e-8)
+        np.testing.assert_allclose(
+            d.velocity(t), (d.position(t + h) - d.position(t - h)) / (2 * h), atol=1e-8
+        )
+        np.testing.assert_allclose(
+            d.acceleration(t), (d.velocity(t + h) - d.velocity(t - h)) / (2 * h), atol=1e-8
+        )
 
 
 # -- initial configurations -----------------------------------------------------
+
 
 @pytest.mark.parametrize("case", [1, 2])
 def test_initial_configurations_are_projected_onto_the_output(case):
     y0 = example_output().position(0.0)
     miss = np.max(np.abs(KIN.output(np.array(CASES[case])) - y0))
-    assert 1e-6 < miss < 1e-4                       # the printed 4 digits
+    assert 1e-6 < miss < 1e-4  # the printed 4 digits
     c, steps = project_onto_output(CASES[case], y0)
     assert np.max(np.abs(KIN.output(c) - y0)) <= 1e-13 and steps <= 3
     assert np.max(np.abs(c - np.array(CASES[case]))) < 1e-4
@@ -133,13 +151,14 @@ def test_unprojected_start_is_reported_not_hidden():
 
 # -- the plans --------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("case", [1, 2])
 def test_plan_realises_the_output_and_meets_both_end_conditions(plans, case):
     plan = plans[case]
     assert plan.success, plan.message
     planner_c = Planner(CASES[case]).c
-    np.testing.assert_array_equal(plan.q[0], planner_c)            # q(0) = c
-    assert plan.end_condition < 1e-8                                 # v(t_f) = J^+ y_d'(t_f)
+    np.testing.assert_array_equal(plan.q[0], planner_c)  # q(0) = c
+    assert plan.end_condition < 1e-8  # v(t_f) = J^+ y_d'(t_f)
     assert plan.output_error < 1e-8 and plan.velocity_error < 1e-8
     assert plan.cost == pytest.approx(COST[case], abs=1e-8)
     # the realised qdd is the derivative of the realised qd (fourth-order differences)
@@ -149,8 +168,11 @@ def test_plan_realises_the_output_and_meets_both_end_conditions(plans, case):
     np.testing.assert_allclose(dqd, plan.qdd[2:-2], atol=1e-6)
     # and the cost is the integral of qd^T qd (Simpson on the grid)
     integrand = np.sum(plan.qd**2, axis=1)
-    simpson = h / 3 * (integrand[0] + integrand[-1] + 4 * integrand[1:-1:2].sum()
-                       + 2 * integrand[2:-1:2].sum())
+    simpson = (
+        h
+        / 3
+        * (integrand[0] + integrand[-1] + 4 * integrand[1:-1:2].sum() + 2 * integrand[2:-1:2].sum())
+    )
     assert simpson == pytest.approx(plan.cost, abs=1e-9)
 
 
@@ -159,7 +181,7 @@ def test_output_error_falls_with_the_order_of_rk4():
     for n in (200, 400):
         planner = Planner(CASES[1], n_steps=n)
         errors.append(planner.solve("newton").output_error)
-    assert 12 < errors[0] / errors[1] < 20                         # 2^4 = 16
+    assert 12 < errors[0] / errors[1] < 20  # 2^4 = 16
 
 
 def test_the_system_keeps_J_v_minus_yd_constant_off_the_solution():
@@ -181,14 +203,15 @@ def test_the_system_keeps_J_v_minus_yd_constant_off_the_solution():
     assert 12 < deviations[0] / deviations[1] < 20 and deviations[1] < 1e-5
 
 
-@pytest.mark.parametrize("formulation, unknowns", [("euler", "velocity"),
-                                                   ("euler", "redundant"),
-                                                   ("pontryagin", "velocity")])
+@pytest.mark.parametrize(
+    "formulation, unknowns",
+    [("euler", "velocity"), ("euler", "redundant"), ("pontryagin", "velocity")],
+)
 def test_unknowns_and_initial_rates_correspond(formulation, unknowns):
     planner = Planner(CASES[2], W=W_FULL, formulation=formulation, unknowns=unknowns, n_steps=10)
     J = KIN.jacobian(planner.c)
     rng = np.random.default_rng(6)
-    N = np.linalg.svd(J)[2][3:].T                   # null space of J(c)
+    N = np.linalg.svd(J)[2][3:].T  # null space of J(c)
     w = planner.initial_rate(planner.guess("min-norm")) + N @ rng.standard_normal(2)
     np.testing.assert_allclose(planner.initial_rate(planner.unknowns_from_rate(w)), w, atol=1e-12)
 
@@ -199,9 +222,10 @@ def test_F_zero_implies_J_w_equals_yd(plans):
         np.testing.assert_allclose(J @ plans[case].w, example_output().velocity(0.0), atol=1e-9)
 
 
-@pytest.mark.parametrize("formulation, unknowns", [("euler", "velocity"),
-                                                   ("euler", "redundant"),
-                                                   ("pontryagin", "velocity")])
+@pytest.mark.parametrize(
+    "formulation, unknowns",
+    [("euler", "velocity"), ("euler", "redundant"), ("pontryagin", "velocity")],
+)
 @pytest.mark.parametrize("W", [None, W_FULL], ids=["W=I", "W full"])
 def test_variational_jacobian_matches_central_differences(formulation, unknowns, W):
     planner = Planner(CASES[2], W=W, formulation=formulation, unknowns=unknowns, n_steps=200)
@@ -209,8 +233,12 @@ def test_variational_jacobian_matches_central_differences(formulation, unknowns,
     x = planner.guess("min-norm") + 0.05 * rng.standard_normal(planner.n_unknowns)
     DF = planner.jacobian(x)
     h = 1e-6
-    fd = np.column_stack([(planner.residual(x + h * e) - planner.residual(x - h * e)) / (2 * h)
-                          for e in np.eye(planner.n_unknowns)])
+    fd = np.column_stack(
+        [
+            (planner.residual(x + h * e) - planner.residual(x - h * e)) / (2 * h)
+            for e in np.eye(planner.n_unknowns)
+        ]
+    )
     assert np.max(np.abs(DF - fd)) <= 1e-6 * np.max(np.abs(DF))
 
 
@@ -229,16 +257,20 @@ def test_euler_and_pontryagin_forms_give_one_trajectory(plans, case):
 
 def test_weighted_cost_forms_agree_and_weighted_plan_is_cheaper_in_its_own_weight(plans):
     euler = Planner(CASES[1], W=W_FULL).solve("newton")
-    pontryagin = Planner(CASES[1], W=W_FULL, formulation="pontryagin").solve("newton",
-                                                                             guess="transcription")
+    pontryagin = Planner(CASES[1], W=W_FULL, formulation="pontryagin").solve(
+        "newton", guess="transcription"
+    )
     assert euler.success and pontryagin.success
     assert np.max(np.abs(euler.q - pontryagin.q)) < 1e-8
     # the plan for W = I, costed with W_FULL, costs more than the plan for W_FULL
     unweighted = plans[1]
     integrand = np.einsum("ki,ij,kj->k", unweighted.qd, W_FULL, unweighted.qd)
     h = unweighted.t[1] - unweighted.t[0]
-    cost_W = h / 3 * (integrand[0] + integrand[-1] + 4 * integrand[1:-1:2].sum()
-                      + 2 * integrand[2:-1:2].sum())
+    cost_W = (
+        h
+        / 3
+        * (integrand[0] + integrand[-1] + 4 * integrand[1:-1:2].sum() + 2 * integrand[2:-1:2].sum())
+    )
     assert euler.cost < cost_W
 
 
@@ -263,7 +295,7 @@ def test_direct_transcription_agrees_within_its_discretisation_error(plans, case
         errors.append(min(np.max(np.abs(tr.q - m.q[::stride])) for m in minima))
         cost_errors.append(abs(tr.cost - plan.cost))
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
-    assert np.all(ratios > 3.0) and errors[-1] < 2e-3             # O(h^2): 4 per halving
+    assert np.all(ratios > 3.0) and errors[-1] < 2e-3  # O(h^2): 4 per halving
     assert cost_errors[-1] < 3e-3 and cost_errors[0] / cost_errors[-1] > 10
 
 
@@ -288,7 +320,7 @@ def test_case_1_has_a_symmetric_saddle_and_two_mirror_minima():
     np.testing.assert_allclose(mirror.q[:, [3, 2]], minimum.q[:, [2, 3]], atol=1e-8)
     # the transcription started on the symmetric extremal leaves it: not a minimum
     K = 20
-    start = symmetric.q[::(symmetric.t.size - 1) // K].copy()
+    start = symmetric.q[:: (symmetric.t.size - 1) // K].copy()
     start[1:, 2] += 1e-4
     start[1:, 3] -= 1e-4
     tr = transcribe(CASES[1], n_intervals=K, guess=start)
@@ -296,6 +328,7 @@ def test_case_1_has_a_symmetric_saddle_and_two_mirror_minima():
 
 
 # -- solvers ----------------------------------------------------------------------
+
 
 @needs_homotopy
 @pytest.mark.parametrize("case", [1, 2])
@@ -327,20 +360,21 @@ def test_homotopy_out_of_budget_reports():
     assert plan.status == NOT_CONVERGED and not plan.success
     assert "max_steps" in plan.message and plan.lam < 1.0
     from spacerobot.planning.homotopy import STEP_BUDGET
+
     assert plan.solver_status == STEP_BUDGET
-    assert plan.q.shape == (201, 5)                  # the last iterate's trajectory is kept
+    assert plan.q.shape == (201, 5)  # the last iterate's trajectory is kept
 
 
 def test_iterate_outside_the_domain_of_F_reports():
     planner = Planner(CASES[1], n_steps=200)
     w = planner.initial_rate(planner.guess("min-norm"))
-    w[4] = 1.0                    # th3 rate: psi drifts out of [-1, 1] before t_f
+    w[4] = 1.0  # th3 rate: psi drifts out of [-1, 1] before t_f
     assert np.all(np.isnan(planner.residual(w))) and np.all(np.isnan(planner.jacobian(w)))
     traj = planner.trajectory(w)
     assert traj.status == SINGULAR and traj.t[-1] < 5.0
     plan = planner.solve("newton", w)
     assert plan.status == SINGULAR and "singular" in plan.message and not plan.success
-    assert 0 < plan.q.shape[0] < 201                 # rows up to the singularity are kept
+    assert 0 < plan.q.shape[0] < 201  # rows up to the singularity are kept
 
 
 def test_newton_with_a_small_budget_reports():
@@ -350,11 +384,15 @@ def test_newton_with_a_small_budget_reports():
 
 # -- bad input ----------------------------------------------------------------------
 
+
 def _desired(psi, dpsi, ddpsi, t_f=5.0):
     base = example_output()
-    return DesiredOutput(lambda t: np.r_[base.position(t)[:2], psi(t)],
-                         lambda t: np.r_[base.velocity(t)[:2], dpsi(t)],
-                         lambda t: np.r_[base.acceleration(t)[:2], ddpsi(t)], t_f)
+    return DesiredOutput(
+        lambda t: np.r_[base.position(t)[:2], psi(t)],
+        lambda t: np.r_[base.velocity(t)[:2], dpsi(t)],
+        lambda t: np.r_[base.acceleration(t)[:2], ddpsi(t)],
+        t_f,
+    )
 
 
 def test_unreachable_trajectory_reports():
@@ -369,19 +407,25 @@ def test_unreachable_trajectory_reports():
 def test_trajectory_through_a_singular_J_reports():
     # th3 from pi/4 to pi: psi = cos th3 reaches -1 at t_f, where sin th3 = 0 and J J^T is singular
     r = 0.15 * math.pi
-    th3 = lambda t: math.pi / 4 + r * t                         # noqa: E731
-    d = _desired(lambda t: math.cos(th3(t)), lambda t: -r * math.sin(th3(t)),
-                 lambda t: -r * r * math.cos(th3(t)))
+    th3 = lambda t: math.pi / 4 + r * t  # noqa: E731
+    d = _desired(
+        lambda t: math.cos(th3(t)),
+        lambda t: -r * math.sin(th3(t)),
+        lambda t: -r * r * math.cos(th3(t)),
+    )
     plan = Planner(CASES[1], d, n_steps=200).solve("newton")
     assert plan.status == SINGULAR and "singular" in plan.message and not plan.success
 
 
-@pytest.mark.parametrize("W, error", [
-    (np.diag([1.0, 1.0, 1.0, 1.0, -1.0]), ParameterError),     # indefinite
-    (np.diag([1.0, 1.0, 0.0, 1.0, 1.0]), ParameterError),      # semidefinite
-    (np.eye(5) + np.triu(np.ones((5, 5)), 1), ParameterError),  # not symmetric
-    (np.eye(4), DimensionError),
-])
+@pytest.mark.parametrize(
+    "W, error",
+    [
+        (np.diag([1.0, 1.0, 1.0, 1.0, -1.0]), ParameterError),  # indefinite
+        (np.diag([1.0, 1.0, 0.0, 1.0, 1.0]), ParameterError),  # semidefinite
+        (np.eye(5) + np.triu(np.ones((5, 5)), 1), ParameterError),  # not symmetric
+        (np.eye(4), DimensionError),
+    ],
+)
 def test_bad_weight_raises(W, error):
     with pytest.raises(error, match="W"):
         Planner(CASES[1], W=W)
@@ -423,8 +467,15 @@ def test_plan_shortcut():
 
 
 def test_robustness_table_rows():
-    rows = planning.robustness_table(2, n_guesses=2, sigmas=(0.3,), center="reference",
-                                     unknowns=("redundant",), methods=("newton",), n_steps=200)
+    rows = planning.robustness_table(
+        2,
+        n_guesses=2,
+        sigmas=(0.3,),
+        center="reference",
+        unknowns=("redundant",),
+        methods=("newton",),
+        n_steps=200,
+    )
     assert len(rows) == 1
     row = rows[0]
     assert row["runs"] == 2 and 0 <= row["successes"] <= 2 and row["defined"] == 2

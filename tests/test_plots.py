@@ -53,8 +53,8 @@ def rot(theta):
 def tips(params, q):
     """Tip deflections u12, u23 = Phi_i(L_i)^T xi_i."""
     n = params.n_modes
-    u12 = shape_functions(n, [params.L1], params.L1)[:, 0] @ q[6:6 + n]
-    u23 = shape_functions(n, [params.L2], params.L2)[:, 0] @ q[6 + n:]
+    u12 = shape_functions(n, [params.L1], params.L1)[:, 0] @ q[6 : 6 + n]
+    u23 = shape_functions(n, [params.L2], params.L2)[:, 0] @ q[6 + n :]
     return u12, u23
 
 
@@ -73,13 +73,25 @@ def output(params, q):
     x0, y0, th0, th1, th2, th3 = q[:6]
     u12, u23 = tips(params, q)
     L0, L1, L2, L3 = params.L0, params.L1, params.L2, params.L3
-    return np.array([
-        x0 - L0 * math.sin(th0) + L1 * math.cos(th1) + L2 * math.cos(th2) + L3 * math.cos(th3)
-        - u12 * math.sin(th1) - u23 * math.sin(th2),
-        y0 + L0 * math.cos(th0) + L1 * math.sin(th1) + L2 * math.sin(th2) + L3 * math.sin(th3)
-        + u12 * math.cos(th1) + u23 * math.cos(th2),
-        th3,
-    ])
+    return np.array(
+        [
+            x0
+            - L0 * math.sin(th0)
+            + L1 * math.cos(th1)
+            + L2 * math.cos(th2)
+            + L3 * math.cos(th3)
+            - u12 * math.sin(th1)
+            - u23 * math.sin(th2),
+            y0
+            + L0 * math.cos(th0)
+            + L1 * math.sin(th1)
+            + L2 * math.sin(th2)
+            + L3 * math.sin(th3)
+            + u12 * math.cos(th1)
+            + u23 * math.cos(th2),
+            th3,
+        ]
+    )
 
 
 def synthetic_results(params=PARAMS, duration=2.0, samples=201):
@@ -95,9 +107,13 @@ def synthetic_results(params=PARAMS, duration=2.0, samples=201):
     for j in range(2 * n):
         q[:, 6 + j] = 0.01 * np.cos(2.0 * math.pi * (1.0 + 0.3 * j) * t) * np.exp(-t)
     qd = np.gradient(q, t, axis=0)
-    y_t = np.column_stack((10.0 * np.sin(math.pi * t / 10.0),
-                           10.0 + 10.0 * np.sin(math.pi * t / 10.0),
-                           3.0 * math.pi * t / 20.0))
+    y_t = np.column_stack(
+        (
+            10.0 * np.sin(math.pi * t / 10.0),
+            10.0 + 10.0 * np.sin(math.pi * t / 10.0),
+            3.0 * math.pi * t / 20.0,
+        )
+    )
     y_e = np.array([output(params, qi) for qi in q])
     e = y_t - y_e
     ed = np.gradient(e, t, axis=0)
@@ -111,12 +127,22 @@ def synthetic_results(params=PARAMS, duration=2.0, samples=201):
     F_lqr[:, :6] = 1.0 * np.sin(3.0 * t)[:, None]
     z = ed + 20.0 * e
     return {
-        "t": t, "q": q, "qd": qd,
-        "F": F_rigid + F_disturbance + F_lqr, "F_rigid": F_rigid,
-        "F_disturbance": F_disturbance, "F_lqr": F_lqr,
-        "e": e, "ed": ed, "y_t": y_t, "y_e": y_e, "V": 0.5 * z * z,
-        "u12": u[:, 0], "u23": u[:, 1],
-        "status": 0, "message": "reached the end",
+        "t": t,
+        "q": q,
+        "qd": qd,
+        "F": F_rigid + F_disturbance + F_lqr,
+        "F_rigid": F_rigid,
+        "F_disturbance": F_disturbance,
+        "F_lqr": F_lqr,
+        "e": e,
+        "ed": ed,
+        "y_t": y_t,
+        "y_e": y_e,
+        "V": 0.5 * z * z,
+        "u12": u[:, 0],
+        "u23": u[:, 1],
+        "status": 0,
+        "message": "reached the end",
     }
 
 
@@ -166,10 +192,12 @@ def test_undeformed_arms_are_straight_and_end_at_the_joints(angles):
         np.testing.assert_allclose(arm[-1], tip, atol=1e-12)
         d = arm - root
         direction = (tip - root) / np.linalg.norm(tip - root)
-        np.testing.assert_allclose(d[:, 0] * direction[1] - d[:, 1] * direction[0], 0.0,
-                                   atol=1e-12)  # collinear
-        assert np.sum(np.linalg.norm(np.diff(arm, axis=0), axis=1)) == pytest.approx(length,
-                                                                                     rel=1e-12)
+        np.testing.assert_allclose(
+            d[:, 0] * direction[1] - d[:, 1] * direction[0], 0.0, atol=1e-12
+        )  # collinear
+        assert np.sum(np.linalg.norm(np.diff(arm, axis=0), axis=1)) == pytest.approx(
+            length, rel=1e-12
+        )
     np.testing.assert_allclose(o["end_effector"], [j3, out], atol=1e-12)
     np.testing.assert_allclose(o["joints"], [j1, j2, j3, out], atol=1e-12)
     np.testing.assert_allclose(o["base_link"], [q[:2], j1], atol=1e-12)
@@ -189,23 +217,26 @@ def test_base_square_is_centred_on_R_with_side_L0():
 
 def test_deflected_tip_is_offset_laterally_by_u12():
     q = state(0.0)
-    q[6:6 + N] = [0.03, -0.01]
-    q[6 + N:] = [0.02, 0.005]
+    q[6 : 6 + N] = [0.03, -0.01]
+    q[6 + N :] = [0.02, 0.005]
     u12, u23 = tips(PARAMS, q)
     assert abs(u12) > 0.01 and abs(u23) > 0.01
     o = robot_outline(PARAMS, q)
     j1, j2, j3, out = joints(PARAMS, q)
     # In arm 1's axes the tip is at [L1, u12], in arm 2's at [L2, u23].
-    np.testing.assert_allclose(rot(q[3]).T @ (o["arm1"][-1] - o["arm1"][0]), [PARAMS.L1, u12],
-                               atol=1e-12)
-    np.testing.assert_allclose(rot(q[4]).T @ (o["arm2"][-1] - o["arm2"][0]), [PARAMS.L2, u23],
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        rot(q[3]).T @ (o["arm1"][-1] - o["arm1"][0]), [PARAMS.L1, u12], atol=1e-12
+    )
+    np.testing.assert_allclose(
+        rot(q[4]).T @ (o["arm2"][-1] - o["arm2"][0]), [PARAMS.L2, u23], atol=1e-12
+    )
     np.testing.assert_allclose(o["joints"], [j1, j2, j3, out], atol=1e-12)
     np.testing.assert_allclose(o["joints"][3], output(PARAMS, q)[:2], atol=1e-12)
     # Exaggeration scales the lateral offsets only.
     big = robot_outline(PARAMS, q, exaggeration=50.0)
-    np.testing.assert_allclose(rot(q[3]).T @ (big["arm1"][-1] - big["arm1"][0]),
-                               [PARAMS.L1, 50.0 * u12], atol=1e-10)
+    np.testing.assert_allclose(
+        rot(q[3]).T @ (big["arm1"][-1] - big["arm1"][0]), [PARAMS.L1, 50.0 * u12], atol=1e-10
+    )
     np.testing.assert_allclose(big["arm1"][0], o["arm1"][0])
 
 
@@ -364,6 +395,7 @@ def test_animate_writes_a_gif(tmp_path):
     assert data[:6] in (b"GIF87a", b"GIF89a")
     assert [p.name for p in tmp_path.iterdir()] == ["animation.gif"]
     from PIL import Image
+
     with Image.open(path) as im:
         assert im.n_frames == 5  # round(0.5 s * 8 fps) + 1
 

@@ -1,4 +1,5 @@
 """Progress reports: a redrawn bar on a terminal, a few plain lines anywhere else."""
+
 import io
 
 from spacerobot.cli import progress as P
@@ -17,14 +18,14 @@ def test_not_a_terminal_writes_a_line_every_few_seconds_and_no_carriage_returns(
     monkeypatch.setattr(P.time, "perf_counter", clock)
     out = io.StringIO()
     bar = P.Progress("unknown-case2", stream=out, every=10.0)
-    for k in range(5001):                   # a 5001-sample run over 50 s: one call per sample
+    for k in range(5001):  # a 5001-sample run over 50 s: one call per sample
         clock.now = k * 0.01
         bar(k + 1, 5001)
     bar.close()
     text = out.getvalue()
     assert "\r" not in text
     lines = text.splitlines()
-    assert 4 <= len(lines) <= 6, lines      # every 10 s of 50, and the last one
+    assert 4 <= len(lines) <= 6, lines  # every 10 s of 50, and the last one
     assert lines[-1].startswith("  unknown-case2: 5001/5001 samples (100 %)")
 
 

@@ -6,13 +6,14 @@ otherwise, the docstring says so. The runs are the variants of
 ``spacerobot.studies.reproduction.VARIANTS`` (what ``python -m spacerobot.sim case1`` and
 ``case2`` run), simulated once per session (conftest.sec43) in 0.1-3 s each.
 """
+
 import numpy as np
 import pytest
 
 from spacerobot import Robot
-from spacerobot.studies import reproduction
-from spacerobot.simulation.metrics import Docking, bursting, true_outcome
 from spacerobot.simulation import FINISHED
+from spacerobot.simulation.metrics import Docking, bursting, true_outcome
+from spacerobot.studies import reproduction
 
 VARIANTS = {v.label: v for v in reproduction.VARIANTS}
 
@@ -42,14 +43,15 @@ def test_errors_do_not_enter_the_eps_neighbourhood(sec43, case):
     assert np.abs(r.e[after]).max() < 1e-2
     floor = (20.0 * 1e-3) ** 2 / 8
     V_after = r.V[after].max(axis=0)
-    assert (V_after > 1e-6).all()                       # not inside the eps-neighbourhood
-    assert floor / 3 < V_after[2] < 3 * floor           # the orientation sits on the floor
-    assert np.abs(r.u12[after]).max() < 0.05             # tip vibration after t_s [m]
+    assert (V_after > 1e-6).all()  # not inside the eps-neighbourhood
+    assert floor / 3 < V_after[2] < 3 * floor  # the orientation sits on the floor
+    assert np.abs(r.u12[after]).max() < 0.05  # tip vibration after t_s [m]
 
 
 @pytest.mark.parametrize("case", [1, 2])
-@pytest.mark.parametrize("variant, stop", [("mass-only", (0.007, 0.0095)),
-                                           ("mass-only-no-tip-acceleration", (0.5, 2.0))])
+@pytest.mark.parametrize(
+    "variant, stop", [("mass-only", (0.007, 0.0095)), ("mass-only-no-tip-acceleration", (0.5, 2.0))]
+)
 def test_mass_only_design_fails(sec43, case, variant, stop):
     """Sec. 4.2.3 says the mass-only design (Eq. 4.55) "still is able to produce good system
     performance". At N = 5 it does not: with the measured tip accelerations both cases
@@ -117,6 +119,7 @@ def test_measured_tip_accelerations_cost_force_at_the_start(sec43, case):
     the initial strain energy (every xi = 0.01) drives tip accelerations near 1500 m/s^2.
     After 0.1 s the peaks are about 1.4e5 N and 2.2e4 N."""
     from spacerobot.simulation.results import peak_forces
+
     with_tip = peak_forces(sec43(case, "full-modification"))["force"]
     without = peak_forces(sec43(case, "full-no-tip-acceleration"))["force"]
     assert 1.0e6 < with_tip["max"] < 1.4e6 and with_tip["t"] <= 0.005
@@ -125,8 +128,10 @@ def test_measured_tip_accelerations_cost_force_at_the_start(sec43, case):
     assert 1.5e4 < without["max_after_start"] < 3e4
 
 
-@pytest.mark.parametrize("n_modes, energy, tip_acc", [(5, (15.0, 20.0), (1000.0, 2000.0)),
-                                                      (3, (1.5, 2.2), (0.0, 1000.0))])
+@pytest.mark.parametrize(
+    "n_modes, energy, tip_acc",
+    [(5, (15.0, 20.0), (1000.0, 2000.0)), (3, (1.5, 2.2), (0.0, 1000.0))],
+)
 def test_initial_strain_energy_and_tip_accelerations(n_modes, energy, tip_acc):
     """Every xi = 0.01 stores about 17 J of strain energy at N = 5 against 1.8 J at N = 3
     (the higher shape functions are stiffer), and at N = 5 it gives tip accelerations near
@@ -145,16 +150,16 @@ def test_initial_strain_energy_and_tip_accelerations(n_modes, energy, tip_acc):
 def test_gentle_start_carries_the_tip_deflections_in_the_first_mode():
     """unknown-case2-gentle (not the dissertation's): the same tip deflections as every
     xi = 0.01, in the first mode alone, store 0.012 J instead of 16.9 J, and the run docks."""
-    from spacerobot.simulation.scenario import load_scenario
     from spacerobot.simulation import simulate
+    from spacerobot.simulation.scenario import load_scenario
+
     robot = Robot(n_modes=5)
     sc = load_scenario("unknown-case2-gentle")
     q = np.zeros(robot.n)
     q[:6], q[6:] = sc.initial.q_r, sc.initial.xi
     uniform = q.copy()
     uniform[6:] = 0.01
-    np.testing.assert_allclose(robot.tip_deflections(q), robot.tip_deflections(uniform),
-                               rtol=1e-12)
+    np.testing.assert_allclose(robot.tip_deflections(q), robot.tip_deflections(uniform), rtol=1e-12)
     assert 0.01 < robot.strain_energy(q) < 0.015 < 15.0 < robot.strain_energy(uniform)
     r = simulate(sc)
     assert Docking().docked(r), r.message
@@ -166,8 +171,12 @@ def test_exit_status_rule():
     ok = [J("a", "docks", "", "docks", True, True), J("b", "docks", "", "fails", False, False)]
     assert reproduction.exit_status(ok) == 0
     assert reproduction.exit_status(ok + [J("c", "docks", "", "fails", False, True)]) == 1
-    assert reproduction.exit_status(ok + [J("d", "bursts", "", "could not run", False, False,
-                                            ran=False)]) == 1
+    assert (
+        reproduction.exit_status(
+            ok + [J("d", "bursts", "", "could not run", False, False, ran=False)]
+        )
+        == 1
+    )
 
 
 @pytest.mark.slow
@@ -175,14 +184,21 @@ def test_case2_command_shows_expected_against_observed(tmp_path, capsys):
     """``python -m spacerobot.sim case2``: exit status 0 (the defaults dock and every variant
     ran), a row per run with the expectation, the observation and whether they agree."""
     from spacerobot.cli.sim import main
+
     assert main(["case2", "--no-plots", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    table = out[out.index("\nrun "):]
+    table = out[out.index("\nrun ") :]
     rows = {line.split()[0]: line for line in table.strip().splitlines()[1:] if line.strip()}
     assert {"known-target", *VARIANTS} <= rows.keys()
     assert "NO" in rows["mass-only"] and "fails" in rows["mass-only"]
-    for label in ("known-target", "full-modification", "full-no-tip-acceleration",
-                  "naive-vibration", "original-discrete", "original-continuous"):
+    for label in (
+        "known-target",
+        "full-modification",
+        "full-no-tip-acceleration",
+        "naive-vibration",
+        "original-discrete",
+        "original-continuous",
+    ):
         assert " NO " not in rows[label] and "did not run" not in rows[label], rows[label]
         assert " yes " in rows[label], rows[label]
     assert "defaults met their expectations" in out

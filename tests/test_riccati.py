@@ -10,6 +10,7 @@ The robot problem is the elastic block of the default robot (N = 5, nx = 20,
 nu = 10) at the configuration of the Chapter 4 example, undamped (Ce = 0)
 unless a test says otherwise, at T = 1 ms, with the weights of Sec. 4.3.
 """
+
 import math
 import os
 import subprocess
@@ -22,11 +23,18 @@ import scipy.linalg
 
 import spacerobot
 from spacerobot.control import riccati
+from spacerobot.control.riccati import (
+    RiccatiWorkspace,
+    dare,
+    dare_gain,
+    dare_residual,
+    newton_step,
+    sda,
+    stein_doubling,
+)
+from spacerobot.control.zoh import THETA_13, DiscretizeWorkspace, ExpmWorkspace, discretize, expm
 from spacerobot.errors import DimensionError, ParameterError, SolverError
 from spacerobot.model.linalg import lu_factor, lu_solve_many
-from spacerobot.control.riccati import (RiccatiWorkspace, dare, dare_gain, dare_residual, newton_step,
-                                sda, stein_doubling)
-from spacerobot.control.zoh import THETA_13, DiscretizeWorkspace, ExpmWorkspace, discretize, expm
 
 T = 1e-3
 N_MODES = 5
@@ -34,8 +42,14 @@ NX, NU = 4 * N_MODES, 2 * N_MODES
 EPS = 2.0**-52
 #: Rigid configuration of the Chapter 4 example: th1, th2, th3 (q[3:6]).
 ANGLES = (0.5 * np.pi, 0.4775 * np.pi, 0.25 * np.pi)
-Q_ROBOT = np.diag(np.r_[2e4 * np.ones(N_MODES), 1e4 * np.ones(N_MODES),
-                        2e4 * np.ones(N_MODES), 1e4 * np.ones(N_MODES)])
+Q_ROBOT = np.diag(
+    np.r_[
+        2e4 * np.ones(N_MODES),
+        1e4 * np.ones(N_MODES),
+        2e4 * np.ones(N_MODES),
+        1e4 * np.ones(N_MODES),
+    ]
+)
 R_ROBOT = np.eye(NU)
 
 
@@ -127,6 +141,7 @@ def symmetric_perturbation(X, eps, rng):
 # linalg addition
 # ---------------------------------------------------------------------------
 
+
 def test_lu_solve_many_matches_numpy():
     rng = np.random.default_rng(0)
     for n, m in [(1, 1), (5, 3), (20, 20), (20, 7)]:
@@ -137,13 +152,14 @@ def test_lu_solve_many_matches_numpy():
         X = np.zeros((n, m))
         lu_solve_many(LU, piv, B, X)
         assert np.allclose(X, np.linalg.solve(A, B), rtol=1e-11, atol=1e-12)
-        lu_solve_many(LU, piv, B, B)     # in place
+        lu_solve_many(LU, piv, B, B)  # in place
         assert np.array_equal(B, X)
 
 
 # ---------------------------------------------------------------------------
 # expm
 # ---------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("n", [5, 20, 30])
 @pytest.mark.parametrize("norm", [0.01, 0.1, 1.0, 10.0, 20.0, 50.0, 100.0])
@@ -200,6 +216,7 @@ def test_expm_exact_cases():
 # ---------------------------------------------------------------------------
 # discretize (Eq. 4.45)
 # ---------------------------------------------------------------------------
+
 
 def _augmented_reference(A, B, T):
     nx, nu = B.shape
@@ -258,6 +275,7 @@ def test_discretize_singular_A():
 # DARE (Eq. 4.47) and gain (Eq. 4.48)
 # ---------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("nx, nu", [(2, 1), (4, 2), (8, 3), (20, 10), (20, 2)])
 @pytest.mark.parametrize("seed", range(5))
 def test_sda_matches_scipy_on_random_problems(nx, nu, seed):
@@ -286,7 +304,7 @@ def test_gain_and_residual_match_their_formulas():
     assert dare_gain(A, B, R, X, K, work)
     assert np.allclose(K, scipy_gain(A, B, R, X), rtol=1e-12, atol=1e-14)
     assert dare_residual(A, B, Q, R, X, work) < 1e-13
-    Y = 1.001 * X                # residual of Y = 1.001 X, written out
+    Y = 1.001 * X  # residual of Y = 1.001 X, written out
     r = Y - (A.T @ Y @ A - A.T @ Y @ B @ scipy_gain(A, B, R, Y) + Q)
     expected = np.linalg.norm(r, 1) / np.linalg.norm(Y, 1)
     assert dare_residual(A, B, Q, R, Y, work) == pytest.approx(expected, rel=1e-8)
@@ -369,10 +387,11 @@ def test_sda_iteration_budget_on_the_robot(robot, damping):
     Ad, Bd = robot_discrete(robot, damping=damping)
     X = np.zeros((NX, NX))
     work = RiccatiWorkspace.allocate(NX, NU)
-    converged, iterations, change = sda(Ad, Bd, Q_ROBOT, R_ROBOT, X, work,
-                                        riccati.SDA_TOL, riccati.SDA_MAX_ITER)
+    converged, iterations, change = sda(
+        Ad, Bd, Q_ROBOT, R_ROBOT, X, work, riccati.SDA_TOL, riccati.SDA_MAX_ITER
+    )
     assert converged and change <= riccati.SDA_TOL
-    assert np.array_equal(X, X.T) and np.array_equal(work.Gk, work.Gk.T)   # symmetrised
+    assert np.array_equal(X, X.T) and np.array_equal(work.Gk, work.Gk.T)  # symmetrised
     K = np.zeros((NU, NX))
     dare_gain(Ad, Bd, R_ROBOT, X, K, work)
     rho = spectral_radius(Ad - Bd @ K)
@@ -385,6 +404,7 @@ def test_sda_iteration_budget_on_the_robot(robot, damping):
 # Stein doubling and the Newton-Hewer step
 # ---------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("rho", [0.3, 0.9, 0.999])
 def test_stein_doubling_matches_scipy(rho):
     """X = Ac' X Ac + S0 against scipy's discrete Lyapunov solver, within the budget."""
@@ -395,8 +415,9 @@ def test_stein_doubling_matches_scipy(rho):
     C = rng.standard_normal((n, n))
     S0 = C.T @ C + np.eye(n)
     S = S0.copy()
-    converged, iterations, _ = stein_doubling(Ac, S, RiccatiWorkspace.allocate(n, 1),
-                                              riccati.STEIN_TOL, riccati.STEIN_MAX_ITER)
+    converged, iterations, _ = stein_doubling(
+        Ac, S, RiccatiWorkspace.allocate(n, 1), riccati.STEIN_TOL, riccati.STEIN_MAX_ITER
+    )
     assert converged
     assert iterations <= doubling_budget(rho)
     X_ref = scipy.linalg.solve_discrete_lyapunov(Ac.T, S0)
@@ -407,8 +428,9 @@ def test_stein_doubling_matches_scipy(rho):
 def test_stein_doubling_reports_an_unstable_matrix():
     Ac = np.diag([1.5, 0.5])
     S = np.eye(2)
-    converged, iterations, change = stein_doubling(Ac, S, RiccatiWorkspace.allocate(2, 1),
-                                                   1e-12, 40)
+    converged, iterations, change = stein_doubling(
+        Ac, S, RiccatiWorkspace.allocate(2, 1), 1e-12, 40
+    )
     assert not converged
     assert iterations < 40 or not math.isfinite(change)
 
@@ -421,8 +443,9 @@ def _quadratic_ratios(Ad, Bd, Q, R, X_star, epsilons, seed):
     for eps in epsilons:
         X0 = symmetric_perturbation(X_star, eps, np.random.default_rng(seed))
         X1 = np.zeros_like(X0)
-        converged, iterations, _ = newton_step(Ad, Bd, Q, R, X0, X1, work,
-                                               riccati.STEIN_TOL, riccati.STEIN_MAX_ITER)
+        converged, iterations, _ = newton_step(
+            Ad, Bd, Q, R, X0, X1, work, riccati.STEIN_TOL, riccati.STEIN_MAX_ITER
+        )
         assert converged
         e0, e1 = rel(X0, X_star), rel(X1, X_star)
         assert e1 < e0
@@ -480,8 +503,9 @@ def test_newton_warm_start_on_a_slowly_varying_robot(robot):
     K = np.zeros((NU, NX))
     for k in range(1, 21):
         Ad, Bd = robot_discrete(robot, np.array(ANGLES) + rate * k * T)
-        converged, iterations, _ = newton_step(Ad, Bd, Q_ROBOT, R_ROBOT, X, X_next, work,
-                                               riccati.STEIN_TOL, riccati.STEIN_MAX_ITER)
+        converged, iterations, _ = newton_step(
+            Ad, Bd, Q_ROBOT, R_ROBOT, X, X_next, work, riccati.STEIN_TOL, riccati.STEIN_MAX_ITER
+        )
         assert converged
         assert iterations <= doubling_budget(spectral_radius(work.Ac))
         X[...] = X_next
@@ -515,6 +539,7 @@ def test_dare_newton_from_the_previous_sample(robot, robot_problem):
 # the convenience: failures and bad input
 # ---------------------------------------------------------------------------
 
+
 def test_dare_raises_when_not_stabilisable():
     """An unstable mode no input reaches: no stabilising solution, SolverError."""
     Ad = np.diag([2.0, 0.5])
@@ -524,8 +549,11 @@ def test_dare_raises_when_not_stabilisable():
 
 
 def test_dare_raises_at_the_iteration_cap(robot_problem):
-    with pytest.raises(SolverError, match=r"dare\(method='sda'\) did not converge after 3 "
-                                          r"iterations: last relative change \d"):
+    with pytest.raises(
+        SolverError,
+        match=r"dare\(method='sda'\) did not converge after 3 "
+        r"iterations: last relative change \d",
+    ):
         dare(*robot_problem, max_iter=3)
     Ad, Bd, Q, R = robot_problem
     X0 = symmetric_perturbation(dare(Ad, Bd, Q, R)[0], 1e-3, np.random.default_rng(0))
@@ -611,8 +639,9 @@ def test_compiled_functions_allocate_nothing(tmp_path):
     script = tmp_path / "allocations.py"
     script.write_text(ALLOCATIONS)
     env = {**os.environ, "NUMBA_NRT_STATS": "1"}
-    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                          env=env, timeout=600)
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=600
+    )
     assert done.returncode == 0, done.stderr
     once, fifty = (int(v) for v in done.stdout.split())
     assert fifty == once

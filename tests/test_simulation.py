@@ -1,4 +1,5 @@
 """The closed-loop simulator: plant, zero-order hold, statuses, outputs and CLI."""
+
 import json
 import warnings
 
@@ -6,11 +7,11 @@ import numpy as np
 import pytest
 
 from spacerobot import Robot
+from spacerobot.cli.sim import main
 from spacerobot.errors import ScenarioError
+from spacerobot.simulation import DIVERGED, FINISHED, INTERRUPTED, Simulator, simulate
 from spacerobot.simulation.results import write_results
 from spacerobot.simulation.scenario import Scenario, load_scenario
-from spacerobot.cli.sim import main
-from spacerobot.simulation import DIVERGED, FINISHED, INTERRUPTED, Simulator, simulate
 
 warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
 
@@ -36,8 +37,9 @@ def test_short_run_reaches_the_end(short_run):
     for key in ("q", "qd", "F", "F_rigid", "F_disturbance", "F_lqr"):
         assert getattr(r, key).shape == (K + 1, 12)
         assert np.isfinite(getattr(r, key)).all()
-    np.testing.assert_allclose(r.F, r.F_rigid + r.F_disturbance + r.F_lqr, rtol=1e-9,
-                               atol=1e-9 * np.abs(r.F).max())
+    np.testing.assert_allclose(
+        r.F, r.F_rigid + r.F_disturbance + r.F_lqr, rtol=1e-9, atol=1e-9 * np.abs(r.F).max()
+    )
 
 
 def test_plant_is_the_full_model_under_a_zero_order_hold(short_run):
@@ -98,7 +100,7 @@ def test_divergence_stops_at_that_sample_with_time_and_state():
     assert "diverged at t = " in r.message and "bound" in r.message
     t_stop = float(r.message.split("t = ")[1].split()[0])
     assert t_stop < 0.02
-    assert len(r.t) == int(round(t_stop / 1e-3))        # every row before the failure is kept
+    assert len(r.t) == int(round(t_stop / 1e-3))  # every row before the failure is kept
     assert np.isfinite(r.q).all() and np.isfinite(r.F).all()
     assert np.abs(r.final_state).max() > sc.simulation.divergence_bound
 
@@ -121,8 +123,23 @@ def test_write_results_is_atomic_and_complete(tmp_path, short_run):
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["results.npz", "scenario.toml", "summary.json"]
     d = np.load(tmp_path / "results.npz")
-    for key in ("t", "q", "qd", "F", "F_rigid", "F_disturbance", "F_lqr", "e", "ed", "y_t",
-                "y_e", "V", "u12", "u23", "status"):
+    for key in (
+        "t",
+        "q",
+        "qd",
+        "F",
+        "F_rigid",
+        "F_disturbance",
+        "F_lqr",
+        "e",
+        "ed",
+        "y_t",
+        "y_e",
+        "V",
+        "u12",
+        "u23",
+        "status",
+    ):
         assert key in d.files
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["status"] == 0 and s["message"] == short_run.message
@@ -137,19 +154,22 @@ def test_simulator_rejects_singular_actuators():
         Simulator(sc)
 
 
-@pytest.mark.parametrize("key, value, words", [
-    ("simulation.period", -0.001, ["period", "-0.001", "positive"]),
-    ("simulation.duration", 0.0, ["duration", "positive"]),
-    ("simulation.substeps", 0, ["substeps", ">= 1"]),
-    ("simulation.substeps", 1.5, ["substeps", "integer"]),
-    ("tracking.law", "fast", ["tracking.law", "'fast'", "original"]),
-    ("tracking.beta", "big", ["beta", "number"]),
-    ("target.offset", [1.0, 2.0], ["offset", "3 numbers"]),
-    ("target.amplitude", [1.0, float("nan"), 0.0], ["amplitude[1]", "finite"]),
-    ("tracking.prescribed", ["th0", "th1", "th3"], ["th3"]),
-    ("robot.m1", -1.0, ["m1", "-1.0"]),
-    ("vibration.law", "strong", ["vibration.law"]),
-])
+@pytest.mark.parametrize(
+    "key, value, words",
+    [
+        ("simulation.period", -0.001, ["period", "-0.001", "positive"]),
+        ("simulation.duration", 0.0, ["duration", "positive"]),
+        ("simulation.substeps", 0, ["substeps", ">= 1"]),
+        ("simulation.substeps", 1.5, ["substeps", "integer"]),
+        ("tracking.law", "fast", ["tracking.law", "'fast'", "original"]),
+        ("tracking.beta", "big", ["beta", "number"]),
+        ("target.offset", [1.0, 2.0], ["offset", "3 numbers"]),
+        ("target.amplitude", [1.0, float("nan"), 0.0], ["amplitude[1]", "finite"]),
+        ("tracking.prescribed", ["th0", "th1", "th3"], ["th3"]),
+        ("robot.m1", -1.0, ["m1", "-1.0"]),
+        ("vibration.law", "strong", ["vibration.law"]),
+    ],
+)
 def test_bad_values_name_the_key(key, value, words):
     with pytest.raises(ScenarioError) as info:
         load_scenario("unknown-case1").override(key, value)
@@ -174,6 +194,7 @@ def test_unknown_scenario_lists_the_known_ones():
 def test_scenario_toml_round_trip():
     sc = load_scenario("unknown-case2")
     import tomllib
+
     assert Scenario.from_dict(tomllib.loads(sc.to_toml())) == sc
 
 
@@ -193,8 +214,20 @@ def test_cli_bad_input_exits_2(capsys):
 
 def test_cli_run_writes_outputs(tmp_path, capsys):
     out = tmp_path / "run"
-    code = main(["unknown-case2", "--modes", "3", "--duration", "0.02", "--no-plots",
-                 "--set", "tracking.tip_acceleration=none", "--out", str(out)])
+    code = main(
+        [
+            "unknown-case2",
+            "--modes",
+            "3",
+            "--duration",
+            "0.02",
+            "--no-plots",
+            "--set",
+            "tracking.tip_acceleration=none",
+            "--out",
+            str(out),
+        ]
+    )
     assert code == 0
     assert {p.name for p in out.iterdir()} == {"results.npz", "summary.json", "scenario.toml"}
     assert "run" in capsys.readouterr().out
@@ -202,8 +235,21 @@ def test_cli_run_writes_outputs(tmp_path, capsys):
 
 def test_cli_divergence_exits_1_and_keeps_results(tmp_path):
     out = tmp_path / "run"
-    assert main(["unknown-case1", "--duration", "0.03", "--set", "vibration.modification=mass",
-                 "--no-plots", "--out", str(out)]) == 1
+    assert (
+        main(
+            [
+                "unknown-case1",
+                "--duration",
+                "0.03",
+                "--set",
+                "vibration.modification=mass",
+                "--no-plots",
+                "--out",
+                str(out),
+            ]
+        )
+        == 1
+    )
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == DIVERGED and "diverged" in s["message"]
 
@@ -211,7 +257,12 @@ def test_cli_divergence_exits_1_and_keeps_results(tmp_path):
 def test_user_law_compiled_and_python_agree():
     """A law of one's own (spacerobot.control.controller): compiled inside the loop or called from
     Python, the same function gives the same run; the example holds the configuration."""
-    from spacerobot.control.controller import measurement_layout, station_keeping, station_keeping_gains
+    from spacerobot.control.controller import (
+        measurement_layout,
+        station_keeping,
+        station_keeping_gains,
+    )
+
     sc = _short("unknown-case1", duration=0.2)
     params = station_keeping_gains(sc)
     a = simulate(sc, law=station_keeping, law_params=params)
@@ -223,8 +274,9 @@ def test_user_law_compiled_and_python_agree():
     lay = measurement_layout(3)
     assert lay["qd_e"].stop == 18 + 12 and lay["ydd_t"].stop == 27 + 12
     Q = a.F[0] @ Robot(n_modes=3).input_matrix().T
-    np.testing.assert_allclose(Q[:6], -params[0] * (a.q[0, :6] - params[3:]) - params[1] * a.qd[0, :6],
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        Q[:6], -params[0] * (a.q[0, :6] - params[3:]) - params[1] * a.qd[0, :6], atol=1e-6
+    )
 
 
 def test_python_law_rejected_in_continuous_time():
@@ -241,4 +293,53 @@ def test_warm_started_riccati_gain_matches_a_converged_solution():
     r = simulate(sc.override("simulation.duration", 0.3), check_gain=True)
     assert r.success, r.message
     assert r.gain_error.max() < 1e-6, r.gain_error.max()
-    assert (r.gain_error[1:] > 0).all()            # the check ran at every sample
+    assert (r.gain_error[1:] > 0).all()  # the check ran at every sample
+
+
+LOOP_ALLOCATIONS = """
+import warnings
+warnings.filterwarnings("ignore")
+from numba.core.runtime import rtsys
+from spacerobot.simulation import Simulator
+from spacerobot.simulation.scenario import load_scenario
+
+CASES = [("unknown-case2", {}, False),
+         ("unknown-case1", {"simulation.continuous": True, "noise.q_r": 1e-5}, True),
+         ("unknown-case1", {"tracking.law": "original"}, False)]
+for name, changes, check_gain in CASES:
+    sc = load_scenario(name).override("robot.n_modes", 3).override("simulation.duration", 0.2)
+    for key, value in changes.items():
+        sc = sc.override(key, value)
+    sim = Simulator(sc, check_gain=check_gain)
+    sim.advance(2)
+    counts = []
+    for m in (1, 50):
+        before = rtsys.get_allocation_stats().alloc
+        sim.advance(m)
+        counts.append(rtsys.get_allocation_stats().alloc - before)
+    print(counts[0], counts[1], int(sim.status))
+"""
+
+
+def test_the_whole_loop_allocates_nothing(tmp_path):
+    """Numba's allocation counter (NUMBA_NRT_STATS) over 1 and over 50 samples of the loop is
+    the same, in discrete time, in continuous time with sensor noise and the gain checked, and
+    with the original law: only the call from Python (unboxing the workspace) allocates; the
+    samples (plant, tracking law, vibration control, hold, Riccati solve, gain, logs) add
+    nothing. One subprocess, because the counter must be on before Numba starts."""
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "loop_allocations.py"
+    script.write_text(LOOP_ALLOCATIONS)
+    env = {**os.environ, "NUMBA_NRT_STATS": "1"}
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, env=env, timeout=900
+    )
+    assert done.returncode == 0, done.stderr
+    rows = [[int(v) for v in line.split()] for line in done.stdout.split("\n") if line.strip()]
+    assert len(rows) == 3
+    for once, fifty, status in rows:
+        assert status == -1  # still running: every one of the 51 samples was computed
+        assert fifty == once

@@ -14,6 +14,7 @@ N = 2 (with explicit actuators, see Parameters) makes the rigid-elastic
 blocks 6 x 4, so a transposed coupling block cannot pass by shape; N = 3
 is the smallest N with all three shape families' interactions (CF, CC, CF).
 """
+
 import numpy as np
 import pytest
 
@@ -21,15 +22,13 @@ import spacerobot
 
 # Every body different from its neighbour (arm 1 != arm 2, nonzero base first
 # moment), so that a swapped index or a dropped term shows.
-ASYMMETRIC = dict(m0=40.0, m1=100.0, m2=80.0, m3=2.0, L0=2.5, L1=10.0, L2=8.0, L3=2.0,
-                  S0x=3.0, S0y=-2.0, I0=83.333, I3=333.333, S3=2.0, EI1=1.0e4, EI2=1.5e4)
 ACTUATORS = {2: dict(actuators1=(3.0, 10.0), actuators2=(2.5, 8.0))}
 
 
 @pytest.fixture(scope="module", params=[2, 3])
-def robot(request):
+def robot(request, asymmetric):
     N = request.param
-    params = spacerobot.Parameters(n_modes=N, **ASYMMETRIC, **ACTUATORS.get(N, {}))
+    params = spacerobot.Parameters(n_modes=N, **asymmetric, **ACTUATORS.get(N, {}))
     return spacerobot.Robot(params=params)
 
 
@@ -74,8 +73,9 @@ class Partition:
         self.M_e, self.C_e, self.K_e = (np.zeros((ne, ne)) for _ in range(3))
         self.d_e = np.zeros(ne)
         k.partition_rigid(qr, qdr, p, self.M_r, self.C_r)
-        k.partition_coupling(qr, qdr, qddr, p, self.M_re, self.M_er, self.C_re, self.K_re,
-                             self.C_er)
+        k.partition_coupling(
+            qr, qdr, qddr, p, self.M_re, self.M_er, self.C_re, self.K_re, self.C_er
+        )
         k.partition_elastic(qr, qdr, qddr, p, self.M_e, self.C_e, self.K_e)
         k.elastic_disturbance(qr, qdr, qddr, p, self.d_e)
 
@@ -102,6 +102,7 @@ def assert_blocks_close(got, expected, rtol, what):
 
 
 # ------------------------------------------------------------ 8. perturbation
+
 
 def test_perturbation_mass_and_rigid_blocks(robot):
     """M1 = M(q0), M0 = M1[rigid], and the zero-order equation is f's rigid block.
@@ -138,7 +139,9 @@ def test_perturbation_damping_is_df_dqd(robot):
         for j in range(n):
             e = np.zeros(n)
             e[j] = h
-            fd[:, j] = (residual(robot, q0, qd0 + e, qdd0) - residual(robot, q0, qd0 - e, qdd0)) / (2 * h)
+            fd[:, j] = (residual(robot, q0, qd0 + e, qdd0) - residual(robot, q0, qd0 - e, qdd0)) / (
+                2 * h
+            )
         assert_blocks_close(P.C1, fd, 1e-10, "C1")
         # C1 is not the Christoffel C (it is C + (dC/dqd) qd = 2C for C linear in qd)
         C = robot.coriolis_matrix(q0, qd0)
@@ -186,7 +189,7 @@ def test_disturbance_is_f_on_elastic_rows(robot):
         scale = np.abs(f).max()
         assert np.abs(P.d[:6]).max() < 1e-12 * scale
         assert np.abs(P.d[6:] - f[6:]).max() < 1e-12 * scale
-        assert np.abs(f[6:]).max() > 1e-3 * scale   # the maneuver does disturb the arms
+        assert np.abs(f[6:]).max() > 1e-3 * scale  # the maneuver does disturb the arms
 
 
 def test_first_order_perturbation_residual_is_second_order(robot):
@@ -209,6 +212,7 @@ def test_first_order_perturbation_residual_is_second_order(robot):
 
 
 # ------------------------------------------------------------ 9. direct partitioning
+
 
 def test_partition_blocks_consistent(robot):
     """M_r = M0, C_r = C0, M_er = M_re^T, and the partition blocks are the
@@ -270,8 +274,12 @@ def test_partition_adds_up_to_full_model(robot):
         res_quadratic = []
         for eps in (1e-2, 5e-3, 2.5e-3):
             qe, qde, qdde = eps * a, eps * b, eps * c
-            f = residual(robot, np.concatenate([qr, qe]), np.concatenate([qdr, qde]),
-                         np.concatenate([qddr, qdde]))
+            f = residual(
+                robot,
+                np.concatenate([qr, qe]),
+                np.concatenate([qdr, qde]),
+                np.concatenate([qddr, qdde]),
+            )
             d_r = A.M_re @ qdde + A.C_re @ qde + A.K_re @ qe
             rigid = A.M_r @ qddr + A.C_r @ qdr + d_r
             elastic = A.M_e @ qdde + A.C_e @ qde + A.K_e @ qe + A.d_e

@@ -1,5 +1,6 @@
 """Parameter sweeps on Dask: the spec, the table, serial against a LocalCluster, kill and resume,
 a dying worker."""
+
 import os
 import signal
 import subprocess
@@ -11,8 +12,8 @@ import numpy as np
 import pytest
 
 from spacerobot.cli import sweep as sweep_cli
-from spacerobot.studies import sweep
 from spacerobot.errors import ScenarioError
+from spacerobot.studies import sweep
 from spacerobot.studies.sweep import SweepSpec, read_table, run_one, run_sweep
 
 SPEC = """
@@ -66,6 +67,7 @@ def serial(tmp_path_factory):
 
 # --- the spec ---------------------------------------------------------------
 
+
 def test_runs_are_the_grid_times_the_draws(serial):
     _, spec, _ = serial
     runs = spec.runs()
@@ -91,23 +93,28 @@ def test_run_values_depend_only_on_the_seed_and_the_run(tmp_path, serial):
     assert [r.values for r in again.runs()] == [r.values for r in spec.runs()]
     assert again.fingerprint() == spec.fingerprint()
     other = SweepSpec.from_dict({**again.document, "seed": 8}, source="other")
-    assert [r.values["amplitude"] for r in other.runs()] != [r.values["amplitude"] for r in spec.runs()]
+    assert [r.values["amplitude"] for r in other.runs()] != [
+        r.values["amplitude"] for r in spec.runs()
+    ]
     assert other.fingerprint() != spec.fingerprint()
 
 
-@pytest.mark.parametrize("change, field", [
-    ({"axis": [{"key": "plant.EI"}]}, "axis[0]: expected exactly one of values"),
-    ({"axis": [{"key": "plant.EI", "uniform": [2.0, 1.0]}]}, "axis[0].uniform = [2.0, 1.0]"),
-    ({"axis": [{"key": "plant.EI", "values": [1.0, -1.0]}]}, "plant.EI = -1.0"),
-    ({"axis": [{"key": "plant.mass", "values": [1.0]}]}, "'mass'"),
-    ({"axis": [{"key": "EI", "values": [1.0]}]}, "axis[0].key = 'EI'"),
-    ({"axis": [{"key": "target.amplitude[7]", "values": [1.0]}]}, "target.amplitude[7]"),
-    ({"axis": []}, "axis = []"),
-    ({"draws": 0}, "draws = 0"),
-    ({"base": "no-such-case"}, "base = 'no-such-case'"),
-    ({"set": {"robot.m1": 0.0}}, "set.robot.m1 = 0.0"),
-    ({"bogus": 1}, "unknown key 'bogus'"),
-])
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ({"axis": [{"key": "plant.EI"}]}, "axis[0]: expected exactly one of values"),
+        ({"axis": [{"key": "plant.EI", "uniform": [2.0, 1.0]}]}, "axis[0].uniform = [2.0, 1.0]"),
+        ({"axis": [{"key": "plant.EI", "values": [1.0, -1.0]}]}, "plant.EI = -1.0"),
+        ({"axis": [{"key": "plant.mass", "values": [1.0]}]}, "'mass'"),
+        ({"axis": [{"key": "EI", "values": [1.0]}]}, "axis[0].key = 'EI'"),
+        ({"axis": [{"key": "target.amplitude[7]", "values": [1.0]}]}, "target.amplitude[7]"),
+        ({"axis": []}, "axis = []"),
+        ({"draws": 0}, "draws = 0"),
+        ({"base": "no-such-case"}, "base = 'no-such-case'"),
+        ({"set": {"robot.m1": 0.0}}, "set.robot.m1 = 0.0"),
+        ({"bogus": 1}, "unknown key 'bogus'"),
+    ],
+)
 def test_a_malformed_spec_names_the_field(change, field, serial):
     _, spec, _ = serial
     doc = {**spec.document, **change}
@@ -118,6 +125,7 @@ def test_a_malformed_spec_names_the_field(change, field, serial):
 
 
 # --- serial against Dask ----------------------------------------------------------
+
 
 def test_the_table_has_a_row_per_run_with_the_outcome(serial):
     folder, spec, result = serial
@@ -133,9 +141,12 @@ def test_the_table_has_a_row_per_run_with_the_outcome(serial):
     run = spec.runs()[0]
     quiet = sweep.Run(run.index, run.values, run.scenario.override("noise.q_r", 0.0))
     from spacerobot.simulation import simulate
+
     logged = simulate(quiet.scenario).e[-1]
     row = run_one(quiet, spec.success)
-    assert np.allclose([float(row[k]) for k in ("e_x", "e_y", "e_th")], logged, rtol=1e-9, atol=1e-12)
+    assert np.allclose(
+        [float(row[k]) for k in ("e_x", "e_y", "e_th")], logged, rtol=1e-9, atol=1e-12
+    )
 
 
 def test_a_local_cluster_gives_the_serial_table(serial, tmp_path):
@@ -151,16 +162,29 @@ def test_a_killed_sweep_resumes_with_only_the_missing_runs(serial, tmp_path):
     path = _spec(tmp_path, duration=1.0)
     out = tmp_path / "killed"
     table = out / "results.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "spacerobot.sweep", str(path), "--workers", "2",
-                             "--out", str(out), "--no-plots"], start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "spacerobot.sweep",
+            str(path),
+            "--workers",
+            "2",
+            "--out",
+            str(out),
+            "--no-plots",
+        ],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 240
     try:
         while time.monotonic() < deadline and len(read_table(table)) < 2:
             assert proc.poll() is None, "the sweep ended before it could be killed"
             time.sleep(0.02)
     finally:
-        os.killpg(proc.pid, signal.SIGKILL)        # the driver and its workers, at once
+        os.killpg(proc.pid, signal.SIGKILL)  # the driver and its workers, at once
         proc.wait()
     before = read_table(table)
     assert 2 <= len(before) < N_RUNS, f"{len(before)} rows when killed"
@@ -171,7 +195,7 @@ def test_a_killed_sweep_resumes_with_only_the_missing_runs(serial, tmp_path):
     assert sorted(result.skipped) == kept
     assert sorted(result.ran) == sorted(set(r.id for r in spec.runs()) - set(kept))
     after = read_table(table)
-    assert [r for r in after if r["run"] in kept] == before       # wall times too: not rerun
+    assert [r for r in after if r["run"] in kept] == before  # wall times too: not rerun
     assert _stable(after) == _stable(reference.rows)
 
 
@@ -185,6 +209,7 @@ def test_resume_refuses_a_changed_spec_and_a_fresh_sweep_an_used_folder(serial, 
 
 
 # --- a dying worker ---------------------------------------------------------------
+
 
 def crash_on_run_1(run, success, save_dir):
     """A runner whose worker process dies on run r00001 (as on a segfault or the OOM killer)."""
@@ -213,6 +238,7 @@ def test_a_dying_worker_marks_its_run_lost_and_the_sweep_goes_on(serial, tmp_pat
 
 # --- the command line and the plots ---------------------------------------------------
 
+
 def test_the_command_line_writes_table_and_plot(tmp_path, capsys):
     """On a LocalCluster, as a user runs it."""
     path = _spec(tmp_path, duration=0.2)
@@ -221,7 +247,7 @@ def test_the_command_line_writes_table_and_plot(tmp_path, capsys):
     assert (out / "sweep.png").stat().st_size > 10_000
     assert len(read_table(out / "results.csv")) == N_RUNS
     assert "8 runs done" in capsys.readouterr().out
-    assert sweep_cli.main([str(path), "--workers", "0", "--out", str(out)]) == 2   # used folder
+    assert sweep_cli.main([str(path), "--workers", "0", "--out", str(out)]) == 2  # used folder
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "already holds" in err and "Traceback" not in err
 
@@ -231,5 +257,5 @@ def test_the_shipped_specs_load(name):
     spec = SweepSpec.from_file(name)
     runs = spec.runs()
     assert len(runs) >= 20
-    assert all(r.scenario.robot.n_modes == 5 for r in runs)                 # the shipped defaults
+    assert all(r.scenario.robot.n_modes == 5 for r in runs)  # the shipped defaults
     assert all(r.scenario.vibration.modification == "full" for r in runs)

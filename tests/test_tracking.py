@@ -5,13 +5,19 @@ the closed loop is q_r'' = u_r, so the laws' Liapunov claims can be checked
 kinematically: V' = -alpha V for the original law (Eq. 4.11) and
 V_i' <= -alpha_i V_i for the decoupled one (Eq. 4.27).
 """
+
 import numpy as np
 import pytest
 
 from spacerobot import Robot
+from spacerobot.control.tracking import (
+    index_arrays,
+    modified_law,
+    original_law,
+    prescribed_acceleration,
+    tracking_errors,
+)
 from spacerobot.simulation.scenario import RIGID_NAMES, Target
-from spacerobot.control.tracking import (index_arrays, modified_law, original_law, prescribed_acceleration,
-                                 tracking_errors)
 
 BETA = 20.0
 
@@ -35,7 +41,13 @@ def _rigid_run(robot, law, duration=1.0, dt=1e-4, redundancy=0):
     qdr = np.zeros(6)
     pre, free = index_arrays(("th0", "th1", "th2"), RIGID_NAMES)
     e, ed, z, u_r, V = np.zeros(3), np.zeros(3), np.zeros(3), np.zeros(6), np.zeros(3)
-    bufs = (np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3)), np.zeros(3, dtype=np.int64), np.zeros(3))
+    bufs = (
+        np.zeros(3),
+        np.zeros((3, 3)),
+        np.zeros((3, 3)),
+        np.zeros(3, dtype=np.int64),
+        np.zeros(3),
+    )
     u_pre = np.zeros(3)
     out_t, out_V = [], []
     alpha = None
@@ -51,9 +63,32 @@ def _rigid_run(robot, law, duration=1.0, dt=1e-4, redundancy=0):
             Vt = original_law(z, ed, ydd_t, Jd, Jr, BETA, float(alpha), u_r)
             out_V.append(Vt)
         else:
-            prescribed_acceleration(t, redundancy, 4.0, np.array([np.pi / 6, np.pi / 4, -np.pi / 4]), u_pre)
-            assert modified_law(z, np.sign(z), ed, ydd_t, Jd, Jr, Ju, np.zeros(2), BETA, alpha, np.zeros(3),
-                                pre, free, u_pre, *bufs[:1], bufs[1], bufs[2], bufs[3], bufs[4], u_r, V)
+            prescribed_acceleration(
+                t, redundancy, 4.0, np.array([np.pi / 6, np.pi / 4, -np.pi / 4]), u_pre
+            )
+            assert modified_law(
+                z,
+                np.sign(z),
+                ed,
+                ydd_t,
+                Jd,
+                Jr,
+                Ju,
+                np.zeros(2),
+                BETA,
+                alpha,
+                np.zeros(3),
+                pre,
+                free,
+                u_pre,
+                *bufs[:1],
+                bufs[1],
+                bufs[2],
+                bufs[3],
+                bufs[4],
+                u_r,
+                V,
+            )
             out_V.append(V.copy())
         out_t.append(t)
         qdr = qdr + dt * u_r
@@ -66,7 +101,7 @@ def test_original_law_gives_exponential_decay(robot):
     t, V, alpha = _rigid_run(robot, "original", duration=0.5)
     want = V[0] * np.exp(-alpha * t)
     rel = np.abs(V - want) / want
-    assert rel.max() < 0.02, rel.max()      # semi-implicit Euler at 1e-4 s: O(alpha dt t) drift
+    assert rel.max() < 0.02, rel.max()  # semi-implicit Euler at 1e-4 s: O(alpha dt t) drift
 
 
 @pytest.mark.parametrize("redundancy", [0, 1])
@@ -101,9 +136,29 @@ def test_general_solve_matches_eq_4_34(robot):
     z, ed, ydd = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
     pre, free = index_arrays(("th0", "th1", "th2"), RIGID_NAMES)
     s, u_r, V = np.zeros(3), np.zeros(6), np.zeros(3)
-    assert modified_law(z, np.sign(z), ed, ydd, Jd, Jr, Ju, np.zeros(2), BETA, np.ones(3), np.full(3, 20.0),
-                        pre, free, np.zeros(3), s, np.zeros((3, 3)), np.zeros((3, 3)),
-                        np.zeros(3, dtype=np.int64), np.zeros(3), u_r, V)
+    assert modified_law(
+        z,
+        np.sign(z),
+        ed,
+        ydd,
+        Jd,
+        Jr,
+        Ju,
+        np.zeros(2),
+        BETA,
+        np.ones(3),
+        np.full(3, 20.0),
+        pre,
+        free,
+        np.zeros(3),
+        s,
+        np.zeros((3, 3)),
+        np.zeros((3, 3)),
+        np.zeros(3, dtype=np.int64),
+        np.zeros(3),
+        u_r,
+        V,
+    )
     L3, th3 = robot.params.L3, qr[5]
     np.testing.assert_allclose(u_r[5], s[2])
     np.testing.assert_allclose(u_r[0], s[0] + L3 * np.sin(th3) * u_r[5])
@@ -112,8 +167,28 @@ def test_general_solve_matches_eq_4_34(robot):
     np.testing.assert_allclose(Jr @ u_r, s, atol=1e-12)
     # another choice of redundancy: the solve still satisfies J_r u_r = s
     pre, free = index_arrays(("x0", "th1", "th2"), RIGID_NAMES)
-    assert modified_law(z, np.sign(z), ed, ydd, Jd, Jr, Ju, np.zeros(2), BETA, np.ones(3), np.full(3, 20.0),
-                        pre, free, np.array([0.3, -0.2, 0.1]), s, np.zeros((3, 3)), np.zeros((3, 3)),
-                        np.zeros(3, dtype=np.int64), np.zeros(3), u_r, V)
+    assert modified_law(
+        z,
+        np.sign(z),
+        ed,
+        ydd,
+        Jd,
+        Jr,
+        Ju,
+        np.zeros(2),
+        BETA,
+        np.ones(3),
+        np.full(3, 20.0),
+        pre,
+        free,
+        np.array([0.3, -0.2, 0.1]),
+        s,
+        np.zeros((3, 3)),
+        np.zeros((3, 3)),
+        np.zeros(3, dtype=np.int64),
+        np.zeros(3),
+        u_r,
+        V,
+    )
     np.testing.assert_allclose(Jr @ u_r, s, atol=1e-12)
     np.testing.assert_allclose(u_r[[0, 3, 4]], [0.3, -0.2, 0.1])

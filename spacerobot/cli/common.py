@@ -1,4 +1,5 @@
 """What the commands share: a one-line argument parser, one-line errors, TOML values."""
+
 from __future__ import annotations
 
 import argparse
@@ -16,7 +17,7 @@ def parse_value(text):
     try:
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
-        return text          # a bare word: a string
+        return text  # a bare word: a string
 
 
 class Parser(argparse.ArgumentParser):

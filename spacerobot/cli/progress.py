@@ -5,6 +5,7 @@ stream is not a terminal (CI, a pipe, a log file) a bar's carriage-return frames
 would fill the log; there a line is written at most every ``every`` seconds, and
 only for tasks that run that long, with a last line when such a task ends.
 """
+
 from __future__ import annotations
 
 import sys
@@ -43,9 +44,17 @@ class Progress:
         if self.terminal:
             if self.bar is None:
                 from tqdm import tqdm
-                self.bar = tqdm(total=total, desc=f"  {self.label}", unit=f" {self.unit}",
-                                file=self.stream, delay=1.0, leave=False, dynamic_ncols=True,
-                                unit_scale=True)
+
+                self.bar = tqdm(
+                    total=total,
+                    desc=f"  {self.label}",
+                    unit=f" {self.unit}",
+                    file=self.stream,
+                    delay=1.0,
+                    leave=False,
+                    dynamic_ncols=True,
+                    unit_scale=True,
+                )
             self.bar.update(done - self.bar.n)
             return
         now = time.perf_counter()
@@ -55,8 +64,10 @@ class Progress:
 
     def _line(self, done, total, now):
         share = 100.0 * done / total if total else 100.0
-        self.stream.write(f"  {self.label}: {done}/{total} {self.unit} ({share:.0f} %), "
-                          f"{now - self.start:.0f} s\n")
+        self.stream.write(
+            f"  {self.label}: {done}/{total} {self.unit} ({share:.0f} %), "
+            f"{now - self.start:.0f} s\n"
+        )
         self.stream.flush()
         self.lines += 1
 

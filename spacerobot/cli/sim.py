@@ -9,19 +9,20 @@ can be overridden with ``--set section.key=value`` (TOML syntax for the value:
 ``--diagnose TIMES`` linearises the closed loop at those times instead of
 running the whole scenario (``spacerobot.studies.diagnosis``).
 """
+
 from __future__ import annotations
 
 import argparse
 import sys
 import warnings
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
-from spacerobot.studies import reproduction
-from spacerobot.errors import ScenarioError, SolverError
-from spacerobot.studies.known_target import KnownScenario, load_any, run_known_target
 from spacerobot.cli.common import Parser, parse_value, run_reporting_errors
 from spacerobot.cli.progress import Progress
+from spacerobot.errors import ScenarioError, SolverError
+from spacerobot.studies import reproduction
+from spacerobot.studies.known_target import KnownScenario, load_any, run_known_target
 
 __all__ = ["main", "run_scenario", "EXIT_STATUS"]
 
@@ -34,6 +35,7 @@ outcome, whether or not the other outcomes agree with the dissertation (the
 table shows each), and 1 when a default fails or a run could not be carried
 out; with --diagnose, 0 when every time was diagnosed; 2 for bad input."""
 
+
 def _apply_overrides(scenario, overrides, origins=None):
     """Apply (key, value) overrides; `origins` labels each (``--period 10.0``) for its errors."""
     for k, (key, value) in enumerate(overrides):
@@ -43,8 +45,8 @@ def _apply_overrides(scenario, overrides, origins=None):
 
 def run_scenario(scenario, out_dir, plots=True, animate=False, case=None, progress=True):
     """Simulate one scenario and write its outputs; returns (result, summary)."""
-    from spacerobot.simulation.results import write_results
     from spacerobot.simulation import simulate
+    from spacerobot.simulation.results import write_results
 
     bar = Progress(scenario.name) if progress else None
     try:
@@ -55,6 +57,7 @@ def run_scenario(scenario, out_dir, plots=True, animate=False, case=None, progre
     summary = write_results(result, out_dir)
     if plots and len(result.t) > 1:
         from spacerobot import plots as P
+
         arrays = result.arrays()
         P.write_chapter4_figures(arrays, scenario.robot, out_dir, case or 1)
         if animate:
@@ -65,41 +68,73 @@ def run_scenario(scenario, out_dir, plots=True, animate=False, case=None, progre
 def _columns(summary):
     """The closing table's figures of a Chapter 4 run's summary."""
     pk = summary["peak_forces"]["force"]
-    return {"t_end [s]": f"{summary['t_final']:.3f}",
-            "max|F| [N] (at t)": f"{pk['max']:.3g} ({pk['t']:.3f} s)",
-            "max|F| after 0.1 s": f"{pk['max_after_start']:.3g}",
-            "wall [s]": f"{summary['wall_time_s']:.2f}"}
+    return {
+        "t_end [s]": f"{summary['t_final']:.3f}",
+        "max|F| [N] (at t)": f"{pk['max']:.3g} ({pk['t']:.3f} s)",
+        "max|F| after 0.1 s": f"{pk['max_after_start']:.3g}",
+        "wall [s]": f"{summary['wall_time_s']:.2f}",
+    }
 
 
 def _table(rows):
     """The closing table of single runs (no expectations)."""
-    head = ("run", "status", "docked", "|e| final", "max|e| after t_s", "max|F| [N] (at t)",
-            "max|F| after 0.1 s", "max|u| after t_s [m]", "wall [s]")
+    head = (
+        "run",
+        "status",
+        "docked",
+        "|e| final",
+        "max|e| after t_s",
+        "max|F| [N] (at t)",
+        "max|F| after 0.1 s",
+        "max|u| after t_s [m]",
+        "wall [s]",
+    )
     lines = [head]
     for label, s in rows:
-        if "final_error" not in s:           # a known-target run: plan and first-order design
+        if "final_error" not in s:  # a known-target run: plan and first-order design
             nl = s.get("nonlinear", {})
-            lines.append((label, "ok" if s["success"] else f"failed ({s['status']})", "-",
-                          f"cost {s['plan']['cost']:.4g}", "-", "-", "-",
-                          f"{nl.get('max_mismatch_elastic', float('nan')):.3g} (vs 1st order)",
-                          f"{s['wall_time_s']:.2f}"))
+            lines.append(
+                (
+                    label,
+                    "ok" if s["success"] else f"failed ({s['status']})",
+                    "-",
+                    f"cost {s['plan']['cost']:.4g}",
+                    "-",
+                    "-",
+                    "-",
+                    f"{nl.get('max_mismatch_elastic', float('nan')):.3g} (vs 1st order)",
+                    f"{s['wall_time_s']:.2f}",
+                )
+            )
             continue
         e = max(abs(v) for v in s["final_error"])
         ea = max(s["max_error_after_settle"])
         pk = s["peak_forces"]["force"]
         u = max(s["max_tip_deflection_after_settle_m"])
-        lines.append((label, "ok" if s["success"] else f"failed ({s['status']})",
-                      "yes" if s["docked"] else "no", f"{e:.2e}", f"{ea:.2e}",
-                      f"{pk['max']:.3g} ({pk['t']:.3f} s)", f"{pk['max_after_start']:.3g}",
-                      f"{u:.3g}", f"{s['wall_time_s']:.2f}"))
+        lines.append(
+            (
+                label,
+                "ok" if s["success"] else f"failed ({s['status']})",
+                "yes" if s["docked"] else "no",
+                f"{e:.2e}",
+                f"{ea:.2e}",
+                f"{pk['max']:.3g} ({pk['t']:.3f} s)",
+                f"{pk['max_after_start']:.3g}",
+                f"{u:.3g}",
+                f"{s['wall_time_s']:.2f}",
+            )
+        )
     widths = [max(len(str(r[i])) for r in lines) for i in range(len(head))]
     return "\n".join("  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip() for r in lines)
 
 
 def _known_overrides(overrides):
     """The overrides that apply to a known-target scenario (the others are Chapter 4's)."""
-    mapping = {"robot": "robot", "simulation.period": "simulation.period",
-               "simulation.substeps": "simulation.substeps"}
+    mapping = {
+        "robot": "robot",
+        "simulation.period": "simulation.period",
+        "simulation.substeps": "simulation.substeps",
+    }
     out = []
     for key, value in overrides:
         if key.startswith(("robot.", "plan.", "control.")) or key in mapping:
@@ -108,6 +143,7 @@ def _known_overrides(overrides):
 
 
 # Option values are read here and checked by the scenario (errors name the option).
+
 
 def _seconds(text):
     try:
@@ -120,8 +156,9 @@ def _times(text):
     try:
         times = [float(v) for v in text.split(",")]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected times in seconds separated by "
-                                         "commas, e.g. 0.1,0.5") from None
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected times in seconds separated by commas, e.g. 0.1,0.5"
+        ) from None
     for t in times:
         if not (t >= 0.0 and t < float("inf")):
             raise argparse.ArgumentTypeError(f"{text!r}: time {t!r}: expected times >= 0 [s]")
@@ -136,8 +173,12 @@ def _count(text):
 
 
 def _build_parser():
-    ap = Parser(prog="python -m spacerobot.sim", description=__doc__.splitlines()[0],
-                 epilog=EXIT_STATUS, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = Parser(
+        prog="python -m spacerobot.sim",
+        description=__doc__.splitlines()[0],
+        epilog=EXIT_STATUS,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("scenario", nargs="?", help="scenario name, scenario file, or case1/case2")
     ap.add_argument("--list", action="store_true", help="list the shipped scenarios and exit")
     ap.add_argument("--config", metavar="FILE", help="a scenario file (instead of SCENARIO)")
@@ -148,15 +189,26 @@ def _build_parser():
     ap.add_argument("--period", type=_seconds, metavar="S")
     ap.add_argument("--substeps", type=_count, metavar="K")
     ap.add_argument("--modes", type=_count, metavar="N")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override any scenario value, e.g. tracking.beta=10")
-    ap.add_argument("--out", metavar="DIR", help="output folder (default runs/<scenario>-<UTC time>/)")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override any scenario value, e.g. tracking.beta=10",
+    )
+    ap.add_argument(
+        "--out", metavar="DIR", help="output folder (default runs/<scenario>-<UTC time>/)"
+    )
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--animate", action="store_true", help="also write animation.gif")
-    ap.add_argument("--diagnose", type=_times, metavar="T[,T...]",
-                    help="instead of the whole run: the spectrum of the linearised sampled-data "
-                         "loop and the measured-acceleration loop gain at these times [s] "
-                         "(diagnosis.json)")
+    ap.add_argument(
+        "--diagnose",
+        type=_times,
+        metavar="T[,T...]",
+        help="instead of the whole run: the spectrum of the linearised sampled-data "
+        "loop and the measured-acceleration loop gain at these times [s] "
+        "(diagnosis.json)",
+    )
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     return ap
 
@@ -169,8 +221,12 @@ def _overrides(args):
         out.append(("vibration.law", args.vibration))
     if args.continuous:
         out.append(("simulation.continuous", True))
-    for flag, key in (("duration", "simulation.duration"), ("period", "simulation.period"),
-                      ("substeps", "simulation.substeps"), ("modes", "robot.n_modes")):
+    for flag, key in (
+        ("duration", "simulation.duration"),
+        ("period", "simulation.period"),
+        ("substeps", "simulation.substeps"),
+        ("modes", "robot.n_modes"),
+    ):
         if getattr(args, flag) is not None:
             out.append((key, getattr(args, flag)))
     for item in args.set:
@@ -192,27 +248,38 @@ def _check_actuators(sc, source, models):
         return
     if sc.robot not in models:
         from spacerobot.model.robot import Model
+
         models[sc.robot] = Model(sc.robot).G_condition
     condition = models[sc.robot]
-    if condition < 1e12:        # the threshold of Model.G_inv
+    if condition < 1e12:  # the threshold of Model.G_inv
         return
     r = sc.robot
-    shown = ", ".join(f"robot.{name} = {list(map(float, r.actuator_positions(arm)))!r}"
-                      + (" (the default)" if getattr(r, name) is None else "")
-                      for arm, name in ((1, "actuators1"), (2, "actuators2")))
-    raise ScenarioError(f"{source}: robot.n_modes = {r.n_modes} with {shown}: expected actuator "
-                        f"abscissae giving an invertible input matrix G (its condition is "
-                        f"{condition:.1e})")
+    shown = ", ".join(
+        f"robot.{name} = {list(map(float, r.actuator_positions(arm)))!r}"
+        + (" (the default)" if getattr(r, name) is None else "")
+        for arm, name in ((1, "actuators1"), (2, "actuators2"))
+    )
+    raise ScenarioError(
+        f"{source}: robot.n_modes = {r.n_modes} with {shown}: expected actuator "
+        f"abscissae giving an invertible input matrix G (its condition is "
+        f"{condition:.1e})"
+    )
 
 
 def _origins(args):
     """The option behind each entry of ``_overrides(args)``, in the same order."""
-    out = [f"--{flag} {getattr(args, flag)}" for flag in ("tracking", "vibration")
-           if getattr(args, flag)]
+    out = [
+        f"--{flag} {getattr(args, flag)}"
+        for flag in ("tracking", "vibration")
+        if getattr(args, flag)
+    ]
     if args.continuous:
         out.append("--continuous")
-    out += [f"--{flag} {getattr(args, flag)}" for flag in ("duration", "period", "substeps", "modes")
-            if getattr(args, flag) is not None]
+    out += [
+        f"--{flag} {getattr(args, flag)}"
+        for flag in ("duration", "period", "substeps", "modes")
+        if getattr(args, flag) is not None
+    ]
     return out + ["--set"] * len(args.set)
 
 
@@ -232,86 +299,124 @@ def _main(args):
         for name, description in shipped.items():
             print(f"{name:<{width}} {description}")
         for case in ("case1", "case2"):
-            print(f"{case:<{width}} known-{case}, then every variant of unknown-{case} against "
-                  f"the dissertation: {', '.join(v.label for v in reproduction.VARIANTS)}")
+            print(
+                f"{case:<{width}} known-{case}, then every variant of unknown-{case} against "
+                f"the dissertation: {', '.join(v.label for v in reproduction.VARIANTS)}"
+            )
         return 0
     if args.config and args.scenario:
-        raise ScenarioError(f"--config {args.config} and SCENARIO {args.scenario}: expected one "
-                            "scenario, not both")
+        raise ScenarioError(
+            f"--config {args.config} and SCENARIO {args.scenario}: expected one scenario, not both"
+        )
     source = args.config or args.scenario
     if source is None:
-        raise ScenarioError("no scenario given: expected a scenario name (see --list), a scenario "
-                            "file or --config FILE")
+        raise ScenarioError(
+            "no scenario given: expected a scenario name (see --list), a scenario "
+            "file or --config FILE"
+        )
     if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
         raise ScenarioError(f"--out {args.out}: is a file: expected a folder for the outputs")
     overrides = _overrides(args)
     origins = _origins(args)
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    runs = []                               # (label, scenario, output folder, variant)
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    runs = []  # (label, scenario, output folder, variant)
     reproducing = source in ("case1", "case2")
     if reproducing:
         out_root = Path(args.out or f"runs/{source}-{stamp}")
         if not args.diagnose:
             known = load_any(f"known-{source}")
             applies = _known_overrides(overrides)
-            runs.append((reproduction.KNOWN_TARGET, _apply_overrides(
-                known, applies, [o for kv, o in zip(overrides, origins) if kv in applies]),
-                out_root / reproduction.KNOWN_TARGET, None))
+            runs.append(
+                (
+                    reproduction.KNOWN_TARGET,
+                    _apply_overrides(
+                        known, applies, [o for kv, o in zip(overrides, origins) if kv in applies]
+                    ),
+                    out_root / reproduction.KNOWN_TARGET,
+                    None,
+                )
+            )
         base = load_scenario(f"unknown-{source}")
         for variant in reproduction.VARIANTS:
             changes = variant.changes
-            sc = _apply_overrides(base, list(changes.items()) + overrides,
-                                  ["--set"] * len(changes) + origins)
-            runs.append((variant.label, sc.replace(name=f"{base.name}-{variant.label}"),
-                         out_root / variant.label, variant))
+            sc = _apply_overrides(
+                base, list(changes.items()) + overrides, ["--set"] * len(changes) + origins
+            )
+            runs.append(
+                (
+                    variant.label,
+                    sc.replace(name=f"{base.name}-{variant.label}"),
+                    out_root / variant.label,
+                    variant,
+                )
+            )
         case = int(source[-1])
     else:
         sc = load_any(source)
         if isinstance(sc, KnownScenario):
             if args.diagnose:
-                raise ScenarioError(f"--diagnose: {source} is a known-target scenario: expected a "
-                                    "Chapter 4 scenario (the loop diagnosis linearises its "
-                                    "on-line controller)")
+                raise ScenarioError(
+                    f"--diagnose: {source} is a known-target scenario: expected a "
+                    "Chapter 4 scenario (the loop diagnosis linearises its "
+                    "on-line controller)"
+                )
             # every override must apply: the options of Chapter 4 alone are errors here
             applies = _known_overrides(overrides)
             for kv, origin in zip(overrides, origins):
                 if origin != "--set" and kv not in applies:
-                    raise ScenarioError(f"{origin}: does not apply to the known-target scenario "
-                                        f"{source}: expected --modes, --period, --substeps or --set "
-                                        "with robot., plan., control. or simulation. keys")
+                    raise ScenarioError(
+                        f"{origin}: does not apply to the known-target scenario "
+                        f"{source}: expected --modes, --period, --substeps or --set "
+                        "with robot., plan., control. or simulation. keys"
+                    )
         sc = _apply_overrides(sc, overrides, origins)
         runs.append((sc.name, sc, Path(args.out or f"runs/{sc.name}-{stamp}"), None))
-        case = 2 if "case2" in sc.name or getattr(getattr(sc, "tracking", None), "redundancy",
-                                                     "") == "bang-bang" else 1
+        case = (
+            2
+            if "case2" in sc.name
+            or getattr(getattr(sc, "tracking", None), "redundancy", "") == "bang-bang"
+            else 1
+        )
     models = {}
-    for label, sc, out, _ in runs:
+    for _, sc, _, _ in runs:
         _check_actuators(sc, source if len(runs) == 1 else sc.name, models)
     if args.diagnose:
-        for label, sc, out, _ in runs:
+        for _, sc, _, _ in runs:
             late = [t for t in args.diagnose if t > sc.simulation.duration]
             if late:
-                raise ScenarioError(f"--diagnose {late[0]!r}: expected times within the duration "
-                                    f"{sc.simulation.duration!r} s of {sc.name}")
+                raise ScenarioError(
+                    f"--diagnose {late[0]!r}: expected times within the duration "
+                    f"{sc.simulation.duration!r} s of {sc.name}"
+                )
         return _diagnose(runs, args.diagnose)
     rows, results, judged, extra = [], {}, [], {}
     for label, sc, out, variant in runs:
         if isinstance(sc, KnownScenario):
-            summary, _ = run_known_target(sc, out, plots=not args.no_plots,
-                                          log=lambda m: print(m, flush=True))
+            summary = run_known_target(sc, out, plots=not args.no_plots).summary
+            _print_known(summary)
             rows.append((label, summary))
             judged.append(reproduction.judge_known(summary))
             extra[label] = {"wall [s]": f"{summary['wall_time_s']:.2f}"}
             print(f"{label}: {summary['message']}; outputs in {out}", flush=True)
             continue
         try:
-            result, summary = run_scenario(sc, out, plots=not args.no_plots,
-                                           animate=args.animate, case=case)
+            result, summary = run_scenario(
+                sc, out, plots=not args.no_plots, animate=args.animate, case=case
+            )
         except SolverError as exc:
             if not reproducing:
                 raise
-            judged.append(reproduction.Judgement(label, variant.expected, variant.claim,
-                                                 f"could not run: {exc}", False, variant.default,
-                                                 ran=False))
+            judged.append(
+                reproduction.Judgement(
+                    label,
+                    variant.expected,
+                    variant.claim,
+                    f"could not run: {exc}",
+                    False,
+                    variant.default,
+                    ran=False,
+                )
+            )
             print(f"{label}: could not run: {exc}", flush=True)
             continue
         rows.append((label, summary))
@@ -322,27 +427,50 @@ def _main(args):
         print(f"{label}: {result.message}; outputs in {out}", flush=True)
     if not args.no_plots and {"original-discrete", "original-continuous"} <= results.keys():
         from spacerobot import plots as P
-        fig = P.force_comparison(results["original-continuous"].arrays(),
-                                 results["original-discrete"].arrays())
+
+        fig = P.force_comparison(
+            results["original-continuous"].arrays(), results["original-discrete"].arrays()
+        )
         P.write_figure(fig, out_root / "fig4_1.png")
     print()
     if reproducing:
         print(reproduction.format_table(judged, extra))
         status = reproduction.exit_status(judged)
         print()
-        print("defaults met their expectations; every variant ran to an outcome" if status == 0
-              else "a default did not meet its expectation or a run could not be carried out")
+        print(
+            "defaults met their expectations; every variant ran to an outcome"
+            if status == 0
+            else "a default did not meet its expectation or a run could not be carried out"
+        )
         return status
     print(_table(rows))
     return 0 if all(s["success"] for _, s in rows) else 1
+
+
+def _print_known(summary):
+    """The plan and the nonlinear check of a known-target run, a line each."""
+    plan = summary["plan"]
+    if summary["status"] == 0:
+        print(
+            f"  plan: cost {plan['cost']:.6g}, output error {plan['output_error']:.1e}, "
+            f"{plan['method']} nfev {plan['nfev']} njev {plan['njev']}",
+            flush=True,
+        )
+    nl = summary.get("nonlinear")
+    if nl:
+        print(
+            f"  nonlinear: {nl['message']}; |q - (q0 + q1)| rigid {nl['max_mismatch_rigid']:.2e}, "
+            f"elastic {nl['max_mismatch_elastic']:.2e}",
+            flush=True,
+        )
 
 
 def _diagnose(runs, times):
     """``--diagnose``: the loop diagnosis of each Chapter 4 run at `times`; diagnosis.json."""
     import json
 
-    from spacerobot.studies import diagnosis
     from spacerobot.simulation.results import write_text
+    from spacerobot.studies import diagnosis
 
     status = 0
     for label, sc, out, _ in runs:
@@ -351,10 +479,14 @@ def _diagnose(runs, times):
         for spec in spectra:
             gain = diagnosis.acceleration_loop_gain(sc, spec.t) if spec.success else None
             print(diagnosis.format_spectrum(spec, gain, label), flush=True)
-            records.append({**spec.to_dict(), "acceleration_loop": gain.to_dict() if gain else None})
+            records.append(
+                {**spec.to_dict(), "acceleration_loop": gain.to_dict() if gain else None}
+            )
             status = status if spec.success else 1
-        write_text(Path(out) / "diagnosis.json",
-                    json.dumps({"scenario": sc.name, "times": records}, indent=2) + "\n")
+        write_text(
+            Path(out) / "diagnosis.json",
+            json.dumps({"scenario": sc.name, "times": records}, indent=2) + "\n",
+        )
         print(f"{label}: outputs in {out}", flush=True)
     return status
 

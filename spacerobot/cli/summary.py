@@ -1,4 +1,5 @@
 """``python -m spacerobot``: a summary of the model (sizes, frequencies, kernel timings)."""
+
 from __future__ import annotations
 
 import argparse
@@ -55,16 +56,24 @@ def main(argv=None):
     P = robot.params
     print(f"spacerobot model: N = {robot.n_modes} modes per arm, n = {robot.n} coordinates")
     print("  q = [" + ", ".join(robot.model.coordinates) + "]")
-    print(f"  masses m0..m3 = {P.m0}, {P.m1}, {P.m2}, {P.m3} kg; lengths L0..L3 = "
-          f"{P.L0}, {P.L1}, {P.L2}, {P.L3} m; EI = {P.EI1:g}, {P.EI2:g} N m^2")
+    print(
+        f"  masses m0..m3 = {P.m0}, {P.m1}, {P.m2}, {P.m3} kg; lengths L0..L3 = "
+        f"{P.L0}, {P.L1}, {P.L2}, {P.L3} m; EI = {P.EI1:g}, {P.EI2:g} N m^2"
+    )
     q0 = np.zeros(robot.n)
     q0[3:6] = [0.5 * np.pi, 0.4775 * np.pi, 0.25 * np.pi]
-    print(f"  cond M at the Sec. 4.3 start = {np.linalg.cond(robot.mass_matrix(q0)):.2e}, "
-          f"cond G = {robot.model.G_condition:.2e}")
+    print(
+        f"  cond M at the Sec. 4.3 start = {np.linalg.cond(robot.mass_matrix(q0)):.2e}, "
+        f"cond G = {robot.model.G_condition:.2e}"
+    )
     w = robot.natural_frequencies(q0)
-    print("  natural frequencies, rigid coordinates locked [rad/s]: "
-          + ", ".join(f"{x:.3f}" for x in w))
-    print(f"  kernels: M {timing['mass_matrix_us']:.2f} us, C qd {timing['velocity_term_us']:.2f} us "
-          f"(Python calls); forward dynamics {timing['forward_dynamics_us']:.2f} us (compiled loop)")
+    print(
+        "  natural frequencies, rigid coordinates locked [rad/s]: "
+        + ", ".join(f"{x:.3f}" for x in w)
+    )
+    print(
+        f"  kernels: M {timing['mass_matrix_us']:.2f} us, C qd {timing['velocity_term_us']:.2f} us "
+        f"(Python calls); forward dynamics {timing['forward_dynamics_us']:.2f} us (compiled loop)"
+    )
     print(f"  start-up incl. loading/compiling kernels and timing: {start:.1f} s")
     return 0

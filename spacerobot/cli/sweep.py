@@ -6,11 +6,12 @@ Exit status: 0 when every run has its row (whatever its status), 1 when runs
 are missing (an interrupted sweep, lost workers: run again with --resume), 2
 for bad input.
 """
+
 from __future__ import annotations
 
 import sys
 import warnings
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from spacerobot.cli.common import Parser, run_reporting_errors
@@ -22,18 +23,27 @@ from spacerobot.studies.sweep import SweepSpec, format_value, list_sweeps, run_s
 __all__ = ["main"]
 
 
-
 def _build_parser():
-    ap = Parser(prog="python -m spacerobot.sweep", description=__doc__.splitlines()[0],
-                 expected="one SPEC and the options of --help")
+    ap = Parser(
+        prog="python -m spacerobot.sweep",
+        description=__doc__.splitlines()[0],
+        expected="one SPEC and the options of --help",
+    )
     ap.add_argument("spec", nargs="?", help="a sweep spec file, or a shipped spec (--list)")
     ap.add_argument("--list", action="store_true", help="list the shipped sweep specs and exit")
-    ap.add_argument("--scheduler", metavar="ADDRESS",
-                    help="an existing Dask scheduler, tcp://host:8786")
-    ap.add_argument("--workers", type=int, default=2, metavar="K",
-                    help="worker processes of the LocalCluster (default 2; 0 runs serially)")
-    ap.add_argument("--out", metavar="DIR",
-                    help="output folder (default sweeps/<name>-<UTC time>/)")
+    ap.add_argument(
+        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, tcp://host:8786"
+    )
+    ap.add_argument(
+        "--workers",
+        type=int,
+        default=2,
+        metavar="K",
+        help="worker processes of the LocalCluster (default 2; 0 runs serially)",
+    )
+    ap.add_argument(
+        "--out", metavar="DIR", help="output folder (default sweeps/<name>-<UTC time>/)"
+    )
     ap.add_argument("--resume", action="store_true", help="complete the sweep in --out")
     ap.add_argument("--dry-run", action="store_true", help="list the runs and exit")
     ap.add_argument("--save-runs", action="store_true", help="also write every run's results")
@@ -65,21 +75,36 @@ def _main(args):
         for run in spec.runs():
             print("\t".join((run.id, *(format_value(v) for v in run.values.values()))))
         return 0
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     out = Path(args.out or f"sweeps/{spec.name}-{stamp}")
     if out.exists() and not out.is_dir():
         raise ScenarioError(f"--out {out}: is a file: expected a folder for the sweep's outputs")
-    where = args.scheduler or ("this process" if args.workers == 0 else
-                               f"a LocalCluster of {args.workers} workers")
-    print(f"sweep {spec.name}: {len(spec.runs())} runs on {where}; table {out / 'results.csv'}",
-          flush=True)
+    where = args.scheduler or (
+        "this process" if args.workers == 0 else f"a LocalCluster of {args.workers} workers"
+    )
+    print(
+        f"sweep {spec.name}: {len(spec.runs())} runs on {where}; table {out / 'results.csv'}",
+        flush=True,
+    )
     bar = Progress(spec.name, unit="runs")
-    result = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
-                       resume=args.resume, progress=bar, save_runs=args.save_runs)
+    result = run_sweep(
+        spec,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        resume=args.resume,
+        progress=bar,
+        save_runs=args.save_runs,
+    )
     bar.close()
     if not args.no_plots and result.rows:
-        plot_sweep(result.rows, spec.labels, spec.success.position,
-                   f"sweep {spec.name}: {len(result.rows)} runs", out / "sweep.png")
+        plot_sweep(
+            result.rows,
+            spec.labels,
+            spec.success.position,
+            f"sweep {spec.name}: {len(result.rows)} runs",
+            out / "sweep.png",
+        )
     print(f"sweep {spec.name}: {result.message}; outputs in {out}")
     print(_summary(result.rows, spec))
     return 0 if result.complete else 1

@@ -22,8 +22,10 @@ Example
 >>> from spacerobot.simulation.scenario import load_scenario
 >>> from spacerobot.simulation import simulate
 >>> sc = load_scenario("unknown-case1").override("robot.n_modes", 3)
->>> result = simulate(sc, law=station_keeping, law_params=station_keeping_gains(sc))  # doctest: +SKIP
+>>> gains = station_keeping_gains(sc)
+>>> result = simulate(sc, law=station_keeping, law_params=gains)  # doctest: +SKIP
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -32,8 +34,16 @@ from numba.core.registry import CPUDispatcher
 
 from spacerobot.model.kernels import VEC
 
-__all__ = ["LAW_SIGNATURE", "measurement_layout", "measurement_size", "fill_measurements",
-           "station_keeping", "station_keeping_gains", "is_compiled", "no_law"]
+__all__ = [
+    "LAW_SIGNATURE",
+    "measurement_layout",
+    "measurement_size",
+    "fill_measurements",
+    "station_keeping",
+    "station_keeping_gains",
+    "is_compiled",
+    "no_law",
+]
 
 #: Numba type of a compiled law: law(t, meas, params, Q) -> None.
 LAW_SIGNATURE = types.FunctionType(types.void(types.float64, VEC, VEC, VEC))
@@ -42,8 +52,18 @@ LAW_SIGNATURE = types.FunctionType(types.void(types.float64, VEC, VEC, VEC))
 def measurement_layout(n_modes):
     """{name: slice} of the measurement vector for N modes per arm."""
     m = 2 * n_modes
-    sizes = [("q_r", 6), ("qd_r", 6), ("u", 2), ("ud", 2), ("udd", 2), ("q_e", m), ("qd_e", m),
-             ("y_t", 3), ("yd_t", 3), ("ydd_t", 3)]
+    sizes = [
+        ("q_r", 6),
+        ("qd_r", 6),
+        ("u", 2),
+        ("ud", 2),
+        ("udd", 2),
+        ("q_e", m),
+        ("qd_e", m),
+        ("y_t", 3),
+        ("yd_t", 3),
+        ("ydd_t", 3),
+    ]
     out, k = {}, 0
     for name, size in sizes:
         out[name] = slice(k, k + size)

@@ -41,6 +41,7 @@ G. A. Hewer, "An iterative technique for the computation of the steady state
 gains for the discrete optimal regulator", IEEE Trans. Autom. Control 16(4),
 382-384, 1971.
 """
+
 from __future__ import annotations
 
 import math
@@ -88,6 +89,7 @@ NEWTON_MAX_STEPS = 20
 # ---------------------------------------------------------------------------
 # workspaces
 # ---------------------------------------------------------------------------
+
 
 class RiccatiWorkspace(NamedTuple):
     """Buffers of the DARE solvers, the gain and the residual for nx states, nu inputs.
@@ -150,13 +152,21 @@ class RiccatiWorkspace(NamedTuple):
         """Zeroed buffers for nx states and nu inputs."""
         square = [np.zeros((nx, nx)) for _ in range(10)]
         wide = [np.zeros((nu, nx)) for _ in range(3)]
-        return cls(*square, *wide, np.zeros((nx, nu)), np.zeros((nu, nu)), np.zeros((nu, nu)),
-                   np.zeros(nx, dtype=np.int64), np.zeros(nu, dtype=np.int64))
+        return cls(
+            *square,
+            *wide,
+            np.zeros((nx, nu)),
+            np.zeros((nu, nu)),
+            np.zeros((nu, nu)),
+            np.zeros(nx, dtype=np.int64),
+            np.zeros(nu, dtype=np.int64),
+        )
 
 
 # ---------------------------------------------------------------------------
 # DARE (Eq. 4.47), gain (Eq. 4.48), residual
 # ---------------------------------------------------------------------------
+
 
 @njit(cache=True)
 def dare_gain(Ad, Bd, R, X, K, work):
@@ -217,7 +227,7 @@ def dare_residual(Ad, Bd, Q, R, X, work):
     if not dare_gain(Ad, Bd, R, X, work.K, work):
         return np.inf
     # Ad' X Bd (R + Bd' X Bd)^-1 Bd' X Ad = F' K with F = Bd' X Ad
-    np.dot(Ad.T, work.T1, work.T2)           # T1 = X Ad from dare_gain
+    np.dot(Ad.T, work.T1, work.T2)  # T1 = X Ad from dare_gain
     np.dot(work.F.T, work.K, work.T1)
     for i in range(n):
         for j in range(n):
@@ -324,6 +334,7 @@ def sda(Ad, Bd, Q, R, X, work, tol, max_iter):
 # ---------------------------------------------------------------------------
 # Newton-Hewer refinement (warm start)
 # ---------------------------------------------------------------------------
+
 
 @njit(cache=True)
 def stein_doubling(Ac, S, work, tol, max_iter):
@@ -587,11 +598,12 @@ def dare(Ad, Bd, Q, R, method="sda", *, X0=None, tol=None, max_iter=None, refine
     if not rcond > nu * _EPS:
         raise SolverError(
             f"dare(method={method!r}): R is singular to working precision (reciprocal "
-            f"condition number {rcond:.1e}); SDA and Newton-Hewer need R invertible")
+            f"condition number {rcond:.1e}); SDA and Newton-Hewer need R invertible"
+        )
     if S is not None:
         S = check_matrix(S, (nx, nu), "S")
         Ad_orig = Ad
-        RiSt = np.linalg.solve(R, S.T)                  # R^-1 S'
+        RiSt = np.linalg.solve(R, S.T)  # R^-1 S'
         Ad = np.ascontiguousarray(Ad - Bd @ RiSt)
         Q = Q - S @ RiSt
         Q = np.ascontiguousarray(0.5 * (Q + Q.T))
@@ -613,21 +625,24 @@ def dare(Ad, Bd, Q, R, method="sda", *, X0=None, tol=None, max_iter=None, refine
         X = check_matrix(X0, (nx, nx), "X0").copy()
         tol = NEWTON_TOL if tol is None else float(tol)
         max_iter = NEWTON_MAX_STEPS if max_iter is None else int(max_iter)
-        ok, iterations, stein, change = newton_dare(Ad, Bd, Q, R, X, work, tol, max_iter,
-                                                    STEIN_TOL, STEIN_MAX_ITER)
+        ok, iterations, stein, change = newton_dare(
+            Ad, Bd, Q, R, X, work, tol, max_iter, STEIN_TOL, STEIN_MAX_ITER
+        )
         info["stein_iterations"] = stein
     info.update(iterations=iterations, change=change)
     if not ok:
         raise SolverError(
             f"dare(method={method!r}) did not converge after {iterations} iterations: "
-            f"last relative change {change:.3e} (tolerance {tol:.1e})")
+            f"last relative change {change:.3e} (tolerance {tol:.1e})"
+        )
     if method == "sda":
         for step in range(1, refine + 1):
             ok, stein, _ = newton_step(Ad, Bd, Q, R, X, work.Xn, work, STEIN_TOL, STEIN_MAX_ITER)
             if not ok:
                 raise SolverError(
                     f"dare(method={method!r}): Newton refinement step {step} failed after "
-                    f"{stein} Stein doublings (is the SDA gain stabilising?)")
+                    f"{stein} Stein doublings (is the SDA gain stabilising?)"
+                )
             X[...] = work.Xn
             info["refine"] = step
             info["stein_iterations"] += stein

@@ -15,17 +15,15 @@ the rigid generalized force is then ``Q_r = M_r u_r + C_r qd_r`` (Eqs. 4.4,
   + sgn(z_i) delta_i`` (Eq. 4.30); three components of u_r are prescribed and
   Eq. (4.32) is solved for the other three.
 """
-from __future__ import annotations
 
-import math
+from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
 from spacerobot.model.linalg import lu_factor, lu_solve
 
-__all__ = ["tracking_errors", "original_law", "signs", "modified_law", "prescribed_acceleration",
-           "decay_rate"]
+__all__ = ["tracking_errors", "original_law", "signs", "modified_law", "prescribed_acceleration"]
 
 
 @njit(cache=True)
@@ -40,11 +38,6 @@ def tracking_errors(y_t, yd_t, y_e, J_r, J_u, qd_r, ud, beta, e, ed, z):
         e[i] = y_t[i] - y_e[i]
         ed[i] = yd_t[i] - yd
         z[i] = ed[i] + beta * e[i]
-
-
-def decay_rate(V0, eps, t_s):
-    """alpha = ln(V0 / eps) / t_s of Eq. (4.3) (at least 0: V0 <= eps is already there)."""
-    return max(math.log(V0 / eps), 0.0) / t_s if V0 > 0 else 0.0
 
 
 @njit(cache=True)
@@ -62,7 +55,7 @@ def original_law(z, ed, ydd_t, Jdot_qd, J_r, beta, alpha, u_r):
     h2 = alpha * V
     den = 0.0
     for j in range(6):
-        g = 0.0                       # (J^T z)_j
+        g = 0.0  # (J^T z)_j
         for i in range(3):
             g += J_r[i, j] * z[i]
         u_r[j] = g
@@ -97,8 +90,29 @@ def signs(z, sgn):
 
 
 @njit(cache=True)
-def modified_law(z, sgn, ed, ydd_t, Jdot_qd, J_r, J_u, udd, beta, alpha, delta,
-                 prescribed, free, u_prescribed, s, A3, LU3, piv3, b3, u_r, V):
+def modified_law(
+    z,
+    sgn,
+    ed,
+    ydd_t,
+    Jdot_qd,
+    J_r,
+    J_u,
+    udd,
+    beta,
+    alpha,
+    delta,
+    prescribed,
+    free,
+    u_prescribed,
+    s,
+    A3,
+    LU3,
+    piv3,
+    b3,
+    u_r,
+    V,
+):
     """u_r of Eqs. (4.29)-(4.32) with three prescribed components.
 
     Parameters
@@ -123,8 +137,7 @@ def modified_law(z, sgn, ed, ydd_t, Jdot_qd, J_r, J_u, udd, beta, alpha, delta,
         jq = 0.0
         for j in range(2):
             jq += J_u[i, j] * udd[j]
-        s[i] = (ydd_t[i] - Jdot_qd[i] + beta * ed[i] - jq
-                + 0.5 * alpha[i] * z[i] + sgn[i] * delta[i])
+        s[i] = ydd_t[i] - Jdot_qd[i] + beta * ed[i] - jq + 0.5 * alpha[i] * z[i] + sgn[i] * delta[i]
         V[i] = 0.5 * z[i] * z[i]
     for k in range(3):
         u_r[prescribed[k]] = u_prescribed[k]

@@ -14,6 +14,7 @@ The elastic generalized force is ``Q_e = Q_er + Q_ec`` (Eq. 4.35):
   (Eq. 4.54a, 4.55) and, with the full modification, ``C* = C_e - M_re^T
   M_r^-1 C_re``, ``K* = K_e - M_re^T M_r^-1 K_re`` (Eqs. 4.54b, c).
 """
+
 from __future__ import annotations
 
 from numba import njit
@@ -21,10 +22,17 @@ from numba import njit
 from spacerobot.codes import VibrationLaw
 from spacerobot.model.linalg import cholesky, cholesky_solve
 
-__all__ = ["NONE", "NAIVE", "MODIFIED", "LAWS", "system_matrices", "disturbance_rejection",
-           "feedback"]
+__all__ = [
+    "NONE",
+    "NAIVE",
+    "MODIFIED",
+    "LAWS",
+    "system_matrices",
+    "disturbance_rejection",
+    "feedback",
+]
 
-NONE, NAIVE, MODIFIED = map(int, VibrationLaw)     # plain integers for compiled code
+NONE, NAIVE, MODIFIED = map(int, VibrationLaw)  # plain integers for compiled code
 LAWS = {"none": NONE, "naive": NAIVE, "modified": MODIFIED}
 
 
@@ -53,8 +61,9 @@ def _subtract_coupling(Mtarget, M_re, Y):
 
 
 @njit(cache=True)
-def system_matrices(law, full, M_r, M_re, C_re, K_re, M_e, C_e, K_e,
-                    L_r, Y, Ms, Cs, Ks, L_s, col, A, B):
+def system_matrices(
+    law, full, M_r, M_re, C_re, K_re, M_e, C_e, K_e, L_r, Y, Ms, Cs, Ks, L_s, col, A, B
+):
     """A, B of Eq. (4.39) for the naive (4.37) or modified (4.53)/(4.55) system.
 
     Returns False if a mass matrix is not positive definite.
@@ -66,14 +75,14 @@ def system_matrices(law, full, M_r, M_re, C_re, K_re, M_e, C_e, K_e,
         if not cholesky(M_r, L_r):
             return False
         _solve_columns(L_r, M_re, Y, col)
-        _subtract_coupling(Ms, M_re, Y)                 # Eq. (4.54a)
+        _subtract_coupling(Ms, M_re, Y)  # Eq. (4.54a)
         if full:
             _solve_columns(L_r, C_re, Y, col)
-            _subtract_coupling(Cs, M_re, Y)             # Eq. (4.54b)
+            _subtract_coupling(Cs, M_re, Y)  # Eq. (4.54b)
             _solve_columns(L_r, K_re, Y, col)
-            _subtract_coupling(Ks, M_re, Y)             # Eq. (4.54c)
+            _subtract_coupling(Ks, M_re, Y)  # Eq. (4.54c)
     m = Ms.shape[0]
-    for i in range(m):                                  # symmetrise M*
+    for i in range(m):  # symmetrise M*
         for j in range(i):
             a = 0.5 * (Ms[i, j] + Ms[j, i])
             Ms[i, j] = a

@@ -19,6 +19,7 @@ References
 N. J. Higham, "The scaling and squaring method for the matrix exponential
 revisited", SIAM J. Matrix Anal. Appl. 26(4), 1179-1193, 2005.
 """
+
 from __future__ import annotations
 
 import math
@@ -147,8 +148,16 @@ def expm(A, out, work):
     """
     n = A.shape[0]
     b = PADE_13
-    As, A2, A4, A6, U, V, P, W = (work.As, work.A2, work.A4, work.A6,
-                                  work.U, work.V, work.P, work.W)
+    As, A2, A4, A6, U, V, P, W = (
+        work.As,
+        work.A2,
+        work.A4,
+        work.A6,
+        work.U,
+        work.V,
+        work.P,
+        work.W,
+    )
 
     # scaling: ||A / 2^s||_1 <= theta_13
     norm = norm1(A)

@@ -3,6 +3,7 @@ the constants (Model) and the checked facade (Robot), forward dynamics and small
 
 Nothing here depends on the planner, the controllers or the simulator.
 """
+
 from spacerobot.model.parameters import Parameters
 from spacerobot.model.robot import Model, Robot, Workspace
 

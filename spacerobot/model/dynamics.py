@@ -11,6 +11,7 @@ The classical RK4 tableau lives in two helpers, :func:`rk4_stage_state` and
 :func:`rk4_combine`, used by :func:`rk4_step` here and by the closed loop of
 ``spacerobot.simulation.loop`` (which may recompute Q at every stage).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -19,8 +20,16 @@ from numba import njit, types
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.linalg import cholesky, cholesky_solve
 
-__all__ = ["forward_dynamics", "rk4_stage_state", "rk4_combine", "rk4_step", "rk4_run",
-           "Stages", "RK4_NODES", "repeat_forward_dynamics"]
+__all__ = [
+    "forward_dynamics",
+    "rk4_stage_state",
+    "rk4_combine",
+    "rk4_step",
+    "rk4_run",
+    "Stages",
+    "RK4_NODES",
+    "repeat_forward_dynamics",
+]
 
 _MASS, _VEL = SIGNATURES["mass_matrix"], SIGNATURES["velocity_term"]
 
@@ -90,8 +99,10 @@ class Stages:
         return self.k, self.xs, self.M, self.h, self.L, self.qdd
 
 
-@njit(types.boolean(_MASS, _VEL, VEC, VEC, VEC, MAT, types.float64, MAT, VEC, MAT, VEC, MAT, VEC),
-      cache=True)
+@njit(
+    types.boolean(_MASS, _VEL, VEC, VEC, VEC, MAT, types.float64, MAT, VEC, MAT, VEC, MAT, VEC),
+    cache=True,
+)
 def rk4_step(mass_matrix, velocity_term, x, Q, p, K, dt, k, xs, M, h, L, qdd):
     """Advance x = [q; qd] by one classical RK4 step of length dt, in place.
 
@@ -109,9 +120,26 @@ def rk4_step(mass_matrix, velocity_term, x, Q, p, K, dt, k, xs, M, h, L, qdd):
     return True
 
 
-@njit(types.int64(_MASS, _VEL, VEC, VEC, VEC, MAT, types.float64, types.int64, MAT,
-                  MAT, VEC, MAT, VEC, MAT, VEC),
-      cache=True)
+@njit(
+    types.int64(
+        _MASS,
+        _VEL,
+        VEC,
+        VEC,
+        VEC,
+        MAT,
+        types.float64,
+        types.int64,
+        MAT,
+        MAT,
+        VEC,
+        MAT,
+        VEC,
+        MAT,
+        VEC,
+    ),
+    cache=True,
+)
 def rk4_run(mass_matrix, velocity_term, x, Q, p, K, dt, n_steps, out, k, xs, M, h, L, qdd):
     """Integrate n_steps of RK4 with constant Q, storing x after each step in out[j].
 
@@ -128,8 +156,23 @@ def rk4_run(mass_matrix, velocity_term, x, Q, p, K, dt, n_steps, out, k, xs, M, 
     return n_steps
 
 
-@njit(types.float64(SIGNATURES["mass_matrix"], SIGNATURES["velocity_term"], VEC, VEC, VEC, VEC,
-                    MAT, MAT, VEC, MAT, VEC, types.int64), cache=True)
+@njit(
+    types.float64(
+        SIGNATURES["mass_matrix"],
+        SIGNATURES["velocity_term"],
+        VEC,
+        VEC,
+        VEC,
+        VEC,
+        MAT,
+        MAT,
+        VEC,
+        MAT,
+        VEC,
+        types.int64,
+    ),
+    cache=True,
+)
 def repeat_forward_dynamics(mass_matrix, velocity_term, q, qd, Q, p, K, M, h, L, qdd, count):
     """forward_dynamics `count` times inside compiled code (timing without Python's call cost)."""
     s = 0.0

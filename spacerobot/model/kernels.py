@@ -6,6 +6,7 @@ the explicit signatures below, one compiled runtime function serves every N
 and is cached on disk (a dispatcher passed as a plain argument would make
 Numba recompile it in every process).
 """
+
 from __future__ import annotations
 
 import warnings

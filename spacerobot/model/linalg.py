@@ -4,6 +4,7 @@ At the sizes of this robot (n = 8..22) a call into LAPACK from Python costs
 more than the arithmetic; these routines work in place on buffers the
 caller owns and are called from inside compiled loops.
 """
+
 from __future__ import annotations
 
 import math
@@ -11,8 +12,17 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["cholesky", "cholesky_solve", "lu_factor", "lu_solve", "lu_solve_many", "norm1",
-           "copy_into", "symmetrize", "add_into"]
+__all__ = [
+    "cholesky",
+    "cholesky_solve",
+    "lu_factor",
+    "lu_solve",
+    "lu_solve_many",
+    "norm1",
+    "copy_into",
+    "symmetrize",
+    "add_into",
+]
 
 
 @njit(cache=True)
@@ -161,7 +171,7 @@ def norm1(A):
         for i in range(n):
             s += abs(A[i, j])
         if math.isnan(s):
-            return s        # a plain max would skip it and call a diverged iterate converged
+            return s  # a plain max would skip it and call a diverged iterate converged
         if s > big:
             big = s
     return big

@@ -72,7 +72,7 @@ def _check_mode_index(k):
     return int(k)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _frequency_parameter(k):
     # The j-th root of cos l cosh l = -s, written as cos l + s / cosh l = 0 so
     # that the function and its slope (about -sin l = +-1) are of order one.
@@ -120,7 +120,7 @@ def frequency_parameter(k):
     return _frequency_parameter(_check_mode_index(k))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sigma(k):
     lam = _frequency_parameter(k)
     if k % 2 == 1:
@@ -146,7 +146,7 @@ def sigma(k):
     return _sigma(_check_mode_index(k))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _one_minus_sigma(k):
     """``1 - sigma_k`` without cancellation (it is about ``2 e^-lambda``).
 
@@ -261,7 +261,7 @@ def shape_functions(n_modes, x, L, derivative=0):
 # ----------------------------------------------------------- modal integrals
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _gauss_legendre(nodes):
     """Gauss-Legendre nodes and weights on [-1, 1] (read-only arrays)."""
     t, w = leggauss(nodes)

@@ -126,8 +126,12 @@ class Parameters:
             length = self.L1 if arm == 1 else self.L2
             self._set(name, _check_actuators(getattr(self, name), name, self.n_modes, length, arm))
         # products, not powers: a huge first moment gives an infinite bound, not OverflowError
-        _check_inertia("I0", self.I0, (self.S0x * self.S0x + self.S0y * self.S0y) / self.m0,
-                       "(S0x^2 + S0y^2) / m0")
+        _check_inertia(
+            "I0",
+            self.I0,
+            (self.S0x * self.S0x + self.S0y * self.S0y) / self.m0,
+            "(S0x^2 + S0y^2) / m0",
+        )
         _check_inertia("I3", self.I3, self.S3 * self.S3 / self.m3, "S3^2 / m3")
 
     def _set(self, name, value):
@@ -284,7 +288,8 @@ def _check_inertia(name, value, bound, formula):
     if value < bound:
         raise ParameterError(
             f"{name} = {value!r}: expected at least {formula} = {bound!r} "
-            "(a moment of inertia about a point cannot be below first moment^2 / mass)")
+            "(a moment of inertia about a point cannot be below first moment^2 / mass)"
+        )
 
 
 def _check_n_modes(value):

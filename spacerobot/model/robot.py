@@ -1,11 +1,13 @@
-"""The runtime model: constants (Model), buffers (Workspace) and the Robot facade.
+"""The runtime model: constants (Model), the facade's buffers (Workspace) and the Robot facade.
 
 As in Pinocchio's Model/Data split, a :class:`Model` holds what never changes
 during a run (parameters, modal integrals, the constant vector ``p`` of the
-generated kernels, K, G and G^-1) and a :class:`Workspace` holds every
-per-step buffer, so the compiled loops allocate nothing. :class:`Robot` is the
-convenience facade for people: it checks its inputs and returns new arrays.
+generated kernels, K, G and G^-1), shared by every algorithm and run.
+:class:`Robot` is the convenience facade for people: it checks its inputs and
+returns new arrays, computing in the buffers of its :class:`Workspace`. The
+closed loop has its own workspace (``spacerobot.simulation.workspace``).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -13,14 +15,12 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
-from spacerobot.model import kernels as _kernels
 from spacerobot.errors import ParameterError, SolverError, check_vector
+from spacerobot.model import kernels as _kernels
 from spacerobot.model.modes import arm_integrals
 from spacerobot.model.parameters import Parameters
 
 __all__ = ["Model", "Workspace", "Robot", "constant_vector"]
-
-RIGID = ("x0", "y0", "th0", "th1", "th2", "th3")
 
 
 def constant_vector(params: Parameters, arms, names):
@@ -30,13 +30,34 @@ def constant_vector(params: Parameters, arms, names):
     their roots ``S_i = m_i L_i / 2``, ``I_i = m_i L_i^2 / 3``.
     """
     P = params
-    value = {"m0": P.m0, "m1": P.m1, "m2": P.m2, "m3": P.m3,
-             "L0": P.L0, "L1": P.L1, "L2": P.L2, "L3": P.L3,
-             "S0x": P.S0x, "S0y": P.S0y, "I0": P.I0, "S3": P.S3, "I3": P.I3,
-             "S1": P.m1 * P.L1 / 2, "I1": P.m1 * P.L1**2 / 3,
-             "S2": P.m2 * P.L2 / 2, "I2": P.m2 * P.L2**2 / 3}
-    table = {"Pm": "mass", "Px": "first_moment", "E": "mass_matrix", "K": "stiffness",
-             "Pt": "tip", "Ps": "tip_slope", "Ga": "actuator_slopes"}
+    value = {
+        "m0": P.m0,
+        "m1": P.m1,
+        "m2": P.m2,
+        "m3": P.m3,
+        "L0": P.L0,
+        "L1": P.L1,
+        "L2": P.L2,
+        "L3": P.L3,
+        "S0x": P.S0x,
+        "S0y": P.S0y,
+        "I0": P.I0,
+        "S3": P.S3,
+        "I3": P.I3,
+        "S1": P.m1 * P.L1 / 2,
+        "I1": P.m1 * P.L1**2 / 3,
+        "S2": P.m2 * P.L2 / 2,
+        "I2": P.m2 * P.L2**2 / 3,
+    }
+    table = {
+        "Pm": "mass",
+        "Px": "first_moment",
+        "E": "mass_matrix",
+        "K": "stiffness",
+        "Pt": "tip",
+        "Ps": "tip_slope",
+        "Ga": "actuator_slopes",
+    }
     for i, arm in enumerate(arms, start=1):
         for prefix, field in table.items():
             a = getattr(arm, field)
@@ -200,7 +221,8 @@ class Robot:
             raise ParameterError(
                 f"G is singular (condition number {self.model.G_condition:.1e}) with actuators "
                 f"{tuple(P.actuator_positions(1))} and {tuple(P.actuator_positions(2))}: "
-                "expected abscissae where every shape function has a nonzero slope combination")
+                "expected abscissae where every shape function has a nonzero slope combination"
+            )
         return self.model.G_inv @ Q
 
     # outputs
@@ -227,7 +249,7 @@ class Robot:
         q = self._q(q)
         N = self.n_modes
         a1, a2 = self.model.arms
-        return np.array([a1.tip @ q[6:6 + N], a2.tip @ q[6 + N:]])
+        return np.array([a1.tip @ q[6 : 6 + N], a2.tip @ q[6 + N :]])
 
     # energy
     def kinetic_energy(self, q, qd):

@@ -18,14 +18,47 @@ and the design of the first-order controller about it.
     Inverse dynamics (Eq. 2.22), the first-order system (Eq. 3.32), disturbance
     rejection and the finite-horizon LQR (Eqs. 3.33-3.39).
 """
-from spacerobot.planning.kinematics import (CASES, DesiredOutput, PlanningKinematics,
-                                            example_output, project_onto_output)
-from spacerobot.planning.planner import (CONVERGED, NOT_CONVERGED, OUTPUT_MISMATCH, SINGULAR,
-                                         STATUS, UNREACHABLE, Plan, Planner, Trajectory, plan)
+
+from spacerobot.planning.kinematics import (
+    CASES,
+    DesiredOutput,
+    PlanningKinematics,
+    example_output,
+    project_onto_output,
+)
+from spacerobot.planning.planner import (
+    CONVERGED,
+    NOT_CONVERGED,
+    OUTPUT_MISMATCH,
+    SINGULAR,
+    STATUS,
+    UNREACHABLE,
+    Plan,
+    Planner,
+    Trajectory,
+    plan,
+)
 from spacerobot.planning.robustness import format_robustness, robustness_table
 from spacerobot.planning.transcription import Transcription, transcribe
 
-__all__ = ["PlanningKinematics", "DesiredOutput", "example_output", "CASES",
-           "project_onto_output", "Planner", "Trajectory", "Plan", "plan", "Transcription",
-           "transcribe", "robustness_table", "format_robustness", "STATUS", "CONVERGED",
-           "NOT_CONVERGED", "SINGULAR", "UNREACHABLE", "OUTPUT_MISMATCH"]
+__all__ = [
+    "PlanningKinematics",
+    "DesiredOutput",
+    "example_output",
+    "CASES",
+    "project_onto_output",
+    "Planner",
+    "Trajectory",
+    "Plan",
+    "plan",
+    "Transcription",
+    "transcribe",
+    "robustness_table",
+    "format_robustness",
+    "STATUS",
+    "CONVERGED",
+    "NOT_CONVERGED",
+    "SINGULAR",
+    "UNREACHABLE",
+    "OUTPUT_MISMATCH",
+]

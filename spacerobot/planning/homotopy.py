@@ -80,6 +80,7 @@ S. N. Chow, J. Mallet-Paret and J. A. Yorke, "Finding zeroes of maps: homotopy
 methods that are constructive with probability one", Math. Comp. 32(143),
 887-899, 1978.
 """
+
 from __future__ import annotations
 
 import math
@@ -91,8 +92,13 @@ import scipy.linalg
 import scipy.optimize
 
 from spacerobot.codes import HOMOTOPY_MESSAGES, HomotopyStatus
-from spacerobot.errors import (DimensionError, ParameterError, SolverError, check_positive,
-                               check_vector)
+from spacerobot.errors import (
+    DimensionError,
+    ParameterError,
+    SolverError,
+    check_positive,
+    check_vector,
+)
 
 __all__ = [
     "HomotopyResult",
@@ -113,8 +119,17 @@ __all__ = [
 EPS = np.finfo(float).eps
 
 # status codes of a solve (spacerobot.codes.HomotopyStatus; messages in STATUS)
-(CONVERGED, STEP_BUDGET, ARC_BUDGET, STEP_TOO_SMALL, RANK_DEFICIENT, NON_FINITE,
- JACOBIAN_BUDGET, CURVE_LOST, END_GAME_FAILED) = HomotopyStatus
+(
+    CONVERGED,
+    STEP_BUDGET,
+    ARC_BUDGET,
+    STEP_TOO_SMALL,
+    RANK_DEFICIENT,
+    NON_FINITE,
+    JACOBIAN_BUDGET,
+    CURVE_LOST,
+    END_GAME_FAILED,
+) = HomotopyStatus
 STATUS = HOMOTOPY_MESSAGES
 
 
@@ -180,8 +195,16 @@ class StepControl:
     curvature_switch: float = 10.0
 
     def __post_init__(self):
-        for name in ("lideal", "rideal", "dideal", "hmax", "bmax", "order", "h_start",
-                     "curvature_switch"):
+        for name in (
+            "lideal",
+            "rideal",
+            "dideal",
+            "hmax",
+            "bmax",
+            "order",
+            "h_start",
+            "curvature_switch",
+        ):
             check_positive(getattr(self, name), f"StepControl.{name}")
         if self.hmin is not None:
             check_positive(self.hmin, "StepControl.hmin")
@@ -315,14 +338,14 @@ class _Homotopy:
 class _Track:
     """The last two points on the zero curve, their tangents, and the step state."""
 
-    y: np.ndarray             # (lambda, w), the last point found on the curve
-    tangent: np.ndarray       # unit tangent (dlambda/ds, dw/ds) at y
+    y: np.ndarray  # (lambda, w), the last point found on the curve
+    tangent: np.ndarray  # unit tangent (dlambda/ds, dw/ds) at y
     y_old: np.ndarray | None  # the point before y (None at the start)
-    tangent_old: np.ndarray   # the tangent at y_old (e_1 at the start, as in FIXPNF)
-    h: float                  # the step to try next
+    tangent_old: np.ndarray  # the tangent at y_old (e_1 at the start, as in FIXPNF)
+    h: float  # the step to try next
     orientation: float = 1.0  # sign of det [D rho; tangent^T] along the curve
-    hold: float = 1.0         # ||y - y_old||, the chord of the last step
-    s: float = 0.0            # arc length (sum of chords)
+    hold: float = 1.0  # ||y - y_old||, the chord of the last step
+    s: float = 0.0  # arc length (sum of chords)
     steps: int = 0
 
 
@@ -331,16 +354,28 @@ class _Correction:
     """What the normal-flow corrector returns."""
 
     converged: bool
-    y: np.ndarray          # last iterate
-    tangent: np.ndarray    # unit tangent from the last Jacobian evaluated
+    y: np.ndarray  # last iterate
+    tangent: np.ndarray  # unit tangent from the last Jacobian evaluated
     iterations: int
     first_iterate: np.ndarray  # z1, after the first Newton step
-    contraction: float     # ||z2 - z1|| / ||z1 - z0|| (0 after one iteration)
+    contraction: float  # ||z2 - z1|| / ||z1 - z0|| (0 after one iteration)
     residual_ratio: float  # ||rho(z1)|| / ||rho(z0)|| (0 after one iteration)
 
 
-def homotopy_solve(F, DF, a, *, tol=1e-10, arc_tol=None, max_steps=1000, max_arclength=1e4,
-                   max_jev=None, record_path=False, raise_on_failure=False, step_control=None):
+def homotopy_solve(
+    F,
+    DF,
+    a,
+    *,
+    tol=1e-10,
+    arc_tol=None,
+    max_steps=1000,
+    max_arclength=1e4,
+    max_jev=None,
+    record_path=False,
+    raise_on_failure=False,
+    step_control=None,
+):
     """Solve F(w) = 0 by following the zero curve of rho_a (Eq. 3.24) from (0, a) to lambda = 1.
 
     The curve ``rho_a(lambda(s), w(s)) = 0`` (Eq. 3.25) is followed by arc
@@ -413,14 +448,25 @@ def homotopy_solve(F, DF, a, *, tol=1e-10, arc_tol=None, max_steps=1000, max_arc
     ACM TOMS 23, 514-549 (1997): routines FIXPNF, STEPNF, TANGNF, ROOTNF.
     """
     a, tol, arc_tol, control = _checked_arguments(
-        F, DF, a, tol, arc_tol, max_steps, max_arclength, max_jev, record_path,
-        raise_on_failure, step_control)
+        F,
+        DF,
+        a,
+        tol,
+        arc_tol,
+        max_steps,
+        max_arclength,
+        max_jev,
+        record_path,
+        raise_on_failure,
+        step_control,
+    )
     n = a.shape[0]
     hom = _Homotopy(F, DF, a, max_jev)
     hmin = (math.sqrt(n + 1) + 4.0) * EPS if control.hmin is None else control.hmin
     e1 = np.eye(n + 1)[0]
-    track = _Track(y=np.concatenate([[0.0], a]), tangent=e1, y_old=None, tangent_old=e1,
-                   h=control.h_start)
+    track = _Track(
+        y=np.concatenate([[0.0], a]), tangent=e1, y_old=None, tangent_old=e1, h=control.h_start
+    )
     path = [track.y.copy()] if record_path else None
 
     w_end = None  # w at lambda = 1, once the end game has run
@@ -454,16 +500,34 @@ def homotopy_solve(F, DF, a, *, tol=1e-10, arc_tol=None, max_steps=1000, max_arc
     if status != CONVERGED:
         message += f": {detail} (after {track.steps} steps, arc length {arclength:.6g})"
     result = HomotopyResult(
-        w=w, lam=lam, arclength=float(arclength), nfev=hom.nfev, njev=hom.njev,
-        steps=track.steps, status=status, message=message,
-        path=None if path is None else np.array(path))
+        w=w,
+        lam=lam,
+        arclength=float(arclength),
+        nfev=hom.nfev,
+        njev=hom.njev,
+        steps=track.steps,
+        status=status,
+        message=message,
+        path=None if path is None else np.array(path),
+    )
     if raise_on_failure and not result.success:
         raise SolverError(message)
     return result
 
 
-def _checked_arguments(F, DF, a, tol, arc_tol, max_steps, max_arclength, max_jev, record_path,
-                       raise_on_failure, step_control):
+def _checked_arguments(
+    F,
+    DF,
+    a,
+    tol,
+    arc_tol,
+    max_steps,
+    max_arclength,
+    max_jev,
+    record_path,
+    raise_on_failure,
+    step_control,
+):
     """Check the arguments of :func:`homotopy_solve`; return a, tol, arc_tol and the StepControl."""
     if not callable(F):
         raise ParameterError(f"F: expected a callable F(w) -> (n,), got {type(F).__name__}")
@@ -556,8 +620,9 @@ def _tangent_and_newton_step(D, rho, orientation):
     if np.linalg.det(np.vstack([scaled, tangent])) * orientation < 0.0:
         tangent = -tangent
     scaled_rho = (rho / row_norms)[perm]
-    step = -Q[:, :n] @ scipy.linalg.solve_triangular(R[:n], scaled_rho, trans="T",
-                                                     check_finite=False)
+    step = -Q[:, :n] @ scipy.linalg.solve_triangular(
+        R[:n], scaled_rho, trans="T", check_finite=False
+    )
     return tangent, step
 
 
@@ -577,8 +642,9 @@ def _predict(track, h):
     """The point predicted a step h ahead: on the Hermite cubic, or on the tangent at the start."""
     if track.y_old is None:
         return track.y + h * track.tangent
-    return _hermite(track.y_old, track.tangent_old, track.y, track.tangent, track.hold,
-                    track.hold + h)
+    return _hermite(
+        track.y_old, track.tangent_old, track.y, track.tangent, track.hold, track.hold + h
+    )
 
 
 def _correct(hom, z0, orientation, rel, abs_, max_iter):
@@ -626,11 +692,14 @@ def _next_step_size(control, hold, correction, z0, hmin, h_failed):
     """
     y = correction.y
     to_prediction = np.linalg.norm(z0 - y)
-    distance_ratio = np.linalg.norm(correction.first_iterate - y) / to_prediction \
-        if to_prediction > 0.0 else 0.0
-    worst = max(correction.contraction / control.lideal,
-                correction.residual_ratio / control.rideal,
-                distance_ratio / control.dideal)
+    distance_ratio = (
+        np.linalg.norm(correction.first_iterate - y) / to_prediction if to_prediction > 0.0 else 0.0
+    )
+    worst = max(
+        correction.contraction / control.lideal,
+        correction.residual_ratio / control.rideal,
+        distance_ratio / control.dideal,
+    )
     ht = control.bmax * hold if worst == 0.0 else hold * worst ** (-1.0 / control.order)
     h = min(max(ht, control.bmin * hold, hmin), control.bmax * hold, control.hmax)
     if correction.iterations == control.max_corrector:
@@ -665,8 +734,9 @@ def _step(hom, track, control, tol, arc_tol, hmin):
         h = 0.5 * h
         if h < h_floor:
             status = CURVE_LOST if reason == "lambda < 0" else STEP_TOO_SMALL
-            raise _Stop(status, f"h = {h:.3g} < {h_floor:.3g} at {_where(track.y)} "
-                                f"(last failure: {reason})")
+            raise _Stop(
+                status, f"h = {h:.3g} < {h_floor:.3g} at {_where(track.y)} (last failure: {reason})"
+            )
     track.y_old, track.tangent_old = track.y, track.tangent
     track.y, track.tangent = correction.y, correction.tangent
     track.hold = float(np.linalg.norm(track.y - track.y_old))
@@ -744,9 +814,11 @@ def _end_game(hom, track, tol):
         J = hom.df(y)
         step = np.linalg.lstsq(J, -Fw, rcond=None)[0]
         if np.linalg.norm(step) <= 4.0 * EPS * (1.0 + np.linalg.norm(w)):
-            raise _EndGameStop(f"|F(w)| = {best_norm:.3g}, and the Newton step is at rounding "
-                               "level: the tolerance is below what F attains in floating point",
-                               best_w.copy())
+            raise _EndGameStop(
+                f"|F(w)| = {best_norm:.3g}, and the Newton step is at rounding "
+                "level: the tolerance is below what F attains in floating point",
+                best_w.copy(),
+            )
         w = w + step
     raise _EndGameStop(f"|F(w)| = {best_norm:.3g} after {limit} Newton steps", best_w.copy())
 
@@ -762,8 +834,12 @@ def _estimate_at_lambda_one(track):
         return y1[1:].copy()
     dels = track.hold
     s_star = scipy.optimize.brentq(
-        lambda s: _hermite(y0[0], t0[0], y1[0], t1[0], dels, s) - 1.0, 0.0, dels,
-        xtol=4.0 * EPS * dels, rtol=4.0 * EPS)
+        lambda s: _hermite(y0[0], t0[0], y1[0], t1[0], dels, s) - 1.0,
+        0.0,
+        dels,
+        xtol=4.0 * EPS * dels,
+        rtol=4.0 * EPS,
+    )
     return _hermite(y0[1:], t0[1:], y1[1:], t1[1:], dels, s_star)
 
 

@@ -7,6 +7,7 @@ output of the example is Eq. (3.41); the initial configurations of Sec. 3.4
 are :data:`CASES` (see ``spacerobot.planning.planner`` for how they are
 projected onto the output manifold).
 """
+
 from __future__ import annotations
 
 import math
@@ -15,11 +16,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spacerobot.errors import (DimensionError, ParameterError, SolverError, check_matrix, check_positive, check_vector)
+from spacerobot.errors import (
+    DimensionError,
+    ParameterError,
+    SolverError,
+    check_matrix,
+    check_positive,
+    check_vector,
+)
 from spacerobot.model.parameters import Parameters
 
-__all__ = ["N_COORDINATES", "N_OUTPUTS", "CASES", "REDUNDANT", "DEPENDENT", "PlanningKinematics",
-           "DesiredOutput", "example_output", "project_onto_output", "check_weight"]
+__all__ = [
+    "N_COORDINATES",
+    "N_OUTPUTS",
+    "CASES",
+    "REDUNDANT",
+    "DEPENDENT",
+    "PlanningKinematics",
+    "DesiredOutput",
+    "example_output",
+    "project_onto_output",
+    "check_weight",
+]
 
 N_COORDINATES = 5
 N_OUTPUTS = 3
@@ -60,7 +78,7 @@ class PlanningKinematics:
             object.__setattr__(self, name, check_positive(getattr(self, name), name))
 
     @classmethod
-    def from_parameters(cls, params: Parameters | None = None) -> "PlanningKinematics":
+    def from_parameters(cls, params: Parameters | None = None) -> PlanningKinematics:
         """The lengths of a :class:`~spacerobot.Parameters` (default: Sec. 3.4)."""
         params = Parameters() if params is None else params
         return cls(params.L0, params.L1, params.L2, params.L3)
@@ -80,9 +98,14 @@ class PlanningKinematics:
         """``f(q) = [x_e, y_e, cos th3]`` (Eq. 3.40 with L0), shape (..., 3)."""
         q, c, s = self._angles(q)
         L1, L2, L3 = self.L1, self.L2, self.L3
-        return np.stack([q[..., 0] + L1 * c[..., 0] + L2 * c[..., 1] + L3 * c[..., 2],
-                         q[..., 1] + self.L0 + L1 * s[..., 0] + L2 * s[..., 1] + L3 * s[..., 2],
-                         c[..., 2]], axis=-1)
+        return np.stack(
+            [
+                q[..., 0] + L1 * c[..., 0] + L2 * c[..., 1] + L3 * c[..., 2],
+                q[..., 1] + self.L0 + L1 * s[..., 0] + L2 * s[..., 1] + L3 * s[..., 2],
+                c[..., 2],
+            ],
+            axis=-1,
+        )
 
     def jacobian(self, q) -> np.ndarray:
         """``J = df/dq`` (Eq. 3.42), shape (..., 3, 5)."""
@@ -149,8 +172,10 @@ class DesiredOutput:
     def __post_init__(self):
         for name in ("position", "velocity", "acceleration"):
             if not callable(getattr(self, name)):
-                raise ParameterError(f"DesiredOutput.{name}: expected a callable t -> (3,), "
-                                     f"got {type(getattr(self, name)).__name__}")
+                raise ParameterError(
+                    f"DesiredOutput.{name}: expected a callable t -> (3,), "
+                    f"got {type(getattr(self, name)).__name__}"
+                )
         object.__setattr__(self, "t_f", check_positive(self.t_f, "DesiredOutput.t_f"))
 
     def sample(self, t):
@@ -236,8 +261,10 @@ def project_onto_output(q, y, kinematics=None, *, tol=1e-13, max_iter=20):
             q -= J.T @ np.linalg.solve(J @ J.T, e)
         except np.linalg.LinAlgError:
             break
-    raise SolverError(f"cannot project q onto f(q) = {y.tolist()}: |f(q) - y| = "
-                      f"{np.max(np.abs(e)):.3g} after {it} Newton steps (|psi| must be < 1)")
+    raise SolverError(
+        f"cannot project q onto f(q) = {y.tolist()}: |f(q) - y| = "
+        f"{np.max(np.abs(e)):.3g} after {it} Newton steps (|psi| must be < 1)"
+    )
 
 
 def check_weight(W):
@@ -246,11 +273,13 @@ def check_weight(W):
         return np.eye(N_COORDINATES), np.eye(N_COORDINATES)
     W = check_matrix(W, (N_COORDINATES, N_COORDINATES), "W")
     if not np.allclose(W, W.T, rtol=1e-12, atol=1e-14 * np.max(np.abs(W))):
-        raise ParameterError("W: expected a symmetric positive definite matrix, got a "
-                             "non-symmetric one")
+        raise ParameterError(
+            "W: expected a symmetric positive definite matrix, got a non-symmetric one"
+        )
     lowest = float(np.linalg.eigvalsh(W)[0])
     if not lowest > 1e-12 * float(np.max(np.abs(W))):
-        raise ParameterError(f"W: expected a symmetric positive definite matrix, smallest "
-                             f"eigenvalue {lowest:.3g}")
+        raise ParameterError(
+            f"W: expected a symmetric positive definite matrix, smallest eigenvalue {lowest:.3g}"
+        )
     Winv = np.linalg.inv(W)
     return np.ascontiguousarray(W), np.ascontiguousarray(0.5 * (Winv + Winv.T))

@@ -15,6 +15,7 @@ Along a planned rigid motion q0(t) (the zero-order motion of Sec. 2.2):
 The matrices come from the generated perturbation kernels, evaluated on the
 plan's time grid.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,8 +25,15 @@ import scipy.linalg
 
 from spacerobot.errors import DimensionError, ParameterError, SolverError, check_matrix
 
-__all__ = ["ZeroOrderMotion", "FirstOrderSystem", "inverse_dynamics", "first_order_system",
-           "riccati_differential", "simulate_first_order", "weights"]
+__all__ = [
+    "ZeroOrderMotion",
+    "FirstOrderSystem",
+    "inverse_dynamics",
+    "first_order_system",
+    "riccati_differential",
+    "simulate_first_order",
+    "weights",
+]
 
 
 @dataclass
@@ -103,7 +111,7 @@ def first_order_system(robot, motion: ZeroOrderMotion):
         m.kernels.perturbation_damping(q, qd, m.p, C0, C1)
         m.kernels.perturbation_stiffness(q, qd, qdd, m.p, K1)
         m.kernels.disturbance(q, qd, qdd, m.p, d[k])
-        d[k] = -d[k]              # Eq. (3.32) carries +B d: minus the d of Eq. (2.23)
+        d[k] = -d[k]  # Eq. (3.32) carries +B d: minus the d of Eq. (2.23)
         c = scipy.linalg.cho_factor(M1)
         A[k, :n, n:] = np.eye(n)
         A[k, n:, :n] = -scipy.linalg.cho_solve(c, K1)
@@ -153,7 +161,9 @@ def riccati_differential(system: FirstOrderSystem, Q, R, Hf=None, substeps=2):
             Kn = np.linalg.solve(X.T, Y.T).T
             Kn = 0.5 * (Kn + Kn.T)
             if not np.isfinite(Kn).all():
-                raise SolverError(f"Riccati differential equation (3.39): not finite at t = {mid:.4f} s")
+                raise SolverError(
+                    f"Riccati differential equation (3.39): not finite at t = {mid:.4f} s"
+                )
         Ks[k] = Kn
     return Ks
 

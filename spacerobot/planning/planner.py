@@ -129,6 +129,7 @@ Example::
     plan = Planner(CASES[1], example_output()).solve("homotopy")
     plan.status, plan.message, plan.cost, plan.output_error
 """
+
 from __future__ import annotations
 
 import math
@@ -138,17 +139,44 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spacerobot.codes import PLAN_MESSAGES, PlanStatus
-from spacerobot.errors import (ParameterError, SolverError, check_choice,
-                               check_count, check_positive, check_vector)
-from spacerobot.planning.kinematics import (CASES, DEPENDENT, N_COORDINATES, REDUNDANT,
-                                            DesiredOutput, PlanningKinematics, check_weight,
-                                            example_output, project_onto_output)
+from spacerobot.errors import (
+    ParameterError,
+    SolverError,
+    check_choice,
+    check_count,
+    check_positive,
+    check_vector,
+)
 from spacerobot.planning import shooting
+from spacerobot.planning.kinematics import (
+    CASES,
+    DEPENDENT,
+    N_COORDINATES,
+    REDUNDANT,
+    DesiredOutput,
+    PlanningKinematics,
+    check_weight,
+    example_output,
+    project_onto_output,
+)
 from spacerobot.planning.shooting import EULER, PONTRYAGIN, STEP_OK, STEP_SINGULAR
 from spacerobot.planning.transcription import transcribe
 
-__all__ = ["Planner", "Trajectory", "Plan", "plan", "STATUS", "CONVERGED", "NOT_CONVERGED",
-           "SINGULAR", "UNREACHABLE", "OUTPUT_MISMATCH", "FORMULATIONS", "UNKNOWNS", "METHODS"]
+__all__ = [
+    "Planner",
+    "Trajectory",
+    "Plan",
+    "plan",
+    "STATUS",
+    "CONVERGED",
+    "NOT_CONVERGED",
+    "SINGULAR",
+    "UNREACHABLE",
+    "OUTPUT_MISMATCH",
+    "FORMULATIONS",
+    "UNKNOWNS",
+    "METHODS",
+]
 
 # status codes of a plan (spacerobot.codes.PlanStatus; messages in STATUS)
 CONVERGED, NOT_CONVERGED, SINGULAR, UNREACHABLE, OUTPUT_MISMATCH = PlanStatus
@@ -303,22 +331,36 @@ class Planner:
         that does not return finite (3,) arrays.
     """
 
-    def __init__(self, c, desired=None, *, W=None, formulation="euler", unknowns="velocity",
-                 n_steps=1000, kinematics=None, project=True, output_tol=1e-6):
-        self.kinematics = (PlanningKinematics.from_parameters() if kinematics is None
-                           else kinematics)
+    def __init__(
+        self,
+        c,
+        desired=None,
+        *,
+        W=None,
+        formulation="euler",
+        unknowns="velocity",
+        n_steps=1000,
+        kinematics=None,
+        project=True,
+        output_tol=1e-6,
+    ):
+        self.kinematics = PlanningKinematics.from_parameters() if kinematics is None else kinematics
         if not isinstance(self.kinematics, PlanningKinematics):
-            raise ParameterError(f"kinematics: expected a PlanningKinematics, got "
-                                 f"{type(self.kinematics).__name__}")
+            raise ParameterError(
+                f"kinematics: expected a PlanningKinematics, got {type(self.kinematics).__name__}"
+            )
         self.desired = example_output() if desired is None else desired
         if not isinstance(self.desired, DesiredOutput):
-            raise ParameterError(f"desired: expected a DesiredOutput, got "
-                                 f"{type(self.desired).__name__}")
+            raise ParameterError(
+                f"desired: expected a DesiredOutput, got {type(self.desired).__name__}"
+            )
         self.formulation = check_choice(formulation, FORMULATIONS, "formulation")
         self.unknowns = check_choice(unknowns, UNKNOWNS, "unknowns")
         if self.formulation == "pontryagin" and self.unknowns != "velocity":
-            raise ParameterError("unknowns: the Pontryagin form shoots on p(0); "
-                                 "unknowns='redundant' is for the Euler form")
+            raise ParameterError(
+                "unknowns: the Pontryagin form shoots on p(0); "
+                "unknowns='redundant' is for the Euler form"
+            )
         self.n_steps = check_count(n_steps, "n_steps")
         self.output_tol = check_positive(output_tol, "output_tol")
         self.W, self.Winv = check_weight(W)
@@ -359,15 +401,19 @@ class Planner:
         out = np.flatnonzero(np.abs(psi) > 1.0)
         if out.size:
             i = out[0]
-            return UNREACHABLE, (f"{STATUS[UNREACHABLE]}: psi_d = {psi[i]:.6g} at t = "
-                                 f"{stages[i]:.4g} s, but psi = cos th3 lies in [-1, 1]")
+            return UNREACHABLE, (
+                f"{STATUS[UNREACHABLE]}: psi_d = {psi[i]:.6g} at t = "
+                f"{stages[i]:.4g} s, but psi = cos th3 lies in [-1, 1]"
+            )
         margin = 1.0 - psi**2
         near = np.flatnonzero(margin <= 1e-10)
         if near.size:
             i = near[0]
-            return SINGULAR, (f"{STATUS[SINGULAR]}: the desired output passes through a "
-                              f"singularity of J (psi_d = {psi[i]:.6g}, sin th3 = 0) at "
-                              f"t = {stages[i]:.4g} s")
+            return SINGULAR, (
+                f"{STATUS[SINGULAR]}: the desired output passes through a "
+                f"singularity of J (psi_d = {psi[i]:.6g}, sin th3 = 0) at "
+                f"t = {stages[i]:.4g} s"
+            )
         return None
 
     @property
@@ -412,8 +458,7 @@ class Planner:
         w = check_vector(w, N_COORDINATES, "w")
         if self._form == PONTRYAGIN:
             J = self.kinematics.jacobian(self.c)
-            Z = self.Winv - self.Winv @ J.T @ np.linalg.solve(J @ self.Winv @ J.T,
-                                                              J @ self.Winv)
+            Z = self.Winv - self.Winv @ J.T @ np.linalg.solve(J @ self.Winv @ J.T, J @ self.Winv)
             return -2.0 * self.W @ Z @ self.W @ w
         return w[list(REDUNDANT)].copy() if self.unknowns == "redundant" else w.copy()
 
@@ -434,8 +479,14 @@ class Planner:
         check_choice(kind, ("transcription", "min-norm"), "guess")
         if kind == "transcription":
             K = 20
-            tr = transcribe(self.c, self.desired, n_intervals=K, W=self.W,
-                            kinematics=self.kinematics, project=False)
+            tr = transcribe(
+                self.c,
+                self.desired,
+                n_intervals=K,
+                W=self.W,
+                kinematics=self.kinematics,
+                project=False,
+            )
             if tr.success:
                 h = self.desired.t_f / K
                 w = (-3.0 * tr.q[0] + 4.0 * tr.q[1] - tr.q[2]) / (2.0 * h)
@@ -450,9 +501,9 @@ class Planner:
         """Integrate from the unknowns x; cached on x (the last call)."""
         x = np.ascontiguousarray(x, dtype=float)
         key = (x.tobytes(), bool(sensitivities))
-        if self._cache is not None and (self._cache_key == key
-                                        or (not sensitivities
-                                            and self._cache_key == (key[0], True))):
+        if self._cache is not None and (
+            self._cache_key == key or (not sensitivities and self._cache_key == (key[0], True))
+        ):
             return self._cache
         m = self.n_unknowns
         x0 = np.empty(2 * N_COORDINATES)
@@ -471,8 +522,22 @@ class Planner:
         X = np.empty((self.n_steps + 1, 10))
         Xd = np.empty((self.n_steps + 1, 10))
         info = np.zeros(3)
-        status = shooting.integrate(self._form, x0, self.h, self.n_steps, self._Yd, self._Ydd, self._L,
-                            self.W, self.Winv, bool(sensitivities), X, Xd, S, info)
+        status = shooting.integrate(
+            self._form,
+            x0,
+            self.h,
+            self.n_steps,
+            self._Yd,
+            self._Ydd,
+            self._L,
+            self.W,
+            self.Winv,
+            bool(sensitivities),
+            X,
+            Xd,
+            S,
+            info,
+        )
         result = (status, X, Xd, S, info)
         self._cache_key, self._cache = key, result
         return result
@@ -480,10 +545,15 @@ class Planner:
     def _stop_message(self, x, status, info):
         step = int(info[1])
         t = step * self.h
-        what = ("J W^-1 J^T became singular" if status == STEP_SINGULAR
-                else "the state exceeded 1e8 (diverged)")
-        return (f"{STATUS[SINGULAR]}: from unknowns {np.array2string(np.asarray(x), precision=4)}"
-                f", {what} near t = {t:.4g} s")
+        what = (
+            "J W^-1 J^T became singular"
+            if status == STEP_SINGULAR
+            else "the state exceeded 1e8 (diverged)"
+        )
+        return (
+            f"{STATUS[SINGULAR]}: from unknowns {np.array2string(np.asarray(x), precision=4)}"
+            f", {what} near t = {t:.4g} s"
+        )
 
     def _shooting(self, x, sensitivities):
         """F(x) and (optionally) DF(x); raises _SingularIterate where F is undefined."""
@@ -495,7 +565,9 @@ class Planner:
             return X[-1, 5:].copy(), (S[5:, :].copy() if sensitivities else None)
         r = np.empty(N_COORDINATES)
         drdq = np.empty((N_COORDINATES, N_COORDINATES))
-        if not shooting.end_condition(X[-1, :5], X[-1, 5:], self._Yd[-1], self._L, self.Winv, r, drdq):
+        if not shooting.end_condition(
+            X[-1, :5], X[-1, 5:], self._Yd[-1], self._L, self.Winv, r, drdq
+        ):
             self._failure = self._stop_message(x, STEP_SINGULAR, np.array([0.0, self.n_steps, 1.0]))
             raise _SingularIterate(self._failure, x)
         DF = drdq @ S[:5, :] + S[5:, :] if sensitivities else None
@@ -538,21 +610,42 @@ class Planner:
         q = X[:rows, :5].copy()
         qd = Xd[:rows, :5].copy() if status == STEP_OK else X[:rows, 5:].copy()
         if status != STEP_OK and self._form == PONTRYAGIN:
-            qd = np.vstack([Xd[:rows - 1, :5], np.full((1, 5), np.nan)])
+            qd = np.vstack([Xd[: rows - 1, :5], np.full((1, 5), np.nan)])
         qdd = np.empty_like(q)
-        shooting.accelerations(q, np.ascontiguousarray(qd), self._Ydd[0:2 * rows - 1:2], self._L,
-                       self.Winv, qdd)
+        shooting.accelerations(
+            q, np.ascontiguousarray(qd), self._Ydd[0 : 2 * rows - 1 : 2], self._L, self.Winv, qdd
+        )
         costate = X[:rows, 5:].copy() if self._form == PONTRYAGIN else None
         if status == STEP_OK:
-            return Trajectory(self.t.copy(), q, qd, qdd, costate, float(info[0]), CONVERGED,
-                              "integrated to t_f")
-        return Trajectory(self.t[:rows].copy(), q, qd, qdd, costate, float(info[0]), SINGULAR,
-                          self._stop_message(x, status, info))
+            return Trajectory(
+                self.t.copy(), q, qd, qdd, costate, float(info[0]), CONVERGED, "integrated to t_f"
+            )
+        return Trajectory(
+            self.t[:rows].copy(),
+            q,
+            qd,
+            qdd,
+            costate,
+            float(info[0]),
+            SINGULAR,
+            self._stop_message(x, status, info),
+        )
 
     # -- solving ----------------------------------------------------------
 
-    def solve(self, method="homotopy", guess=None, *, tol=1e-10, end_tol=1e-8, max_steps=1000,
-              max_arclength=1e4, max_jev=None, root_method="hybr", maxfev=None) -> Plan:
+    def solve(
+        self,
+        method="homotopy",
+        guess=None,
+        *,
+        tol=1e-10,
+        end_tol=1e-8,
+        max_steps=1000,
+        max_arclength=1e4,
+        max_jev=None,
+        root_method="hybr",
+        maxfev=None,
+    ) -> Plan:
         """Solve the shooting equations and return the :class:`Plan`.
 
         Parameters
@@ -599,8 +692,16 @@ class Planner:
         lam = arclength = None
         if method == "homotopy":
             from spacerobot.planning.homotopy import NON_FINITE, homotopy_solve
-            res = homotopy_solve(self.residual, self.jacobian, x0, tol=tol, max_steps=max_steps,
-                                 max_arclength=max_arclength, max_jev=max_jev)
+
+            res = homotopy_solve(
+                self.residual,
+                self.jacobian,
+                x0,
+                tol=tol,
+                max_steps=max_steps,
+                max_arclength=max_arclength,
+                max_jev=max_jev,
+            )
             x, nfev, njev, lam, arclength = res.w, res.nfev, res.njev, res.lam, res.arclength
             ok = res.success
             if ok:
@@ -612,6 +713,7 @@ class Planner:
                 message = f"{STATUS[NOT_CONVERGED]}: homotopy: {res.message}"
         else:
             import scipy.optimize
+
             counts = [0, 0]
 
             def fun(x):
@@ -626,18 +728,25 @@ class Planner:
             try:
                 res = scipy.optimize.root(fun, x0, jac=True, method=root_method, options=options)
                 x, ok = res.x, bool(res.success)
-                status, message = ((CONVERGED, f"newton ({root_method}): {res.message}") if ok
-                                   else (NOT_CONVERGED, f"{STATUS[NOT_CONVERGED]}: newton "
-                                         f"({root_method}): {res.message}"))
+                status, message = (
+                    (CONVERGED, f"newton ({root_method}): {res.message}")
+                    if ok
+                    else (
+                        NOT_CONVERGED,
+                        f"{STATUS[NOT_CONVERGED]}: newton ({root_method}): {res.message}",
+                    )
+                )
             except _SingularIterate as exc:
                 res, x, ok = None, exc.x, False
                 status, message = SINGULAR, f"newton stopped: {exc}"
             nfev, njev = counts
-        return self._finish(x, method, status, message, ok, nfev, njev, lam, arclength, res,
-                            end_tol, start)
+        return self._finish(
+            x, method, status, message, ok, nfev, njev, lam, arclength, res, end_tol, start
+        )
 
-    def _finish(self, x, method, status, message, ok, nfev, njev, lam, arclength, res, end_tol,
-                start):
+    def _finish(
+        self, x, method, status, message, ok, nfev, njev, lam, arclength, res, end_tol, start
+    ):
         """Assemble the Plan at x, checking the end conditions and the output."""
         x = np.asarray(x, dtype=float)
         if not np.all(np.isfinite(x)):
@@ -651,39 +760,78 @@ class Planner:
             residual = float(np.max(np.abs(F)))
             r = np.empty(N_COORDINATES)
             drdq = np.empty((N_COORDINATES, N_COORDINATES))
-            shooting.end_condition(traj.q[-1], traj.qd[-1], self._Yd[-1], self._L, self.Winv, r, drdq)
+            shooting.end_condition(
+                traj.q[-1], traj.qd[-1], self._Yd[-1], self._L, self.Winv, r, drdq
+            )
             end_condition = float(np.max(np.abs(r)))
             if status == CONVERGED and not residual <= end_tol:
                 status = NOT_CONVERGED
-                message = (f"{STATUS[NOT_CONVERGED]}: the solver reported success ({message}) "
-                           f"but ||F||_inf = {residual:.3g} > end_tol = {end_tol:.3g}")
+                message = (
+                    f"{STATUS[NOT_CONVERGED]}: the solver reported success ({message}) "
+                    f"but ||F||_inf = {residual:.3g} > end_tol = {end_tol:.3g}"
+                )
         rows = traj.q.shape[0]
         y = self.kinematics.output(traj.q)
-        e_out = float(np.max(np.abs(y - self._Y[0:2 * rows - 1:2]))) if rows else math.nan
+        e_out = float(np.max(np.abs(y - self._Y[0 : 2 * rows - 1 : 2]))) if rows else math.nan
         J = self.kinematics.jacobian(traj.q)
         yd = np.einsum("kij,kj->ki", J, traj.qd)
-        e_vel = float(np.nanmax(np.abs(yd - self._Yd[0:2 * rows - 1:2]))) if rows else math.nan
+        e_vel = float(np.nanmax(np.abs(yd - self._Yd[0 : 2 * rows - 1 : 2]))) if rows else math.nan
         if status == CONVERGED and not e_out <= self.output_tol:
             status = OUTPUT_MISMATCH
-            message = (f"{STATUS[OUTPUT_MISMATCH]}: max |f(q) - y_d| = {e_out:.3g} > output_tol "
-                       f"= {self.output_tol:.3g}")
-        return Plan(t=traj.t, q=traj.q, qd=traj.qd, qdd=traj.qdd, cost=traj.cost,
-                    w=self.initial_rate(x), unknowns=x.copy(), formulation=self.formulation,
-                    unknowns_kind=self.unknowns, method=method, status=status, message=message,
-                    nfev=int(nfev), njev=int(njev), residual=residual,
-                    end_condition=end_condition, output_error=e_out, velocity_error=e_vel,
-                    lam=lam, arclength=arclength, costate=traj.costate,
-                    wall_time=time.perf_counter() - start, solver=res)
+            message = (
+                f"{STATUS[OUTPUT_MISMATCH]}: max |f(q) - y_d| = {e_out:.3g} > output_tol "
+                f"= {self.output_tol:.3g}"
+            )
+        return Plan(
+            t=traj.t,
+            q=traj.q,
+            qd=traj.qd,
+            qdd=traj.qdd,
+            cost=traj.cost,
+            w=self.initial_rate(x),
+            unknowns=x.copy(),
+            formulation=self.formulation,
+            unknowns_kind=self.unknowns,
+            method=method,
+            status=status,
+            message=message,
+            nfev=int(nfev),
+            njev=int(njev),
+            residual=residual,
+            end_condition=end_condition,
+            output_error=e_out,
+            velocity_error=e_vel,
+            lam=lam,
+            arclength=arclength,
+            costate=traj.costate,
+            wall_time=time.perf_counter() - start,
+            solver=res,
+        )
 
     def _rejected(self, method, problem, start):
         empty = np.zeros((0, N_COORDINATES))
         nan = np.full(N_COORDINATES, np.nan)
-        return Plan(t=np.zeros(0), q=empty, qd=empty.copy(), qdd=empty.copy(), cost=math.nan,
-                    w=nan, unknowns=np.full(self.n_unknowns, np.nan),
-                    formulation=self.formulation, unknowns_kind=self.unknowns, method=method,
-                    status=problem[0], message=problem[1], nfev=0, njev=0, residual=math.nan,
-                    end_condition=math.nan, output_error=math.nan, velocity_error=math.nan,
-                    wall_time=time.perf_counter() - start)
+        return Plan(
+            t=np.zeros(0),
+            q=empty,
+            qd=empty.copy(),
+            qdd=empty.copy(),
+            cost=math.nan,
+            w=nan,
+            unknowns=np.full(self.n_unknowns, np.nan),
+            formulation=self.formulation,
+            unknowns_kind=self.unknowns,
+            method=method,
+            status=problem[0],
+            message=problem[1],
+            nfev=0,
+            njev=0,
+            residual=math.nan,
+            end_condition=math.nan,
+            output_error=math.nan,
+            velocity_error=math.nan,
+            wall_time=time.perf_counter() - start,
+        )
 
 
 def plan(case=1, method="homotopy", *, desired=None, **options) -> Plan:
@@ -694,7 +842,15 @@ def plan(case=1, method="homotopy", *, desired=None, **options) -> Plan:
     (guess, tol, ...).
     """
     c = CASES[case] if isinstance(case, int) and case in CASES else case
-    solve_keys = {"guess", "tol", "end_tol", "max_steps", "max_arclength", "max_jev",
-                  "root_method", "maxfev"}
+    solve_keys = {
+        "guess",
+        "tol",
+        "end_tol",
+        "max_steps",
+        "max_arclength",
+        "max_jev",
+        "root_method",
+        "maxfev",
+    }
     solve_options = {k: options.pop(k) for k in list(options) if k in solve_keys}
     return Planner(c, desired, **options).solve(method, **solve_options)

@@ -5,23 +5,33 @@ initial guesses far from the solution, where Newton shooting may not
 (Sec. 3.1.3). :func:`robustness_table` measures it on the example of Sec. 3.4.
 This sits beside the solvers it measures, and needs nothing above them.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-from spacerobot.errors import (SolverError, check_choice,
-                               check_count)
+from spacerobot.errors import SolverError, check_choice, check_count
 from spacerobot.planning.kinematics import CASES, N_COORDINATES
 from spacerobot.planning.planner import Planner
 
 __all__ = ["robustness_table", "format_robustness"]
 
 
-def robustness_table(case, n_guesses=100, seed=0, *, sigmas=(1.0, 5.0), center="zero",
-                     unknowns=("velocity", "redundant"), methods=("homotopy", "newton"),
-                     n_steps=500, max_steps=1000, desired=None):
+def robustness_table(
+    case,
+    n_guesses=100,
+    seed=0,
+    *,
+    sigmas=(1.0, 5.0),
+    center="zero",
+    unknowns=("velocity", "redundant"),
+    methods=("homotopy", "newton"),
+    n_steps=500,
+    max_steps=1000,
+    desired=None,
+):
     """Success rate and cost of the homotopy and of Newton shooting from random guesses.
 
     The guesses are initial rates ``w = w_c + sigma * xi``, ``xi ~ N(0, I_5)``
@@ -72,8 +82,9 @@ def robustness_table(case, n_guesses=100, seed=0, *, sigmas=(1.0, 5.0), center="
         if not reference.success:
             reference = planner.solve("newton")
         if not reference.success:
-            raise SolverError(f"robustness_table: no reference plan for case {case!r}: "
-                              f"{reference.message}")
+            raise SolverError(
+                f"robustness_table: no reference plan for case {case!r}: {reference.message}"
+            )
         for sigma in sigmas:
             w_c = reference.w if center == "reference" else np.zeros(N_COORDINATES)
             guesses = [planner.unknowns_from_rate(w_c + sigma * x) for x in xi]
@@ -81,35 +92,48 @@ def robustness_table(case, n_guesses=100, seed=0, *, sigmas=(1.0, 5.0), center="
             for method in methods:
                 plans = [planner.solve(method, g, max_steps=max_steps) for g in guesses]
                 good = [p for p in plans if p.success]
-                at_minimum = [p for p in good
-                              if abs(p.cost - reference.cost) <= 1e-7 * (1.0 + reference.cost)]
+                at_minimum = [
+                    p for p in good if abs(p.cost - reference.cost) <= 1e-7 * (1.0 + reference.cost)
+                ]
                 distinct = []
                 for p in good:
                     if all(np.max(np.abs(p.w - o)) >= 1e-6 for o in distinct):
                         distinct.append(p.w)
-                rows.append({
-                    "case": case, "unknowns": kind, "center": center, "sigma": float(sigma),
-                    "method": method,
-                    "runs": n_guesses, "defined": defined, "successes": len(good),
-                    "success_rate": len(good) / n_guesses, "minimum": len(at_minimum),
-                    "plans": len(distinct),
-                    "mean_nfev": float(np.mean([p.nfev for p in plans])),
-                    "mean_njev": float(np.mean([p.njev for p in plans])),
-                    "mean_nfev_success": (float(np.mean([p.nfev for p in good])) if good
-                                          else math.nan),
-                    "mean_njev_success": (float(np.mean([p.njev for p in good])) if good
-                                          else math.nan),
-                    "mean_time": float(np.mean([p.wall_time for p in plans])),
-                    "reference_cost": reference.cost,
-                })
+                rows.append(
+                    {
+                        "case": case,
+                        "unknowns": kind,
+                        "center": center,
+                        "sigma": float(sigma),
+                        "method": method,
+                        "runs": n_guesses,
+                        "defined": defined,
+                        "successes": len(good),
+                        "success_rate": len(good) / n_guesses,
+                        "minimum": len(at_minimum),
+                        "plans": len(distinct),
+                        "mean_nfev": float(np.mean([p.nfev for p in plans])),
+                        "mean_njev": float(np.mean([p.njev for p in plans])),
+                        "mean_nfev_success": (
+                            float(np.mean([p.nfev for p in good])) if good else math.nan
+                        ),
+                        "mean_njev_success": (
+                            float(np.mean([p.njev for p in good])) if good else math.nan
+                        ),
+                        "mean_time": float(np.mean([p.wall_time for p in plans])),
+                        "reference_cost": reference.cost,
+                    }
+                )
     return rows
 
 
 def format_robustness(rows) -> str:
     """The rows of :func:`robustness_table` as a Markdown table."""
-    head = ("| case | unknowns | guesses w | method | F defined at guess | success "
-            "| at the minimum | distinct plans | mean nfev / njev "
-            "| mean nfev / njev (successes) | mean time [s] |")
+    head = (
+        "| case | unknowns | guesses w | method | F defined at guess | success "
+        "| at the minimum | distinct plans | mean nfev / njev "
+        "| mean nfev / njev (successes) | mean time [s] |"
+    )
     lines = [head, "|" + "---|" * 11]
     for r in rows:
         centre = "0" if r["center"] == "zero" else "w*"
@@ -118,5 +142,6 @@ def format_robustness(rows) -> str:
             f"{r['method']} | {r['defined']}/{r['runs']} | {r['successes']}/{r['runs']} | "
             f"{r['minimum']} | {r['plans']} | {r['mean_nfev']:.1f} / {r['mean_njev']:.1f} | "
             f"{r['mean_nfev_success']:.1f} / {r['mean_njev_success']:.1f} | "
-            f"{r['mean_time']:.3f} |")
+            f"{r['mean_time']:.3f} |"
+        )
     return "\n".join(lines)

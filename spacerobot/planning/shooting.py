@@ -8,6 +8,7 @@ same stages, so that the Jacobian of F is the exact derivative of the discrete
 map); :func:`end_condition` is the residual of Eq. (3.29) and its derivative;
 :func:`accelerations` the planned accelerations from the integrated states.
 """
+
 from __future__ import annotations
 
 import math
@@ -17,8 +18,19 @@ from numba import njit
 
 from spacerobot.codes import Formulation, ShootingStep
 
-__all__ = ["integrate", "end_condition", "accelerations", "geometry", "pseudo_inverse", "EULER",
-           "PONTRYAGIN", "STEP_OK", "STEP_SINGULAR", "STEP_DIVERGED", "SINGULAR_TOL"]
+__all__ = [
+    "integrate",
+    "end_condition",
+    "accelerations",
+    "geometry",
+    "pseudo_inverse",
+    "EULER",
+    "PONTRYAGIN",
+    "STEP_OK",
+    "STEP_SINGULAR",
+    "STEP_DIVERGED",
+    "SINGULAR_TOL",
+]
 
 # codes of the compiled integrator, as plain integers (compiled code stores them in float arrays)
 EULER, PONTRYAGIN = map(int, Formulation)
@@ -95,7 +107,7 @@ def pseudo_inverse(J, Winv, JW, G, Lc, Jp, rtol):
             G[i, j] = acc
         trace += G[i, i]
     tiny = rtol * trace
-    for j in range(3):                      # Cholesky G = Lc Lc^T
+    for j in range(3):  # Cholesky G = Lc Lc^T
         s = G[j, j]
         for k in range(j):
             s -= Lc[j, k] * Lc[j, k]
@@ -108,7 +120,7 @@ def pseudo_inverse(J, Winv, JW, G, Lc, Jp, rtol):
             for k in range(j):
                 s -= Lc[i, k] * Lc[j, k]
             Lc[i, j] = s / d
-    for r in range(5):                      # Jp[r, :] = G^-1 JW[r, :]
+    for r in range(5):  # Jp[r, :] = G^-1 JW[r, :]
         for i in range(3):
             s = JW[r, i]
             for k in range(i):
@@ -149,8 +161,7 @@ def _null_projector(Winv, Jp, JW, Z):
 
 
 @njit(cache=True)
-def _stage(form, x, yd, ydd, L, Winv, want_A, dx, A, y, J, D, T, JW, G, Lc, Jp, Z, b3, c3,
-           dnu):
+def _stage(form, x, yd, ydd, L, Winv, want_A, dx, A, y, J, D, T, JW, G, Lc, Jp, Z, b3, c3, dnu):
     """Vector field of the Euler (3.21) or Pontryagin (3.14) system at x, and its Jacobian A.
 
     Euler: x = [q, v], ``dx = [v, J_W^+ (ydd - Jdot v)]``.
@@ -167,7 +178,7 @@ def _stage(form, x, yd, ydd, L, Winv, want_A, dx, A, y, J, D, T, JW, G, Lc, Jp, 
             for j in range(10):
                 A[i, j] = 0.0
     if form == EULER:
-        for i in range(3):                  # b3 = ydd - Jdot v
+        for i in range(3):  # b3 = ydd - Jdot v
             acc = ydd[i]
             for k in range(5):
                 acc -= D[i, k] * x[5 + k] * x[5 + k]
@@ -179,7 +190,7 @@ def _stage(form, x, yd, ydd, L, Winv, want_A, dx, A, y, J, D, T, JW, G, Lc, Jp, 
                 acc += Jp[i, j] * b3[j]
             dx[5 + i] = acc
         if want_A:
-            _g_solve(Lc, b3, c3)            # c3 = mu = G^-1 (ydd - Jdot v)
+            _g_solve(Lc, b3, c3)  # c3 = mu = G^-1 (ydd - Jdot v)
             for i in range(5):
                 A[i, 5 + i] = 1.0
             for k in range(5):
@@ -187,7 +198,7 @@ def _stage(form, x, yd, ydd, L, Winv, want_A, dx, A, y, J, D, T, JW, G, Lc, Jp, 
                 ak = dx[5 + k]
                 dmu = D[0, k] * c3[0] + D[1, k] * c3[1] + D[2, k] * c3[2]
                 for i in range(5):
-                    jd = 0.0                # J_W^+ (D_k a_k + T_k v_k^2) and J_W^+ D_k
+                    jd = 0.0  # J_W^+ (D_k a_k + T_k v_k^2) and J_W^+ D_k
                     jt = 0.0
                     for j in range(3):
                         jd += Jp[i, j] * D[j, k]
@@ -197,12 +208,12 @@ def _stage(form, x, yd, ydd, L, Winv, want_A, dx, A, y, J, D, T, JW, G, Lc, Jp, 
                     # d a / d v_k = -2 v_k J_W^+ D_k
                     A[5 + i, 5 + k] = -2.0 * vk * jd
     else:
-        for i in range(3):                  # b3 = yd + J W^-1 p / 2 (= yd + JW^T p / 2)
+        for i in range(3):  # b3 = yd + J W^-1 p / 2 (= yd + JW^T p / 2)
             acc = yd[i]
             for k in range(5):
                 acc += 0.5 * JW[k, i] * x[5 + k]
             b3[i] = acc
-        _g_solve(Lc, b3, c3)                # c3 = nu
+        _g_solve(Lc, b3, c3)  # c3 = nu
         for i in range(5):
             acc = 0.0
             for j in range(3):
@@ -291,8 +302,29 @@ def integrate(form, x0, h, n_steps, Yd, Ydd, L, W, Winv, want_S, X, Xd, S, info)
                     for j in range(m):
                         Ss[i, j] = S[i, j] if s == 0 else S[i, j] + offsets[s] * h * K[s - 1, i, j]
             index = 2 * step + (0 if s == 0 else (1 if s < 3 else 2))
-            status = _stage(form, xs, Yd[index], Ydd[index], L, Winv, want_S, k[s], A, y, J, D,
-                            T, JW, G, Lc, Jp, Z, b3, c3, dnu)
+            status = _stage(
+                form,
+                xs,
+                Yd[index],
+                Ydd[index],
+                L,
+                Winv,
+                want_S,
+                k[s],
+                A,
+                y,
+                J,
+                D,
+                T,
+                JW,
+                G,
+                Lc,
+                Jp,
+                Z,
+                b3,
+                c3,
+                dnu,
+            )
             if status != STEP_OK:
                 info[1] = step
                 info[2] = status
@@ -316,8 +348,9 @@ def integrate(form, x0, h, n_steps, Yd, Ydd, L, W, Winv, want_S, X, Xd, S, info)
         if want_S:
             for i in range(10):
                 for j in range(m):
-                    S[i, j] += h / 6.0 * (K[0, i, j] + 2.0 * K[1, i, j] + 2.0 * K[2, i, j]
-                                          + K[3, i, j])
+                    S[i, j] += (
+                        h / 6.0 * (K[0, i, j] + 2.0 * K[1, i, j] + 2.0 * K[2, i, j] + K[3, i, j])
+                    )
         for s in range(4):
             info[0] += h / 6.0 * weights[s] * cs[s]
         bad = False
@@ -330,8 +363,29 @@ def integrate(form, x0, h, n_steps, Yd, Ydd, L, W, Winv, want_S, X, Xd, S, info)
             return STEP_DIVERGED
         for i in range(10):
             X[step + 1, i] = x[i]
-    status = _stage(form, x, Yd[2 * n_steps], Ydd[2 * n_steps], L, Winv, False, k[0], A, y, J,
-                    D, T, JW, G, Lc, Jp, Z, b3, c3, dnu)
+    status = _stage(
+        form,
+        x,
+        Yd[2 * n_steps],
+        Ydd[2 * n_steps],
+        L,
+        Winv,
+        False,
+        k[0],
+        A,
+        y,
+        J,
+        D,
+        T,
+        JW,
+        G,
+        Lc,
+        Jp,
+        Z,
+        b3,
+        c3,
+        dnu,
+    )
     info[1] = n_steps
     if status != STEP_OK:
         info[2] = status

@@ -6,6 +6,7 @@ on the arm angles) or keeping them (SLSQP). Its solution agrees with the
 planner's within the discretisation error (tests/test_planning.py), and a
 coarse one is the planner's default start (:meth:`Planner.guess`).
 """
+
 from __future__ import annotations
 
 import math
@@ -15,10 +16,15 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 
-from spacerobot.errors import (ParameterError, check_choice,
-                               check_count, check_matrix, check_vector)
-from spacerobot.planning.kinematics import (N_COORDINATES, N_OUTPUTS, PlanningKinematics, check_weight, example_output,
-                                            project_onto_output)
+from spacerobot.errors import ParameterError, check_choice, check_count, check_matrix, check_vector
+from spacerobot.planning.kinematics import (
+    N_COORDINATES,
+    N_OUTPUTS,
+    PlanningKinematics,
+    check_weight,
+    example_output,
+    project_onto_output,
+)
 
 __all__ = ["Transcription", "transcribe"]
 
@@ -47,8 +53,19 @@ class Transcription:
     wall_time: float
 
 
-def transcribe(c, desired=None, *, n_intervals=20, W=None, kinematics=None, project=True,
-               method="least_squares", guess=None, tol=1e-14, maxiter=500) -> Transcription:
+def transcribe(
+    c,
+    desired=None,
+    *,
+    n_intervals=20,
+    W=None,
+    kinematics=None,
+    project=True,
+    method="least_squares",
+    guess=None,
+    tol=1e-14,
+    maxiter=500,
+) -> Transcription:
     """Minimise ``sum_k qd_k^T W qd_k h`` subject to ``f(q_k) = y_d(t_k)`` on a uniform grid.
 
     The direct transcription of the problem of Sec. 3.1, independent of the
@@ -105,8 +122,9 @@ def transcribe(c, desired=None, *, n_intervals=20, W=None, kinematics=None, proj
     t = np.linspace(0.0, desired.t_f, K + 1)
     Y = desired.sample(t)[0]
     if np.any(np.abs(Y[:, 2]) >= 1.0):
-        raise ParameterError("desired: psi_d = cos th3 must stay inside (-1, 1) for the "
-                             "transcription")
+        raise ParameterError(
+            "desired: psi_d = cos th3 must stay inside (-1, 1) for the transcription"
+        )
     if project:
         c, _ = project_onto_output(c, Y[0], kin)
     h = desired.t_f / K
@@ -114,12 +132,13 @@ def transcribe(c, desired=None, *, n_intervals=20, W=None, kinematics=None, proj
     guess = np.empty((K, N_COORDINATES))
     prev = c
     for k in range(K):
-        prev, _ = project_onto_output(prev if start_path is None else start_path[k + 1],
-                                      Y[k + 1], kin)
+        prev, _ = project_onto_output(
+            prev if start_path is None else start_path[k + 1], Y[k + 1], kin
+        )
         guess[k] = prev
 
     if method == "least_squares":
-        root_W = np.linalg.cholesky(W).T          # W = R^T R
+        root_W = np.linalg.cholesky(W).T  # W = R^T R
         sign = 1.0 if math.sin(c[4]) > 0.0 else -1.0
         th3 = sign * np.arccos(Y[1:, 2])
         L0, L1, L2, L3 = kin.L0, kin.L1, kin.L2, kin.L3
@@ -131,8 +150,9 @@ def transcribe(c, desired=None, *, n_intervals=20, W=None, kinematics=None, proj
             q[1:, 2:4] = a
             q[1:, 4] = th3
             q[1:, 0] = Y[1:, 0] - L1 * np.cos(a[:, 0]) - L2 * np.cos(a[:, 1]) - L3 * np.cos(th3)
-            q[1:, 1] = (Y[1:, 1] - L0 - L1 * np.sin(a[:, 0]) - L2 * np.sin(a[:, 1])
-                        - L3 * np.sin(th3))
+            q[1:, 1] = (
+                Y[1:, 1] - L0 - L1 * np.sin(a[:, 0]) - L2 * np.sin(a[:, 1]) - L3 * np.sin(th3)
+            )
             return q
 
         def residuals(x):
@@ -140,7 +160,7 @@ def transcribe(c, desired=None, *, n_intervals=20, W=None, kinematics=None, proj
 
         def jacobian(x):
             a = x.reshape(K, 2)
-            dq = np.zeros((K, N_COORDINATES, 2))   # d q_k / d (th1_k, th2_k)
+            dq = np.zeros((K, N_COORDINATES, 2))  # d q_k / d (th1_k, th2_k)
             dq[:, 0, 0] = L1 * np.sin(a[:, 0])
             dq[:, 0, 1] = L2 * np.sin(a[:, 1])
             dq[:, 1, 0] = -L1 * np.cos(a[:, 0])
@@ -149,18 +169,26 @@ def transcribe(c, desired=None, *, n_intervals=20, W=None, kinematics=None, proj
             dq[:, 3, 1] = 1.0
             Rdq = np.einsum("ij,kjl->kil", root_W, dq) / math.sqrt(h)
             out = np.zeros((K * N_COORDINATES, 2 * K))
-            for k in range(K):                     # residual k = R (q_k+1 - q_k)
-                out[5 * k:5 * k + 5, 2 * k:2 * k + 2] = Rdq[k]
+            for k in range(K):  # residual k = R (q_k+1 - q_k)
+                out[5 * k : 5 * k + 5, 2 * k : 2 * k + 2] = Rdq[k]
                 if k >= 1:
-                    out[5 * k:5 * k + 5, 2 * k - 2:2 * k] = -Rdq[k - 1]
+                    out[5 * k : 5 * k + 5, 2 * k - 2 : 2 * k] = -Rdq[k - 1]
             return out
 
-        res = scipy.optimize.least_squares(residuals, guess[:, 2:4].ravel(), jac=jacobian,
-                                           method="lm", ftol=tol, xtol=tol, gtol=tol,
-                                           max_nfev=maxiter * (2 * K + 1))
+        res = scipy.optimize.least_squares(
+            residuals,
+            guess[:, 2:4].ravel(),
+            jac=jacobian,
+            method="lm",
+            ftol=tol,
+            xtol=tol,
+            gtol=tol,
+            max_nfev=maxiter * (2 * K + 1),
+        )
         q = path(res.x)
         nit = int(res.nfev)
     else:
+
         def path(x):
             return np.vstack([c, x.reshape(K, N_COORDINATES)])
 
@@ -179,17 +207,27 @@ def transcribe(c, desired=None, *, n_intervals=20, W=None, kinematics=None, proj
             J = kin.jacobian(path(x)[1:])
             out = np.zeros((K * N_OUTPUTS, K * N_COORDINATES))
             for k in range(K):
-                out[3 * k:3 * k + 3, 5 * k:5 * k + 5] = J[k]
+                out[3 * k : 3 * k + 3, 5 * k : 5 * k + 5] = J[k]
             return out
 
-        res = scipy.optimize.minimize(cost, guess.ravel(), jac=True, method="SLSQP",
-                                      constraints=[{"type": "eq", "fun": constraint,
-                                                    "jac": constraint_jac}],
-                                      options={"ftol": tol, "maxiter": maxiter})
+        res = scipy.optimize.minimize(
+            cost,
+            guess.ravel(),
+            jac=True,
+            method="SLSQP",
+            constraints=[{"type": "eq", "fun": constraint, "jac": constraint_jac}],
+            options={"ftol": tol, "maxiter": maxiter},
+        )
         q = path(res.x)
         nit = int(res.nit)
     dq = np.diff(q, axis=0)
-    return Transcription(t=t, q=q, cost=float(np.sum((dq @ W) * dq)) / h,
-                         constraint_error=float(np.max(np.abs(kin.output(q) - Y))),
-                         success=bool(res.success), message=str(res.message), nit=nit,
-                         wall_time=time.perf_counter() - start)
+    return Transcription(
+        t=t,
+        q=q,
+        cost=float(np.sum((dq @ W) * dq)) / h,
+        constraint_error=float(np.max(np.abs(kin.output(q) - Y))),
+        success=bool(res.success),
+        message=str(res.message),
+        nit=nit,
+        wall_time=time.perf_counter() - start,
+    )

@@ -58,14 +58,34 @@ function                   figure
 `animate`                  a GIF of the robot and the target
 =========================  ===================================================
 """
+
 from spacerobot.plots.chapter3 import write_chapter3_figures
-from spacerobot.plots.chapter4 import (arm_torques, force_comparison, rigid_forces,
-                                       tip_deflections, tracking_errors, write_chapter4_figures)
+from spacerobot.plots.chapter4 import (
+    arm_torques,
+    force_comparison,
+    rigid_forces,
+    tip_deflections,
+    tracking_errors,
+    write_chapter4_figures,
+)
 from spacerobot.plots.common import CHAPTER4_FIGURES, DPI, write_figure
 from spacerobot.plots.robot import animate, docking_port, robot_outline, time_lapse
 from spacerobot.plots.sweep import plot_sweep
 
-__all__ = ["DPI", "CHAPTER4_FIGURES", "robot_outline", "docking_port", "time_lapse",
-           "tracking_errors", "tip_deflections", "rigid_forces", "arm_torques", "force_comparison",
-           "write_figure", "write_chapter4_figures", "write_chapter3_figures", "animate",
-           "plot_sweep"]
+__all__ = [
+    "DPI",
+    "CHAPTER4_FIGURES",
+    "robot_outline",
+    "docking_port",
+    "time_lapse",
+    "tracking_errors",
+    "tip_deflections",
+    "rigid_forces",
+    "arm_torques",
+    "force_comparison",
+    "write_figure",
+    "write_chapter4_figures",
+    "write_chapter3_figures",
+    "animate",
+    "plot_sweep",
+]

@@ -1,4 +1,5 @@
 """The figures of Sec. 3.4 (Figs. 3.1-3.5) from the outputs of a known-target run."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -6,8 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from spacerobot.errors import ParameterError
-from spacerobot.plots.common import (CASE_TITLES, FORCE_NAMES, finish_axes, new_figure,
-                                      write_figure)
+from spacerobot.plots.common import CASE_TITLES, FORCE_NAMES, finish_axes, new_figure, write_figure
 from spacerobot.plots.robot import time_lapse
 
 
@@ -24,8 +24,9 @@ def series_figure(title, t, curves, ylabel):
     fig, axes = new_figure((7.0, 4.5), title=title)
     ax = axes[0, 0]
     for k, (label, values, style) in enumerate(curves):
-        ax.plot(t, values, linestyle=style, color=f"C{k % 10}" if style == "-" else None,
-                label=label)
+        ax.plot(
+            t, values, linestyle=style, color=f"C{k % 10}" if style == "-" else None, label=label
+        )
     finish_axes(ax, ylabel, outside=len(curves) > 4)
     return fig
 
@@ -36,8 +37,14 @@ def paired_figure(title, t, solid, dashed, labels, ylabel):
     ax = axes[0, 0]
     for k, label in enumerate(labels):
         ax.plot(t, solid[:, k], color=f"C{k}", label=f"{label}, controlled")
-        ax.plot(t, dashed[:, k], color=f"C{k}", linestyle="--", linewidth=1.0,
-                label=f"{label}, uncontrolled")
+        ax.plot(
+            t,
+            dashed[:, k],
+            color=f"C{k}",
+            linestyle="--",
+            linewidth=1.0,
+            label=f"{label}, uncontrolled",
+        )
     finish_axes(ax, ylabel, outside=True)
     return fig
 
@@ -70,43 +77,127 @@ def write_chapter3_figures(data, params, out_dir, case):
     t, t1 = np.asarray(data["t"]), np.asarray(data["t1"])
     letter = "a" if case == 1 else "b"
     lapse = {"t": t, "q": data["q"], "y_t": data["y_t"], "y_e": data["y_t"]}
-    figures = [(f"fig3_1{letter}.png", time_lapse(
-        lapse, params, title=f"Fig. 3.1{letter}: optimal robot configuration trajectory, case {case}"))]
+    figures = [
+        (
+            f"fig3_1{letter}.png",
+            time_lapse(
+                lapse,
+                params,
+                title=f"Fig. 3.1{letter}: optimal robot configuration trajectory, case {case}",
+            ),
+        )
+    ]
     F0 = np.asarray(data["F0"])
-    groups = (("a", "base thrusts", (0, 1), "force [N]"), ("b", "base and shoulder torques", (2, 3),
-              "torque [N m]"), ("c", "elbow and wrist torques", (4, 5), "torque [N m]"))
+    groups = (
+        ("a", "base thrusts", (0, 1), "force [N]"),
+        ("b", "base and shoulder torques", (2, 3), "torque [N m]"),
+        ("c", "elbow and wrist torques", (4, 5), "torque [N m]"),
+    )
     for x, words, cols, unit in groups:
-        figures.append((f"fig3_2{x}.png", series_figure(
-            f"Fig. 3.2{x}: zero-order {words}, case {case}", t,
-            [(force_name(c, N), F0[:, c], "-") for c in cols], unit)))
+        figures.append(
+            (
+                f"fig3_2{x}.png",
+                series_figure(
+                    f"Fig. 3.2{x}: zero-order {words}, case {case}",
+                    t,
+                    [(force_name(c, N), F0[:, c], "-") for c in cols],
+                    unit,
+                ),
+            )
+        )
     xu, xc = np.asarray(data["x_uncontrolled"]), np.asarray(data["x_controlled"])
     from spacerobot.model.modes import arm_integrals
+
     tip1, tip2 = arm_integrals(params, 1).tip, arm_integrals(params, 2).tip
 
     def tips(x):
-        return np.c_[x[:, 6:6 + N] @ tip1, x[:, 6 + N:n] @ tip2]
+        return np.c_[x[:, 6 : 6 + N] @ tip1, x[:, 6 + N : n] @ tip2]
 
-    figures.append(("fig3_3a.png", paired_figure(
-        f"Fig. 3.3a: first-order base translations, case {case}", t1, xc[:, :2], xu[:, :2],
-        ["x10", "y10"], "perturbation [m]")))
-    figures.append(("fig3_3b.png", paired_figure(
-        f"Fig. 3.3b: first-order angle perturbations, case {case}", t1, xc[:, 2:6], xu[:, 2:6],
-        ["th10", "th11", "th12", "th13"], "perturbation [rad]")))
-    figures.append(("fig3_3c.png", paired_figure(
-        f"Fig. 3.3c: tip elastic displacement of arm 1, case {case}", t1, tips(xc)[:, :1],
-        tips(xu)[:, :1], ["u12"], "displacement [m]")))
-    figures.append(("fig3_3d.png", paired_figure(
-        f"Fig. 3.3d: tip elastic displacement of arm 2, case {case}", t1, tips(xc)[:, 1:],
-        tips(xu)[:, 1:], ["u23"], "displacement [m]")))
+    figures.append(
+        (
+            "fig3_3a.png",
+            paired_figure(
+                f"Fig. 3.3a: first-order base translations, case {case}",
+                t1,
+                xc[:, :2],
+                xu[:, :2],
+                ["x10", "y10"],
+                "perturbation [m]",
+            ),
+        )
+    )
+    figures.append(
+        (
+            "fig3_3b.png",
+            paired_figure(
+                f"Fig. 3.3b: first-order angle perturbations, case {case}",
+                t1,
+                xc[:, 2:6],
+                xu[:, 2:6],
+                ["th10", "th11", "th12", "th13"],
+                "perturbation [rad]",
+            ),
+        )
+    )
+    figures.append(
+        (
+            "fig3_3c.png",
+            paired_figure(
+                f"Fig. 3.3c: tip elastic displacement of arm 1, case {case}",
+                t1,
+                tips(xc)[:, :1],
+                tips(xu)[:, :1],
+                ["u12"],
+                "displacement [m]",
+            ),
+        )
+    )
+    figures.append(
+        (
+            "fig3_3d.png",
+            paired_figure(
+                f"Fig. 3.3d: tip elastic displacement of arm 2, case {case}",
+                t1,
+                tips(xc)[:, 1:],
+                tips(xu)[:, 1:],
+                ["u23"],
+                "displacement [m]",
+            ),
+        )
+    )
     Fp, Fc = np.asarray(data["F_rejection"]), np.asarray(data["F_lqr"])
-    figures.append(("fig3_4.png", series_figure(
-        f"Fig. 3.4: first-order disturbance-rejection torques, case {case}", t1,
-        [(force_name(c, N), Fp[:, c], "-") for c in range(4, n)], "torque [N m]")))
+    figures.append(
+        (
+            "fig3_4.png",
+            series_figure(
+                f"Fig. 3.4: first-order disturbance-rejection torques, case {case}",
+                t1,
+                [(force_name(c, N), Fp[:, c], "-") for c in range(4, n)],
+                "torque [N m]",
+            ),
+        )
+    )
     for x, words, cols, unit in groups:
-        figures.append((f"fig3_5{x}.png", series_figure(
-            f"Fig. 3.5{x}: first-order LQR {words}, case {case}", t1,
-            [(force_name(c, N), Fc[:, c], "-") for c in cols], unit)))
-    figures.append(("fig3_5d.png", series_figure(
-        f"Fig. 3.5d: first-order LQR actuator torques, case {case}", t1,
-        [(force_name(c, N), Fc[:, c], "-") for c in range(6, n)], "torque [N m]")))
+        figures.append(
+            (
+                f"fig3_5{x}.png",
+                series_figure(
+                    f"Fig. 3.5{x}: first-order LQR {words}, case {case}",
+                    t1,
+                    [(force_name(c, N), Fc[:, c], "-") for c in cols],
+                    unit,
+                ),
+            )
+        )
+    figures.append(
+        (
+            "fig3_5d.png",
+            series_figure(
+                f"Fig. 3.5d: first-order LQR actuator torques, case {case}",
+                t1,
+                [(force_name(c, N), Fc[:, c], "-") for c in range(6, n)],
+                "torque [N m]",
+            ),
+        )
+    )
     return [write_figure(fig, out / name) for name, fig in figures]

@@ -1,14 +1,23 @@
 """The figures of Sec. 4.3 (Figs. 4.1-4.7) from the results of a closed-loop run."""
+
 from __future__ import annotations
 
 from pathlib import Path
 
-
 from spacerobot.errors import DimensionError, ParameterError
-from spacerobot.plots.common import (ARM_PARTS, CASE_TITLES, FORCE_NAMES, differs, finish_axes,
-                                      generalized, new_figure,
-                                      sample_times, series,
-                                      with_case, write_figure)
+from spacerobot.plots.common import (
+    ARM_PARTS,
+    CASE_TITLES,
+    FORCE_NAMES,
+    differs,
+    finish_axes,
+    generalized,
+    new_figure,
+    sample_times,
+    series,
+    with_case,
+    write_figure,
+)
 from spacerobot.plots.robot import time_lapse
 
 
@@ -30,12 +39,19 @@ def tracking_errors(results, case=None):
     t = sample_times(results)
     e = series(results, "e", 3, t.shape[0])
     ed = series(results, "ed", 3, t.shape[0])
-    parts = (("a", "x", "x", "m", "m/s"), ("b", "y", "y", "m", "m/s"),
-             ("c", "\u03b8", r"\theta", "rad", "rad/s"))
+    parts = (
+        ("a", "x", "x", "m", "m/s"),
+        ("b", "y", "y", "m", "m/s"),
+        ("c", "\u03b8", r"\theta", "rad", "rad/s"),
+    )
     figures = []
     for col, (letter, word, sym, unit, rate_unit) in enumerate(parts):
-        fig, axes = new_figure((7.0, 6.0), 2, 1, with_case(
-            f"Fig. 4.3{letter}: tracking error in {word} and its rate", case))
+        fig, axes = new_figure(
+            (7.0, 6.0),
+            2,
+            1,
+            with_case(f"Fig. 4.3{letter}: tracking error in {word} and its rate", case),
+        )
         top, bottom = axes[:, 0]
         top.plot(t, e[:, col], color="C0", label=rf"$e_{{{sym}}} = {sym}_t - {sym}_e$")
         finish_axes(top, rf"$e_{{{sym}}}$ [{unit}]")
@@ -62,8 +78,9 @@ def tip_deflections(results, case=None):
     t = sample_times(results)
     u12 = series(results, "u12", None, t.shape[0])
     u23 = series(results, "u23", None, t.shape[0])
-    fig, axes = new_figure((7.0, 4.5), title=with_case(
-        "Fig. 4.4: tip elastic displacements of the arms", case))
+    fig, axes = new_figure(
+        (7.0, 4.5), title=with_case("Fig. 4.4: tip elastic displacements of the arms", case)
+    )
     ax = axes[0, 0]
     ax.plot(t, u12, label=r"$u_{12}$ (tip of arm 1)")
     ax.plot(t, u23, label=r"$u_{23}$ (tip of arm 2)")
@@ -91,23 +108,32 @@ def rigid_forces(results, case=None):
     F_rigid, _ = generalized(results, "F_rigid", t)
     F, _ = generalized(results, "F", t)
     if F.shape != F_rigid.shape:
-        raise DimensionError(f"results['F']: expected shape {F_rigid.shape} like "
-                             f"results['F_rigid'], got {F.shape}")
-    parts = (("a", "base thrusts", (0, 1)), ("b", "base and shoulder torques", (2, 3)),
-             ("c", "elbow and wrist torques", (4, 5)))
+        raise DimensionError(
+            f"results['F']: expected shape {F_rigid.shape} like results['F_rigid'], got {F.shape}"
+        )
+    parts = (
+        ("a", "base thrusts", (0, 1)),
+        ("b", "base and shoulder torques", (2, 3)),
+        ("c", "elbow and wrist torques", (4, 5)),
+    )
     figures = []
     for letter, words, cols in parts:
-        fig, axes = new_figure((7.0, 4.5), title=with_case(
-            f"Fig. 4.5{letter}: rigid-body tracking {words}", case))
+        fig, axes = new_figure(
+            (7.0, 4.5), title=with_case(f"Fig. 4.5{letter}: rigid-body tracking {words}", case)
+        )
         ax = axes[0, 0]
         for colour, c in zip(("C0", "C1"), cols):
             name = FORCE_NAMES[c][0]
             ax.plot(t, F_rigid[:, c], color=colour, label=f"{name}, rigid-body tracking")
             if differs(F[:, c], F_rigid[:, c]):
-                ax.plot(t, F[:, c], color=colour, linestyle="--", linewidth=1.0,
-                        label=f"{name}, total")
-        finish_axes(ax, f"{'force' if letter == 'a' else 'torque'} [{FORCE_NAMES[cols[0]][1]}]",
-                     outside=True)
+                ax.plot(
+                    t, F[:, c], color=colour, linestyle="--", linewidth=1.0, label=f"{name}, total"
+                )
+        finish_axes(
+            ax,
+            f"{'force' if letter == 'a' else 'torque'} [{FORCE_NAMES[cols[0]][1]}]",
+            outside=True,
+        )
         figures.append(fig)
     return figures
 
@@ -136,7 +162,7 @@ def arm_torques(results, part, case=None):
     F, N = generalized(results, part, t)
     fig, axes = new_figure((7.0, 6.0), 2, 1, with_case(ARM_PARTS[part], case))
     for arm, ax in enumerate(axes[:, 0], start=1):
-        block = F[:, 6 + (arm - 1) * N:6 + arm * N]
+        block = F[:, 6 + (arm - 1) * N : 6 + arm * N]
         for j in range(N):
             ax.plot(t, block[:, j], label=rf"$\tau_{{{arm},{j + 1}}}$ (actuator {j + 1})")
         ax.set_title(f"arm {arm}", fontsize="medium")
@@ -167,14 +193,19 @@ def force_comparison(results_a, results_b, labels=("continuous time", "discrete 
         t = sample_times(results)
         F, _ = generalized(results, "F", t)
         runs.append((t, F))
-    fig, axes = new_figure((10.0, 8.5), 3, 2, (
-        f"Fig. 4.1: original tracking law, {labels[0]} (solid) vs {labels[1]} (dashed)"))
+    fig, axes = new_figure(
+        (10.0, 8.5),
+        3,
+        2,
+        (f"Fig. 4.1: original tracking law, {labels[0]} (solid) vs {labels[1]} (dashed)"),
+    )
     for c, ax in enumerate(axes.ravel()):
         name, unit = FORCE_NAMES[c]
         (ta, Fa), (tb, Fb) = runs
         ax.plot(ta, Fa[:, c], color="C0", label=f"{name}, {labels[0]}")
-        ax.plot(tb, Fb[:, c], color="C3", linestyle="--", linewidth=1.0,
-                label=f"{name}, {labels[1]}")
+        ax.plot(
+            tb, Fb[:, c], color="C3", linestyle="--", linewidth=1.0, label=f"{name}, {labels[1]}"
+        )
         finish_axes(ax, f"{name} [{unit}]")
     return fig
 
@@ -206,9 +237,17 @@ def write_chapter4_figures(results, params, out_dir, case, exaggeration=1.0):
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     letter = "a" if case == 1 else "b"
-    figures = [(f"fig4_2{letter}.png", time_lapse(
-        results, params, title=f"Fig. 4.2{letter}: time-lapse, case {case} ({CASE_TITLES[case]})",
-        exaggeration=exaggeration))]
+    figures = [
+        (
+            f"fig4_2{letter}.png",
+            time_lapse(
+                results,
+                params,
+                title=f"Fig. 4.2{letter}: time-lapse, case {case} ({CASE_TITLES[case]})",
+                exaggeration=exaggeration,
+            ),
+        )
+    ]
     figures += [(f"fig4_3{x}.png", f) for x, f in zip("abc", tracking_errors(results, case))]
     figures.append(("fig4_4.png", tip_deflections(results, case)))
     figures += [(f"fig4_5{x}.png", f) for x, f in zip("abc", rigid_forces(results, case))]

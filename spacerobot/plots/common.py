@@ -1,5 +1,6 @@
 """What the figures share: constants, checks, access to a results mapping, figure helpers,
 and the one writer of figure files (atomic)."""
+
 from __future__ import annotations
 
 import functools
@@ -17,8 +18,34 @@ from spacerobot.errors import DimensionError, ParameterError
 from spacerobot.model.modes import shape_functions
 from spacerobot.simulation.results import atomic_write
 
-
-__all__ = ["DPI", "CHAPTER4_FIGURES", "ROBOT_COLOURS", "TARGET_COLOURS", "SHADES", "TARGET_PATH_COLOUR", "OUTPUT_PATH_COLOUR", "CASE_TITLES", "FORCE_NAMES", "ARM_PARTS", "rotate", "arm_shapes", "check_at_least", "check_factor", "series", "sample_times", "generalized", "nearest", "new_figure", "with_case", "exaggeration_note", "shades", "finish_axes", "differs", "draw_robot", "write_figure"]
+__all__ = [
+    "DPI",
+    "CHAPTER4_FIGURES",
+    "ROBOT_COLOURS",
+    "TARGET_COLOURS",
+    "SHADES",
+    "TARGET_PATH_COLOUR",
+    "OUTPUT_PATH_COLOUR",
+    "CASE_TITLES",
+    "FORCE_NAMES",
+    "ARM_PARTS",
+    "rotate",
+    "arm_shapes",
+    "check_at_least",
+    "check_factor",
+    "series",
+    "sample_times",
+    "generalized",
+    "nearest",
+    "new_figure",
+    "with_case",
+    "exaggeration_note",
+    "shades",
+    "finish_axes",
+    "differs",
+    "draw_robot",
+    "write_figure",
+]
 
 #: Resolution of the PNG files [dots per inch].
 DPI = 120
@@ -26,11 +53,17 @@ DPI = 120
 #: File names written by `write_chapter4_figures`; ``fig4_2a.png`` is case 1's
 #: time-lapse, ``fig4_2b.png`` case 2's, and only one of them is written.
 CHAPTER4_FIGURES = (
-    "fig4_2a.png", "fig4_2b.png",
-    "fig4_3a.png", "fig4_3b.png", "fig4_3c.png",
+    "fig4_2a.png",
+    "fig4_2b.png",
+    "fig4_3a.png",
+    "fig4_3b.png",
+    "fig4_3c.png",
     "fig4_4.png",
-    "fig4_5a.png", "fig4_5b.png", "fig4_5c.png",
-    "fig4_6.png", "fig4_7.png",
+    "fig4_5a.png",
+    "fig4_5b.png",
+    "fig4_5c.png",
+    "fig4_6.png",
+    "fig4_7.png",
 )
 
 ROBOT_COLOURS = "Blues"  # robot frames, lighter to darker
@@ -45,8 +78,12 @@ CASE_TITLES = {
 }
 
 FORCE_NAMES = (  # columns 0..5 of F: symbol, unit
-    (r"$F_x$", "N"), (r"$F_y$", "N"),
-    (r"$M_0$", "N m"), (r"$M_1$", "N m"), (r"$M_2$", "N m"), (r"$M_3$", "N m"),
+    (r"$F_x$", "N"),
+    (r"$F_y$", "N"),
+    (r"$M_0$", "N m"),
+    (r"$M_1$", "N m"),
+    (r"$M_2$", "N m"),
+    (r"$M_3$", "N m"),
 )
 
 ARM_PARTS = {
@@ -81,8 +118,12 @@ def check_at_least(value, name, minimum):
 
 
 def check_factor(value, name):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value) \
-            or value <= 0:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, numbers.Real)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
         raise ParameterError(f"{name} = {value!r}: expected a positive finite number")
     return float(value)
 

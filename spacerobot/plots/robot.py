@@ -1,7 +1,7 @@
 """The robot and its target drawn to scale: outlines, the time-lapse (Figs. 3.1, 4.2) and the
 animation."""
-from __future__ import annotations
 
+from __future__ import annotations
 
 import numpy as np
 from matplotlib import colormaps
@@ -13,18 +13,26 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from spacerobot.errors import DimensionError, check_vector
+from spacerobot.plots.common import (
+    OUTPUT_PATH_COLOUR,
+    ROBOT_COLOURS,
+    SHADES,
+    TARGET_COLOURS,
+    TARGET_PATH_COLOUR,
+    arm_shapes,
+    check_at_least,
+    check_factor,
+    draw_robot,
+    exaggeration_note,
+    generalized,
+    nearest,
+    new_figure,
+    rotate,
+    sample_times,
+    series,
+    shades,
+)
 from spacerobot.simulation.results import atomic_write
-from spacerobot.plots.common import (OUTPUT_PATH_COLOUR, ROBOT_COLOURS, SHADES, TARGET_COLOURS,
-                                      TARGET_PATH_COLOUR,
-                                      arm_shapes,
-                                      check_at_least,
-                                      check_factor,
-                                      draw_robot,
-                                      exaggeration_note,
-                                      generalized, nearest,
-                                      new_figure, rotate,
-                                      sample_times, series,
-                                      shades)
 
 
 def robot_outline(params, q, n_points=41, exaggeration=1.0):
@@ -59,7 +67,7 @@ def robot_outline(params, q, n_points=41, exaggeration=1.0):
     n_points = check_at_least(n_points, "n_points", 2)
     k = check_factor(exaggeration, "exaggeration")
     x0, y0, th0, th1, th2, th3 = q[:6]
-    xi1, xi2 = k * q[6:6 + N], k * q[6 + N:]
+    xi1, xi2 = k * q[6 : 6 + N], k * q[6 + N :]
 
     R = np.array([x0, y0])
     h = 0.5 * params.L0
@@ -106,8 +114,9 @@ def docking_port(y_t, size):
     y_t = check_vector(y_t, 3, "y_t")
     size = check_factor(size, "size")
     d, w = 0.25 * size, 0.25 * size
-    local = np.array([[-d, w], [0.0, w], [0.0, -w], [-d, -w],
-                      [np.nan, np.nan], [0.0, 0.0], [2.0 * d, 0.0]])
+    local = np.array(
+        [[-d, w], [0.0, w], [0.0, -w], [-d, -w], [np.nan, np.nan], [0.0, 0.0], [2.0 * d, 0.0]]
+    )
     return y_t[:2] + rotate(y_t[2], local)
 
 
@@ -140,8 +149,10 @@ def time_lapse(results, params, n_frames=8, title=None, exaggeration=1.0):
     t = sample_times(results)
     q, N = generalized(results, "q", t)
     if N != params.n_modes:
-        raise DimensionError(f"results['q']: {q.shape[1]} columns are N = {N} modes per arm, "
-                             f"but params.n_modes = {params.n_modes}")
+        raise DimensionError(
+            f"results['q']: {q.shape[1]} columns are N = {N} modes per arm, "
+            f"but params.n_modes = {params.n_modes}"
+        )
     y_t = series(results, "y_t", 3, t.shape[0])
     n_frames = check_at_least(n_frames, "n_frames", 1)
     k = check_factor(exaggeration, "exaggeration")
@@ -154,18 +165,30 @@ def time_lapse(results, params, n_frames=8, title=None, exaggeration=1.0):
 
     fig, axes = new_figure((7.5, 7.5), title=title + exaggeration_note(k))
     ax = axes[0, 0]
-    ax.plot(y_t[:, 0], y_t[:, 1], linestyle="--", color=TARGET_PATH_COLOUR, linewidth=1.2,
-            label="target trajectory")
+    ax.plot(
+        y_t[:, 0],
+        y_t[:, 1],
+        linestyle="--",
+        color=TARGET_PATH_COLOUR,
+        linewidth=1.2,
+        label="target trajectory",
+    )
     if "y_e" in results:
         y_e = series(results, "y_e", 3, t.shape[0])
-        ax.plot(y_e[:, 0], y_e[:, 1], color=OUTPUT_PATH_COLOUR, linewidth=0.8,
-                label="end-effector path")
+        ax.plot(
+            y_e[:, 0], y_e[:, 1], color=OUTPUT_PATH_COLOUR, linewidth=0.8, label="end-effector path"
+        )
     for j, (i, rc, tc) in enumerate(zip(frames, robot_colours, target_colours)):
         last = j == len(frames) - 1
-        draw_robot(ax, robot_outline(params, q[i], exaggeration=k), rc,
-                    label="robot" if last else None)
-        ax.plot(*docking_port(y_t[i], params.L3).T, color=tc, linewidth=1.8,
-                label="target (docking port)" if last else None)
+        draw_robot(
+            ax, robot_outline(params, q[i], exaggeration=k), rc, label="robot" if last else None
+        )
+        ax.plot(
+            *docking_port(y_t[i], params.L3).T,
+            color=tc,
+            linewidth=1.8,
+            label="target (docking port)" if last else None,
+        )
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -180,8 +203,9 @@ def time_lapse(results, params, n_frames=8, title=None, exaggeration=1.0):
     else:
         bounds = np.array([drawn[0] - 0.5, drawn[0] + 0.5])
     mappable = ScalarMappable(BoundaryNorm(bounds, len(drawn)), ListedColormap(robot_colours))
-    bar = fig.colorbar(mappable, ax=ax, orientation="horizontal", ticks=drawn, shrink=0.8,
-                       aspect=40, pad=0.02)
+    bar = fig.colorbar(
+        mappable, ax=ax, orientation="horizontal", ticks=drawn, shrink=0.8, aspect=40, pad=0.02
+    )
     bar.ax.set_xticklabels([f"{v:.2f}" for v in drawn])
     bar.set_label("t [s] of the drawings (light to dark)")
     return fig
@@ -219,8 +243,10 @@ def animate(results, params, path, fps=20, duration=None, exaggeration=1.0, dpi=
     t = sample_times(results)
     q, N = generalized(results, "q", t)
     if N != params.n_modes:
-        raise DimensionError(f"results['q']: {q.shape[1]} columns are N = {N} modes per arm, "
-                             f"but params.n_modes = {params.n_modes}")
+        raise DimensionError(
+            f"results['q']: {q.shape[1]} columns are N = {N} modes per arm, "
+            f"but params.n_modes = {params.n_modes}"
+        )
     y_t = series(results, "y_t", 3, t.shape[0])
     y_e = series(results, "y_e", 3, t.shape[0]) if "y_e" in results else None
     fps = check_factor(fps, "fps")
@@ -248,18 +274,34 @@ def animate(results, params, path, fps=20, duration=None, exaggeration=1.0, dpi=
     ax.set_title("Robot and target" + exaggeration_note(k))
     robot_colour = colormaps[ROBOT_COLOURS](SHADES[1])
     target_colour = colormaps[TARGET_COLOURS](0.8)
-    ax.plot(y_t[:, 0], y_t[:, 1], linestyle="--", color=TARGET_PATH_COLOUR, linewidth=1.0,
-            label="target trajectory")
+    ax.plot(
+        y_t[:, 0],
+        y_t[:, 1],
+        linestyle="--",
+        color=TARGET_PATH_COLOUR,
+        linewidth=1.0,
+        label="target trajectory",
+    )
     (trace,) = ax.plot([], [], color=OUTPUT_PATH_COLOUR, linewidth=0.8, label="end-effector path")
     (base_fill,) = ax.fill([0.0], [0.0], color=robot_colour, alpha=0.25, linewidth=0)
-    lines = {key: ax.plot([], [], color=robot_colour, linewidth=width)[0]
-             for key, width in (("base", 1.2), ("base_link", 1.5), ("arm1", 1.5), ("arm2", 1.5),
-                                ("end_effector", 2.5))}
+    lines = {
+        key: ax.plot([], [], color=robot_colour, linewidth=width)[0]
+        for key, width in (
+            ("base", 1.2),
+            ("base_link", 1.5),
+            ("arm1", 1.5),
+            ("arm2", 1.5),
+            ("end_effector", 2.5),
+        )
+    }
     (joints,) = ax.plot([], [], linestyle="none", marker="o", markersize=3, color=robot_colour)
     (port,) = ax.plot([], [], color=target_colour, linewidth=1.8, label="target (docking port)")
     clock = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top")
-    ax.legend(handles=[Line2D([], [], color=robot_colour, label="robot"), port,
-                       ax.lines[0], trace], loc="lower right", fontsize="small")
+    ax.legend(
+        handles=[Line2D([], [], color=robot_colour, label="robot"), port, ax.lines[0], trace],
+        loc="lower right",
+        fontsize="small",
+    )
 
     def update(j):
         o = outlines[j]
@@ -269,7 +311,7 @@ def animate(results, params, path, fps=20, duration=None, exaggeration=1.0, dpi=
         joints.set_data(*o["joints"][:3].T)
         port.set_data(*ports[j].T)
         if y_e is not None:
-            trace.set_data(*y_e[:frames[j] + 1, :2].T)
+            trace.set_data(*y_e[: frames[j] + 1, :2].T)
         clock.set_text(f"t = {t[frames[j]]:.2f} s")
         return []
 
@@ -277,7 +319,9 @@ def animate(results, params, path, fps=20, duration=None, exaggeration=1.0, dpi=
     update(0)
     fig.canvas.draw()
     fig.set_layout_engine("none")
-    animation = FuncAnimation(fig, update, frames=len(frames), interval=1000.0 / fps,
-                              repeat=False, cache_frame_data=False)
+    animation = FuncAnimation(
+        fig, update, frames=len(frames), interval=1000.0 / fps, repeat=False, cache_frame_data=False
+    )
     return atomic_write(
-        path, lambda tmp: animation.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi))
+        path, lambda tmp: animation.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
+    )

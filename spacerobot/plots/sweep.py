@@ -1,5 +1,6 @@
 """The figure of a parameter sweep: the share of runs that docked, and the final error, against
 each axis (``spacerobot.studies.sweep``)."""
+
 from __future__ import annotations
 
 import math
@@ -7,7 +8,6 @@ import math
 import numpy as np
 
 from spacerobot.plots.common import write_figure
-
 
 __all__ = ["plot_sweep", "numeric", "TITLES"]
 
@@ -30,7 +30,6 @@ def numeric(rows, column):
     return np.array(out)
 
 
-
 def _groups(x, bins=8):
     """Bin edges grouping the values of one axis: the distinct values, or quantile bins."""
     distinct = np.unique(x[np.isfinite(x)])
@@ -43,7 +42,8 @@ def _groups(x, bins=8):
 def plot_sweep(rows, labels, tolerance, title, path=None):
     """Success rate and final error against each axis (and the target acceleration).
 
-    Top row: the share of runs that docked (:class:`~spacerobot.simulation.metrics.Docking`) per axis value
+    Top row: the share of runs that docked (:class:`~spacerobot.simulation.metrics.Docking`)
+    per axis value
     (per quantile bin for random axes), with the share that finished without
     diverging. Bottom row: max(|e_x|, |e_y|) at the end of each run, on a log
     scale; failed runs sit at the top edge. An axis of words (a law, a choice)
@@ -61,9 +61,9 @@ def plot_sweep(rows, labels, tolerance, title, path=None):
     title : str
     """
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
 
     labels = list(labels)
     against = [c for c in labels if np.isfinite(numeric(rows, c)).any()]
@@ -79,11 +79,18 @@ def plot_sweep(rows, labels, tolerance, title, path=None):
     top = 3 * max(np.nanmax(err[good]) if good.any() else 0.0, tolerance)
     split = words[0] if words else None
     values = list(dict.fromkeys(r[split] for r in rows)) if split else [None]
-    parts = [(v, np.array([r[split] == v for r in rows]) if split else np.ones(len(rows), bool))
-             for v in values]
+    parts = [
+        (v, np.array([r[split] == v for r in rows]) if split else np.ones(len(rows), bool))
+        for v in values
+    ]
     panels = against + words
-    fig, axes = plt.subplots(2, max(len(panels), 1), figsize=(4.2 * max(len(panels), 1), 6.4),
-                             squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(
+        2,
+        max(len(panels), 1),
+        figsize=(4.2 * max(len(panels), 1), 6.4),
+        squeeze=False,
+        constrained_layout=True,
+    )
     for j, label in enumerate(panels):
         name = TITLES.get(label, label)
         categorical = label in words
@@ -118,8 +125,13 @@ def plot_sweep(rows, labels, tolerance, title, path=None):
             ok, bad = good & part, ~good & part
             ax.semilogy(x[ok], err[ok], "o", ms=4, color=f"C{k}", label=f"finished{tag}")
             if bad.any():
-                ax.semilogy(x[bad], np.full(bad.sum(), top), "x", color=f"C{k}",
-                            label=f"failed, drawn at the top{tag}")
+                ax.semilogy(
+                    x[bad],
+                    np.full(bad.sum(), top),
+                    "x",
+                    color=f"C{k}",
+                    label=f"failed, drawn at the top{tag}",
+                )
         ax.axhline(tolerance, color="k", lw=0.8, ls=":", label="docking tolerance")
         if categorical:
             for a_ in axes[:, j]:

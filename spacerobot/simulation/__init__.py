@@ -30,10 +30,22 @@ errors e, ed those the controller saw.
 ``results``
     results.npz, summary.json, scenario.toml, written atomically.
 """
+
 from spacerobot.codes import Status
 from spacerobot.simulation.simulator import STATUS, SimulationResult, Simulator, simulate
 
 RUNNING, FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR, INTERRUPTED = Status
 
-__all__ = ["simulate", "Simulator", "SimulationResult", "STATUS", "Status", "RUNNING",
-           "FINISHED", "DIVERGED", "RICCATI_FAILED", "SINGULAR", "INTERRUPTED"]
+__all__ = [
+    "simulate",
+    "Simulator",
+    "SimulationResult",
+    "STATUS",
+    "Status",
+    "RUNNING",
+    "FINISHED",
+    "DIVERGED",
+    "RICCATI_FAILED",
+    "SINGULAR",
+    "INTERRUPTED",
+]

@@ -11,6 +11,7 @@ k0..k1-1), ``begin`` and ``end`` (one sample around a Python law) and, for the
 loop diagnosis, ``measure``, ``control`` and ``map`` (one sample of plant and
 controller without logging).
 """
+
 from __future__ import annotations
 
 import math
@@ -24,12 +25,27 @@ from spacerobot.control import controller, riccati, tracking, vibration, zoh
 from spacerobot.model.dynamics import RK4_NODES, forward_dynamics, rk4_combine, rk4_stage_state
 from spacerobot.model.kernels import SIGNATURES
 
-__all__ = ["LOOP_KERNELS", "KERNEL_TUPLE", "entry", "RUNNING", "FINISHED", "DIVERGED",
-           "RICCATI_FAILED", "SINGULAR", "INTERRUPTED"]
+__all__ = [
+    "LOOP_KERNELS",
+    "KERNEL_TUPLE",
+    "entry",
+    "RUNNING",
+    "FINISHED",
+    "DIVERGED",
+    "RICCATI_FAILED",
+    "SINGULAR",
+    "INTERRUPTED",
+]
 
 #: Kernels the loop calls, in the order of the kernel tuple.
-LOOP_KERNELS = ("mass_matrix", "velocity_term", "tracking_kinematics", "partition_rigid",
-                "partition_coupling", "partition_elastic")
+LOOP_KERNELS = (
+    "mass_matrix",
+    "velocity_term",
+    "tracking_kinematics",
+    "partition_rigid",
+    "partition_coupling",
+    "partition_elastic",
+)
 KERNEL_TUPLE = types.Tuple([SIGNATURES[k] for k in LOOP_KERNELS] + [controller.LAW_SIGNATURE])
 
 # the codes as plain integers for compiled code (spacerobot.codes names them)
@@ -41,6 +57,7 @@ ZERO, BANG_BANG = map(int, Redundancy)
 # ---------------------------------------------------------------------------
 # measurement
 # ---------------------------------------------------------------------------
+
 
 @njit(cache=True)
 def target_motion(model, t, tr):
@@ -73,7 +90,7 @@ def sense_tips(w, x):
     n = x.shape[0] // 2
     md, ms = w.model, w.measurement
     tip_values(md.tip1, md.tip2, x[6:n], ms.u)
-    tip_values(md.tip1, md.tip2, x[n + 6:], ms.ud)
+    tip_values(md.tip1, md.tip2, x[n + 6 :], ms.ud)
     tip_values(md.tip1, md.tip2, ms.qdd[6:], ms.udd)
     if not w.settings.tip_acceleration:
         ms.udd[0] = 0.0
@@ -85,8 +102,9 @@ def measure(kern, w, x, Q):
     """The plant's accelerations at x under Q, and the tip deflections, rates, accelerations."""
     n = x.shape[0] // 2
     ib, pl = w.integrator, w.plant
-    ok = forward_dynamics(kern[0], kern[1], x[:n], x[n:], Q, pl.p, pl.K, ib.M, ib.h, ib.L,
-                          w.measurement.qdd)
+    ok = forward_dynamics(
+        kern[0], kern[1], x[:n], x[n:], Q, pl.p, pl.K, ib.M, ib.h, ib.L, w.measurement.qdd
+    )
     sense_tips(w, x)
     return ok
 
@@ -111,6 +129,7 @@ def seen_state(w, x, k):
 # the controller
 # ---------------------------------------------------------------------------
 
+
 @njit(cache=True)
 def solve_riccati(w):
     """Solve the DARE (4.47) for state.X at this sample. False if it failed.
@@ -125,21 +144,40 @@ def solve_riccati(w):
     st, rb, md, state = w.settings, w.riccati, w.model, w.state
     iterations = w.report.riccati_iterations
     if st.warm_start and state.have_X[0] == 1:
-        ok, _, stein, _ = riccati.newton_dare(rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, rb.ric,
-                                              st.newton_tol, 4, st.riccati_tol,
-                                              st.riccati_max_iter)
+        ok, _, stein, _ = riccati.newton_dare(
+            rb.Ad,
+            rb.Bd,
+            md.Qw,
+            md.Rw,
+            state.X,
+            rb.ric,
+            st.newton_tol,
+            4,
+            st.riccati_tol,
+            st.riccati_max_iter,
+        )
         iterations[0] = stein
         if ok:
             return True
-    ok, iters, _ = riccati.sda(rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, rb.ric, st.riccati_tol,
-                               st.riccati_max_iter)
+    ok, iters, _ = riccati.sda(
+        rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, rb.ric, st.riccati_tol, st.riccati_max_iter
+    )
     iterations[0] = iters
     state.have_X[0] = 0
     if not ok:
         return False
-    _, _, stein, change = riccati.newton_dare(rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, rb.ric,
-                                              st.riccati_tol, 1, st.riccati_tol,
-                                              st.riccati_max_iter)
+    _, _, stein, change = riccati.newton_dare(
+        rb.Ad,
+        rb.Bd,
+        md.Qw,
+        md.Rw,
+        state.X,
+        rb.ric,
+        st.riccati_tol,
+        1,
+        st.riccati_tol,
+        st.riccati_max_iter,
+    )
     iterations[0] += stein
     if not math.isfinite(change):
         return False
@@ -149,12 +187,14 @@ def solve_riccati(w):
 
 @njit(cache=True)
 def gain_error(w):
-    """max |Kd - Kd_ref| / max |Kd_ref| against a fully converged solution (SDA + 2 Newton steps)."""
+    """max |Kd - Kd_ref| / max |Kd_ref| against a fully converged solution (SDA, 2 Newton steps)."""
     st, rb, md = w.settings, w.riccati, w.model
-    ok, _, _ = riccati.sda(rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, st.riccati_tol,
-                           st.riccati_max_iter)
-    riccati.newton_dare(rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, 0.0, 2, st.riccati_tol,
-                        st.riccati_max_iter)
+    ok, _, _ = riccati.sda(
+        rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, st.riccati_tol, st.riccati_max_iter
+    )
+    riccati.newton_dare(
+        rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, 0.0, 2, st.riccati_tol, st.riccati_max_iter
+    )
     riccati.dare_gain(rb.Ad, rb.Bd, md.Rw, rb.X_ref, rb.Kd_ref, rb.ric)
     big, diff = 0.0, 0.0
     for i in range(rb.Kd.shape[0]):
@@ -175,11 +215,12 @@ def control(kern, w, t, x, update_gain, first):
     st, md, tr, vb, rb, ms = w.settings, w.model, w.tracking, w.vibration, w.riccati, w.measurement
     state = w.state
     Q = state.Q
-    q_r, qd_r = x[:6], x[n:n + 6]
+    q_r, qd_r = x[:6], x[n : n + 6]
     target_motion(md, t, tr)
     kern[2](q_r, qd_r, ms.u, ms.ud, md.p, tr.y_e, tr.J_r, tr.J_u, tr.Jdot_qd)
-    tracking.tracking_errors(tr.y_t, tr.yd_t, tr.y_e, tr.J_r, tr.J_u, qd_r, ms.ud, st.beta,
-                             tr.e, tr.ed, tr.z)
+    tracking.tracking_errors(
+        tr.y_t, tr.yd_t, tr.y_e, tr.J_r, tr.J_u, qd_r, ms.ud, st.beta, tr.e, tr.ed, tr.z
+    )
     alpha = state.alpha
     if first:
         # decay rates alpha = ln(V0 / eps) / t_s (Eq. 4.3), from the initial errors
@@ -203,18 +244,38 @@ def control(kern, w, t, x, update_gain, first):
         return RUNNING
     kern[3](q_r, qd_r, md.p, tr.M_r, tr.C_r)
     if st.tracking == ORIGINAL:
-        tr.V[0] = tracking.original_law(tr.z, tr.ed, tr.ydd_t, tr.Jdot_qd, tr.J_r, st.beta,
-                                        alpha[0], tr.u_r)
+        tr.V[0] = tracking.original_law(
+            tr.z, tr.ed, tr.ydd_t, tr.Jdot_qd, tr.J_r, st.beta, alpha[0], tr.u_r
+        )
         tr.V[1] = 0.0
         tr.V[2] = 0.0
     else:
         tracking.prescribed_acceleration(t, st.redundancy, st.bang_bang_time, md.change, tr.u_pre)
         if not st.freeze_sgn:
             tracking.signs(tr.z, state.sgn)
-        if not tracking.modified_law(tr.z, state.sgn, tr.ed, tr.ydd_t, tr.Jdot_qd, tr.J_r,
-                                     tr.J_u, ms.udd, st.beta, alpha, md.delta, md.prescribed,
-                                     md.free, tr.u_pre, tr.s3, tr.A3, tr.LU3, tr.piv3, tr.b3,
-                                     tr.u_r, tr.V):
+        if not tracking.modified_law(
+            tr.z,
+            state.sgn,
+            tr.ed,
+            tr.ydd_t,
+            tr.Jdot_qd,
+            tr.J_r,
+            tr.J_u,
+            ms.udd,
+            st.beta,
+            alpha,
+            md.delta,
+            md.prescribed,
+            md.free,
+            tr.u_pre,
+            tr.s3,
+            tr.A3,
+            tr.LU3,
+            tr.piv3,
+            tr.b3,
+            tr.u_r,
+            tr.V,
+        ):
             return SINGULAR
     # Q_r = M_r u_r + C_r qd_r (Eqs. 4.4, 4.17)
     for i in range(6):
@@ -236,9 +297,26 @@ def control(kern, w, t, x, update_gain, first):
     vibration.disturbance_rejection(vb.M_er, vb.C_er, qdd_star, qd_r, vb.Q_er)
     if update_gain:
         kern[5](q_r, qd_r, qdd_star, md.p, vb.M_e, vb.C_e, vb.K_e)
-        if not vibration.system_matrices(law, st.full_modification, tr.M_r, vb.M_re, vb.C_re,
-                                         vb.K_re, vb.M_e, vb.C_e, vb.K_e, vb.L_r, vb.Y, vb.Ms,
-                                         vb.Cs, vb.Ks, vb.L_s, vb.col, vb.A, vb.B):
+        if not vibration.system_matrices(
+            law,
+            st.full_modification,
+            tr.M_r,
+            vb.M_re,
+            vb.C_re,
+            vb.K_re,
+            vb.M_e,
+            vb.C_e,
+            vb.K_e,
+            vb.L_r,
+            vb.Y,
+            vb.Ms,
+            vb.Cs,
+            vb.Ks,
+            vb.L_s,
+            vb.col,
+            vb.A,
+            vb.B,
+        ):
             return SINGULAR
         zoh.discretize(vb.A, vb.B, st.period, rb.Ad, rb.Bd, rb.disc)
         if not solve_riccati(w):
@@ -259,6 +337,7 @@ def control(kern, w, t, x, update_gain, first):
 # ---------------------------------------------------------------------------
 # logs, checks, the plant
 # ---------------------------------------------------------------------------
+
 
 @njit(cache=True)
 def log_sample(w, k, x):
@@ -324,12 +403,14 @@ def plant_period(kern, w, sample):
             if st.continuous and (j > 0 or s > 0):
                 # the controller at this stage, with the accelerations of the previous stage
                 sense_tips(w, xs)
-                code = control(kern, w, t + (j + RK4_NODES[s]) * dt,
-                               seen_state(w, xs, sample), False, False)
+                code = control(
+                    kern, w, t + (j + RK4_NODES[s]) * dt, seen_state(w, xs, sample), False, False
+                )
                 if code != RUNNING:
                     return code
-            if not forward_dynamics(kern[0], kern[1], xs[:n], xs[n:], Q, pl.p, pl.K, ib.M, ib.h,
-                                    ib.L, ms.qdd):
+            if not forward_dynamics(
+                kern[0], kern[1], xs[:n], xs[n:], Q, pl.p, pl.K, ib.M, ib.h, ib.L, ms.qdd
+            ):
                 return SINGULAR
             for i in range(n):
                 k[s, i] = xs[n + i]
@@ -341,6 +422,7 @@ def plant_period(kern, w, sample):
 # ---------------------------------------------------------------------------
 # samples
 # ---------------------------------------------------------------------------
+
 
 @njit(cache=True)
 def sample_begin(kern, w, k):
@@ -407,7 +489,7 @@ def _sample_map(kern, w, k, first):
     n = x.shape[0] // 2
     md, ms = w.model, w.measurement
     tip_values(md.tip1, md.tip2, x[6:n], ms.u)
-    tip_values(md.tip1, md.tip2, x[n + 6:], ms.ud)
+    tip_values(md.tip1, md.tip2, x[n + 6 :], ms.ud)
     code = control(kern, w, k * w.settings.period, x, True, first)
     if code != RUNNING:
         return code
@@ -425,6 +507,7 @@ def _example_type():
     from spacerobot.model.parameters import Parameters
     from spacerobot.model.robot import Model
     from spacerobot.simulation.workspace import Settings, allocate
+
     return numba.typeof(allocate(Settings.zero(), Model(Parameters(n_modes=1)), 1))
 
 
@@ -439,12 +522,14 @@ def entry(name):
     if name not in _COMPILED:
         kern, ws = KERNEL_TUPLE, _example_type()
         i8, b1 = types.int64, types.boolean
-        table = {"run": (_run_samples, types.int64(kern, ws, i8, i8, i8)),
-                 "begin": (sample_begin.py_func, types.int64(kern, ws, i8)),
-                 "end": (sample_end.py_func, types.int64(kern, ws, i8, i8)),
-                 "measure": (_measure_only, types.int64(kern, ws)),
-                 "control": (_control_only, types.int64(kern, ws, i8, b1)),
-                 "map": (_sample_map, types.int64(kern, ws, i8, b1))}
+        table = {
+            "run": (_run_samples, types.int64(kern, ws, i8, i8, i8)),
+            "begin": (sample_begin.py_func, types.int64(kern, ws, i8)),
+            "end": (sample_end.py_func, types.int64(kern, ws, i8, i8)),
+            "measure": (_measure_only, types.int64(kern, ws)),
+            "control": (_control_only, types.int64(kern, ws, i8, b1)),
+            "map": (_sample_map, types.int64(kern, ws, i8, b1)),
+        }
         f, sig = table[name]
         _COMPILED[name] = njit(sig, cache=True)(f)
     return _COMPILED[name]

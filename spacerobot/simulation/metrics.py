@@ -8,14 +8,24 @@
   (oscillates at the sampling rate most of the time, as the held ``sgn(z) delta``
   term of Eq. 4.30 makes it), or is smooth.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Docking", "true_outcome", "Bursting", "bursting", "RIGID_FORCES", "BURST_WINDOW", "OSCILLATION_RATIO",
-           "BURST_SHARE", "CHATTER_SHARE"]
+__all__ = [
+    "Docking",
+    "true_outcome",
+    "Bursting",
+    "bursting",
+    "RIGID_FORCES",
+    "BURST_WINDOW",
+    "OSCILLATION_RATIO",
+    "BURST_SHARE",
+    "CHATTER_SHARE",
+]
 
 
 @dataclass(frozen=True)
@@ -45,8 +55,11 @@ class Docking:
         if not result.success:
             return False
         e, ed = (outcome or true_outcome(result))[:2]
-        return bool(max(abs(e[0]), abs(e[1])) <= self.position and abs(e[2]) <= self.angle
-                    and np.abs(ed).max() <= self.rate)
+        return bool(
+            max(abs(e[0]), abs(e[1])) <= self.position
+            and abs(e[2]) <= self.angle
+            and np.abs(ed).max() <= self.rate
+        )
 
 
 def true_outcome(result):
@@ -63,6 +76,7 @@ def true_outcome(result):
         whole duration (not only the part that ran) [m/s^2].
     """
     from spacerobot.model.robot import Robot
+
     sc = result.scenario
     robot = Robot(params=sc.plant.parameters(sc.robot))
     q, qd, t = result.q[-1], result.qd[-1], result.t[-1]
@@ -71,8 +85,9 @@ def true_outcome(result):
     ed = yd_t - robot.jacobian(q) @ qd
     N = robot.n_modes
     a1, a2 = robot.model.arms
-    tips = np.concatenate([np.abs(result.q[:, 6:6 + N] @ a1.tip),
-                           np.abs(result.q[:, 6 + N:] @ a2.tip)])
+    tips = np.concatenate(
+        [np.abs(result.q[:, 6 : 6 + N] @ a1.tip), np.abs(result.q[:, 6 + N :] @ a2.tip)]
+    )
     tg, sim = sc.target, sc.simulation
     a, w, ph = (np.array(v) for v in (tg.amplitude, tg.frequency, tg.phase))
     t_all = np.arange(int(round(sim.duration / sim.period)) + 1) * sim.period
@@ -125,8 +140,10 @@ class Bursting:
             return f"smooth ({100 * self.share:.1f} % of the time oscillating)"
         if self.verdict == "chatters":
             return f"chatters ({100 * self.share:.0f} % of the time)"
-        return (f"bursts ({self.events} bursts, {100 * self.share:.0f} % of the time, "
-                f"peak {self.peak:.2g} in {self.peak_channel})")
+        return (
+            f"bursts ({self.events} bursts, {100 * self.share:.0f} % of the time, "
+            f"peak {self.peak:.2g} in {self.peak_channel})"
+        )
 
 
 def bursting(F, window=BURST_WINDOW, ratio=OSCILLATION_RATIO, level=0.01, names=None):
@@ -160,17 +177,19 @@ def bursting(F, window=BURST_WINDOW, ratio=OSCILLATION_RATIO, level=0.01, names=
     h = F[2:] - 2.0 * F[1:-1] + F[:-2]
     mid = F[1:-1]
     nw = h.shape[0] // window
-    rms = lambda a: np.sqrt((a[:nw * window].reshape(nw, window, -1) ** 2).mean(axis=1))  # noqa: E731
+    rms = lambda a: np.sqrt((a[: nw * window].reshape(nw, window, -1) ** 2).mean(axis=1))  # noqa: E731
     hf, lv = rms(h), rms(mid)
     peak = np.abs(F).max(axis=0)
     osc = ((hf > ratio * lv) & (lv > level * peak)).any(axis=1)
     share = float(osc.mean())
     events = int(np.sum(np.diff(np.concatenate([[0], osc.astype(int)])) == 1))
-    inside = np.abs(mid[:nw * window][np.repeat(osc, window)])
+    inside = np.abs(mid[: nw * window][np.repeat(osc, window)])
     top, channel = 0.0, None
     if inside.size:
         k, channel = np.unravel_index(int(np.argmax(inside)), inside.shape)
         top, channel = float(inside[k, channel]), int(channel)
         channel = names[channel] if names is not None else channel
-    verdict = "chatters" if share >= CHATTER_SHARE else "bursts" if share >= BURST_SHARE else "smooth"
+    verdict = (
+        "chatters" if share >= CHATTER_SHARE else "bursts" if share >= BURST_SHARE else "smooth"
+    )
     return Bursting(verdict, share, events, top, nw, channel)

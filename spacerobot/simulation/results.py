@@ -4,6 +4,7 @@ Every file is written to a temporary file in the same folder and renamed
 over its final name, so an interrupted or failed run never leaves a
 half-written file behind.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -48,9 +49,11 @@ def atomic_write(path, write):
 
 def write_text(path, text):
     """Write `text` to `path` atomically (see atomic_write)."""
+
     def write(tmp):
         with open(tmp, "w") as f:
             f.write(text)
+
     return atomic_write(path, write)
 
 
@@ -60,8 +63,14 @@ def versions():
     import scipy
 
     from spacerobot.version import __version__
-    return {"spacerobot": __version__, "python": platform.python_version(),
-            "numpy": np.__version__, "scipy": scipy.__version__, "numba": numba.__version__}
+
+    return {
+        "spacerobot": __version__,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+    }
 
 
 def _max_after(a, mask):
@@ -84,8 +93,9 @@ def peak_forces(result, start=START):
         that maximum, and ``max_after_start`` (NaN if the run stopped earlier).
     """
     F, t = result.F, result.t
-    names = ["Fx", "Fy", "M0", "M1", "M2", "M3"] + [f"tau{i}_{j + 1}" for i in (1, 2)
-                                                   for j in range((F.shape[1] - 6) // 2)]
+    names = ["Fx", "Fy", "M0", "M1", "M2", "M3"] + [
+        f"tau{i}_{j + 1}" for i in (1, 2) for j in range((F.shape[1] - 6) // 2)
+    ]
     groups = {"force": range(0, 2), "torque": range(2, 6), "actuator": range(6, F.shape[1])}
     late = t > start
     out = {"start_s": start}
@@ -95,8 +105,12 @@ def peak_forces(result, start=START):
             continue
         A = np.abs(F[:, cols])
         k, j = np.unravel_index(int(np.argmax(A)), A.shape)
-        out[group] = {"max": float(A[k, j]), "channel": names[cols[j]], "t": float(t[k]),
-                      "max_after_start": float(A[late].max()) if late.any() else float("nan")}
+        out[group] = {
+            "max": float(A[k, j]),
+            "channel": names[cols[j]],
+            "t": float(t[k]),
+            "max_after_start": float(A[late].max()) if late.any() else float("nan"),
+        }
     return out
 
 
@@ -114,20 +128,27 @@ def summarize(result, settle_time=None):
     eps = sc.tracking.eps
     bound = float(np.sqrt(2 * eps))
     out = {
-        "status": int(result.status), "message": result.message, "success": bool(result.success),
-        "t_final": float(result.t[-1]), "samples": int(len(result.t)),
+        "status": int(result.status),
+        "message": result.message,
+        "success": bool(result.success),
+        "t_final": float(result.t[-1]),
+        "samples": int(len(result.t)),
         "final_error": [float(v) for v in result.e[-1]],
         "final_error_rate": [float(v) for v in result.ed[-1]],
         "settle_time": float(t_s),
         "max_error_after_settle": [_max_after(result.e[:, i], after) for i in range(3)],
         "max_error_rate_after_settle": [_max_after(result.ed[:, i], after) for i in range(3)],
         "max_V_after_settle": [_max_after(result.V[:, i], after) for i in range(3)],
-        "eps": eps, "z_bound_sqrt_2eps": bound,
+        "eps": eps,
+        "z_bound_sqrt_2eps": bound,
         "inside_eps_after_settle": bool(after.any() and np.all(result.V[after] <= eps)),
         "max_force_N": [float(np.abs(F[:, i]).max()) for i in range(2)],
         "max_torque_Nm": [float(np.abs(F[:, i]).max()) for i in range(2, 6)],
         "max_actuator_moment_Nm": float(np.abs(F[:, 6:]).max()) if n > 6 else 0.0,
-        "max_tip_deflection_after_settle_m": [_max_after(result.u12, after), _max_after(result.u23, after)],
+        "max_tip_deflection_after_settle_m": [
+            _max_after(result.u12, after),
+            _max_after(result.u23, after),
+        ],
         "final_tip_deflection_m": [float(result.u12[-1]), float(result.u23[-1])],
         "peak_forces": peak_forces(result),
         "docked": Docking().docked(result),

@@ -10,6 +10,7 @@ Sec. 4.3 (case 1). Unknown keys, wrong types and out-of-range values raise
 The shipped scenarios live in ``spacerobot/scenarios/*.toml``; see
 :func:`list_scenarios`.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -26,9 +27,26 @@ import numpy as np
 from spacerobot.errors import ParameterError, ScenarioError
 from spacerobot.model.parameters import Parameters
 
-__all__ = ["Scenario", "Simulation", "Initial", "Target", "Tracking", "Vibration", "Plant", "Noise",
-           "load_scenario", "list_scenarios", "scenario_path", "read_document", "read_toml",
-           "Document", "Section", "section_field", "document_values", "RIGID_NAMES"]
+__all__ = [
+    "Scenario",
+    "Simulation",
+    "Initial",
+    "Target",
+    "Tracking",
+    "Vibration",
+    "Plant",
+    "Noise",
+    "load_scenario",
+    "list_scenarios",
+    "scenario_path",
+    "read_document",
+    "read_toml",
+    "Document",
+    "Section",
+    "section_field",
+    "document_values",
+    "RIGID_NAMES",
+]
 
 PI = math.pi
 RIGID_NAMES = ("x0", "y0", "th0", "th1", "th2", "th3")
@@ -36,12 +54,13 @@ RIGID_NAMES = ("x0", "y0", "th0", "th1", "th2", "th3")
 
 # --- field checks -------------------------------------------------------------
 
+
 def _number(value, where):
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ScenarioError(f"{where} = {value!r}: expected a number, got {type(value).__name__}")
     try:
         value = float(value)
-    except OverflowError:                   # an integer beyond the floats
+    except OverflowError:  # an integer beyond the floats
         raise ScenarioError(f"{where} = {value!r}: expected a finite number") from None
     if not math.isfinite(value):
         raise ScenarioError(f"{where} = {value!r}: expected a finite number")
@@ -69,11 +88,14 @@ def finite(value, where):
 def integer(low, high=None):
     def check(value, where):
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-            raise ScenarioError(f"{where} = {value!r}: expected an integer, got {type(value).__name__}")
+            raise ScenarioError(
+                f"{where} = {value!r}: expected an integer, got {type(value).__name__}"
+            )
         if value < low or (high is not None and value > high):
             span = f">= {low}" if high is None else f"in {low}..{high}"
             raise ScenarioError(f"{where} = {value!r}: expected an integer {span}")
         return int(value)
+
     return check
 
 
@@ -86,8 +108,11 @@ def boolean(value, where):
 def choice(*options):
     def check(value, where):
         if value not in options:
-            raise ScenarioError(f"{where} = {value!r}: expected one of {', '.join(map(repr, options))}")
+            raise ScenarioError(
+                f"{where} = {value!r}: expected one of {', '.join(map(repr, options))}"
+            )
         return value
+
     return check
 
 
@@ -96,6 +121,7 @@ def vector(length, item=finite):
         if not isinstance(value, (list, tuple)) or len(value) != length:
             raise ScenarioError(f"{where} = {value!r}: expected a list of {length} numbers")
         return tuple(item(v, f"{where}[{k}]") for k, v in enumerate(value))
+
     return check
 
 
@@ -115,7 +141,7 @@ def text(value, where):
 
 
 def _origin(source, key):
-    """'--set tracking.beta' for an option, 'file: set.tracking.beta = 1: tracking.beta' otherwise."""
+    """'--set tracking.beta' for an option, 'file: set.tracking.beta = 1: tracking.beta' else."""
     return f"{source} {key}" if source.startswith("--") else f"{source}: {key}"
 
 
@@ -144,12 +170,16 @@ class Section:
 def _check_table(table, source, section, names):
     """ScenarioError unless `table` is a table whose keys are all in `names`."""
     if not isinstance(table, dict):
-        raise ScenarioError(f"{source}: {section} = {table!r}: expected a table [{section}], "
-                            f"got {type(table).__name__}")
+        raise ScenarioError(
+            f"{source}: {section} = {table!r}: expected a table [{section}], "
+            f"got {type(table).__name__}"
+        )
     for key, value in table.items():
         if key not in names:
-            raise ScenarioError(f"{source}: [{section}] unknown key {key!r} = {value!r}: expected keys "
-                                f"are {', '.join(names)}")
+            raise ScenarioError(
+                f"{source}: [{section}] unknown key {key!r} = {value!r}: expected keys "
+                f"are {', '.join(names)}"
+            )
 
 
 @dataclass(frozen=True)
@@ -159,19 +189,27 @@ class Simulation(Section):
     duration: float = section_field(5.0, positive, "simulated time [s]")
     period: float = section_field(0.001, positive, "sampling period T of the controller [s]")
     substeps: int = section_field(4, integer(1), "RK4 steps of the plant per sample")
-    continuous: bool = section_field(False, boolean, "evaluate the controller at every integrator stage")
-    divergence_bound: float = section_field(1.0e3, positive, "a state entry beyond this stops the run")
+    continuous: bool = section_field(
+        False, boolean, "evaluate the controller at every integrator stage"
+    )
+    divergence_bound: float = section_field(
+        1.0e3, positive, "a state entry beyond this stops the run"
+    )
 
 
 @dataclass(frozen=True)
 class Initial(Section):
     """Initial state (Sec. 4.3)."""
 
-    q_r: tuple = section_field((0.0, -15.0, 0.0, 0.5 * PI, 0.4775 * PI, 0.25 * PI), vector(6),
-                        "rigid coordinates [x0, y0, th0, th1, th2, th3] [m, rad]")
+    q_r: tuple = section_field(
+        (0.0, -15.0, 0.0, 0.5 * PI, 0.4775 * PI, 0.25 * PI),
+        vector(6),
+        "rigid coordinates [x0, y0, th0, th1, th2, th3] [m, rad]",
+    )
     qd_r: tuple = section_field((0.0,) * 6, vector(6), "rigid rates")
-    xi: float = section_field(0.01, number_or_vector,
-                       "every elastic coordinate xi, or a list of 2N [xi1 (N), xi2 (N)]")
+    xi: float = section_field(
+        0.01, number_or_vector, "every elastic coordinate xi, or a list of 2N [xi1 (N), xi2 (N)]"
+    )
     xi_rate: float = section_field(0.0, number_or_vector, "every elastic rate, or a list of 2N")
 
 
@@ -202,42 +240,74 @@ class Target(Section):
 class Tracking(Section):
     """Tracking law of Sec. 4.1 and its constants (Sec. 4.3)."""
 
-    law: str = section_field("modified", choice("original", "modified"),
-                      "original: Eqs. (4.4), (4.9), (4.10); modified: Eqs. (4.17), (4.22)-(4.34)")
+    law: str = section_field(
+        "modified",
+        choice("original", "modified"),
+        "original: Eqs. (4.4), (4.9), (4.10); modified: Eqs. (4.17), (4.22)-(4.34)",
+    )
     beta: float = section_field(20.0, positive, "beta of z = ed + beta e")
     eps: float = section_field(1.0e-6, positive, "eps-neighbourhood of V (READING.md sec. 7)")
     t_s: float = section_field(2.5, positive, "settling time t_s [s]")
-    delta: tuple = section_field((20.0, 20.0, 20.0), vector(3, nonnegative), "bounds delta_i of Eq. (4.24)")
-    tip_acceleration: str = section_field("measured", choice("measured", "none"),
-                                   "the [J_u qdd_u] term of Eq. (4.30): measured tip accelerations, "
-                                   "or none (left to the delta bound)")
-    prescribed: tuple = section_field(("th0", "th1", "th2"), vector(3, choice(*RIGID_NAMES)),
-                               "the three prescribed components of u_r (the redundancy)")
-    redundancy: str = section_field("zero", choice("zero", "bang-bang"),
-                             "prescribed accelerations: zero (case 1, Eq. 4.58) or bang-bang (case 2, Eq. 4.59)")
+    delta: tuple = section_field(
+        (20.0, 20.0, 20.0), vector(3, nonnegative), "bounds delta_i of Eq. (4.24)"
+    )
+    tip_acceleration: str = section_field(
+        "measured",
+        choice("measured", "none"),
+        "the [J_u qdd_u] term of Eq. (4.30): measured tip accelerations, "
+        "or none (left to the delta bound)",
+    )
+    prescribed: tuple = section_field(
+        ("th0", "th1", "th2"),
+        vector(3, choice(*RIGID_NAMES)),
+        "the three prescribed components of u_r (the redundancy)",
+    )
+    redundancy: str = section_field(
+        "zero",
+        choice("zero", "bang-bang"),
+        "prescribed accelerations: zero (case 1, Eq. 4.58) or bang-bang (case 2, Eq. 4.59)",
+    )
     bang_bang_time: float = section_field(4.0, positive, "t_f of Eq. (4.59) [s]")
-    bang_bang_change: tuple = section_field((PI / 6, PI / 4, -PI / 4), vector(3),
-                                     "total changes D of the prescribed coordinates (READING.md sec. 7)")
+    bang_bang_change: tuple = section_field(
+        (PI / 6, PI / 4, -PI / 4),
+        vector(3),
+        "total changes D of the prescribed coordinates (READING.md sec. 7)",
+    )
 
 
 @dataclass(frozen=True)
 class Vibration(Section):
     """Vibration control of Sec. 4.2 and its weights (Sec. 4.3)."""
 
-    law: str = section_field("modified", choice("none", "naive", "modified"),
-                      "none; naive: Eqs. (4.43)-(4.48); modified: Eqs. (4.50)-(4.56)")
-    modification: str = section_field("full", choice("mass", "full"),
-                               "full: M*, C*, K* of Eqs. (4.53), (4.54a-c); mass: M_e* only "
-                               "(Eq. 4.55), unstable at N = 5 (README, results)")
-    q_weight: tuple = section_field((2.0e4, 1.0e4, 2.0e4, 1.0e4), vector(4, nonnegative),
-                             "LQR Q on [xi1, xi2, xi1', xi2'] (READING.md sec. 7)")
+    law: str = section_field(
+        "modified",
+        choice("none", "naive", "modified"),
+        "none; naive: Eqs. (4.43)-(4.48); modified: Eqs. (4.50)-(4.56)",
+    )
+    modification: str = section_field(
+        "full",
+        choice("mass", "full"),
+        "full: M*, C*, K* of Eqs. (4.53), (4.54a-c); mass: M_e* only "
+        "(Eq. 4.55), unstable at N = 5 (README, results)",
+    )
+    q_weight: tuple = section_field(
+        (2.0e4, 1.0e4, 2.0e4, 1.0e4),
+        vector(4, nonnegative),
+        "LQR Q on [xi1, xi2, xi1', xi2'] (READING.md sec. 7)",
+    )
     r_weight: float = section_field(1.0, positive, "LQR R = r_weight I")
-    riccati: str = section_field("warm", choice("warm", "sda"),
-                          "warm: Newton-Hewer steps from the previous sample's solution; "
-                          "sda: doubling from scratch every sample")
-    riccati_tol: float = section_field(1.0e-12, positive, "relative convergence of the doubling iterations")
-    newton_tol: float = section_field(1.0e-6, positive,
-                               "relative change of X ending the warm-started Newton steps")
+    riccati: str = section_field(
+        "warm",
+        choice("warm", "sda"),
+        "warm: Newton-Hewer steps from the previous sample's solution; "
+        "sda: doubling from scratch every sample",
+    )
+    riccati_tol: float = section_field(
+        1.0e-12, positive, "relative convergence of the doubling iterations"
+    )
+    newton_tol: float = section_field(
+        1.0e-6, positive, "relative change of X ending the warm-started Newton steps"
+    )
     riccati_max_iter: int = section_field(200, integer(1), "iteration cap of the Riccati solver")
 
 
@@ -254,11 +324,18 @@ class Plant(Section):
     base_mass: float = section_field(1.0, positive, "factor on m0, S0x, S0y, I0 (the base)")
     arm_mass: float = section_field(1.0, positive, "factor on m1, m2 (the arms' masses)")
     EI: float = section_field(1.0, positive, "factor on EI1, EI2 (the arms' stiffnesses)")
-    payload: float = section_field(1.0, positive, "factor on m3, S3, I3 (a denser payload of the same shape)")
+    payload: float = section_field(
+        1.0, positive, "factor on m3, S3, I3 (a denser payload of the same shape)"
+    )
     I3: float = section_field(1.0, positive, "factor on I3 alone (the payload's inertia)")
 
-    FACTORS = {"base_mass": ("m0", "S0x", "S0y", "I0"), "arm_mass": ("m1", "m2"),
-               "EI": ("EI1", "EI2"), "payload": ("m3", "S3", "I3"), "I3": ("I3",)}
+    FACTORS = {
+        "base_mass": ("m0", "S0x", "S0y", "I0"),
+        "arm_mass": ("m1", "m2"),
+        "EI": ("EI1", "EI2"),
+        "payload": ("m3", "S3", "I3"),
+        "I3": ("I3",),
+    }
 
     @property
     def matches(self):
@@ -284,8 +361,10 @@ class Plant(Section):
             changed = [f for f in self.FACTORS if getattr(self, f) != 1.0]
             culprits = [f for f in changed if name in self.FACTORS[f]] or changed
             shown = ", ".join(f"plant.{f} = {getattr(self, f)!r}" for f in culprits) or "[plant]"
-            raise ScenarioError(f"{source}: {shown}: expected factors giving valid plant parameters, "
-                                f"got the plant's {exc}") from None
+            raise ScenarioError(
+                f"{source}: {shown}: expected factors giving valid plant parameters, "
+                f"got the plant's {exc}"
+            ) from None
 
 
 @dataclass(frozen=True)
@@ -299,11 +378,15 @@ class Noise(Section):
     """
 
     seed: int = section_field(0, integer(0), "seed of the noise generator")
-    q_r: float = section_field(0.0, nonnegative, "on the rigid coordinates x0, y0, th0..th3 [m, rad]")
+    q_r: float = section_field(
+        0.0, nonnegative, "on the rigid coordinates x0, y0, th0..th3 [m, rad]"
+    )
     qd_r: float = section_field(0.0, nonnegative, "on the rigid rates [m/s, rad/s]")
     xi: float = section_field(0.0, nonnegative, "on the elastic coordinates xi [m]")
     xi_rate: float = section_field(0.0, nonnegative, "on the elastic rates [m/s]")
-    tip_acceleration: float = section_field(0.0, nonnegative, "on the tip accelerations u12'', u23'' [m/s^2]")
+    tip_acceleration: float = section_field(
+        0.0, nonnegative, "on the tip accelerations u12'', u23'' [m/s^2]"
+    )
 
     GROUPS = ("q_r", "qd_r", "xi", "xi_rate", "tip_acceleration")
 
@@ -312,15 +395,30 @@ class Noise(Section):
         return any(getattr(self, k) > 0.0 for k in self.GROUPS)
 
     def draw(self, n_modes, rows):
-        """(rows, 2n + 2) noise: on q, on qd (n = 6 + 2 n_modes each), then on the tip accelerations."""
+        """(rows, 2n + 2) noise: on q, on qd (n = 6 + 2 n_modes each), then on the tip
+        accelerations."""
         m = 2 * n_modes
-        std = np.concatenate([np.full(6, self.q_r), np.full(m, self.xi), np.full(6, self.qd_r),
-                              np.full(m, self.xi_rate), np.full(2, self.tip_acceleration)])
+        std = np.concatenate(
+            [
+                np.full(6, self.q_r),
+                np.full(m, self.xi),
+                np.full(6, self.qd_r),
+                np.full(m, self.xi_rate),
+                np.full(2, self.tip_acceleration),
+            ]
+        )
         return np.random.default_rng(self.seed).standard_normal((rows, std.size)) * std
 
 
-SECTIONS = {"simulation": Simulation, "initial": Initial, "target": Target,
-            "tracking": Tracking, "vibration": Vibration, "plant": Plant, "noise": Noise}
+SECTIONS = {
+    "simulation": Simulation,
+    "initial": Initial,
+    "target": Target,
+    "tracking": Tracking,
+    "vibration": Vibration,
+    "plant": Plant,
+    "noise": Noise,
+}
 
 
 def document_values(document, source, sections, extra=()):
@@ -333,10 +431,12 @@ def document_values(document, source, sections, extra=()):
     for key, value in document.items():
         if key not in top:
             what = f"section [{key}]" if isinstance(value, dict) else f"key {key!r} = {value!r}"
-            raise ScenarioError(f"{source}: unknown {what}: expected keys are "
-                                f"{', '.join(sorted(top))}")
-    values = {k: text(document[k], f"{source}: {k}") for k in ("name", "description")
-              if k in document}
+            raise ScenarioError(
+                f"{source}: unknown {what}: expected keys are {', '.join(sorted(top))}"
+            )
+    values = {
+        k: text(document[k], f"{source}: {k}") for k in ("name", "description") if k in document
+    }
     if "robot" in document:
         values["robot"] = _robot(document["robot"], source)
     for key, section in sections.items():
@@ -388,14 +488,19 @@ class Document:
             doc[section][name] = value
         else:
             what = f"unknown section {section!r}: " if name else ""
-            raise ScenarioError(f"{_origin(source, key)}: {what}expected 'section.key' with a section "
-                                f"of robot, {', '.join(self.SECTIONS)}, or name/description")
+            raise ScenarioError(
+                f"{_origin(source, key)}: {what}expected 'section.key' with a section "
+                f"of robot, {', '.join(self.SECTIONS)}, or name/description"
+            )
         return self.from_dict(doc, source=source)
 
     def to_dict(self):
         d = {} if self.KIND is None else {"kind": self.KIND}
-        d.update(name=self.name, description=self.description,
-                 robot={k: v for k, v in self.robot.to_dict().items() if v is not None})
+        d.update(
+            name=self.name,
+            description=self.description,
+            robot={k: v for k, v in self.robot.to_dict().items() if v is not None},
+        )
         for key in self.SECTIONS:
             d[key] = getattr(self, key).to_dict()
         return d
@@ -433,15 +538,21 @@ class Scenario(Document):
         if "kind" in document:
             kind = document["kind"]
             if kind == "known-target":
-                raise ScenarioError(f"{source}: kind = {kind!r}: a Chapter 3 file, expected a "
-                                    "Chapter 4 scenario (no kind); spacerobot.cli.sim.load_any reads both")
-            raise ScenarioError(f"{source}: kind = {kind!r}: expected 'known-target' (a Chapter 3 "
-                                "file) or no kind (a Chapter 4 scenario)")
+                raise ScenarioError(
+                    f"{source}: kind = {kind!r}: a Chapter 3 file, expected a "
+                    "Chapter 4 scenario (no kind); spacerobot.cli.sim.load_any reads both"
+                )
+            raise ScenarioError(
+                f"{source}: kind = {kind!r}: expected 'known-target' (a Chapter 3 "
+                "file) or no kind (a Chapter 4 scenario)"
+            )
         for key in _KNOWN_ONLY:
             if key in document:
-                raise ScenarioError(f"{source}: unknown section [{key}] without kind: expected "
-                                    "kind = \"known-target\" (a Chapter 3 file), or the sections of "
-                                    f"a Chapter 4 scenario: robot, {', '.join(SECTIONS)}")
+                raise ScenarioError(
+                    f"{source}: unknown section [{key}] without kind: expected "
+                    'kind = "known-target" (a Chapter 3 file), or the sections of '
+                    f"a Chapter 4 scenario: robot, {', '.join(SECTIONS)}"
+                )
         values = document_values(document, source, SECTIONS)
         scenario = cls(**values)
         scenario.check(source)
@@ -452,23 +563,31 @@ class Scenario(Document):
         at = "" if source is None else f"{source}: "
         s = self.simulation
         if s.period > s.duration:
-            raise ScenarioError(f"{at}simulation.period = {s.period!r}: expected at most "
-                                f"simulation.duration = {s.duration!r}")
+            raise ScenarioError(
+                f"{at}simulation.period = {s.period!r}: expected at most "
+                f"simulation.duration = {s.duration!r}"
+            )
         if len(set(self.tracking.prescribed)) != 3:
-            raise ScenarioError(f"{at}tracking.prescribed = {list(self.tracking.prescribed)!r}: "
-                                "expected three different coordinates")
+            raise ScenarioError(
+                f"{at}tracking.prescribed = {list(self.tracking.prescribed)!r}: "
+                "expected three different coordinates"
+            )
         m = 2 * self.robot.n_modes
         for name in ("xi", "xi_rate"):
             value = getattr(self.initial, name)
             if isinstance(value, tuple) and len(value) != m:
-                raise ScenarioError(f"{at}initial.{name} = {list(value)!r}: expected one number or "
-                                    f"a list of 2 N = {m} numbers (robot.n_modes = "
-                                    f"{self.robot.n_modes})")
+                raise ScenarioError(
+                    f"{at}initial.{name} = {list(value)!r}: expected one number or "
+                    f"a list of 2 N = {m} numbers (robot.n_modes = "
+                    f"{self.robot.n_modes})"
+                )
         free = [n for n in RIGID_NAMES if n not in self.tracking.prescribed]
         self.plant.parameters(self.robot, source="plant" if source is None else source)
         if "th3" not in free:
-            raise ScenarioError(f"{at}tracking.prescribed = {list(self.tracking.prescribed)!r}: th3 is "
-                                "the output angle th_e and cannot be prescribed (J_r would be singular)")
+            raise ScenarioError(
+                f"{at}tracking.prescribed = {list(self.tracking.prescribed)!r}: th3 is "
+                "the output angle th_e and cannot be prescribed (J_r would be singular)"
+            )
 
 
 def _toml_value(v):
@@ -525,29 +644,34 @@ def read_toml(path, source, kind="scenario"):
     try:
         data = Path(path).read_bytes()
     except FileNotFoundError:
-        raise ScenarioError(f"{source}: no such {kind} file: expected an existing .toml file or a "
-                            f"shipped {kind} name (see --list)") from None
+        raise ScenarioError(
+            f"{source}: no such {kind} file: expected an existing .toml file or a "
+            f"shipped {kind} name (see --list)"
+        ) from None
     except IsADirectoryError:
         raise ScenarioError(f"{source}: is a directory: expected a {kind} file (.toml)") from None
     except OSError as exc:
-        raise ScenarioError(f"{source}: cannot be read ({exc.strerror or exc}): expected a readable "
-                            f"{kind} file") from None
+        raise ScenarioError(
+            f"{source}: cannot be read ({exc.strerror or exc}): expected a readable {kind} file"
+        ) from None
     try:
         document = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
-        raise ScenarioError(f"{source}: byte {data[exc.start:exc.start + 1]!r} on line {line} is not "
-                            "UTF-8: expected a TOML text file") from None
+        raise ScenarioError(
+            f"{source}: byte {data[exc.start : exc.start + 1]!r} on line {line} is not "
+            "UTF-8: expected a TOML text file"
+        ) from None
     try:
         return tomllib.loads(document)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"{source}: invalid TOML: {exc}{_quoted_line(document, exc)}") from None
-    except ValueError as exc:           # e.g. an integer of more than 4300 digits
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
         raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
 
 
 def _quoted_line(document, exc):
-    """": line N reads '...'" for a TOML error that gives its line, else ""."""
+    """ ": line N reads '...'" for a TOML error that gives its line, else ""."""
     found = re.search(r"at line (\d+)", str(exc))
     lines = document.splitlines()
     if found is None or not 1 <= int(found.group(1)) <= len(lines):

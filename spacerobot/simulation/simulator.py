@@ -5,6 +5,7 @@ of one scenario, then hands the compiled loop (``spacerobot.simulation.loop``)
 chunks of samples; :func:`simulate` runs it to the end and returns a
 :class:`SimulationResult`, as ``scipy.integrate.solve_ivp`` returns its result.
 """
+
 from __future__ import annotations
 
 import math
@@ -71,8 +72,24 @@ class SimulationResult:
     scenario: Scenario = field(repr=False)
 
     #: The arrays of results.npz.
-    ARRAYS = ("t", "q", "qd", "F", "F_rigid", "F_disturbance", "F_lqr", "e", "ed", "y_t", "y_e",
-              "V", "u12", "u23", "riccati_iterations", "final_state")
+    ARRAYS = (
+        "t",
+        "q",
+        "qd",
+        "F",
+        "F_rigid",
+        "F_disturbance",
+        "F_lqr",
+        "e",
+        "ed",
+        "y_t",
+        "y_e",
+        "V",
+        "u12",
+        "u23",
+        "riccati_iterations",
+        "final_state",
+    )
 
     @property
     def success(self):
@@ -94,15 +111,27 @@ def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
         tracking_law = TrackingLaw.ORIGINAL if tr.law == "original" else TrackingLaw.MODIFIED
     redundancy = Redundancy.ZERO if tr.redundancy == "zero" else Redundancy.BANG_BANG
     return Settings(
-        tracking=int(tracking_law), vibration=int(vibration.LAWS[vb.law]),
-        full_modification=vb.modification == "full", continuous=bool(sim.continuous),
-        redundancy=int(redundancy), substeps=int(sim.substeps),
-        tip_acceleration=tr.tip_acceleration == "measured", warm_start=vb.riccati == "warm",
-        check_gain=bool(check_gain), noise=bool(scenario.noise.active), freeze_sgn=False,
-        riccati_max_iter=int(vb.riccati_max_iter), period=float(sim.period),
-        beta=float(tr.beta), eps=float(tr.eps), t_s=float(tr.t_s),
-        bang_bang_time=float(tr.bang_bang_time), divergence_bound=float(sim.divergence_bound),
-        riccati_tol=float(vb.riccati_tol), newton_tol=float(vb.newton_tol))
+        tracking=int(tracking_law),
+        vibration=int(vibration.LAWS[vb.law]),
+        full_modification=vb.modification == "full",
+        continuous=bool(sim.continuous),
+        redundancy=int(redundancy),
+        substeps=int(sim.substeps),
+        tip_acceleration=tr.tip_acceleration == "measured",
+        warm_start=vb.riccati == "warm",
+        check_gain=bool(check_gain),
+        noise=bool(scenario.noise.active),
+        freeze_sgn=False,
+        riccati_max_iter=int(vb.riccati_max_iter),
+        period=float(sim.period),
+        beta=float(tr.beta),
+        eps=float(tr.eps),
+        t_s=float(tr.t_s),
+        bang_bang_time=float(tr.bang_bang_time),
+        divergence_bound=float(sim.divergence_bound),
+        riccati_tol=float(vb.riccati_tol),
+        newton_tol=float(vb.newton_tol),
+    )
 
 
 class Simulator:
@@ -139,7 +168,8 @@ class Simulator:
             raise ParameterError(
                 f"G is singular (condition {model.G_condition:.1e}) with the actuators of "
                 f"N = {model.n_modes}: the real forces F = G^-1 Q are undefined; choose other "
-                "actuator abscissae ([robot] actuators1, actuators2)")
+                "actuator abscissae ([robot] actuators1, actuators2)"
+            )
         sim = sc.simulation
         self.n_samples = int(round(sim.duration / sim.period))
         law_params = None if law_params is None else np.ascontiguousarray(law_params, dtype=float)
@@ -150,18 +180,26 @@ class Simulator:
             compiled_law, code = law, TrackingLaw.USER_COMPILED
         elif callable(law):
             if sim.continuous:
-                raise ParameterError("a Python control law runs in discrete time only: "
-                                     "compile it with numba.njit for --continuous")
+                raise ParameterError(
+                    "a Python control law runs in discrete time only: "
+                    "compile it with numba.njit for --continuous"
+                )
             compiled_law, code, self.python_law = controller.no_law, TrackingLaw.USER_PYTHON, law
         else:
             raise TypeError(f"law = {law!r}: expected a function law(t, meas, params, Q)")
         # model mismatch ([plant]) and sensor noise ([noise])
         self.plant = model if sc.plant.matches else Model(sc.plant.parameters(sc.robot))
         noise = sc.noise.draw(model.n_modes, self.n_samples + 1) if sc.noise.active else None
-        self.w = w = allocate(settings_of(sc, code, check_gain), model, self.n_samples,
-                              self.plant, noise, 1 if law_params is None else len(law_params))
+        self.w = w = allocate(
+            settings_of(sc, code, check_gain),
+            model,
+            self.n_samples,
+            self.plant,
+            noise,
+            1 if law_params is None else len(law_params),
+        )
         if law_params is not None:
-            w.tracking.law_params[:len(law_params)] = law_params
+            w.tracking.law_params[: len(law_params)] = law_params
         N, n = model.n_modes, model.n
         tr, vb, md = sc.tracking, sc.vibration, w.model
         tg = sc.target
@@ -170,14 +208,17 @@ class Simulator:
         md.change[:] = tr.bang_bang_change
         md.prescribed[:], md.free[:] = tracking.index_arrays(tr.prescribed, RIGID_NAMES)
         qw = vb.q_weight
-        md.Qw[:] = np.diag(np.concatenate([np.full(N, qw[0]), np.full(N, qw[1]),
-                                           np.full(N, qw[2]), np.full(N, qw[3])]))
+        md.Qw[:] = np.diag(
+            np.concatenate(
+                [np.full(N, qw[0]), np.full(N, qw[1]), np.full(N, qw[2]), np.full(N, qw[3])]
+            )
+        )
         md.Rw[:] = vb.r_weight * np.eye(2 * N)
         ini, x = sc.initial, w.state.x
         x[:6] = ini.q_r
         x[6:n] = ini.xi
-        x[n:n + 6] = ini.qd_r
-        x[n + 6:] = ini.xi_rate
+        x[n : n + 6] = ini.qd_r
+        x[n + 6 :] = ini.xi_rate
         self.kernels = tuple(getattr(model.kernels, k) for k in loop.LOOP_KERNELS) + (compiled_law,)
         self.k = 0
         self.status = Status.RUNNING
@@ -208,7 +249,7 @@ class Simulator:
             code = begin(kern, w, k)
             if code == Status.RUNNING:
                 law(k * T, w.measurement.meas, w.tracking.law_params, Q)
-                w.tracking.Q_r[:] = Q[:6]          # its parts, for the logs
+                w.tracking.Q_r[:] = Q[:6]  # its parts, for the logs
                 w.vibration.Q_ec[:] = Q[6:]
                 code = end(kern, w, k, self.n_samples)
             if code != Status.RUNNING:
@@ -234,12 +275,16 @@ class Simulator:
             n = self.model.n
             name = names[i] if i < n else names[i - n] + "_d"
             value = float(w.state.x[i])
-            return (f"{STATUS[Status.DIVERGED]} at t = {t:.4f} s: {name} = {value:.6g} "
-                    f"(bound {sc.simulation.divergence_bound!r})")
+            return (
+                f"{STATUS[Status.DIVERGED]} at t = {t:.4f} s: {name} = {value:.6g} "
+                f"(bound {sc.simulation.divergence_bound!r})"
+            )
         if self.status == Status.RICCATI_FAILED:
-            return (f"{STATUS[Status.RICCATI_FAILED]} at t = {t:.4f} s (after "
-                    f"{int(w.report.riccati_iterations[0])} doublings, cap "
-                    f"{sc.vibration.riccati_max_iter})")
+            return (
+                f"{STATUS[Status.RICCATI_FAILED]} at t = {t:.4f} s (after "
+                f"{int(w.report.riccati_iterations[0])} doublings, cap "
+                f"{sc.vibration.riccati_max_iter})"
+            )
         if self.status in STATUS:
             return f"{STATUS[self.status]} at t = {t:.4f} s"
         return f"running (t = {t:.4f} s)"
@@ -253,13 +298,20 @@ class Simulator:
         rows = max(1, min(self.k + 1 if done else self.k, self.n_samples + 1))
         T = self.scenario.simulation.period
         logged = {name: getattr(lg, name)[:rows].copy() for name in lg._fields}
-        return SimulationResult(t=np.arange(rows) * T, **logged, status=self.status,
-                                message=self.message(), wall_time=self.wall_time,
-                                final_state=w.state.x.copy(), scenario=self.scenario)
+        return SimulationResult(
+            t=np.arange(rows) * T,
+            **logged,
+            status=self.status,
+            message=self.message(),
+            wall_time=self.wall_time,
+            final_state=w.state.x.copy(),
+            scenario=self.scenario,
+        )
 
 
-def simulate(scenario: Scenario, chunk=250, progress=None, law=None, law_params=None,
-             check_gain=False):
+def simulate(
+    scenario: Scenario, chunk=250, progress=None, law=None, law_params=None, check_gain=False
+):
     """Run a scenario to its end (or until it fails) and return a SimulationResult.
 
     Parameters

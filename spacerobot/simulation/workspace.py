@@ -28,6 +28,7 @@ part                     holds
 The Python side builds it once per run (:func:`allocate`) and never
 allocates during the run.
 """
+
 from __future__ import annotations
 
 import typing
@@ -39,9 +40,22 @@ from spacerobot.control import controller
 from spacerobot.control.riccati import RiccatiWorkspace
 from spacerobot.control.zoh import DiscretizeWorkspace
 
-__all__ = ["Settings", "ModelData", "PlantData", "LoopState", "Measurement", "TrackingBuffers",
-           "VibrationBuffers", "RiccatiBuffers", "IntegratorBuffers", "Report", "Logs",
-           "LoopWorkspace", "allocate", "buffers"]
+__all__ = [
+    "Settings",
+    "ModelData",
+    "PlantData",
+    "LoopState",
+    "Measurement",
+    "TrackingBuffers",
+    "VibrationBuffers",
+    "RiccatiBuffers",
+    "IntegratorBuffers",
+    "Report",
+    "Logs",
+    "LoopWorkspace",
+    "allocate",
+    "buffers",
+]
 
 
 def _zeros(*shapes):
@@ -55,23 +69,23 @@ class Settings(NamedTuple):
     that every run shares one compiled loop.
     """
 
-    tracking: int                # TrackingLaw
-    vibration: int               # VibrationLaw
-    full_modification: bool      # Eqs. (4.54a-c), or M_e* only (Eq. 4.55)
-    continuous: bool             # the controller at every RK4 stage
-    redundancy: int              # Redundancy: zero or bang-bang
-    substeps: int                # RK4 steps of the plant per sample
-    tip_acceleration: bool       # the [J_u qdd_u] term of Eq. (4.30) measured
-    warm_start: bool             # Newton-Hewer from the previous sample's X
-    check_gain: bool             # solve each DARE to full convergence as well
-    noise: bool                  # the controller sees the drawn noise
-    freeze_sgn: bool             # hold sgn(z) (the loop diagnosis linearises with it)
+    tracking: int  # TrackingLaw
+    vibration: int  # VibrationLaw
+    full_modification: bool  # Eqs. (4.54a-c), or M_e* only (Eq. 4.55)
+    continuous: bool  # the controller at every RK4 stage
+    redundancy: int  # Redundancy: zero or bang-bang
+    substeps: int  # RK4 steps of the plant per sample
+    tip_acceleration: bool  # the [J_u qdd_u] term of Eq. (4.30) measured
+    warm_start: bool  # Newton-Hewer from the previous sample's X
+    check_gain: bool  # solve each DARE to full convergence as well
+    noise: bool  # the controller sees the drawn noise
+    freeze_sgn: bool  # hold sgn(z) (the loop diagnosis linearises with it)
     riccati_max_iter: int
-    period: float                # T [s]
+    period: float  # T [s]
     beta: float
     eps: float
     t_s: float
-    bang_bang_time: float        # t_f of Eq. (4.59) [s]
+    bang_bang_time: float  # t_f of Eq. (4.59) [s]
     divergence_bound: float
     riccati_tol: float
     newton_tol: float
@@ -80,34 +94,44 @@ class Settings(NamedTuple):
     def zero(cls):
         """Settings with every field zero of its type (the compiled loop's type needs one)."""
         hints = typing.get_type_hints(cls)
-        return cls(*(hints[f]() for f in cls._fields))       # int() = 0, bool() = False, ...
+        return cls(*(hints[f]() for f in cls._fields))  # int() = 0, bool() = False, ...
 
 
 class ModelData(NamedTuple):
     """The controller's model and the constants of its laws (never written by the loop)."""
 
-    p: np.ndarray           # constant vector of the kernels
-    K: np.ndarray           # (n, n) stiffness
-    G_inv: np.ndarray       # (n, n), F = G^-1 Q
-    tip1: np.ndarray        # Phi_1(L1) (N,)
-    tip2: np.ndarray        # Phi_2(L2) (N,)
-    target: np.ndarray      # (5, 3): offset, amplitude, frequency, phase, rate (Eq. 4.57)
-    delta: np.ndarray       # (3,) bounds of Eq. (4.24)
-    change: np.ndarray      # (3,) bang-bang changes D (Eq. 4.59)
+    p: np.ndarray  # constant vector of the kernels
+    K: np.ndarray  # (n, n) stiffness
+    G_inv: np.ndarray  # (n, n), F = G^-1 Q
+    tip1: np.ndarray  # Phi_1(L1) (N,)
+    tip2: np.ndarray  # Phi_2(L2) (N,)
+    target: np.ndarray  # (5, 3): offset, amplitude, frequency, phase, rate (Eq. 4.57)
+    delta: np.ndarray  # (3,) bounds of Eq. (4.24)
+    change: np.ndarray  # (3,) bang-bang changes D (Eq. 4.59)
     prescribed: np.ndarray  # int64 (3,) prescribed components of u_r
-    free: np.ndarray        # int64 (3,) the solved ones
-    Qw: np.ndarray          # (4N, 4N) LQR Q
-    Rw: np.ndarray          # (2N, 2N) LQR R
+    free: np.ndarray  # int64 (3,) the solved ones
+    Qw: np.ndarray  # (4N, 4N) LQR Q
+    Rw: np.ndarray  # (2N, 2N) LQR R
 
     @classmethod
     def allocate(cls, model):
         n, N = model.n, model.n_modes
         m = 2 * N
         G_inv = np.zeros((n, n)) if model.G_inv is None else np.ascontiguousarray(model.G_inv)
-        return cls(np.ascontiguousarray(model.p), np.ascontiguousarray(model.K), G_inv,
-                   np.ascontiguousarray(model.arms[0].tip), np.ascontiguousarray(model.arms[1].tip),
-                   np.zeros((5, 3)), np.zeros(3), np.zeros(3), np.zeros(3, np.int64),
-                   np.zeros(3, np.int64), np.zeros((2 * m, 2 * m)), np.zeros((m, m)))
+        return cls(
+            np.ascontiguousarray(model.p),
+            np.ascontiguousarray(model.K),
+            G_inv,
+            np.ascontiguousarray(model.arms[0].tip),
+            np.ascontiguousarray(model.arms[1].tip),
+            np.zeros((5, 3)),
+            np.zeros(3),
+            np.zeros(3),
+            np.zeros(3, np.int64),
+            np.zeros(3, np.int64),
+            np.zeros((2 * m, 2 * m)),
+            np.zeros((m, m)),
+        )
 
 
 class PlantData(NamedTuple):
@@ -115,42 +139,52 @@ class PlantData(NamedTuple):
 
     p: np.ndarray
     K: np.ndarray
-    noise: np.ndarray       # (K+1, 2n+2) per sample (one zero row when there is none)
+    noise: np.ndarray  # (K+1, 2n+2) per sample (one zero row when there is none)
 
     @classmethod
     def allocate(cls, plant, noise=None):
         n = plant.n
-        return cls(np.ascontiguousarray(plant.p), np.ascontiguousarray(plant.K),
-                   np.zeros((1, 2 * n + 2)) if noise is None else np.ascontiguousarray(noise))
+        return cls(
+            np.ascontiguousarray(plant.p),
+            np.ascontiguousarray(plant.K),
+            np.zeros((1, 2 * n + 2)) if noise is None else np.ascontiguousarray(noise),
+        )
 
 
 class LoopState(NamedTuple):
     """What one sample hands the next."""
 
-    x: np.ndarray           # plant state [q; qd] (2n,)
-    Q: np.ndarray           # held generalized force (n,)
-    X: np.ndarray           # (4N, 4N) the last Riccati solution (warm start)
-    have_X: np.ndarray      # int64 (1,): X solves a nearby DARE
-    alpha: np.ndarray       # (3,) decay rates of Eq. (4.3) (alpha[0] for the original law)
-    sgn: np.ndarray         # (3,) sgn(z_i) of Eq. (4.30)
+    x: np.ndarray  # plant state [q; qd] (2n,)
+    Q: np.ndarray  # held generalized force (n,)
+    X: np.ndarray  # (4N, 4N) the last Riccati solution (warm start)
+    have_X: np.ndarray  # int64 (1,): X solves a nearby DARE
+    alpha: np.ndarray  # (3,) decay rates of Eq. (4.3) (alpha[0] for the original law)
+    sgn: np.ndarray  # (3,) sgn(z_i) of Eq. (4.30)
     gain_error: np.ndarray  # (1,) relative gain error at the last sample (check_gain)
 
     @classmethod
     def allocate(cls, n, N):
         nx = 4 * N
-        return cls(np.zeros(2 * n), np.zeros(n), np.zeros((nx, nx)), np.zeros(1, np.int64),
-                   np.zeros(3), np.zeros(3), np.zeros(1))
+        return cls(
+            np.zeros(2 * n),
+            np.zeros(n),
+            np.zeros((nx, nx)),
+            np.zeros(1, np.int64),
+            np.zeros(3),
+            np.zeros(3),
+            np.zeros(1),
+        )
 
 
 class Measurement(NamedTuple):
     """What the controller sees at a sample (Sec. 4.1.2)."""
 
-    qdd: np.ndarray         # (n,) the plant's accelerations under the held input
-    u: np.ndarray           # (2,) tip deflections u12, u23
-    ud: np.ndarray          # (2,) their rates
-    udd: np.ndarray         # (2,) their accelerations
-    xm: np.ndarray          # (2n,) the state plus that sample's noise
-    meas: np.ndarray        # handed to a law of one's own (controller.measurement_layout)
+    qdd: np.ndarray  # (n,) the plant's accelerations under the held input
+    u: np.ndarray  # (2,) tip deflections u12, u23
+    ud: np.ndarray  # (2,) their rates
+    udd: np.ndarray  # (2,) their accelerations
+    xm: np.ndarray  # (2n,) the state plus that sample's noise
+    meas: np.ndarray  # handed to a law of one's own (controller.measurement_layout)
 
     @classmethod
     def allocate(cls, n, N):
@@ -160,65 +194,89 @@ class Measurement(NamedTuple):
 class TrackingBuffers(NamedTuple):
     """Buffers of the tracking law (Sec. 4.1)."""
 
-    y_t: np.ndarray         # target output and derivatives (3,)
+    y_t: np.ndarray  # target output and derivatives (3,)
     yd_t: np.ndarray
     ydd_t: np.ndarray
-    y_e: np.ndarray         # end-effector output (3,)
-    Jdot_qd: np.ndarray     # (3,)
+    y_e: np.ndarray  # end-effector output (3,)
+    Jdot_qd: np.ndarray  # (3,)
     e: np.ndarray
     ed: np.ndarray
     z: np.ndarray
-    V: np.ndarray           # (3,) V_i, or V in V[0] for the original law
-    u_r: np.ndarray         # (6,) commanded rigid acceleration
-    u_pre: np.ndarray       # (3,) prescribed components
+    V: np.ndarray  # (3,) V_i, or V in V[0] for the original law
+    u_r: np.ndarray  # (6,) commanded rigid acceleration
+    u_pre: np.ndarray  # (3,) prescribed components
     s3: np.ndarray
     b3: np.ndarray
-    piv3: np.ndarray        # int64 (3,)
-    J_r: np.ndarray         # (3, 6)
-    J_u: np.ndarray         # (3, 2)
+    piv3: np.ndarray  # int64 (3,)
+    J_r: np.ndarray  # (3, 6)
+    J_u: np.ndarray  # (3, 2)
     A3: np.ndarray
     LU3: np.ndarray
-    M_r: np.ndarray         # (6, 6)
+    M_r: np.ndarray  # (6, 6)
     C_r: np.ndarray
-    Q_r: np.ndarray         # (6,) rigid generalized force
+    Q_r: np.ndarray  # (6,) rigid generalized force
     law_params: np.ndarray  # a law of one's own: its parameters
 
     @classmethod
     def allocate(cls, n_params=1):
-        return cls(*_zeros(3, 3, 3, 3, 3, 3, 3, 3, 3, 6, 3, 3, 3), np.zeros(3, np.int64),
-                   *_zeros((3, 6), (3, 2), (3, 3), (3, 3), (6, 6), (6, 6), 6, max(n_params, 1)))
+        return cls(
+            *_zeros(3, 3, 3, 3, 3, 3, 3, 3, 3, 6, 3, 3, 3),
+            np.zeros(3, np.int64),
+            *_zeros((3, 6), (3, 2), (3, 3), (3, 3), (6, 6), (6, 6), 6, max(n_params, 1)),
+        )
 
 
 class VibrationBuffers(NamedTuple):
     """Buffers of the vibration control (Sec. 4.2): partitioned matrices and the LQR system."""
 
-    Q_er: np.ndarray        # (2N,) disturbance rejection
-    Q_ec: np.ndarray        # (2N,) LQR feedback
-    xe: np.ndarray          # (4N,) elastic state
-    col: np.ndarray         # scratch (max(2N, 6),)
-    M_re: np.ndarray        # (6, 2N)
-    M_er: np.ndarray        # (2N, 6)
+    Q_er: np.ndarray  # (2N,) disturbance rejection
+    Q_ec: np.ndarray  # (2N,) LQR feedback
+    xe: np.ndarray  # (4N,) elastic state
+    col: np.ndarray  # scratch (max(2N, 6),)
+    M_re: np.ndarray  # (6, 2N)
+    M_er: np.ndarray  # (2N, 6)
     C_re: np.ndarray
     K_re: np.ndarray
     C_er: np.ndarray
-    M_e: np.ndarray         # (2N, 2N)
+    M_e: np.ndarray  # (2N, 2N)
     C_e: np.ndarray
     K_e: np.ndarray
-    L_r: np.ndarray         # (6, 6)
-    Y: np.ndarray           # (6, 2N)
-    Ms: np.ndarray          # (2N, 2N) M*, C*, K* of Eqs. (4.53)-(4.55)
+    L_r: np.ndarray  # (6, 6)
+    Y: np.ndarray  # (6, 2N)
+    Ms: np.ndarray  # (2N, 2N) M*, C*, K* of Eqs. (4.53)-(4.55)
     Cs: np.ndarray
     Ks: np.ndarray
     L_s: np.ndarray
-    A: np.ndarray           # (4N, 4N) Eq. (4.39)
-    B: np.ndarray           # (4N, 2N)
+    A: np.ndarray  # (4N, 4N) Eq. (4.39)
+    B: np.ndarray  # (4N, 2N)
 
     @classmethod
     def allocate(cls, N):
         m = 2 * N
-        return cls(*_zeros(m, m, 2 * m, max(m, 6), (6, m), (m, 6), (6, m), (6, m), (m, 6),
-                           (m, m), (m, m), (m, m), (6, 6), (6, m), (m, m), (m, m), (m, m),
-                           (m, m), (2 * m, 2 * m), (2 * m, m)))
+        return cls(
+            *_zeros(
+                m,
+                m,
+                2 * m,
+                max(m, 6),
+                (6, m),
+                (m, 6),
+                (6, m),
+                (6, m),
+                (m, 6),
+                (m, m),
+                (m, m),
+                (m, m),
+                (6, 6),
+                (6, m),
+                (m, m),
+                (m, m),
+                (m, m),
+                (m, m),
+                (2 * m, 2 * m),
+                (2 * m, m),
+            )
+        )
 
 
 class RiccatiBuffers(NamedTuple):
@@ -226,8 +284,8 @@ class RiccatiBuffers(NamedTuple):
 
     Ad: np.ndarray
     Bd: np.ndarray
-    Kd: np.ndarray          # (2N, 4N) the gain the loop applies
-    X_ref: np.ndarray       # fully converged solution, when the gain is checked
+    Kd: np.ndarray  # (2N, 4N) the gain the loop applies
+    X_ref: np.ndarray  # fully converged solution, when the gain is checked
     Kd_ref: np.ndarray
     disc: DiscretizeWorkspace
     ric: RiccatiWorkspace
@@ -235,18 +293,21 @@ class RiccatiBuffers(NamedTuple):
     @classmethod
     def allocate(cls, N):
         nx, m = 4 * N, 2 * N
-        return cls(*_zeros((nx, nx), (nx, m), (m, nx), (nx, nx), (m, nx)),
-                   DiscretizeWorkspace.allocate(nx, m), RiccatiWorkspace.allocate(nx, m))
+        return cls(
+            *_zeros((nx, nx), (nx, m), (m, nx), (nx, nx), (m, nx)),
+            DiscretizeWorkspace.allocate(nx, m),
+            RiccatiWorkspace.allocate(nx, m),
+        )
 
 
 class IntegratorBuffers(NamedTuple):
     """Buffers of the plant's forward dynamics and RK4 (``spacerobot.model.dynamics``)."""
 
-    M: np.ndarray           # (n, n)
-    L: np.ndarray           # (n, n) Cholesky factor
-    h: np.ndarray           # (n,) C qd
-    k: np.ndarray           # (4, 2n) RK4 slopes
-    xs: np.ndarray          # (2n,) RK4 stage state
+    M: np.ndarray  # (n, n)
+    L: np.ndarray  # (n, n) Cholesky factor
+    h: np.ndarray  # (n,) C qd
+    k: np.ndarray  # (4, 2n) RK4 slopes
+    xs: np.ndarray  # (2n,) RK4 stage state
 
     @classmethod
     def allocate(cls, n):
@@ -256,9 +317,9 @@ class IntegratorBuffers(NamedTuple):
 class Report(NamedTuple):
     """How the run stands: one-element arrays, so that compiled code can write them."""
 
-    status: np.ndarray              # int64: a spacerobot.codes.Status
-    sample: np.ndarray              # int64: the last sample computed (or the next to compute)
-    state_index: np.ndarray         # int64: the state entry that diverged (-1 if none)
+    status: np.ndarray  # int64: a spacerobot.codes.Status
+    sample: np.ndarray  # int64: the last sample computed (or the next to compute)
+    state_index: np.ndarray  # int64: the state entry that diverged (-1 if none)
     riccati_iterations: np.ndarray  # int64: doublings of the last Riccati solve
 
     @classmethod
@@ -269,18 +330,18 @@ class Report(NamedTuple):
 class Logs(NamedTuple):
     """One row per sample."""
 
-    q: np.ndarray                   # (K+1, n)
+    q: np.ndarray  # (K+1, n)
     qd: np.ndarray
-    F: np.ndarray                   # (K+1, n) total real forces
+    F: np.ndarray  # (K+1, n) total real forces
     F_rigid: np.ndarray
     F_disturbance: np.ndarray
     F_lqr: np.ndarray
-    e: np.ndarray                   # (K+1, 3)
+    e: np.ndarray  # (K+1, 3)
     ed: np.ndarray
     y_t: np.ndarray
     y_e: np.ndarray
     V: np.ndarray
-    u12: np.ndarray                 # (K+1,)
+    u12: np.ndarray  # (K+1,)
     u23: np.ndarray
     riccati_iterations: np.ndarray
     gain_error: np.ndarray
@@ -314,12 +375,18 @@ def allocate(settings: Settings, model, n_samples, plant=None, noise=None, n_par
     """
     n, N = model.n, model.n_modes
     return LoopWorkspace(
-        settings=settings, model=ModelData.allocate(model),
+        settings=settings,
+        model=ModelData.allocate(model),
         plant=PlantData.allocate(model if plant is None else plant, noise),
-        state=LoopState.allocate(n, N), measurement=Measurement.allocate(n, N),
-        tracking=TrackingBuffers.allocate(n_params), vibration=VibrationBuffers.allocate(N),
-        riccati=RiccatiBuffers.allocate(N), integrator=IntegratorBuffers.allocate(n),
-        report=Report.allocate(), logs=Logs.allocate(n_samples + 1, n))
+        state=LoopState.allocate(n, N),
+        measurement=Measurement.allocate(n, N),
+        tracking=TrackingBuffers.allocate(n_params),
+        vibration=VibrationBuffers.allocate(N),
+        riccati=RiccatiBuffers.allocate(N),
+        integrator=IntegratorBuffers.allocate(n),
+        report=Report.allocate(),
+        logs=Logs.allocate(n_samples + 1, n),
+    )
 
 
 def buffers(w: LoopWorkspace):

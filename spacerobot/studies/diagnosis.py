@@ -41,6 +41,7 @@ state and why not:
 Both run the scenario's own simulation up to the times asked (``Simulator``)
 and leave it as they found it.
 """
+
 from __future__ import annotations
 
 import math
@@ -55,8 +56,14 @@ from spacerobot.simulation import loop
 from spacerobot.simulation.scenario import Scenario
 from spacerobot.simulation.simulator import Simulator
 
-__all__ = ["LoopSpectrum", "AccelerationLoopGain", "loop_spectrum", "acceleration_loop_gain",
-           "near_null_vectors", "format_spectrum"]
+__all__ = [
+    "LoopSpectrum",
+    "AccelerationLoopGain",
+    "loop_spectrum",
+    "acceleration_loop_gain",
+    "near_null_vectors",
+    "format_spectrum",
+]
 
 #: Relative step of the central finite differences (the map's inputs are scaled by 1 + |z_j|).
 FD_STEP = 1e-6
@@ -145,17 +152,26 @@ class LoopSpectrum:
     def to_dict(self, eigenvalues=8):
         """Plain numbers for JSON (the `eigenvalues` largest of each spectrum as [re, im])."""
         pairs = lambda z: [[float(v.real), float(v.imag)] for v in z[:eigenvalues]]  # noqa: E731
-        return {"t": self.t, "sample": self.sample, "status": self.status, "message": self.message,
-                "radius": self.radius, "growth_rate_per_s": self.growth_rate,
-                "eigenvalues": pairs(self.eigenvalues), "design_radius": self.design_radius,
-                "design_eigenvalues": pairs(self.design_eigenvalues),
-                "rigid_share": self.rigid_share, "elastic_share": self.elastic_share,
-                "null_alignment": self.null_alignment,
-                "null_alignment_arms": list(self.null_alignment_arms),
-                "E_condition": list(self.E_condition), "fd_change": self.fd_change,
-                "elastic_eigenvalue": [self.elastic_eigenvalue.real, self.elastic_eigenvalue.imag],
-                "elastic_radius": self.elastic_radius,
-                "elastic_null_alignment": self.elastic_null_alignment}
+        return {
+            "t": self.t,
+            "sample": self.sample,
+            "status": self.status,
+            "message": self.message,
+            "radius": self.radius,
+            "growth_rate_per_s": self.growth_rate,
+            "eigenvalues": pairs(self.eigenvalues),
+            "design_radius": self.design_radius,
+            "design_eigenvalues": pairs(self.design_eigenvalues),
+            "rigid_share": self.rigid_share,
+            "elastic_share": self.elastic_share,
+            "null_alignment": self.null_alignment,
+            "null_alignment_arms": list(self.null_alignment_arms),
+            "E_condition": list(self.E_condition),
+            "fd_change": self.fd_change,
+            "elastic_eigenvalue": [self.elastic_eigenvalue.real, self.elastic_eigenvalue.imag],
+            "elastic_radius": self.elastic_radius,
+            "elastic_null_alignment": self.elastic_null_alignment,
+        }
 
 
 @dataclass
@@ -193,8 +209,13 @@ class AccelerationLoopGain:
     method: str = "analytic"
 
     def to_dict(self):
-        return {"t": self.t, "channels": list(self.channels), "gain": self.gain,
-                "gain_without_lqr": self.gain_without_lqr, "method": self.method}
+        return {
+            "t": self.t,
+            "channels": list(self.channels),
+            "gain": self.gain,
+            "gain_without_lqr": self.gain_without_lqr,
+            "method": self.method,
+        }
 
 
 def near_null_vectors(model):
@@ -211,6 +232,7 @@ def near_null_vectors(model):
 # the simulator, stepped to a sample and evaluated there
 # ---------------------------------------------------------------------------
 
+
 class _Probe:
     """A Simulator of the scenario, advanced to a sample and evaluated there without noise.
 
@@ -221,8 +243,10 @@ class _Probe:
 
     def __init__(self, scenario: Scenario):
         if not isinstance(scenario, Scenario):
-            raise ParameterError(f"scenario = {scenario!r}: expected a Chapter 4 Scenario "
-                                 "(spacerobot.scenario.load_scenario)")
+            raise ParameterError(
+                f"scenario = {scenario!r}: expected a Chapter 4 Scenario "
+                "(spacerobot.scenario.load_scenario)"
+            )
         self.sim = Simulator(scenario)
         self.w = w = self.sim.w
         st = w.settings._replace(noise=False, newton_tol=w.settings.riccati_tol)
@@ -236,8 +260,10 @@ class _Probe:
             raise ParameterError(f"t = {t!r}: expected a time >= 0 [s]")
         k = int(round(t / self.T))
         if k > self.sim.n_samples:
-            raise ParameterError(f"t = {t!r}: expected a time within the scenario's duration "
-                                 f"{self.sim.n_samples * self.T:g} s")
+            raise ParameterError(
+                f"t = {t!r}: expected a time within the scenario's duration "
+                f"{self.sim.n_samples * self.T:g} s"
+            )
         return k
 
     def reach(self, k):
@@ -297,20 +323,25 @@ def _spectrum_at(probe, k, nulls, E_condition):
         return None, f"the sample map failed at t = {k * probe.T:.4f} s: {_message(code)}"
     X0, have_X = state.X.copy(), int(state.have_X[0])
     rb = w.riccati
-    design = (np.linalg.eigvals(rb.Ad - rb.Bd @ rb.Kd) if w.settings.vibration != VibrationLaw.NONE
-              else np.zeros(0))
+    design = (
+        np.linalg.eigvals(rb.Ad - rb.Bd @ rb.Kd)
+        if w.settings.vibration != VibrationLaw.NONE
+        else np.zeros(0)
+    )
     frozen = probe.frozen
 
     def f(z):
-        state.x[:] = z[:2 * n]
-        ms.qdd[:6] = z[2 * n:2 * n + 6]
-        ms.udd[:] = z[2 * n + 6:]
+        state.x[:] = z[: 2 * n]
+        ms.qdd[:6] = z[2 * n : 2 * n + 6]
+        ms.udd[:] = z[2 * n + 6 :]
         state.X[:] = X0
         state.have_X[0] = have_X
         c = sample_map(kern, frozen, k, False)
         if c != Status.RUNNING:
-            raise SolverError(f"the sample map failed near t = {k * probe.T:.4f} s while "
-                              f"linearising: {_message(c)}")
+            raise SolverError(
+                f"the sample map failed near t = {k * probe.T:.4f} s while "
+                f"linearising: {_message(c)}"
+            )
         return np.concatenate([state.x, _accelerations(w)])
 
     J1 = _fd_jacobian(f, z0, FD_STEP)
@@ -320,19 +351,30 @@ def _spectrum_at(probe, k, nulls, E_condition):
     vals, vecs = vals[order], vecs[:, order]
     radius = float(np.abs(vals[0]))
     radius2 = float(np.abs(np.linalg.eigvals(J2)).max())
-    parts = [_split(vecs[:2 * n, i], n, nulls) for i in range(vals.shape[0])]
+    parts = [_split(vecs[: 2 * n, i], n, nulls) for i in range(vals.shape[0])]
     elastic = [i for i, p in enumerate(parts) if p[2] > p[1]]
     e = elastic[0] if elastic else None
     v, rigid, el, align, arms = parts[0]
     return LoopSpectrum(
-        t=k * probe.T, sample=k, status=0, message="diagnosed", eigenvalues=vals, radius=radius,
+        t=k * probe.T,
+        sample=k,
+        status=0,
+        message="diagnosed",
+        eigenvalues=vals,
+        radius=radius,
         growth_rate=math.log(radius) / probe.T if radius > 0 else -math.inf,
         design_eigenvalues=_by_modulus(design),
         design_radius=float(np.abs(design).max()) if design.size else math.nan,
-        vector=v, rigid_share=rigid, elastic_share=el, null_alignment=align,
-        null_alignment_arms=arms, E_condition=E_condition, fd_change=abs(radius2 - radius),
+        vector=v,
+        rigid_share=rigid,
+        elastic_share=el,
+        null_alignment=align,
+        null_alignment_arms=arms,
+        E_condition=E_condition,
+        fd_change=abs(radius2 - radius),
         elastic_eigenvalue=vals[e] if e is not None else complex(math.nan),
-        elastic_null_alignment=parts[e][3] if e is not None else math.nan), None
+        elastic_null_alignment=parts[e][3] if e is not None else math.nan,
+    ), None
 
 
 def _split(v, n, nulls):
@@ -341,12 +383,17 @@ def _split(v, n, nulls):
     pos = v[:n]
     npos = np.linalg.norm(pos) or 1.0
     N = (n - 6) // 2
-    a1, a2 = pos[6:6 + N], pos[6 + N:n]
+    a1, a2 = pos[6 : 6 + N], pos[6 + N : n]
     ne = np.linalg.norm(pos[6:]) or 1.0
     p1, p2 = abs(np.vdot(nulls[0], a1)), abs(np.vdot(nulls[1], a2))
     arms = (float(p1 / (np.linalg.norm(a1) or 1.0)), float(p2 / (np.linalg.norm(a2) or 1.0)))
-    return (v, float(np.linalg.norm(pos[:6]) / npos), float(np.linalg.norm(pos[6:]) / npos),
-            float(math.hypot(p1, p2) / ne), arms)
+    return (
+        v,
+        float(np.linalg.norm(pos[:6]) / npos),
+        float(np.linalg.norm(pos[6:]) / npos),
+        float(math.hypot(p1, p2) / ne),
+        arms,
+    )
 
 
 def loop_spectrum(scenario: Scenario, times=(0.0,)):
@@ -378,22 +425,32 @@ def loop_spectrum(scenario: Scenario, times=(0.0,)):
         k = probe.sample_of(t)
         stopped = probe.reach(k)
         if stopped is not None:
-            out.append(LoopSpectrum(t=k * probe.T, sample=k, status=1,
-                                    message=f"the run stopped before t = {t:g} s: {stopped}"))
+            out.append(
+                LoopSpectrum(
+                    t=k * probe.T,
+                    sample=k,
+                    status=1,
+                    message=f"the run stopped before t = {t:g} s: {stopped}",
+                )
+            )
             continue
         saved = probe.save()
         try:
             spec, failure = _spectrum_at(probe, k, nulls, cond)
         finally:
             probe.restore(saved)
-        out.append(spec if spec is not None else
-                   LoopSpectrum(t=k * probe.T, sample=k, status=1, message=failure))
+        out.append(
+            spec
+            if spec is not None
+            else LoopSpectrum(t=k * probe.T, sample=k, status=1, message=failure)
+        )
     return out
 
 
 # ---------------------------------------------------------------------------
 # the measured-acceleration loop
 # ---------------------------------------------------------------------------
+
 
 def _channels(sc, model):
     """(names, indices into [qdd_r (6); udd (2)]) of the measured accelerations the laws use."""
@@ -410,8 +467,8 @@ def _channels(sc, model):
 def _tip_rows(model):
     n, N = model.n, model.n_modes
     T = np.zeros((2, n))
-    T[0, 6:6 + N] = model.arms[0].tip
-    T[1, 6 + N:] = model.arms[1].tip
+    T[0, 6 : 6 + N] = model.arms[0].tip
+    T[1, 6 + N :] = model.arms[1].tip
     return T
 
 
@@ -452,45 +509,50 @@ def _analytic(probe, idx):
     kern, n = model.kernels, model.n
     m = n - 6
     x = w.state.x
-    q_r, qd_r = x[:6].copy(), x[n:n + 6].copy()
+    q_r, qd_r = x[:6].copy(), x[n : n + 6].copy()
     # S: accelerations measured under Q; qdd = M^-1 (Q - ...), M the plant's
     M = np.zeros((n, n))
     kern.mass_matrix(np.ascontiguousarray(x[:n]), probe.sim.plant.p, M)
     Minv = np.linalg.inv(M)
     rows = np.vstack([np.eye(6, n), _tip_rows(model)])
-    S_full = rows @ Minv                               # (8, n)
+    S_full = rows @ Minv  # (8, n)
     # du_r / d(accelerations): Eq. (4.32) with the prescribed components fixed
     du = np.zeros((6, 8))
     if sc.tracking.law == "modified":
         free = w.model.free
         du[free, 6:] = np.linalg.solve(tr.J_r[:, free], -tr.J_u)
     law = w.settings.vibration
-    dqs = np.zeros((6, 8))                             # d qdd* / d(accelerations)
+    dqs = np.zeros((6, 8))  # d qdd* / d(accelerations)
     if law == VibrationLaw.NAIVE:
         dqs[:, :6] = np.eye(6)
     elif law == VibrationLaw.MODIFIED:
         dqs = du
     D_mass = np.zeros((n, 8))
-    D_mass[:6] = tr.M_r @ du                           # Q_r = M_r u_r + C_r qd_r
+    D_mass[:6] = tr.M_r @ du  # Q_r = M_r u_r + C_r qd_r
     D_lqr = np.zeros((n, 8))
     if law != VibrationLaw.NONE:
-        D_mass[6:] = vb.M_er @ dqs                     # Q_er = M_er qdd* + C_er qd_r
+        D_mass[6:] = vb.M_er @ dqs  # Q_er = M_er qdd* + C_er qd_r
         qs = (ms.qdd[:6] if law == VibrationLaw.NAIVE else tr.u_r).copy()
         Me, Ce, Ke0 = np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m))
-        bufs = [np.zeros((6, m)), np.zeros((m, 6)), np.zeros((6, m)), np.zeros((6, m)),
-                np.zeros((m, 6))]
+        bufs = [
+            np.zeros((6, m)),
+            np.zeros((m, 6)),
+            np.zeros((6, m)),
+            np.zeros((6, m)),
+            np.zeros((m, 6)),
+        ]
         kern.partition_elastic(q_r, qd_r, qs, model.p, Me, Ce, Ke0)
         kern.partition_coupling(q_r, qd_r, qs, model.p, *bufs)
         Kre0 = bufs[3].copy()
         full = law == VibrationLaw.MODIFIED and w.settings.full_modification
         Y = np.linalg.solve(tr.M_r, vb.M_re) if law == VibrationLaw.MODIFIED else None
-        xe = np.concatenate([x[6:n], x[n + 6:]])
+        xe = np.concatenate([x[6:n], x[n + 6 :]])
         dKd_xe = np.zeros((m, 6))
         for j in range(6):
             if not dqs[j].any():
                 continue
             e = qs.copy()
-            e[j] += 1.0                                # K_e and K_re are affine in qdd*
+            e[j] += 1.0  # K_e and K_re are affine in qdd*
             Ke1 = np.zeros((m, m))
             kern.partition_elastic(q_r, qd_r, e, model.p, Me, Ce, Ke1)
             kern.partition_coupling(q_r, qd_r, e, model.p, *bufs)
@@ -500,7 +562,7 @@ def _analytic(probe, idx):
             dA = np.zeros_like(vb.A)
             dA[m:, :m] = -np.linalg.solve(vb.Ms, dKs)
             dKd_xe[:, j] = _dare_gain_derivative(w, dA) @ xe
-        D_lqr[6:] = -dKd_xe @ dqs                      # Q_ec = -Kd(qdd*) x_e
+        D_lqr[6:] = -dKd_xe @ dqs  # Q_ec = -Kd(qdd*) x_e
     return S_full[idx], (D_mass + D_lqr)[:, idx], D_mass[:, idx]
 
 
@@ -527,8 +589,9 @@ def _finite_differences(probe, k, idx):
         state.have_X[0] = have_X
         code = control(kern, w, k, False)
         if code != Status.RUNNING:
-            raise SolverError(f"the controller failed near t = {k * probe.T:.4f} s: "
-                              f"{_message(code)}")
+            raise SolverError(
+                f"the controller failed near t = {k * probe.T:.4f} s: {_message(code)}"
+            )
         return state.Q.copy()
 
     Sm = _fd_jacobian(measured, Q0, FD_STEP).reshape(len(idx), n)
@@ -576,13 +639,16 @@ def acceleration_loop_gain(scenario: Scenario, t=0.0, method="analytic"):
         raise SolverError(f"the run stopped before t = {t:g} s: {stopped}")
     w, kern = probe.base, probe.sim.kernels
     # measure under the held input, then the controller's matrices at this sample
-    if probe.entry("measure")(kern, w) != Status.RUNNING or \
-            probe.entry("control")(kern, w, k, k == 0) != Status.RUNNING:
+    if (
+        probe.entry("measure")(kern, w) != Status.RUNNING
+        or probe.entry("control")(kern, w, k, k == 0) != Status.RUNNING
+    ):
         raise SolverError(f"the controller failed at t = {k * probe.T:.4f} s")
     if not len(idx):
         z = np.zeros((0, 0))
-        return AccelerationLoopGain(k * probe.T, names, 0.0, 0.0, z, np.zeros((0, model.n)),
-                                    np.zeros((model.n, 0)), method)
+        return AccelerationLoopGain(
+            k * probe.T, names, 0.0, 0.0, z, np.zeros((0, model.n)), np.zeros((model.n, 0)), method
+        )
     if method == "analytic":
         Sm, D, D_mass = _analytic(probe, idx)
     else:
@@ -590,7 +656,9 @@ def acceleration_loop_gain(scenario: Scenario, t=0.0, method="analytic"):
         _, _, D_mass = _analytic(probe, idx)
     L = Sm @ D
     radius = lambda a: float(np.abs(np.linalg.eigvals(a)).max())  # noqa: E731
-    return AccelerationLoopGain(k * probe.T, names, radius(L), radius(Sm @ D_mass), L, Sm, D, method)
+    return AccelerationLoopGain(
+        k * probe.T, names, radius(L), radius(Sm @ D_mass), L, Sm, D, method
+    )
 
 
 def format_spectrum(spec: LoopSpectrum, gain: AccelerationLoopGain | None = None, label=""):
@@ -599,25 +667,34 @@ def format_spectrum(spec: LoopSpectrum, gain: AccelerationLoopGain | None = None
     if not spec.success:
         return f"{head}: {spec.message}"
     lead = spec.eigenvalues[0]
-    kind = "real" if abs(lead.imag) <= 1e-9 * max(abs(lead), 1.0) else \
-        f"complex, {abs(np.angle(lead)):.3g} rad per sample"
-    lines = [head + ":",
-             f"  sampled-data loop: spectral radius {spec.radius:.6f} per sample "
-             f"(growth rate {spec.growth_rate:+.3g} 1/s), leading eigenvalue {lead.real:.6f}"
-             f"{lead.imag:+.2e}j ({kind}); finite-difference accuracy {spec.fd_change:.1e}",
-             f"  design model eig(Ad - Bd Kd): spectral radius {spec.design_radius:.6f}",
-             f"  leading eigenvector (positions): rigid {spec.rigid_share:.3f}, elastic "
-             f"{spec.elastic_share:.3f}; along E's near-null vectors {spec.null_alignment:.3f} "
-             f"(arm 1 {spec.null_alignment_arms[0]:.3f}, arm 2 {spec.null_alignment_arms[1]:.3f}; "
-             f"cond E = {spec.E_condition[0]:.2g})",
-             f"  leading elastic eigenvalue: {spec.elastic_eigenvalue.real:.6f}"
-             f"{spec.elastic_eigenvalue.imag:+.2e}j (modulus {spec.elastic_radius:.6f}), along "
-             f"E's near-null vectors {spec.elastic_null_alignment:.3f}"]
+    kind = (
+        "real"
+        if abs(lead.imag) <= 1e-9 * max(abs(lead), 1.0)
+        else f"complex, {abs(np.angle(lead)):.3g} rad per sample"
+    )
+    lines = [
+        head + ":",
+        f"  sampled-data loop: spectral radius {spec.radius:.6f} per sample "
+        f"(growth rate {spec.growth_rate:+.3g} 1/s), leading eigenvalue {lead.real:.6f}"
+        f"{lead.imag:+.2e}j ({kind}); finite-difference accuracy {spec.fd_change:.1e}",
+        f"  design model eig(Ad - Bd Kd): spectral radius {spec.design_radius:.6f}",
+        f"  leading eigenvector (positions): rigid {spec.rigid_share:.3f}, elastic "
+        f"{spec.elastic_share:.3f}; along E's near-null vectors {spec.null_alignment:.3f} "
+        f"(arm 1 {spec.null_alignment_arms[0]:.3f}, arm 2 {spec.null_alignment_arms[1]:.3f}; "
+        f"cond E = {spec.E_condition[0]:.2g})",
+        f"  leading elastic eigenvalue: {spec.elastic_eigenvalue.real:.6f}"
+        f"{spec.elastic_eigenvalue.imag:+.2e}j (modulus {spec.elastic_radius:.6f}), along "
+        f"E's near-null vectors {spec.elastic_null_alignment:.3f}",
+    ]
     if gain is not None:
         if gain.channels:
-            lines.append(f"  measured-acceleration loop ({', '.join(gain.channels)}): gain "
-                         f"{gain.gain:.3f} ({gain.gain_without_lqr:.3f} without the path through "
-                         "the LQR gain)")
+            lines.append(
+                f"  measured-acceleration loop ({', '.join(gain.channels)}): gain "
+                f"{gain.gain:.3f} ({gain.gain_without_lqr:.3f} without the path through "
+                "the LQR gain)"
+            )
         else:
-            lines.append("  measured-acceleration loop: none (the laws use no measured accelerations)")
+            lines.append(
+                "  measured-acceleration loop: none (the laws use no measured accelerations)"
+            )
     return "\n".join(lines)

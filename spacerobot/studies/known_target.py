@@ -10,6 +10,7 @@ Scenario files (``spacerobot/scenarios/known-case*.toml``) carry
 ``kind = "known-target"`` and the tables ``[robot]``, ``[plan]``,
 ``[control]`` and ``[simulation]`` below.
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -23,18 +24,45 @@ import numpy as np
 from spacerobot import planning
 from spacerobot.control.controller import measurement_layout
 from spacerobot.errors import ScenarioError
-from spacerobot.model.robot import Robot
 from spacerobot.model.parameters import Parameters
-from spacerobot.planning.perturbation import (FirstOrderSystem, ZeroOrderMotion, first_order_system,
-                                             inverse_dynamics,
-                                             riccati_differential,
-                                             simulate_first_order, weights)
-from spacerobot.simulation.results import write_text, atomic_write, versions
-from spacerobot.simulation.scenario import (Initial, Scenario, Simulation, Document, section_field, Section,
-                                 boolean, choice, document_values, finite, integer,
-                                 nonnegative, positive, vector)
+from spacerobot.model.robot import Robot
+from spacerobot.planning.perturbation import (
+    FirstOrderSystem,
+    ZeroOrderMotion,
+    first_order_system,
+    inverse_dynamics,
+    riccati_differential,
+    simulate_first_order,
+    weights,
+)
+from spacerobot.simulation import simulate
+from spacerobot.simulation.results import atomic_write, versions, write_text
+from spacerobot.simulation.scenario import (
+    Document,
+    Initial,
+    Scenario,
+    Section,
+    Simulation,
+    boolean,
+    choice,
+    document_values,
+    finite,
+    integer,
+    nonnegative,
+    positive,
+    section_field,
+    vector,
+)
 
-__all__ = ["KnownScenario", "run_known_target", "load_known"]
+__all__ = [
+    "KnownScenario",
+    "KnownTargetResult",
+    "solve_known_target",
+    "write_known_target",
+    "run_known_target",
+    "open_loop_law",
+    "load_any",
+]
 
 KIND = "known-target"
 
@@ -43,8 +71,9 @@ KIND = "known-target"
 class PlanSection(Section):
     """The optimal plan of Sec. 3.1 (desired output Eq. 3.41)."""
 
-    c: tuple = section_field(tuple(planning.CASES[1]), vector(5),
-                      "q(0) = [x0, y0, th1, th2, th3] (Sec. 3.4; th0 = 0)")
+    c: tuple = section_field(
+        tuple(planning.CASES[1]), vector(5), "q(0) = [x0, y0, th1, th2, th3] (Sec. 3.4; th0 = 0)"
+    )
     method: str = section_field("homotopy", choice("homotopy", "newton"), "solver of Eq. (3.30)")
     formulation: str = section_field("euler", choice("euler", "pontryagin"), "Eq. (3.21) or (3.14)")
     n_steps: int = section_field(1000, integer(10), "RK4 steps of the plan on [0, t_f]")
@@ -57,9 +86,13 @@ class ControlSection(Section):
     position_weight: float = section_field(1.0e4, nonnegative, "Q on q1 (Sec. 3.4)")
     velocity_weight: float = section_field(0.0, nonnegative, "Q on qd1 (Sec. 3.4)")
     r_weight: float = section_field(1.0, positive, "R = r I")
-    xi: float = section_field(0.01, finite, "initial xi of the first-order state (READING.md sec. 6)")
+    xi: float = section_field(
+        0.01, finite, "initial xi of the first-order state (READING.md sec. 6)"
+    )
     grid: int = section_field(501, integer(3), "design grid points on [0, t_f]")
-    riccati_substeps: int = section_field(2, integer(1), "exact Hamiltonian steps per grid interval")
+    riccati_substeps: int = section_field(
+        2, integer(1), "exact Hamiltonian steps per grid interval"
+    )
 
 
 @dataclass(frozen=True)
@@ -90,10 +123,6 @@ class KnownScenario(Document):
         return cls(**document_values(document, source, cls.SECTIONS, extra=("kind",)))
 
 
-def load_known(document, source):
-    return KnownScenario.from_dict(document, source)
-
-
 def _interpolate(t_grid, values, t):
     k = min(max(np.searchsorted(t_grid, t, side="right") - 1, 0), len(t_grid) - 2)
     s = min(max((t - t_grid[k]) / (t_grid[k + 1] - t_grid[k]), 0.0), 1.0)
@@ -101,7 +130,7 @@ def _interpolate(t_grid, values, t):
 
 
 def open_loop_law(motion: ZeroOrderMotion, Q0, system: FirstOrderSystem, K=None, R=None):
-    """A control law (spacerobot.control.controller) applying Q = [Q0; 0] + u_p + u_c to the full model.
+    """A control law (spacerobot.control.controller): Q = [Q0; 0] + u_p + u_c on the full model.
 
     u_p = -d (Eq. 3.35) and u_c = -R^-1 B^T K x1 (Eq. 3.38), with the first-order state
     x1 = [q - q0; qd - qd0] measured on the nonlinear plant (q0 has no elastic part).
@@ -116,12 +145,13 @@ def open_loop_law(motion: ZeroOrderMotion, Q0, system: FirstOrderSystem, K=None,
         A, B, d = system.at(t)
         x1[:6] = meas[lay["q_r"]] - _interpolate(motion.t, motion.q, t)
         x1[6:n] = meas[lay["q_e"]]
-        x1[n:n + 6] = meas[lay["qd_r"]] - _interpolate(motion.t, motion.qd, t)
-        x1[n + 6:] = meas[lay["qd_e"]]
+        x1[n : n + 6] = meas[lay["qd_r"]] - _interpolate(motion.t, motion.qd, t)
+        x1[n + 6 :] = meas[lay["qd_e"]]
         Q[:] = -d
         Q[:6] += _interpolate(motion.t, Q0, t)
         if K is not None:
             Q -= Rinv @ (B.T @ (_interpolate(system.t, K, t) @ x1))
+
     return law
 
 
@@ -131,35 +161,77 @@ def _rigid6(q5):
     return np.hstack([q5[:, :2], np.zeros((len(q5), 1)), q5[:, 2:]])
 
 
-def run_known_target(sc: KnownScenario, out_dir=None, plots=True, log=print):
-    """Plan, design and simulate one known-target scenario; write its outputs.
+@dataclass
+class KnownTargetResult:
+    """Outcome of a known-target run (plan, design, first-order and nonlinear responses).
 
-    Returns (summary dict, arrays dict). The summary's ``success`` is False
-    (and the partial arrays are written) when the plan failed.
+    Attributes
+    ----------
+    status : int
+        The plan's (``spacerobot.codes.PlanStatus``).
+    message : str
+    success : bool
+        The plan converged and, if it ran, the nonlinear check reached its end.
+    summary : dict
+        Plain numbers for summary.json (the plan, the first-order responses, the
+        nonlinear check, the wall time, the versions and the scenario).
+    arrays : dict
+        The arrays of results.npz.
+    figures : dict or None
+        What ``spacerobot.plots.write_chapter3_figures`` draws (None if the plan failed).
+    scenario : KnownScenario
     """
+
+    status: int
+    message: str
+    success: bool
+    summary: dict
+    arrays: dict
+    figures: dict | None
+    scenario: KnownScenario = field(repr=False)
+
+
+def solve_known_target(sc: KnownScenario) -> KnownTargetResult:
+    """Plan, design and simulate one known-target scenario (Secs. 3.1-3.4), writing nothing."""
     wall = time.perf_counter()
     robot = Robot(params=sc.robot)
     n, N = robot.n, robot.n_modes
     planner = planning.Planner(sc.plan.c, formulation=sc.plan.formulation, n_steps=sc.plan.n_steps)
     plan = planner.solve(method=sc.plan.method)
-    arrays = {"t": plan.t, "q_plan": plan.q, "qd_plan": plan.qd, "qdd_plan": plan.qdd,
-              "cost": np.array(plan.cost)}
-    summary = {"status": int(plan.status), "message": f"plan: {plan.message}",
-               "success": bool(plan.success), "plan": {
-                   "cost": float(plan.cost), "method": plan.method, "formulation": plan.formulation,
-                   "nfev": int(plan.nfev), "njev": int(plan.njev), "residual": float(plan.residual),
-                   "end_condition": float(plan.end_condition),
-                   "output_error": float(plan.output_error), "wall_time_s": float(plan.wall_time)}}
+    arrays = {
+        "t": plan.t,
+        "q_plan": plan.q,
+        "qd_plan": plan.qd,
+        "qdd_plan": plan.qdd,
+        "cost": np.array(plan.cost),
+    }
+    summary = {
+        "status": int(plan.status),
+        "message": f"plan: {plan.message}",
+        "success": bool(plan.success),
+        "plan": {
+            "cost": float(plan.cost),
+            "method": plan.method,
+            "formulation": plan.formulation,
+            "nfev": int(plan.nfev),
+            "njev": int(plan.njev),
+            "residual": float(plan.residual),
+            "end_condition": float(plan.end_condition),
+            "output_error": float(plan.output_error),
+            "wall_time_s": float(plan.wall_time),
+        },
+    }
+    figures = None
     if plan.success:
-        log(f"  plan: cost {plan.cost:.6g}, output error {plan.output_error:.1e}, "
-            f"{plan.method} nfev {plan.nfev} njev {plan.njev}")
         idx = np.linspace(0, len(plan.t) - 1, sc.control.grid).round().astype(int)
-        motion = ZeroOrderMotion(plan.t[idx], _rigid6(plan.q[idx]), _rigid6(plan.qd[idx]),
-                                 _rigid6(plan.qdd[idx]))
+        motion = ZeroOrderMotion(
+            plan.t[idx], _rigid6(plan.q[idx]), _rigid6(plan.qd[idx]), _rigid6(plan.qdd[idx])
+        )
         Q0, F0 = inverse_dynamics(robot, motion)
         system = first_order_system(robot, motion)
-        Qw, Rw = weights(n, sc.control.position_weight, sc.control.velocity_weight,
-                         sc.control.r_weight)
+        Qw, Rw = weights(
+            n, sc.control.position_weight, sc.control.velocity_weight, sc.control.r_weight
+        )
         K = riccati_differential(system, Qw, Rw, substeps=sc.control.riccati_substeps)
         x0 = np.zeros(2 * n)
         x0[6:n] = sc.control.xi
@@ -167,59 +239,113 @@ def run_known_target(sc: KnownScenario, out_dir=None, plots=True, log=print):
         t1, xu, _, _ = simulate_first_order(system, x0, reject=False, dt=dt)
         _, xc, up, uc = simulate_first_order(system, x0, K=K, R=Rw, dt=dt)
         Gi = robot.model.G_inv
-        arrays.update({"t_design": motion.t, "q0": motion.q, "Q0": Q0, "F0": F0, "t1": t1,
-                       "x_uncontrolled": xu, "x_controlled": xc, "F_rejection": up @ Gi.T,
-                       "F_lqr": uc @ Gi.T})
+        arrays.update(
+            {
+                "t_design": motion.t,
+                "q0": motion.q,
+                "Q0": Q0,
+                "F0": F0,
+                "t1": t1,
+                "x_uncontrolled": xu,
+                "x_controlled": xc,
+                "F_rejection": up @ Gi.T,
+                "F_lqr": uc @ Gi.T,
+            }
+        )
         summary["first_order"] = {
             "max_elastic_uncontrolled": float(np.abs(xu[:, 6:n]).max()),
             "final_elastic_uncontrolled": float(np.abs(xu[-1, 6:n]).max()),
             "max_elastic_controlled": float(np.abs(xc[:, 6:n]).max()),
             "final_elastic_controlled": float(np.abs(xc[-1, 6:n]).max()),
             "max_rejection_force": float(np.abs(up @ Gi.T).max()),
-            "max_lqr_force": float(np.abs(uc @ Gi.T).max())}
+            "max_lqr_force": float(np.abs(uc @ Gi.T).max()),
+        }
         summary["message"] = f"planned and designed (cost {plan.cost:.6g})"
         if sc.simulation.enabled:
-            from spacerobot.simulation import simulate
             t_f = float(plan.t[-1])
-            sim_sc = Scenario(name=sc.name, robot=sc.robot, simulation=Simulation(
-                duration=t_f, period=sc.simulation.period, substeps=sc.simulation.substeps),
-                initial=Initial(q_r=tuple(motion.q[0]), qd_r=tuple(motion.qd[0]),
-                                xi=sc.control.xi, xi_rate=0.0))
+            sim_sc = Scenario(
+                name=sc.name,
+                robot=sc.robot,
+                simulation=Simulation(
+                    duration=t_f, period=sc.simulation.period, substeps=sc.simulation.substeps
+                ),
+                initial=Initial(
+                    q_r=tuple(motion.q[0]), qd_r=tuple(motion.qd[0]), xi=sc.control.xi, xi_rate=0.0
+                ),
+            )
             sim_sc = sim_sc.replace(vibration=dataclasses.replace(sim_sc.vibration, law="none"))
             r = simulate(sim_sc, law=open_loop_law(motion, Q0, system, K, Rw))
             q0 = np.array([np.interp(r.t, motion.t, motion.q[:, i]) for i in range(6)]).T
             q1 = np.array([np.interp(r.t, t1, xc[:, i]) for i in range(n)]).T
             mis = r.q - np.hstack([q0, np.zeros((len(r.t), n - 6))]) - q1
-            arrays.update({"t_nonlinear": r.t, "q_nonlinear": r.q, "qd_nonlinear": r.qd,
-                           "F_nonlinear": r.F, "first_order_mismatch": mis})
+            arrays.update(
+                {
+                    "t_nonlinear": r.t,
+                    "q_nonlinear": r.q,
+                    "qd_nonlinear": r.qd,
+                    "F_nonlinear": r.F,
+                    "first_order_mismatch": mis,
+                }
+            )
             summary["nonlinear"] = {
-                "status": int(r.status), "message": r.message,
+                "status": int(r.status),
+                "message": r.message,
                 "max_mismatch_rigid": float(np.abs(mis[:, :6]).max()),
                 "max_mismatch_elastic": float(np.abs(mis[:, 6:]).max()),
                 "max_first_order_rigid": float(np.abs(q1[:, :6]).max()),
-                "max_first_order_elastic": float(np.abs(q1[:, 6:]).max())}
+                "max_first_order_elastic": float(np.abs(q1[:, 6:]).max()),
+            }
             if not r.success:
                 summary["success"] = False
                 summary["message"] += f"; nonlinear run: {r.message}"
-            log(f"  nonlinear: {r.message}; |q - (q0 + q1)| rigid "
-                f"{summary['nonlinear']['max_mismatch_rigid']:.2e}, elastic "
-                f"{summary['nonlinear']['max_mismatch_elastic']:.2e}")
-    summary.update({"wall_time_s": time.perf_counter() - wall, "versions": versions(),
-                    "scenario": sc.to_dict(), "n_modes": N})
+        figures = {
+            "t": arrays["t_design"],
+            "q": np.hstack([arrays["q0"], np.zeros((len(idx), n - 6))]),
+            "y_t": _desired_angles(planner, arrays["t_design"]),
+            "F0": F0,
+            "t1": t1,
+            "x_uncontrolled": xu,
+            "x_controlled": xc,
+            "F_rejection": arrays["F_rejection"],
+            "F_lqr": arrays["F_lqr"],
+        }
+    summary.update(
+        {
+            "wall_time_s": time.perf_counter() - wall,
+            "versions": versions(),
+            "scenario": sc.to_dict(),
+            "n_modes": N,
+        }
+    )
+    return KnownTargetResult(
+        int(plan.status), summary["message"], summary["success"], summary, arrays, figures, sc
+    )
+
+
+def write_known_target(result: KnownTargetResult, out_dir, plots=True):
+    """Write results.npz, summary.json, scenario.toml (and fig3_*.png) of a run into out_dir."""
+    sc = result.scenario
+    out = Path(out_dir)
+    atomic_write(out / "results.npz", lambda tmp: np.savez_compressed(tmp, **result.arrays))
+    write_text(out / "summary.json", json.dumps(result.summary, indent=2, default=list) + "\n")
+    write_text(out / "scenario.toml", sc.to_toml())
+    if plots and result.figures is not None:
+        from spacerobot import plots as P
+
+        case = 2 if np.allclose(sc.plan.c, planning.CASES[2], atol=1e-3) else 1
+        P.write_chapter3_figures(result.figures, sc.robot, out, case)
+
+
+def run_known_target(sc: KnownScenario, out_dir=None, plots=True) -> KnownTargetResult:
+    """:func:`solve_known_target`, then :func:`write_known_target` into out_dir if given.
+
+    The outputs are written whether or not the plan succeeded (the partial
+    arrays of a failed plan are kept).
+    """
+    result = solve_known_target(sc)
     if out_dir is not None:
-        out = Path(out_dir)
-        atomic_write(out / "results.npz", lambda tmp: np.savez_compressed(tmp, **arrays))
-        write_text(out / "summary.json", json.dumps(summary, indent=2, default=list) + "\n")
-        write_text(out / "scenario.toml", sc.to_toml())
-        if plots and plan.success:
-            from spacerobot import plots as P
-            case = 2 if np.allclose(sc.plan.c, planning.CASES[2], atol=1e-3) else 1
-            P.write_chapter3_figures({
-                "t": arrays["t_design"], "q": np.hstack([arrays["q0"], np.zeros((len(idx), n - 6))]),
-                "y_t": _desired_angles(planner, arrays["t_design"]), "F0": F0, "t1": t1,
-                "x_uncontrolled": xu, "x_controlled": xc, "F_rejection": arrays["F_rejection"],
-                "F_lqr": arrays["F_lqr"]}, sc.robot, out, case)
-    return summary, arrays
+        write_known_target(result, out_dir, plots)
+    return result
 
 
 def _desired_angles(planner, t):
@@ -233,6 +359,7 @@ def _desired_angles(planner, t):
 def load_any(name_or_path):
     """A Chapter 4 Scenario or a Chapter 3 KnownScenario, by the file's ``kind``."""
     from spacerobot.simulation.scenario import load_scenario, read_document
+
     document = read_document(name_or_path)
     if document.get("kind") == "known-target":
         return KnownScenario.from_dict(document, source=str(name_or_path))

@@ -10,15 +10,24 @@ that does not reproduce is a finding, not a failure: the command's exit
 status depends only on the project's own defaults (``Variant.default``) and
 on every run reaching an outcome (:func:`exit_status`).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from spacerobot.simulation.metrics import RIGID_FORCES, Docking, bursting, true_outcome
 from spacerobot.simulation import DIVERGED, FINISHED, RICCATI_FAILED, SINGULAR
+from spacerobot.simulation.metrics import RIGID_FORCES, Docking, bursting, true_outcome
 
-__all__ = ["Variant", "VARIANTS", "Judgement", "judge", "judge_known", "exit_status",
-           "format_table", "EXPECTATIONS"]
+__all__ = [
+    "Variant",
+    "VARIANTS",
+    "Judgement",
+    "judge",
+    "judge_known",
+    "exit_status",
+    "format_table",
+    "EXPECTATIONS",
+]
 
 #: What a variant can expect of its run: docks (Docking's tolerances at the end),
 #: unstable (the run stops: divergence, Riccati failure, singular matrix), bursts
@@ -58,24 +67,52 @@ class Variant:
 
 #: The Chapter 4 variants of ``case1`` / ``case2``, in the order they run.
 VARIANTS = (
-    Variant("full-modification", {}, "docks",
-            "Sec. 4.2.3 derives the full modification (Eqs. 4.53, 4.54a-c) and reports it stable; "
-            "the shipped scenario", default=True),
-    Variant("full-no-tip-acceleration", {"tracking.tip_acceleration": "none"}, "docks",
-            "the shipped scenario without the measured tip accelerations of Sec. 4.1.2 "
-            "(their role)", default=True),
-    Variant("mass-only", {"vibration.modification": "mass"}, "docks",
-            "Sec. 4.2.3: the mass-only design (Eq. 4.55) \"still is able to produce good system "
-            "performance\""),
-    Variant("mass-only-no-tip-acceleration",
-            {"vibration.modification": "mass", "tracking.tip_acceleration": "none"}, "docks",
-            "the same claim, without the measured tip accelerations"),
-    Variant("naive-vibration", {"vibration.law": "naive"}, "unstable",
-            "Sec. 4.2.2: the naive discrete vibration control (Eqs. 4.43-4.48) goes unstable"),
-    Variant("original-discrete", {"tracking.law": "original"}, "bursts",
-            "Sec. 4.1.1, Fig. 4.1: the original law (Eqs. 4.4, 4.9, 4.10) bursts in discrete time"),
-    Variant("original-continuous", {"tracking.law": "original", "simulation.continuous": True},
-            "docks without bursts", "Fig. 4.1 (solid): in continuous time it does not burst"),
+    Variant(
+        "full-modification",
+        {},
+        "docks",
+        "Sec. 4.2.3 derives the full modification (Eqs. 4.53, 4.54a-c) and reports it stable; "
+        "the shipped scenario",
+        default=True,
+    ),
+    Variant(
+        "full-no-tip-acceleration",
+        {"tracking.tip_acceleration": "none"},
+        "docks",
+        "the shipped scenario without the measured tip accelerations of Sec. 4.1.2 (their role)",
+        default=True,
+    ),
+    Variant(
+        "mass-only",
+        {"vibration.modification": "mass"},
+        "docks",
+        'Sec. 4.2.3: the mass-only design (Eq. 4.55) "still is able to produce good system '
+        'performance"',
+    ),
+    Variant(
+        "mass-only-no-tip-acceleration",
+        {"vibration.modification": "mass", "tracking.tip_acceleration": "none"},
+        "docks",
+        "the same claim, without the measured tip accelerations",
+    ),
+    Variant(
+        "naive-vibration",
+        {"vibration.law": "naive"},
+        "unstable",
+        "Sec. 4.2.2: the naive discrete vibration control (Eqs. 4.43-4.48) goes unstable",
+    ),
+    Variant(
+        "original-discrete",
+        {"tracking.law": "original"},
+        "bursts",
+        "Sec. 4.1.1, Fig. 4.1: the original law (Eqs. 4.4, 4.9, 4.10) bursts in discrete time",
+    ),
+    Variant(
+        "original-continuous",
+        {"tracking.law": "original", "simulation.continuous": True},
+        "docks without bursts",
+        "Fig. 4.1 (solid): in continuous time it does not burst",
+    ),
 )
 
 #: The label of the Chapter 3 run in ``case1`` / ``case2``.
@@ -118,8 +155,11 @@ def _observed(result):
         return "interrupted", result.message, b
     e = true_outcome(result)[0]
     docked = Docking().docked(result)
-    head = (f"docks (|e| {max(abs(e[0]), abs(e[1])):.1e} m, {abs(e[2]):.1e} rad)" if docked else
-            f"finishes undocked (|e| {max(abs(e[0]), abs(e[1])):.2g} m, {abs(e[2]):.2g} rad)")
+    head = (
+        f"docks (|e| {max(abs(e[0]), abs(e[1])):.1e} m, {abs(e[2]):.1e} rad)"
+        if docked
+        else f"finishes undocked (|e| {max(abs(e[0]), abs(e[1])):.2g} m, {abs(e[2]):.2g} rad)"
+    )
     return ("docks" if docked else "finished"), f"{head}; force {b.describe()}", b
 
 
@@ -128,12 +168,15 @@ def judge(variant: Variant, result) -> Judgement:
     kind, words, b = _observed(result)
     expected = variant.expected
     if kind == "interrupted":
-        return Judgement(variant.label, expected, variant.claim, words, False, variant.default,
-                         ran=False)
-    agrees = {"docks": kind == "docks",
-              "unstable": kind == "fails",
-              "bursts": kind in ("docks", "finished") and b.verdict == "bursts",
-              "docks without bursts": kind == "docks" and b.verdict != "bursts"}[expected]
+        return Judgement(
+            variant.label, expected, variant.claim, words, False, variant.default, ran=False
+        )
+    agrees = {
+        "docks": kind == "docks",
+        "unstable": kind == "fails",
+        "bursts": kind in ("docks", "finished") and b.verdict == "bursts",
+        "docks without bursts": kind == "docks" and b.verdict != "bursts",
+    }[expected]
     return Judgement(variant.label, expected, variant.claim, words, agrees, variant.default)
 
 
@@ -141,12 +184,20 @@ def judge_known(summary) -> Judgement:
     """The Chapter 3 run (plan, design, nonlinear check) against its expectation."""
     ok = bool(summary.get("success"))
     nl = summary.get("nonlinear", {})
-    words = (f"plans (cost {summary['plan']['cost']:.5g}) and controls "
-             f"(nonlinear vs first order, elastic {nl.get('max_mismatch_elastic', float('nan')):.2g})"
-             if ok else f"fails: {summary.get('message', '')}")
-    return Judgement(KNOWN_TARGET, "plans and controls",
-                     "Secs. 3.1-3.4: optimal plan, inverse dynamics, perturbation control", words,
-                     ok, True)
+    words = (
+        f"plans (cost {summary['plan']['cost']:.5g}) and controls "
+        f"(nonlinear vs first order, elastic {nl.get('max_mismatch_elastic', float('nan')):.2g})"
+        if ok
+        else f"fails: {summary.get('message', '')}"
+    )
+    return Judgement(
+        KNOWN_TARGET,
+        "plans and controls",
+        "Secs. 3.1-3.4: optimal plan, inverse dynamics, perturbation control",
+        words,
+        ok,
+        True,
+    )
 
 
 def exit_status(judgements):
@@ -162,14 +213,21 @@ def format_table(judgements, extra=None):
     """
     extra = extra or {}
     names = []
-    for cells in sorted(extra.values(), key=len, reverse=True):   # the fullest row's order first
+    for cells in sorted(extra.values(), key=len, reverse=True):  # the fullest row's order first
         names += [k for k in cells if k not in names]
     head = ("run", "default", "expected", "observed", "agrees", *names)
     rows = [head]
     for j in judgements:
         cells = extra.get(j.label, {})
-        rows.append((j.label, "yes" if j.default else "", j.expected, j.observed,
-                     "yes" if j.agrees else ("NO" if j.ran else "did not run"),
-                     *[cells.get(k, "-") for k in names]))
+        rows.append(
+            (
+                j.label,
+                "yes" if j.default else "",
+                j.expected,
+                j.observed,
+                "yes" if j.agrees else ("NO" if j.ran else "did not run"),
+                *[cells.get(k, "-") for k in names],
+            )
+        )
     widths = [max(len(str(r[i])) for r in rows) for i in range(len(head))]
     return "\n".join("  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows)

@@ -60,6 +60,7 @@ except those lost to a dying worker, which run again. Exit status: 0 when
 every run has its row (whatever its status), 1 when runs are missing (an
 interrupted sweep, lost workers: run again with ``--resume``), 2 for bad input.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -72,7 +73,7 @@ import math
 import time
 import tomllib
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from importlib import resources
 from pathlib import Path
 
@@ -81,15 +82,46 @@ import numpy as np
 from spacerobot.errors import ParameterError, ScenarioError
 from spacerobot.simulation.metrics import Docking, true_outcome
 from spacerobot.simulation.results import atomic_write, versions
-from spacerobot.simulation.scenario import Scenario, finite, load_scenario, positive, read_toml, text
+from spacerobot.simulation.scenario import (
+    Scenario,
+    finite,
+    load_scenario,
+    positive,
+    read_toml,
+    text,
+)
 
-__all__ = ["SweepSpec", "Axis", "Run", "SweepResult", "run_sweep", "run_one", "read_table",
-           "write_table", "list_sweeps", "format_value", "COLUMNS"]
+__all__ = [
+    "SweepSpec",
+    "Axis",
+    "Run",
+    "SweepResult",
+    "run_sweep",
+    "run_one",
+    "read_table",
+    "write_table",
+    "list_sweeps",
+    "format_value",
+    "COLUMNS",
+]
 
 #: Result columns of every row, after ``run`` and the axis labels.
-COLUMNS = ("status", "docked", "message", "t_end", "e_x", "e_y", "e_th", "ed_max",
-           "max_error_after_settle", "max_force_N", "max_torque_Nm", "max_tip_deflection_m",
-           "target_acceleration", "wall_time")
+COLUMNS = (
+    "status",
+    "docked",
+    "message",
+    "t_end",
+    "e_x",
+    "e_y",
+    "e_th",
+    "ed_max",
+    "max_error_after_settle",
+    "max_force_N",
+    "max_torque_Nm",
+    "max_tip_deflection_m",
+    "target_acceleration",
+    "wall_time",
+)
 #: Columns that differ between two executions of the same run.
 VOLATILE = ("wall_time",)
 #: Row statuses beyond the simulator's (spacerobot.simulation.STATUS).
@@ -102,6 +134,7 @@ DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers")
 # ---------------------------------------------------------------------------
 # the spec
 # ---------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Axis:
@@ -133,27 +166,35 @@ class Axis:
     @classmethod
     def from_dict(cls, table, where):
         if not isinstance(table, dict):
-            raise ScenarioError(f"{where}: expected a table with key and one of values, "
-                                f"{', '.join(DISTRIBUTIONS)}; got {table!r}")
+            raise ScenarioError(
+                f"{where}: expected a table with key and one of values, "
+                f"{', '.join(DISTRIBUTIONS)}; got {table!r}"
+            )
         allowed = {"key", "label", "values", *DISTRIBUTIONS}
         for k in table:
             if k not in allowed:
-                raise ScenarioError(f"{where}: unknown key {k!r}: expected keys are "
-                                    f"{', '.join(sorted(allowed))}")
+                raise ScenarioError(
+                    f"{where}: unknown key {k!r}: expected keys are {', '.join(sorted(allowed))}"
+                )
         if "key" not in table:
-            raise ScenarioError(f"{where}: missing field 'key': expected the scenario key to vary, "
-                                "e.g. key = \"plant.EI\"")
+            raise ScenarioError(
+                f"{where}: missing field 'key': expected the scenario key to vary, "
+                'e.g. key = "plant.EI"'
+            )
         keys = table["key"]
         keys = [keys] if isinstance(keys, str) else keys
         if not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys):
-            raise ScenarioError(f"{where}.key = {table['key']!r}: expected a key 'section.name' "
-                                "or a list of them")
+            raise ScenarioError(
+                f"{where}.key = {table['key']!r}: expected a key 'section.name' or a list of them"
+            )
         for k in keys:
             _parse_key(k, f"{where}.key")
         kinds = [k for k in ("values", *DISTRIBUTIONS) if k in table]
         if len(kinds) != 1:
-            raise ScenarioError(f"{where}: expected exactly one of values, "
-                                f"{', '.join(DISTRIBUTIONS)}; got {', '.join(kinds) or 'none'}")
+            raise ScenarioError(
+                f"{where}: expected exactly one of values, "
+                f"{', '.join(DISTRIBUTIONS)}; got {', '.join(kinds) or 'none'}"
+            )
         kind = kinds[0]
         data = table[kind]
         label = text(table.get("label", keys[0]), f"{where}.label")
@@ -172,8 +213,9 @@ class Axis:
         a, b = (finite(v, f"{w}[{i}]") for i, v in enumerate(data))
         if kind == "integers":
             if not all(isinstance(v, int) and not isinstance(v, bool) for v in data) or a > b:
-                raise ScenarioError(f"{w} = {data!r}: expected two integers [low, high], "
-                                    "low <= high")
+                raise ScenarioError(
+                    f"{w} = {data!r}: expected two integers [low, high], low <= high"
+                )
             a, b = int(a), int(b)
         elif kind == "normal":
             if b < 0:
@@ -190,13 +232,16 @@ def _parse_key(key, where):
     if key.endswith("]") and "[" in key:
         base, _, rest = key[:-1].partition("[")
         if not rest.isdigit():
-            raise ScenarioError(f"{where} = {key!r}: expected an index [0], [1], ... "
-                                "after the name")
+            raise ScenarioError(
+                f"{where} = {key!r}: expected an index [0], [1], ... after the name"
+            )
         index = int(rest)
     section, dot, name = base.partition(".")
     if not dot or not section or not name:
-        raise ScenarioError(f"{where} = {key!r}: expected 'section.name' or 'section.name[i]', "
-                            "e.g. plant.EI or target.amplitude[0]")
+        raise ScenarioError(
+            f"{where} = {key!r}: expected 'section.name' or 'section.name[i]', "
+            "e.g. plant.EI or target.amplitude[0]"
+        )
     return base, index
 
 
@@ -211,8 +256,11 @@ def _set_value(scenario, key, value, source):
     section, _, name = base.partition(".")
     current = scenario.to_dict().get(section, {}).get(name)
     if not isinstance(current, (list, tuple)) or index >= len(current):
-        what = (f"expected a vector with an entry {index} ({base} has {len(current)} entries)"
-                if isinstance(current, (list, tuple)) else f"{base} is not a vector")
+        what = (
+            f"expected a vector with an entry {index} ({base} has {len(current)} entries)"
+            if isinstance(current, (list, tuple))
+            else f"{base} is not a vector"
+        )
         raise ScenarioError(f"{source}: {key}: {what}")
     new = list(current)
     new[index] = value
@@ -220,13 +268,14 @@ def _set_value(scenario, key, value, source):
 
 
 def _success(table, where):
-    """The spec's ``[success]`` table as a :class:`~spacerobot.simulation.metrics.Docking` criterion."""
+    """The spec's ``[success]`` table as a ``spacerobot.simulation.metrics.Docking`` criterion."""
     if not isinstance(table, dict):
         raise ScenarioError(f"{where}: expected a table, got {table!r}")
     for k in table:
         if k not in ("position", "angle", "rate"):
-            raise ScenarioError(f"{where}: unknown key {k!r}: expected keys are angle, "
-                                "position, rate")
+            raise ScenarioError(
+                f"{where}: unknown key {k!r}: expected keys are angle, position, rate"
+            )
     return Docking(**{k: positive(v, f"{where}.{k}") for k, v in table.items()})
 
 
@@ -265,13 +314,16 @@ class SweepSpec:
         top = {"name", "description", "base", "seed", "draws", "set", "axis", "success"}
         for k in doc:
             if k not in top:
-                raise ScenarioError(f"{source}: unknown key {k!r}: expected keys are "
-                                    f"{', '.join(sorted(top))}")
+                raise ScenarioError(
+                    f"{source}: unknown key {k!r}: expected keys are {', '.join(sorted(top))}"
+                )
         for k in ("name", "base", "axis"):
             if k not in doc:
-                hint = {"name": "a name for the sweep",
-                        "base": "the base scenario, e.g. base = \"unknown-case2\"",
-                        "axis": "at least one [[axis]] table"}[k]
+                hint = {
+                    "name": "a name for the sweep",
+                    "base": 'the base scenario, e.g. base = "unknown-case2"',
+                    "axis": "at least one [[axis]] table",
+                }[k]
                 raise ScenarioError(f"{source}: missing field {k!r}: expected {hint}")
         name = text(doc["name"], f"{source}: name")
         description = text(doc.get("description", ""), f"{source}: description")
@@ -296,8 +348,10 @@ class SweepSpec:
         labels = [a.label for a in axes]
         for label in labels:
             if labels.count(label) > 1 or label in ("run", *COLUMNS):
-                raise ScenarioError(f"{source}: axis label {label!r} is used twice or names a result "
-                                    "column: expected distinct labels (set label = ...)")
+                raise ScenarioError(
+                    f"{source}: axis label {label!r} is used twice or names a result "
+                    "column: expected distinct labels (set label = ...)"
+                )
         success = _success(doc.get("success", {}), f"{source}: success")
         base_path = Path(base)
         if folder is not None and base_path.suffix == ".toml" and not base_path.is_absolute():
@@ -308,10 +362,20 @@ class SweepSpec:
             raise ScenarioError(f"{source}: base = {doc['base']!r}: {exc}") from None
         for k, v in flat:
             scenario = _set_value(scenario, k, v, f"{source}: set.{k} = {v!r}")
-        spec = cls(name=name, base=base, axes=axes, changes=tuple(flat), seed=seed, draws=draws,
-                   description=description, success=success, source=source, document=doc,
-                   base_scenario=scenario)
-        spec.runs()          # every run's scenario is checked before anything runs
+        spec = cls(
+            name=name,
+            base=base,
+            axes=axes,
+            changes=tuple(flat),
+            seed=seed,
+            draws=draws,
+            description=description,
+            success=success,
+            source=source,
+            document=doc,
+            base_scenario=scenario,
+        )
+        spec.runs()  # every run's scenario is checked before anything runs
         return spec
 
     @classmethod
@@ -321,8 +385,10 @@ class SweepSpec:
         if path.suffix != ".toml" and not path.exists():
             shipped = resources.files("spacerobot") / "sweeps" / f"{name_or_path}.toml"
             if not shipped.is_file():
-                raise ScenarioError(f"unknown sweep {str(name_or_path)!r}: expected a spec file "
-                                    f"or one of {', '.join(list_sweeps())}")
+                raise ScenarioError(
+                    f"unknown sweep {str(name_or_path)!r}: expected a spec file "
+                    f"or one of {', '.join(list_sweeps())}"
+                )
             path = Path(str(shipped))
         doc = read_toml(path, str(name_or_path), kind="sweep spec")
         return cls.from_dict(doc, source=str(name_or_path), folder=path.parent)
@@ -337,8 +403,13 @@ class SweepSpec:
 
     def fingerprint(self):
         """A hash of everything that decides the runs (resume checks it)."""
-        doc = {"base": self.base_scenario.to_dict(), "axes": [a.__dict__ for a in self.axes],
-               "seed": self.seed, "draws": self.draws, "success": self.success.__dict__}
+        doc = {
+            "base": self.base_scenario.to_dict(),
+            "axes": [a.__dict__ for a in self.axes],
+            "seed": self.seed,
+            "draws": self.draws,
+            "success": self.success.__dict__,
+        }
         text_ = json.dumps(doc, sort_keys=True, default=list)
         return hashlib.sha256(text_.encode()).hexdigest()[:16]
 
@@ -346,7 +417,8 @@ class SweepSpec:
         """Every run of the sweep, in order of their ids."""
         grid = [a for a in self.axes if not a.random]
         noise_given = any(k.startswith("noise.seed") for k, _ in self.changes) or any(
-            k.startswith("noise.seed") for a in self.axes for k in a.keys)
+            k.startswith("noise.seed") for a in self.axes for k in a.keys
+        )
         points = itertools.product(*(a.data for a in grid))
         out = []
         for point in points:
@@ -359,8 +431,10 @@ class SweepSpec:
                 scenario = self.base_scenario
                 for a in self.axes:
                     for k in a.keys:
-                        where = (f"{self.source}: axis {a.label!r}: {k} = {values[a.label]!r} "
-                                 f"(run {index})")
+                        where = (
+                            f"{self.source}: axis {a.label!r}: {k} = {values[a.label]!r} "
+                            f"(run {index})"
+                        )
                         scenario = _set_value(scenario, k, values[a.label], where)
                 if scenario.noise.active and not noise_given:
                     seed = int(np.random.SeedSequence([self.seed, index, 1]).generate_state(1)[0])
@@ -384,6 +458,7 @@ def list_sweeps():
 # one run
 # ---------------------------------------------------------------------------
 
+
 def format_value(value):
     """A table cell: floats by repr (read back exactly), bools as true/false."""
     if isinstance(value, bool):
@@ -400,8 +475,8 @@ def run_one(run: Run, success: Docking, save_dir=None):
     row's status, any other error status "error" with its message. With
     `save_dir`, the run's results.npz, summary.json, scenario.toml go there.
     """
-    from spacerobot.simulation.results import summarize, write_results
     from spacerobot.simulation import simulate
+    from spacerobot.simulation.results import summarize, write_results
 
     row = {"run": run.id, **{k: format_value(v) for k, v in run.values.items()}}
     start = time.perf_counter()
@@ -412,15 +487,22 @@ def run_one(run: Run, success: Docking, save_dir=None):
         e, ed, tip, acc = outcome
         docked = success.docked(result, outcome)
         F = result.F
-        row.update(status=STATUS_NAMES.get(result.status, str(result.status)), docked=docked,
-                   message=result.message, t_end=float(result.t[-1]),
-                   e_x=float(e[0]), e_y=float(e[1]), e_th=float(e[2]),
-                   ed_max=float(np.abs(ed).max()),
-                   max_error_after_settle=max(summary["max_error_after_settle"]),
-                   max_force_N=float(np.abs(F[:, :2]).max()),
-                   max_torque_Nm=float(np.abs(F[:, 2:6]).max()),
-                   max_tip_deflection_m=tip, target_acceleration=acc)
-    except Exception as exc:                         # noqa: BLE001 - the row records it
+        row.update(
+            status=STATUS_NAMES.get(result.status, str(result.status)),
+            docked=docked,
+            message=result.message,
+            t_end=float(result.t[-1]),
+            e_x=float(e[0]),
+            e_y=float(e[1]),
+            e_th=float(e[2]),
+            ed_max=float(np.abs(ed).max()),
+            max_error_after_settle=max(summary["max_error_after_settle"]),
+            max_force_N=float(np.abs(F[:, :2]).max()),
+            max_torque_Nm=float(np.abs(F[:, 2:6]).max()),
+            max_tip_deflection_m=tip,
+            target_acceleration=acc,
+        )
+    except Exception as exc:  # noqa: BLE001 - the row records it
         row.update(status=ERROR, docked=False, message=f"{type(exc).__name__}: {exc}")
     row["wall_time"] = time.perf_counter() - start
     return {c: format_value(row.get(c, "nan")) for c in ("run", *run.values, *COLUMNS)}
@@ -429,6 +511,7 @@ def run_one(run: Run, success: Docking, save_dir=None):
 # ---------------------------------------------------------------------------
 # the table
 # ---------------------------------------------------------------------------
+
 
 def write_table(path, rows, columns):
     """Write rows (dicts of strings) as CSV, sorted by run id, atomically."""
@@ -442,6 +525,7 @@ def write_table(path, rows, columns):
     def write(tmp):
         with open(tmp, "w", newline="") as f:
             f.write(data)
+
     atomic_write(path, write)
 
 
@@ -457,6 +541,7 @@ def read_table(path):
 # ---------------------------------------------------------------------------
 # the sweep
 # ---------------------------------------------------------------------------
+
 
 @dataclass
 class SweepResult:
@@ -492,15 +577,20 @@ class _State:
                     raise ScenarioError(
                         f"--resume {self.out}: the folder holds sweep {meta.get('name')!r} with "
                         f"fingerprint {meta.get('fingerprint')}, expected {spec.fingerprint()} "
-                        f"(the spec {spec.source} changed): use another --out")
+                        f"(the spec {spec.source} changed): use another --out"
+                    )
             old = read_table(self.table)
             if old and list(old[0].keys()) != list(spec.columns):
-                raise ScenarioError(f"--resume {self.table}: columns {list(old[0].keys())} differ "
-                                    f"from the spec's {list(spec.columns)}: use another --out")
+                raise ScenarioError(
+                    f"--resume {self.table}: columns {list(old[0].keys())} differ "
+                    f"from the spec's {list(spec.columns)}: use another --out"
+                )
             self.rows = {r["run"]: r for r in old if r["status"] != LOST}
         elif self.table.exists() and read_table(self.table):
-            raise ScenarioError(f"--out {self.out}: already holds a sweep's results.csv: expected an "
-                                "empty folder, or --resume to complete that sweep")
+            raise ScenarioError(
+                f"--out {self.out}: already holds a sweep's results.csv: expected an "
+                "empty folder, or --resume to complete that sweep"
+            )
         self.skipped = sorted(self.rows)
         self.ran = []
 
@@ -515,23 +605,38 @@ class _State:
 
     def write_meta(self, state):
         done = sum(1 for r in self.rows.values() if r["status"] != LOST)
-        meta = {"name": self.spec.name, "description": self.spec.description,
-                "source": self.spec.source, "fingerprint": self.spec.fingerprint(),
-                "runs": len(self.runs), "done": done, "state": state,
-                "written": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-                "spec": self.spec.document, "versions": versions()}
+        meta = {
+            "name": self.spec.name,
+            "description": self.spec.description,
+            "source": self.spec.source,
+            "fingerprint": self.spec.fingerprint(),
+            "runs": len(self.runs),
+            "done": done,
+            "state": state,
+            "written": datetime.now(UTC).isoformat(timespec="seconds"),
+            "spec": self.spec.document,
+            "versions": versions(),
+        }
         text_ = json.dumps(meta, indent=2, default=str) + "\n"
 
         def write(tmp):
             with open(tmp, "w") as f:
                 f.write(text_)
+
         atomic_write(self.out / "sweep.json", write)
 
 
 def _lost_row(run, exc, columns):
     row = {c: "nan" for c in columns}
-    row.update({"run": run.id, **{k: format_value(v) for k, v in run.values.items()},
-                "status": LOST, "docked": "false", "message": f"{type(exc).__name__}: {exc}"})
+    row.update(
+        {
+            "run": run.id,
+            **{k: format_value(v) for k, v in run.values.items()},
+            "status": LOST,
+            "docked": "false",
+            "message": f"{type(exc).__name__}: {exc}",
+        }
+    )
     return row
 
 
@@ -547,11 +652,22 @@ def _client(scheduler, workers):
         return
     # a task whose worker dies is retried once, then reported (KilledWorker): the
     # sweep marks that run lost and goes on
-    with dask.config.set({"distributed.scheduler.allowed-failures": 1,
-                          "distributed.scheduler.worker-saturation": 1.0}):
-        with (LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40) as cluster,
-              Client(cluster) as client):
+    with dask.config.set(
+        {
+            "distributed.scheduler.allowed-failures": 1,
+            "distributed.scheduler.worker-saturation": 1.0,
+        }
+    ):
+        with (
+            LocalCluster(
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=40,
+            ) as cluster,
+            Client(cluster) as client,
+        ):
             yield client
 
 
@@ -562,13 +678,21 @@ def _warm_cache(run):
     each compiling them (about two minutes each on a cold cache).
     """
     sc = run.scenario
-    with contextlib.suppress(ScenarioError, ParameterError):   # the run itself will report it
+    with contextlib.suppress(ScenarioError, ParameterError):  # the run itself will report it
         sc = sc.override("simulation.duration", sc.simulation.period)
-    run_one(Run(run.index, run.values, sc), Docking())          # one sample, never raises
+    run_one(Run(run.index, run.values, sc), Docking())  # one sample, never raises
 
 
-def run_sweep(spec: SweepSpec, out, workers=2, scheduler=None, resume=False, progress=None,
-              save_runs=False, runner=run_one):
+def run_sweep(
+    spec: SweepSpec,
+    out,
+    workers=2,
+    scheduler=None,
+    resume=False,
+    progress=None,
+    save_runs=False,
+    runner=run_one,
+):
     """Run every pending run of `spec` and fill `out`/results.csv as they finish.
 
     Parameters
@@ -611,28 +735,34 @@ def run_sweep(spec: SweepSpec, out, workers=2, scheduler=None, resume=False, pro
         if workers == 0 and not scheduler:
             for run in pending:
                 row = runner(run, spec.success, out / "runs" / run.id if save_runs else None)
-                if row["status"] == INTERRUPTED:      # Ctrl-C reached the run: stop here
+                if row["status"] == INTERRUPTED:  # Ctrl-C reached the run: stop here
                     raise KeyboardInterrupt
                 state.add(row)
                 report()
         elif pending:
             from distributed import as_completed
+
             if not scheduler:
                 _warm_cache(pending[0])
             with _client(scheduler, workers) as client:
                 futures = {}
                 for run in pending:
                     save = out / "runs" / run.id if save_runs else None
-                    f = client.submit(runner, run, spec.success, save, pure=False,
-                                      key=f"{spec.name}-{spec.fingerprint()}-{run.id}-"
-                                          f"{time.time_ns()}")
+                    f = client.submit(
+                        runner,
+                        run,
+                        spec.success,
+                        save,
+                        pure=False,
+                        key=f"{spec.name}-{spec.fingerprint()}-{run.id}-{time.time_ns()}",
+                    )
                     futures[f] = run
                 try:
                     for f in as_completed(futures):
                         run = futures[f]
                         try:
                             row = f.result()
-                        except Exception as exc:       # noqa: BLE001 - a dead worker or a lost task
+                        except Exception as exc:  # noqa: BLE001 - a dead worker or a lost task
                             row = _lost_row(run, exc, spec.columns)
                         if row["status"] == INTERRUPTED:  # a worker got Ctrl-C: the run is missing
                             continue
@@ -648,11 +778,21 @@ def run_sweep(spec: SweepSpec, out, workers=2, scheduler=None, resume=False, pro
     if complete:
         message = f"{total} runs done ({len(state.ran)} in this session, {len(state.skipped)} kept)"
     elif interrupted:
-        message = (f"interrupted after {len(done)} of {total} runs: the table keeps them; "
-                   "complete the sweep with --resume")
+        message = (
+            f"interrupted after {len(done)} of {total} runs: the table keeps them; "
+            "complete the sweep with --resume"
+        )
     else:
-        message = (f"{len(lost)} of {total} runs lost to failing workers ({', '.join(lost[:5])}"
-                   f"{', ...' if len(lost) > 5 else ''}): run again with --resume")
+        message = (
+            f"{len(lost)} of {total} runs lost to failing workers ({', '.join(lost[:5])}"
+            f"{', ...' if len(lost) > 5 else ''}): run again with --resume"
+        )
     state.write_meta("complete" if complete else "interrupted" if interrupted else "incomplete")
-    return SweepResult(rows=sorted(state.rows.values(), key=lambda r: r["run"]), ran=state.ran,
-                       skipped=state.skipped, complete=complete, message=message, out=out)
+    return SweepResult(
+        rows=sorted(state.rows.values(), key=lambda r: r["run"]),
+        ran=state.ran,
+        skipped=state.skipped,
+        complete=complete,
+        message=message,
+        out=out,
+    )

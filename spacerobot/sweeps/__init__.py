@@ -1,0 +1,1 @@
+"""Shipped sweep specs (TOML), read as package data."""
