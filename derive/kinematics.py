@@ -2,7 +2,7 @@
 
 All angles are absolute. ``rotation(th)`` is ``C^T`` of Eq. (2.5): it maps a
 body-fixed vector to inertial axes. A point at abscissa x of arm i sits at
-``root_i + C_i^T [x, w_i(x)]`` with ``w_i = Phi_i^T xi_i`` (READING.md sec. 1).
+``root_i + C_i^T [x, w_i(x)]`` with ``w_i = Phi_i^T xi_i`` (docs/model.md §1).
 """
 
 from __future__ import annotations
@@ -85,7 +85,7 @@ def tracking_output(s: Symbols):
 def planning_output(s: Symbols):
     """Chapter 3 output ``[x_e, y_e, cos th3]`` (Eq. 3.40) with th0 = 0.
 
-    The base offset L0 is kept (READING.md sec. 1): the initial
+    The base offset L0 is kept (docs/model.md §1): the initial
     configurations of Sec. 3.4 only reach the stated tip with it.
 
     Returns

@@ -90,7 +90,7 @@ class Lagrange:
         return energies.input_matrix(self.s)
 
     def residual(self, qdd=None):
-        """f(q, qd, qdd) = M qdd + C qd + K q (READING.md sec. 5)."""
+        """f(q, qd, qdd) = M qdd + C qd + K q (docs/model.md §5)."""
         s = self.s
         qdd = s.qdd if qdd is None else qdd
         return self.mass_matrix * qdd + self.velocity_term + self.stiffness_matrix * s.q

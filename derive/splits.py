@@ -1,4 +1,4 @@
-"""The two splits of Eq. (2.19) (READING.md section 5, Appendices B and C).
+"""The two splits of Eq. (2.19) (docs/model.md §5, Appendices B and C).
 
 Write ``f(q, qd, qdd) = M(q) qdd + C(q, qd) qd + K q``.
 

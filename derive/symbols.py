@@ -1,6 +1,6 @@
 """The symbols of the derivation: coordinates, constants and modal integrals.
 
-Coordinates follow READING.md section 1::
+Coordinates follow docs/model.md §1::
 
     q = [x0, y0, th0, th1, th2, th3, xi1 (N), xi2 (N)],   n = 6 + 2 N
 
@@ -18,7 +18,7 @@ import sympy as sp
 
 RIGID_NAMES = ("x0", "y0", "th0", "th1", "th2", "th3")
 
-#: Body constants (READING.md section 3): masses, lengths, first and second
+#: Body constants (docs/model.md §6): masses, lengths, first and second
 #: moments. S1, I1, S2, I2 are the arms' moments about their roots.
 BODY_CONSTANTS = (
     "m0",

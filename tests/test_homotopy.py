@@ -1,6 +1,6 @@
 """The probability-one homotopy of Sec. 3.1.3 (Eqs. 3.22-3.28): spacerobot.planning.homotopy.
 
-The dissertation's claim (READING.md, Sec. 8) is that the homotopy converges
+The dissertation's claim (docs/model.md §10) is that the homotopy converges
 from guesses where Newton's method does not. Each classic problem below is
 solved from a start where scipy's MINPACK hybrid method (``root(method=
 'hybr')``) fails, or where a plain Newton iteration cannot start or is slow,

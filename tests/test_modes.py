@@ -120,7 +120,7 @@ def test_orthogonal_within_a_family(family, L):
 
 
 def test_families_are_not_orthogonal_to_each_other():
-    # The two families together are nearly dependent (READING.md sec. 2):
+    # The two families together are nearly dependent (docs/model.md §2):
     # phi_1 and phi_2 overlap strongly.
     L = 10.0
     x = nodes_on(L)
@@ -322,7 +322,7 @@ def test_end_values_and_actuator_slopes():
 
 
 def test_default_actuators_give_well_conditioned_G():
-    # READING.md sec. 4: with x_ij = j L_i / m, G1 is well conditioned (about 3e2).
+    # docs/model.md §4: with x_ij = j L_i / m, G1 is well conditioned (about 3e2).
     G1 = arm_integrals(Parameters(), 1).actuator_slopes
     assert np.linalg.cond(G1) < 1e3
 

@@ -9,7 +9,7 @@ import pytest
 from spacerobot.errors import ParameterError, ScenarioError
 from spacerobot.model.parameters import Parameters
 
-# The parameter table of READING.md section 3 (Sec. 3.4 of the dissertation).
+# The parameter table of docs/model.md §6 (Sec. 3.4 of the dissertation).
 TABLE = {
     "m0": 40.0,
     "m1": 100.0,

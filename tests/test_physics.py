@@ -1,4 +1,4 @@
-"""First-principles checks of the equations of motion (READING.md sections 1-4).
+"""First-principles checks of the equations of motion (docs/model.md §1, §4).
 
 Every check compares the model with something computed another way, from the
 kinematics and mechanics alone:
@@ -66,7 +66,7 @@ def random_state(rng, n, xi_scale=0.05, rate_scale=0.3):
 
 
 def rot(th):
-    """C^T(th): body axes to inertial axes (READING.md sec. 1)."""
+    """C^T(th): body axes to inertial axes (docs/model.md §1)."""
     c, s = math.cos(th), math.sin(th)
     return np.array([[c, -s], [s, c]])
 
@@ -169,7 +169,7 @@ def model_momenta(robot, q, qd):
 
 
 def test_kinetic_energy_from_kinematics(asym):
-    """1/2 qd' M qd = sum 1/2 m |V|^2 from the kinematics (READING.md sec. 1, 3).
+    """1/2 qd' M qd = sum 1/2 m |V|^2 from the kinematics (docs/model.md §1, §6).
 
     Tolerance 1e-12 relative: T is a sum of positive terms (no cancellation),
     the quadrature (80 nodes, integrands e^(2 lambda_3 x / L) times trig) is

@@ -1,7 +1,7 @@
 """Tests of spacerobot.plots: the robot's geometry, the figures and the files.
 
 The geometry of `robot_outline` is checked against the formulas of
-READING.md section 1 written out here independently (joints, output point,
+docs/model.md §1 written out here independently (joints, output point,
 arm lengths, tip offsets) and against the compiled kinematics of the model
 (`Robot.joint_positions`, `Robot.end_effector`). The figures are built from
 a synthetic result for N = 2 (a smooth rigid motion between two
@@ -59,7 +59,7 @@ def tips(params, q):
 
 
 def joints(params, q):
-    """Joints 1, 2, 3 and the output point from READING.md section 1."""
+    """Joints 1, 2, 3 and the output point from docs/model.md §1."""
     R = q[:2]
     u12, u23 = tips(params, q)
     j1 = R + rot(q[2]) @ [0.0, params.L0]

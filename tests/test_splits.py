@@ -1,4 +1,4 @@
-"""The two splits of Eq. (2.19) against the full model (READING.md section 5).
+"""The two splits of Eq. (2.19) against the full model (docs/model.md §5).
 
 With ``f(q, qd, qdd) = M(q) qdd + C(q, qd) qd + K q`` computed from the Robot
 facade (the full equations of motion):
@@ -216,7 +216,7 @@ def test_first_order_perturbation_residual_is_second_order(robot):
 
 def test_partition_blocks_consistent(robot):
     """M_r = M0, C_r = C0, M_er = M_re^T, and the partition blocks are the
-    perturbation blocks they are defined from (READING.md sec. 5):
+    perturbation blocks they are defined from (docs/model.md §5):
     M_re, M_e from M(q0); C_re, C_e, K_re, K_e from C1, K1; C_er the
     Christoffel C's elastic-rigid block; d_e = M_er qdd_r + C_er qd_r = d_e of
     the perturbation split. Rounding tolerance, 1e-12 of each matrix's largest

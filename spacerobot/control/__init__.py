@@ -14,3 +14,7 @@
 
 Every compiled function here works on buffers its caller owns.
 """
+
+from spacerobot.control.controller import measurement_layout, station_keeping, station_keeping_gains
+
+__all__ = ["measurement_layout", "station_keeping", "station_keeping_gains"]

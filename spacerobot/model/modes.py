@@ -8,7 +8,7 @@ The lateral deflection of arm i is ``w_i(x, t) = Phi_i(x)^T xi_i(t)`` with
 For k odd, phi_k is a clamped-free beam eigenfunction (``cos l cosh l = -1``);
 for k even, a clamped-clamped one (``cos l cosh l = 1``). The functions are
 left unnormalised, as the dissertation writes them: ``int_0^L phi_k^2 dx = L``
-and a clamped-free phi_k has tip value +-2. See READING.md section 2.
+and a clamped-free phi_k has tip value +-2. See docs/model.md §2.
 
 Numerical notes
 ---------------
@@ -332,7 +332,7 @@ def modal_integrals(mass, length, EI, n_modes, actuators, nodes=QUADRATURE_NODES
     n_modes : int
         Number N of shape functions, Eq. (2.11).
     actuators : array_like, shape (m,)
-        Actuator abscissae, each in ``(0, L]`` (Eq. 2.16, READING.md sec. 4).
+        Actuator abscissae, each in ``(0, L]`` (Eq. 2.16, docs/model.md §4).
     nodes : int, optional
         Number of Gauss-Legendre nodes; the default 64 reaches double
         precision for N <= 8 (module notes).

@@ -1,9 +1,9 @@
 """Physical parameters of the planar flexible space robot.
 
 The robot is a rigid base (body 0), two uniform flexible arms (bodies 1 and
-2, Euler-Bernoulli beams) and a rigid end-effector (body 3); see READING.md
+2, Euler-Bernoulli beams) and a rigid end-effector (body 3); see docs/model.md
 sections 1-4. The defaults are the example of Sec. 3.4 (also used in
-Sec. 4.3), as read in READING.md section 3.
+Sec. 4.3), as read in docs/model.md §6.
 
 Parameters are data: they can be read from a TOML file, either as the
 top-level table or as a ``[robot]`` table of a scenario file::
@@ -71,7 +71,7 @@ class Parameters:
     actuators1, actuators2 : tuple of float or None
         Abscissae of the m = N piezoelectric actuators on each arm, each in
         ``(0, L_i]`` and distinct (Eq. 2.16). ``None`` means the project
-        default ``x_ij = j L_i / m``, j = 1..m (READING.md section 4).
+        default ``x_ij = j L_i / m``, j = 1..m (docs/model.md §4).
 
     Notes
     -----
@@ -95,26 +95,26 @@ class Parameters:
     array([ 3.33333333,  6.66666667, 10.        ])
     """
 
-    # The parameter list of Sec. 3.4 as read in READING.md section 3; "clear"
+    # The parameter list of Sec. 3.4 as read in docs/model.md §6; "clear"
     # means the scan shows the value legibly.
-    m0: float = 40.0  # Sec. 3.4; READING.md sec. 3, clear
-    m1: float = 100.0  # Sec. 3.4; READING.md sec. 3, clear
-    m2: float = 100.0  # Sec. 3.4; READING.md sec. 3, clear
-    m3: float = 2.0  # Sec. 3.4; READING.md sec. 3, clear
-    L0: float = 2.5  # Sec. 3.4; READING.md sec. 3, clear
-    L1: float = 10.0  # Sec. 3.4; READING.md sec. 3, clear
-    L2: float = 10.0  # Sec. 3.4; READING.md sec. 3, clear
-    L3: float = 2.0  # Sec. 3.4; READING.md sec. 3, clear
-    S0x: float = 0.0  # Sec. 3.4; READING.md sec. 3, clear (o0 is the base's mass centre)
-    S0y: float = 0.0  # Sec. 3.4; READING.md sec. 3, clear
-    I0: float = 83.333  # scan shows "J, = 83.333"; READING.md sec. 3
-    I3: float = 333.333  # scan shows "I, = 333.333", taken as the end-effector's; READING.md sec. 3
-    S3: float = 2.0  # not in the scan: uniform payload, m3 L3 / 2; READING.md sec. 3
-    EI1: float = 1.0e4  # scan shows "10*", read as 10^4; READING.md sec. 3
-    EI2: float = 1.0e4  # scan shows "10*", read as 10^4; READING.md sec. 3
-    n_modes: int = 5  # Sec. 3.4, "five quasi-comparison functions"; READING.md sec. 3, clear
-    actuators1: tuple[float, ...] | None = None  # not in the scan; READING.md sec. 4 default
-    actuators2: tuple[float, ...] | None = None  # not in the scan; READING.md sec. 4 default
+    m0: float = 40.0  # Sec. 3.4; docs/model.md §6, clear
+    m1: float = 100.0  # Sec. 3.4; docs/model.md §6, clear
+    m2: float = 100.0  # Sec. 3.4; docs/model.md §6, clear
+    m3: float = 2.0  # Sec. 3.4; docs/model.md §6, clear
+    L0: float = 2.5  # Sec. 3.4; docs/model.md §6, clear
+    L1: float = 10.0  # Sec. 3.4; docs/model.md §6, clear
+    L2: float = 10.0  # Sec. 3.4; docs/model.md §6, clear
+    L3: float = 2.0  # Sec. 3.4; docs/model.md §6, clear
+    S0x: float = 0.0  # Sec. 3.4; docs/model.md §6, clear (o0 is the base's mass centre)
+    S0y: float = 0.0  # Sec. 3.4; docs/model.md §6, clear
+    I0: float = 83.333  # scan shows "J, = 83.333"; docs/model.md §6
+    I3: float = 333.333  # scan shows "I, = 333.333", taken as the end-effector's; docs/model.md §6
+    S3: float = 2.0  # not in the scan: uniform payload, m3 L3 / 2; docs/model.md §6
+    EI1: float = 1.0e4  # scan shows "10*", read as 10^4; docs/model.md §6
+    EI2: float = 1.0e4  # scan shows "10*", read as 10^4; docs/model.md §6
+    n_modes: int = 5  # Sec. 3.4, "five quasi-comparison functions"; docs/model.md §6, clear
+    actuators1: tuple[float, ...] | None = None  # not in the scan; docs/model.md §4 default
+    actuators2: tuple[float, ...] | None = None  # not in the scan; docs/model.md §4 default
 
     def __post_init__(self):
         for name in _POSITIVE_FIELDS:
@@ -141,7 +141,7 @@ class Parameters:
     # ------------------------------------------------------------------ queries
 
     def actuator_positions(self, arm):
-        """Abscissae of the actuators on one arm (Eq. 2.16, READING.md sec. 4).
+        """Abscissae of the actuators on one arm (Eq. 2.16, docs/model.md §4).
 
         Parameters
         ----------

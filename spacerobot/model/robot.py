@@ -26,7 +26,7 @@ __all__ = ["Model", "Workspace", "Robot", "constant_vector"]
 def constant_vector(params: Parameters, arms, names):
     """The constant vector ``p`` in the order ``names`` of the generated kernels.
 
-    The arms are uniform (READING.md sec. 3): first and second moments about
+    The arms are uniform (docs/model.md §6): first and second moments about
     their roots ``S_i = m_i L_i / 2``, ``I_i = m_i L_i^2 / 3``.
     """
     P = params
@@ -84,7 +84,7 @@ class Model:
     p : (len(CONSTANTS),) ndarray
         Constant vector every kernel takes.
     K, G, G_inv : (n, n) ndarray
-        Stiffness (2.14), input matrix (2.17) and its inverse (READING.md
+        Stiffness (2.14), input matrix (2.17) and its inverse (docs/model.md
         sec. 4); G_inv is None when G is singular (G_condition >= 1e12).
     """
 
@@ -106,7 +106,7 @@ class Model:
 
     @property
     def coordinates(self):
-        """Names of q in order (READING.md sec. 1)."""
+        """Names of q in order (docs/model.md §1)."""
         return self.kernels.module.COORDINATES
 
     def __repr__(self):
@@ -211,7 +211,7 @@ class Robot:
         return self.model.G @ check_vector(F, self.n, "F")
 
     def real_forces(self, Q):
-        """F = G^-1 Q (READING.md sec. 4).
+        """F = G^-1 Q (docs/model.md §4).
 
         Raises ParameterError when the actuator abscissae make G singular.
         """

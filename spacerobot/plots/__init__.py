@@ -23,7 +23,7 @@ key                     shape        meaning
 ``u12``, ``u23``        (K+1,)       tip deflections of arms 1 and 2 [m]
 ======================  ===========  ==========================================
 
-Drawing conventions (READING.md section 1)
+Drawing conventions (docs/model.md §1)
 ------------------------------------------
 - The base is drawn as a square of side L0 centred on its origin
   ``R = (x0, y0)`` and turned by th0, with a segment from R to joint 1 at

@@ -60,7 +60,7 @@ def robot_outline(params, q, n_points=41, exaggeration=1.0):
         ``"arm2"`` (n_points, 2): the deformed arms from their roots
         (joints 1 and 2) to their tips (joints 2 and 3); ``"end_effector"``
         (2, 2): joint 3 to the output point; ``"joints"`` (4, 2): joints 1,
-        2, 3 and the output point (READING.md section 1, Eq. 4.12).
+        2, 3 and the output point (docs/model.md §1, Eq. 4.12).
     """
     N = params.n_modes
     q = check_vector(q, 6 + 2 * N, "q")

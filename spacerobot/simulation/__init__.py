@@ -32,6 +32,7 @@ errors e, ed those the controller saw.
 """
 
 from spacerobot.codes import Status
+from spacerobot.simulation.scenario import Scenario, list_scenarios, load_scenario
 from spacerobot.simulation.simulator import STATUS, SimulationResult, Simulator, simulate
 
 RUNNING, FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR, INTERRUPTED = Status
@@ -40,6 +41,9 @@ __all__ = [
     "simulate",
     "Simulator",
     "SimulationResult",
+    "Scenario",
+    "load_scenario",
+    "list_scenarios",
     "STATUS",
     "Status",
     "RUNNING",

@@ -1,4 +1,4 @@
-"""Scenarios: everything a run needs, read from TOML (READING.md section 7).
+"""Scenarios: everything a run needs, read from TOML (docs/model.md §8).
 
 A scenario file has the tables ``[robot]`` (``spacerobot.Parameters``),
 ``[simulation]``, ``[initial]``, ``[target]``, ``[tracking]``,
@@ -218,7 +218,7 @@ class Target(Section):
     """Target output y_t = offset + amplitude sin(frequency t + phase) + rate t (Eq. 4.57).
 
     Components are [x, y, th]. The Sec. 4.3 target is x = 10 sin(pi t / 10),
-    y = 10 + 10 sin(pi t / 10), th = 3 pi t / 20 (READING.md section 7: the
+    y = 10 + 10 sin(pi t / 10), th = 3 pi t / 20 (docs/model.md §8: the
     argument of the sine is garbled in the scan).
     """
 
@@ -246,7 +246,7 @@ class Tracking(Section):
         "original: Eqs. (4.4), (4.9), (4.10); modified: Eqs. (4.17), (4.22)-(4.34)",
     )
     beta: float = section_field(20.0, positive, "beta of z = ed + beta e")
-    eps: float = section_field(1.0e-6, positive, "eps-neighbourhood of V (READING.md sec. 7)")
+    eps: float = section_field(1.0e-6, positive, "eps-neighbourhood of V (docs/model.md §8)")
     t_s: float = section_field(2.5, positive, "settling time t_s [s]")
     delta: tuple = section_field(
         (20.0, 20.0, 20.0), vector(3, nonnegative), "bounds delta_i of Eq. (4.24)"
@@ -271,7 +271,7 @@ class Tracking(Section):
     bang_bang_change: tuple = section_field(
         (PI / 6, PI / 4, -PI / 4),
         vector(3),
-        "total changes D of the prescribed coordinates (READING.md sec. 7)",
+        "total changes D of the prescribed coordinates (docs/model.md §8)",
     )
 
 
@@ -293,7 +293,7 @@ class Vibration(Section):
     q_weight: tuple = section_field(
         (2.0e4, 1.0e4, 2.0e4, 1.0e4),
         vector(4, nonnegative),
-        "LQR Q on [xi1, xi2, xi1', xi2'] (READING.md sec. 7)",
+        "LQR Q on [xi1, xi2, xi1', xi2'] (docs/model.md §8)",
     )
     r_weight: float = section_field(1.0, positive, "LQR R = r_weight I")
     riccati: str = section_field(

@@ -87,7 +87,7 @@ class ControlSection(Section):
     velocity_weight: float = section_field(0.0, nonnegative, "Q on qd1 (Sec. 3.4)")
     r_weight: float = section_field(1.0, positive, "R = r I")
     xi: float = section_field(
-        0.01, finite, "initial xi of the first-order state (READING.md sec. 6)"
+        0.01, finite, "initial xi of the first-order state (docs/model.md §7)"
     )
     grid: int = section_field(501, integer(3), "design grid points on [0, t_f]")
     riccati_substeps: int = section_field(
