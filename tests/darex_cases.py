@@ -47,7 +47,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-#: Why a case is not solved by :func:`spacerobot.control.riccati.dare`.
+#: Why the doubling of :func:`spacerobot.control.riccati.dare` does not apply to a case,
+#: which dare then solves by scipy's pencil (QZ) method.
 SINGULAR_R = "singular R"
 
 
@@ -65,11 +66,12 @@ class Case:
         Cross term (n, m), None if zero.
     source : str
         Example numbers and the file the data are transcribed from.
-    solvable : bool
-        Whether the project's method (SDA + Newton-Hewer, which needs R
-        invertible) is expected to solve it.
+    doubling : bool
+        Whether the project's own method (SDA + Newton-Hewer, which needs R
+        invertible) applies; where it does not, ``dare`` takes scipy's pencil
+        (QZ) method.
     reason : str or None
-        Why not, if not solvable.
+        Why not, if it does not.
     X_exact : ndarray or None
         The exact solution where BB02AD gives one (evaluated in floating
         point from BB02AD's formula).
@@ -95,7 +97,7 @@ class Case:
     R: np.ndarray
     S: np.ndarray | None
     source: str
-    solvable: bool = True
+    doubling: bool = True
     reason: str | None = None
     X_exact: np.ndarray | None = None
     in_1995: bool = True
@@ -340,7 +342,7 @@ def _bb02ad_1_1():
         np.zeros((1, 1)),
         None,
         "darex #3; BB02AD 1.1 (Van Dooren 1981, Ex. II); src/BB02AD.f",
-        solvable=False,
+        doubling=False,
         reason=SINGULAR_R,
         X_exact=np.eye(2),
         note="R = 0; scipy (darex #3, its test case 6) solves it with the same data",
@@ -365,7 +367,7 @@ def _bb02ad_1_2():
         R,
         S,
         "darex #4; BB02AD 1.2 (Ionescu/Weiss 1992); src/BB02AD.f",
-        solvable=False,
+        doubling=False,
         reason=SINGULAR_R,
         note="scipy's darex #4 (its test case 7) leaves out S ('skipped the gen. Ric. "
         "term S'); here S is kept, and scipy is compared on the full problem",
@@ -414,7 +416,7 @@ def _bb02ad_1_4():
         R,
         None,
         "BB02AD 1.4 (Sun 1998), DAREX 2.0 only; src/BB02AD.f",
-        solvable=False,
+        doubling=False,
         reason=SINGULAR_R,
         X_exact=np.diag([1e5, 1e3, 0.0]),
         in_1995=False,
@@ -981,16 +983,15 @@ def markdown_table(cases=None):
             darex += " (scipy's B)"
         head = f"| {case.name} | {darex} | {case.bb02ad or '-'} | {case.n} | {case.m} |"
         try:
-            X, K, _ = solve(case)
+            X, K, info = solve(case)
         except SolverError as err:
             why = str(err).split(": ", 1)[-1].split(";")[0]
-            lines.append(
-                f"{head} no: {case.reason or 'unexpected failure'} ({why}) | - | - | - | - |"
-            )
+            lines.append(f"{head} no ({why}) | - | - | - | - |")
             continue
+        how = "yes" if info["method"] != "qz" else f"yes, by QZ ({case.reason})"
         exact = "-" if case.X_exact is None else f"{max_rel_diff(X, case.X_exact):.1e}"
         lines.append(
-            f"{head} yes | {relative_residual(case, X):.1e} | "
+            f"{head} {how} | {relative_residual(case, X):.1e} | "
             f"{closed_loop_radius(case, K):.10g} | "
             f"{max_rel_diff(X, solve_scipy(case)):.1e} | {exact} |"
         )

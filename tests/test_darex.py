@@ -3,9 +3,9 @@
 For every case the solver is expected to solve: the relative residual of the
 DARE (with its cross term S), a stabilising gain (rho(A - B K) < 1), agreement
 with scipy.linalg.solve_discrete_are and, where BB02AD states one, with the
-exact solution. For every case it is not expected to solve: the property that
-rules the method out, the solver's refusal, and a stabilising solution from
-scipy, which shows that the failure is the method's and not the problem's.
+exact solution. For the three cases whose R is singular, which rules the doubling
+out: that property, the doubling's refusal to start, and ``dare``'s answer by the
+pencil (QZ) method instead, a stabilising solution of the equation.
 
 The cross term of ``dare(..., S=...)`` and the norm-wise symmetry check are
 tested on their own at the end.
@@ -26,15 +26,15 @@ from darex_cases import (
 )
 
 from spacerobot.control.riccati import RiccatiWorkspace, dare, sda
-from spacerobot.errors import DimensionError, ParameterError, SolverError
+from spacerobot.errors import DimensionError, ParameterError
 
 EPS = 2.0**-52
 #: Bound on the relative residual of a solved case: ~450 unit roundoffs. Both methods
 #: are backward stable in practice, so the residual does not grow with the condition.
 RESIDUAL_TOL = 1e-13
 
-SOLVABLE = [c for c in CASES if c.solvable]
-UNSOLVABLE = [c for c in CASES if not c.solvable]
+SOLVABLE = [c for c in CASES if c.doubling]
+PENCIL = [c for c in CASES if not c.doubling]
 BY_NAME = {c.name: c for c in CASES}
 
 
@@ -56,7 +56,7 @@ def test_every_example_of_the_1995_collection_is_there():
         assert c.S is None or c.S.shape == (c.n, c.m)
         assert np.array_equal(c.R, c.R.T)
         assert np.linalg.norm(c.Q - c.Q.T, 1) <= 1e-15 * np.linalg.norm(c.Q, 1)
-        assert c.solvable == (c.reason is None)
+        assert c.doubling == (c.reason is None)
 
 
 def test_transcriptions_agree_with_scipys_where_the_comments_say_so():
@@ -138,28 +138,33 @@ def test_closer_to_the_exact_solution_than_scipy(case, solutions):
 
 
 # ---------------------------------------------------------------------------
-# the cases it does not solve
+# the cases the doubling cannot start: R singular, solved by the pencil method
 # ---------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("case", UNSOLVABLE, ids=ids(UNSOLVABLE))
-def test_unsolved_case(case):
+def test_all_22_problems_are_solved():
+    assert len(SOLVABLE) + len(PENCIL) == len(CASES) == 22
+    assert len(PENCIL) == 3
+
+
+@pytest.mark.parametrize("case", PENCIL, ids=ids(PENCIL))
+def test_singular_R_takes_the_pencil_method(case):
     assert case.reason == SINGULAR_R
     # the defining property: R is singular (its entries are small integers, det exactly 0)
     assert np.linalg.matrix_rank(case.R) < case.m
     assert round(np.linalg.det(case.R), 12) == 0.0
-    # the wrapper refuses it ...
-    with pytest.raises(SolverError, match="R is singular to working precision"):
-        dare(case.A, case.B, case.Q, case.R, S=case.S)
-    # ... and the compiled doubling, called directly, cannot start: G_0 = B R^-1 B'
+    # the compiled doubling, called directly, cannot start: G_0 = B R^-1 B'
     work = RiccatiWorkspace.allocate(case.n, case.m)
     X = np.zeros((case.n, case.n))
     converged, iterations, change = sda(case.A, case.B, case.Q, case.R, X, work, 1e-12, 40)
     assert (converged, iterations, change) == (False, 0, np.inf)
-    # the DARE has a stabilising solution all the same (scipy's pencil method)
-    X_scipy = solve_scipy(case)
-    assert relative_residual(case, X_scipy) < 1e-12
-    assert closed_loop_radius(case, gain(case, X_scipy)) < 1.0
+    # dare solves it by the pencil (QZ) method: a stabilising solution of the equation
+    X, K, info = dare(case.A, case.B, case.Q, case.R, S=case.S)
+    assert info["method"] == "qz" and info["reciprocal_condition_R"] < case.m * EPS
+    assert relative_residual(case, X) < 1e-12
+    np.testing.assert_allclose(K, gain(case, X), rtol=1e-12, atol=1e-14 * max(np.abs(K).max(), 1))
+    assert closed_loop_radius(case, K) < 1.0
+    assert max_rel_diff(X, solve_scipy(case)) < 1e-14
 
 
 def test_van_dooren_example_has_the_exact_solution_identity():
@@ -223,8 +228,11 @@ def test_cross_term_checks_its_input():
     A, B, Q, R, S = random_problem(np.random.default_rng(2), 4, 2)
     with pytest.raises(DimensionError, match="S"):
         dare(A, B, Q, R, S=S.T)
-    with pytest.raises(SolverError, match="R is singular"):
-        dare(A, B, Q, np.diag([1.0, 0.0]), S=S)
+    R0 = np.diag([1.0, 0.0])  # singular: solved by the pencil method, with the cross term
+    X, K, info = dare(A, B, Q + S @ S.T, R0, S=S)
+    assert info["method"] == "qz"
+    X_ref = scipy.linalg.solve_discrete_are(A, B, Q + S @ S.T, R0, s=S)
+    assert max_rel_diff(X, X_ref) < 1e-14
 
 
 def test_symmetry_check_is_relative_to_the_norm():

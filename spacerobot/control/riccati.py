@@ -520,9 +520,12 @@ def dare(Ad, Bd, Q, R, method="sda", *, X0=None, tol=None, max_iter=None, refine
     Eq. (4.47), with the same solution X; the gain returned is that of the
     original problem, K = (R + Bd' X Bd)^-1 (Bd' X Ad + S').
 
-    Both methods need R invertible (SDA starts from G_0 = Bd R^-1 Bd'): an R
-    singular to working precision is refused with a SolverError up front,
-    although the DARE itself may have a stabilising solution.
+    Both methods need R invertible (SDA starts from G_0 = Bd R^-1 Bd'). For an
+    R singular to working precision the DARE may still have a stabilising
+    solution: ``dare`` then solves it by the generalised eigenvalues of the
+    symplectic pencil, ``scipy.linalg.solve_discrete_are`` (QZ, with S), and
+    says so in ``info["method"] = "qz"``. The compiled loop never takes this
+    path (its R is the identity).
 
     SDA alone is accurate only to about 1e-6 (X) and 1e-5 (K) relative on the
     robot's problem at T = 1 ms (undamped modes, rho(Ad - Bd Kd) = 0.99977,
@@ -580,10 +583,9 @@ def dare(Ad, Bd, Q, R, method="sda", *, X0=None, tol=None, max_iter=None, refine
     ValueError
         If `method` is unknown or ``method="newton"`` lacks `X0`.
     SolverError
-        If R is singular to working precision (its reciprocal condition
-        number is below nu * 2^-52), or if the iteration does not converge;
-        the message names the method, the iterations and the last relative
-        change.
+        If the iteration does not converge (the message names the method, the
+        iterations and the last relative change), or if the pencil method
+        fails for a singular R.
     """
     if method not in _METHODS:
         raise ValueError(f"method = {method!r}: expected one of {_METHODS}")
@@ -596,10 +598,7 @@ def dare(Ad, Bd, Q, R, method="sda", *, X0=None, tol=None, max_iter=None, refine
     R = _symmetric(check_matrix(R, (nu, nu), "R"), "R")
     rcond = _reciprocal_condition(R)
     if not rcond > nu * _EPS:
-        raise SolverError(
-            f"dare(method={method!r}): R is singular to working precision (reciprocal "
-            f"condition number {rcond:.1e}); SDA and Newton-Hewer need R invertible"
-        )
+        return _dare_pencil(Ad, Bd, Q, R, S, rcond)
     if S is not None:
         S = check_matrix(S, (nx, nu), "S")
         Ad_orig = Ad
@@ -654,6 +653,39 @@ def dare(Ad, Bd, Q, R, method="sda", *, X0=None, tol=None, max_iter=None, refine
         # the gain of the original problem, (R + Bd' X Bd)^-1 (Bd' X Ad + S')
         XB = X @ Bd
         K = np.linalg.solve(R + Bd.T @ XB, XB.T @ Ad_orig + S.T)
+    return X, K, info
+
+
+def _dare_pencil(Ad, Bd, Q, R, S, rcond):
+    """X, K, info by scipy's QZ method on the symplectic pencil (R singular: no R^-1)."""
+    import scipy.linalg
+
+    nx, nu = Bd.shape
+    try:
+        X = scipy.linalg.solve_discrete_are(Ad, Bd, Q, R, s=S)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        raise SolverError(
+            f"dare: R is singular to working precision (reciprocal condition number "
+            f"{rcond:.1e}) and the pencil (QZ) method failed: {exc}"
+        ) from None
+    X = 0.5 * (X + X.T)
+    XB = X @ Bd
+    cross = XB.T @ Ad if S is None else XB.T @ Ad + S.T
+    K = np.linalg.solve(R + Bd.T @ XB, cross)
+    work = RiccatiWorkspace.allocate(nx, nu)
+    A0, Q0 = Ad, Q
+    if S is not None:  # the residual of the equation without the cross term, as for SDA
+        RiSt = np.linalg.lstsq(R, S.T, rcond=None)[0]
+        A0, Q0 = np.ascontiguousarray(Ad - Bd @ RiSt), Q - S @ RiSt
+    info = {
+        "method": "qz",
+        "refine": 0,
+        "stein_iterations": 0,
+        "iterations": 0,
+        "change": 0.0,
+        "reciprocal_condition_R": rcond,
+        "residual": dare_residual(A0, Bd, np.ascontiguousarray(Q0), R, X, work),
+    }
     return X, K, info
 
 
