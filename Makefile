@@ -11,7 +11,7 @@ help:
 	@echo "make test-fast the test suite without the tests marked slow"
 	@echo "make summary   print the model summary (sizes, frequencies, kernel timings)"
 	@echo "make bench     run the benchmark: prints a table, writes bench.json and bench_modes.png"
-	@echo "make sweeps    run the shipped sweeps (mismatch, docking) on 2 local workers into sweeps/"
+	@echo "make sweeps    run the shipped sweeps (mismatch, docking, saturation, delay) on 2 local workers into sweeps/"
 	@echo "make lint      ruff: lint and check the formatting"
 	@echo "make clean     remove build files and Numba caches (the source-keyed ones in"
 	@echo "               XDG_CACHE_HOME/spacerobot, ~/.cache/spacerobot by default)"
@@ -37,6 +37,8 @@ bench:
 sweeps:
 	$(PYTHON) -m spacerobot.sweep mismatch --out sweeps/mismatch
 	$(PYTHON) -m spacerobot.sweep docking --out sweeps/docking
+	$(PYTHON) -m spacerobot.sweep saturation --out sweeps/saturation
+	$(PYTHON) -m spacerobot.sweep delay --out sweeps/delay
 
 lint:
 	$(PYTHON) -m ruff check .

@@ -25,10 +25,29 @@ def _case2(**changes):
 
 
 def test_a_riccati_failure_stops_the_run_with_its_time_and_the_cap():
-    r = simulate(_case2(**{"simulation.duration": 0.05, "vibration.riccati_max_iter": 1}))
+    sc = _case2(
+        **{
+            "simulation.duration": 0.05,
+            "vibration.riccati_max_iter": 1,
+            "vibration.riccati_fallback": False,
+        }
+    )
+    r = simulate(sc)
     assert r.status == RICCATI_FAILED and not r.success
     assert "Riccati solver did not converge at t = 0.0000 s" in r.message and "cap 1" in r.message
     assert len(r.t) == 1 and np.isfinite(r.final_state).all()
+
+
+def test_a_failed_compiled_riccati_solve_falls_back_to_scipy():
+    """With the doubling capped at one iteration the compiled solvers fail at every sample;
+    scipy's QZ method solves the DARE instead (counted), and the run is the normal one."""
+    short = {"simulation.duration": 0.05}
+    normal = simulate(_case2(**short))
+    capped = simulate(_case2(**short, **{"vibration.riccati_max_iter": 1}))
+    assert capped.success, capped.message
+    assert capped.riccati_fallback.sum() >= 1 and normal.riccati_fallback.sum() == 0
+    scale = np.abs(normal.q).max(axis=0) + 1e-3
+    assert (np.abs(capped.q - normal.q) / scale).max() < 1e-6
 
 
 def test_the_cli_writes_a_failed_run_and_exits_1(tmp_path):
@@ -49,6 +68,8 @@ def test_the_cli_writes_a_failed_run_and_exits_1(tmp_path):
             "tracking.tip_acceleration=none",
             "--set",
             "vibration.riccati_max_iter=1",
+            "--set",
+            "vibration.riccati_fallback=false",
         ]
     )
     assert code == 1

@@ -30,10 +30,11 @@ def numeric(rows, column):
     return np.array(out)
 
 
-def _groups(x, bins=8):
-    """Bin edges grouping the values of one axis: the distinct values, or quantile bins."""
+def _groups(x, bins=8, most=16):
+    """Bin edges grouping the values of one axis: its distinct values (up to `most`), or
+    `bins` quantile bins."""
     distinct = np.unique(x[np.isfinite(x)])
-    if distinct.size <= bins:
+    if distinct.size <= most:
         return distinct, None
     edges = np.quantile(x[np.isfinite(x)], np.linspace(0, 1, bins + 1))
     return 0.5 * (edges[:-1] + edges[1:]), edges
@@ -46,7 +47,8 @@ def plot_sweep(rows, labels, tolerance, title, path=None):
     per axis value
     (per quantile bin for random axes), with the share that finished without
     diverging. Bottom row: max(|e_x|, |e_y|) at the end of each run, on a log
-    scale; failed runs sit at the top edge. An axis of words (a law, a choice)
+    scale; failed runs sit at the top edge. An axis whose positive values
+    span more than two decades is drawn on a log scale. An axis of words (a law, a choice)
     gets a panel of its own, and splits the other panels into one curve per
     word (the first such axis). Returns the figure (written to `path` if given).
 
@@ -137,6 +139,9 @@ def plot_sweep(rows, labels, tolerance, title, path=None):
             for a_ in axes[:, j]:
                 a_.set_xticks(centres, cats)
                 a_.set_xlim(-0.5, len(cats) - 0.5)
+        elif np.nanmin(x) > 0 and np.nanmax(x) > 100 * np.nanmin(x):  # spans decades
+            for a_ in axes[:, j]:
+                a_.set_xscale("log")
         ax.set_xlabel(name)
         ax.set_ylabel("final max(|e_x|, |e_y|) [m]")
         ax.grid(alpha=0.3, which="both")

@@ -111,23 +111,121 @@ def measure(kern, w, x, Q):
 
 @njit(cache=True)
 def seen_state(w, x, k):
-    """The state the controller sees at sample k: x, or x plus that sample's noise (the tip
-    deflections, rates and accelerations made noisy to match)."""
-    if not w.settings.noise:
+    """The state the controller sees at sample k: x itself, or x with that sample's noise and
+    the sensor offsets added, or, while the sensors are stuck, the last state seen before
+    (the tip deflections, rates and accelerations made to match)."""
+    st = w.settings
+    if not (st.noise or st.bias or st.stuck_samples > 0):
         return x
-    ms, noise = w.measurement, w.plant.noise
+    ms, noise, fd = w.measurement, w.plant.noise, w.faults
     m2 = x.shape[0]
+    n = m2 // 2
+    stuck = st.stuck_start <= k < st.stuck_start + st.stuck_samples and k > 0
+    if stuck:
+        for i in range(m2):
+            ms.xm[i] = fd.last_xm[i]
+        tip_values(w.model.tip1, w.model.tip2, ms.xm[6:n], ms.u)
+        tip_values(w.model.tip1, w.model.tip2, ms.xm[n + 6 :], ms.ud)
+        ms.udd[0] = fd.last_udd[0]
+        ms.udd[1] = fd.last_udd[1]
+        return ms.xm
     for i in range(m2):
-        ms.xm[i] = x[i] + noise[k, i]
+        ms.xm[i] = x[i]
+    if st.noise:
+        for i in range(m2):
+            ms.xm[i] += noise[k, i]
+    if st.bias:
+        for i in range(m2):
+            ms.xm[i] += fd.bias[i]
     sense_tips(w, ms.xm)
-    ms.udd[0] += noise[k, m2]
-    ms.udd[1] += noise[k, m2 + 1]
+    if st.noise:
+        ms.udd[0] += noise[k, m2]
+        ms.udd[1] += noise[k, m2 + 1]
+    if st.bias:
+        ms.udd[0] += fd.bias[m2]
+        ms.udd[1] += fd.bias[m2 + 1]
+    for i in range(m2):
+        fd.last_xm[i] = ms.xm[i]
+    fd.last_udd[0] = ms.udd[0]
+    fd.last_udd[1] = ms.udd[1]
     return ms.xm
+
+
+@njit(cache=True)
+def apply_faults(w, k, sample_start):
+    """The input that reaches the plant: state.Q becomes G F_applied, where F_applied is the
+    controller's real forces F = G^-1 Q after the faults of ``[faults]`` at sample k (an
+    overrun's delay and skip only at a sample's start, ``sample_start``)."""
+    st = w.settings
+    if not st.faults:
+        return
+    fd, Q, Gi = w.faults, w.state.Q, w.model.G_inv
+    n = Q.shape[0]
+    F, out = fd.F_command, fd.F_applied
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += Gi[i, j] * Q[j]
+        F[i] = s
+    if sample_start and st.delay > 0:
+        slot = k % (st.delay + 1)
+        for i in range(n):
+            fd.queue[slot, i] = F[i]
+        if k >= st.delay:
+            src = (k - st.delay) % (st.delay + 1)
+            for i in range(n):
+                F[i] = fd.queue[src, i]
+        else:
+            for i in range(n):
+                F[i] = 0.0
+    if sample_start and st.skip_every > 0 and k > 0 and k % st.skip_every == 0:
+        for i in range(n):
+            F[i] = out[i]  # this sample's new input is lost: the previous one stays
+    for i in range(n):
+        lim = fd.limits[i]
+        F[i] = min(max(F[i], -lim), lim)
+    c = st.failed_channel
+    if c >= 0:
+        if k >= st.failure_sample:
+            F[c] = fd.held[0] if st.failure_hold else 0.0
+        elif sample_start:
+            fd.held[0] = F[c]
+    G = fd.G
+    for i in range(n):
+        out[i] = F[i]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += G[i, j] * F[j]
+        Q[i] = s
 
 
 # ---------------------------------------------------------------------------
 # the controller
 # ---------------------------------------------------------------------------
+
+
+def scipy_dare(Ad, Bd, Q, R, X):
+    """X of the DARE (4.47) by scipy's QZ method, in place; False if it fails (Python)."""
+    import scipy.linalg
+
+    try:
+        sol = scipy.linalg.solve_discrete_are(Ad, Bd, Q, R)
+    except (ValueError, np.linalg.LinAlgError):
+        return False
+    if not np.all(np.isfinite(sol)):
+        return False
+    X[:, :] = 0.5 * (sol + sol.T)
+    return True
+
+
+@njit(cache=True)
+def scipy_fallback(Ad, Bd, Q, R, X):
+    """scipy_dare from compiled code (object mode: milliseconds, only where the compiled
+    solvers failed)."""
+    with numba.objmode(ok="boolean"):
+        ok = scipy_dare(Ad, Bd, Q, R, X)
+    return ok
 
 
 @njit(cache=True)
@@ -139,7 +237,9 @@ def solve_riccati(w):
     Newton tolerance. Cold start (first sample, a failed warm start, or
     ``riccati = "sda"``): structure-preserving doubling, which alone is
     accurate to about 1e-6 on this robot (its early doublings lose digits),
-    then one Newton step (about 1e-11, see spacerobot.control.riccati).
+    then one Newton step (about 1e-11, see spacerobot.control.riccati). Where
+    both fail, scipy's QZ method (``riccati_fallback``, counted in the report
+    and the logs) before the sample is declared failed.
     """
     st, rb, md, state = w.settings, w.riccati, w.model, w.state
     iterations = w.report.riccati_iterations
@@ -164,23 +264,26 @@ def solve_riccati(w):
     )
     iterations[0] = iters
     state.have_X[0] = 0
+    if ok:
+        _, _, stein, change = riccati.newton_dare(
+            rb.Ad,
+            rb.Bd,
+            md.Qw,
+            md.Rw,
+            state.X,
+            rb.ric,
+            st.riccati_tol,
+            1,
+            st.riccati_tol,
+            st.riccati_max_iter,
+        )
+        iterations[0] += stein
+        ok = math.isfinite(change)
     if not ok:
-        return False
-    _, _, stein, change = riccati.newton_dare(
-        rb.Ad,
-        rb.Bd,
-        md.Qw,
-        md.Rw,
-        state.X,
-        rb.ric,
-        st.riccati_tol,
-        1,
-        st.riccati_tol,
-        st.riccati_max_iter,
-    )
-    iterations[0] += stein
-    if not math.isfinite(change):
-        return False
+        if not (st.riccati_fallback and scipy_fallback(rb.Ad, rb.Bd, md.Qw, md.Rw, state.X)):
+            return False
+        w.report.riccati_fallbacks[0] += 1
+        state.fallback[0] = 1
     state.have_X[0] = 1
     return True
 
@@ -375,6 +478,8 @@ def log_sample(w, k, x):
     lg.u23[k] = ms.u[1]
     lg.riccati_iterations[k] = w.report.riccati_iterations[0]
     lg.gain_error[k] = w.state.gain_error[0]
+    lg.riccati_fallback[k] = w.state.fallback[0]
+    w.state.fallback[0] = 0
 
 
 @njit(cache=True)
@@ -408,6 +513,7 @@ def plant_period(kern, w, sample):
                 )
                 if code != RUNNING:
                     return code
+                apply_faults(w, sample, False)
             if not forward_dynamics(
                 kern[0], kern[1], xs[:n], xs[n:], Q, pl.p, pl.K, ib.M, ib.h, ib.L, ms.qdd
             ):
@@ -435,7 +541,8 @@ def sample_begin(kern, w, k):
 
 @njit(cache=True)
 def sample_end(kern, w, k, n_samples):
-    """Log sample k and advance the plant to k + 1. Status code (RUNNING to go on)."""
+    """Apply the faults, log sample k and advance the plant to k + 1. Status code."""
+    apply_faults(w, k, True)
     log_sample(w, k, w.state.x)
     if k == n_samples:
         return FINISHED
@@ -493,6 +600,7 @@ def _sample_map(kern, w, k, first):
     code = control(kern, w, k * w.settings.period, x, True, first)
     if code != RUNNING:
         return code
+    apply_faults(w, k, True)
     code = plant_period(kern, w, k)
     if code != RUNNING:
         return code

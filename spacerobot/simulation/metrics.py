@@ -20,6 +20,8 @@ __all__ = [
     "true_outcome",
     "Bursting",
     "bursting",
+    "true_errors",
+    "docking_lost_at",
     "RIGID_FORCES",
     "BURST_WINDOW",
     "OSCILLATION_RATIO",
@@ -93,6 +95,34 @@ def true_outcome(result):
     t_all = np.arange(int(round(sim.duration / sim.period)) + 1) * sim.period
     ydd = -(a * w**2)[None, :2] * np.sin(np.outer(t_all, w[:2]) + ph[:2])
     return e, ed, float(tips.max()), float(np.hypot(ydd[:, 0], ydd[:, 1]).max())
+
+
+def true_errors(result):
+    """(K+1, 3) true errors y_t - y_e at every sample, from the plant's states.
+
+    The logged errors are those the controller saw (noisy, biased or stuck
+    under ``[noise]`` and ``[faults]``); these use the states and the target.
+    """
+    from spacerobot.model.robot import Robot
+
+    sc = result.scenario
+    robot = Robot(params=sc.plant.parameters(sc.robot))
+    y_t = np.array([sc.target.evaluate(t)[0] for t in result.t])
+    y_e = np.array([robot.end_effector(q) for q in result.q])
+    return y_t - y_e
+
+
+def docking_lost_at(result, docking=None, errors=None):
+    """The first time at or after t_s at which the true position or angle error leaves the
+    docking tolerances, or None (it never does, or the run ended before t_s)."""
+    docking = docking or Docking()
+    e = true_errors(result) if errors is None else errors
+    after = result.t >= result.scenario.tracking.t_s
+    out = after & (
+        (np.maximum(np.abs(e[:, 0]), np.abs(e[:, 1])) > docking.position)
+        | (np.abs(e[:, 2]) > docking.angle)
+    )
+    return float(result.t[np.argmax(out)]) if out.any() else None
 
 
 #: Names of the rigid real forces and torques F[:, :6] (Eq. 2.17).

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spacerobot.simulation.metrics import RIGID_FORCES, Docking, bursting
+from spacerobot.simulation.metrics import RIGID_FORCES, Docking, bursting, docking_lost_at
 
 __all__ = ["atomic_write", "write_text", "write_results", "summarize", "versions", "peak_forces"]
 
@@ -152,6 +152,10 @@ def summarize(result, settle_time=None):
         "final_tip_deflection_m": [float(result.u12[-1]), float(result.u23[-1])],
         "peak_forces": peak_forces(result),
         "docked": Docking().docked(result),
+        "riccati_fallbacks": int(result.riccati_fallback.sum()),
+        "faults": sc.faults.active(),
+        "docking_lost_at_s": docking_lost_at(result),
+        "failed_at_s": None if result.success else float(result.t[-1]),
         "docking_criterion": Docking().__dict__,
         "bursting": bursting(result.F_rigid[:, :6], names=RIGID_FORCES).__dict__,
         "wall_time_s": float(result.wall_time),

@@ -36,6 +36,8 @@ __all__ = [
     "Vibration",
     "Plant",
     "Noise",
+    "Faults",
+    "channel_names",
     "load_scenario",
     "list_scenarios",
     "scenario_path",
@@ -85,6 +87,13 @@ def finite(value, where):
     return _number(value, where)
 
 
+def limit(value, where):
+    """A positive number or inf (no limit)."""
+    if isinstance(value, float) and value == math.inf:
+        return value
+    return positive(value, where)
+
+
 def integer(low, high=None):
     def check(value, where):
         if isinstance(value, bool) or not isinstance(value, numbers.Integral):
@@ -125,13 +134,21 @@ def vector(length, item=finite):
     return check
 
 
-def number_or_vector(value, where):
-    """A finite number, or a non-empty list of finite numbers (its length checked elsewhere)."""
-    if isinstance(value, (list, tuple)):
-        if not value:
-            raise ScenarioError(f"{where} = []: expected a number or a list of numbers")
-        return tuple(finite(v, f"{where}[{k}]") for k, v in enumerate(value))
-    return finite(value, where)
+def one_or_list(item):
+    """A check: one value passing `item`, or a non-empty list of them (length checked elsewhere)."""
+
+    def check(value, where):
+        if isinstance(value, (list, tuple)):
+            if not value:
+                raise ScenarioError(f"{where} = []: expected a number or a list of numbers")
+            return tuple(item(v, f"{where}[{k}]") for k, v in enumerate(value))
+        return item(value, where)
+
+    return check
+
+
+#: A finite number or a list of them; a limit (:func:`limit`) or a list of them.
+number_or_vector, limits = one_or_list(finite), one_or_list(limit)
 
 
 def text(value, where):
@@ -309,6 +326,9 @@ class Vibration(Section):
         1.0e-6, positive, "relative change of X ending the warm-started Newton steps"
     )
     riccati_max_iter: int = section_field(200, integer(1), "iteration cap of the Riccati solver")
+    riccati_fallback: bool = section_field(
+        True, boolean, "when the compiled solve fails, scipy's (QZ) before the run fails"
+    )
 
 
 @dataclass(frozen=True)
@@ -410,6 +430,144 @@ class Noise(Section):
         return np.random.default_rng(self.seed).standard_normal((rows, std.size)) * std
 
 
+def channel_names(n_modes):
+    """Names of the real forces F (Eq. 2.17): Fx, Fy, M0..M3, tau1_1..tau1_N, tau2_1..tau2_N."""
+    return ("Fx", "Fy", "M0", "M1", "M2", "M3") + tuple(
+        f"tau{i}_{j}" for i in (1, 2) for j in range(1, n_modes + 1)
+    )
+
+
+@dataclass(frozen=True)
+class Faults(Section):
+    """Hardware limits and faults, applied to the plant's inputs or to the sensors.
+
+    The controller's model and laws are never changed: it computes its input
+    as always, and what reaches the plant (or what the controller sees) is
+    altered. Every key can be a sweep axis.
+
+    - Saturation: each real force (Eq. 2.17) is clipped to +-its limit.
+    - A failed actuator: from ``failure_time`` the channel ``failed_actuator``
+      gives zero (``failure_mode = "zero"``) or stays at its last value
+      (``"hold"``).
+    - Stuck sensors: from ``stuck_from`` for ``stuck_samples`` samples the
+      controller sees the last measurement taken before.
+    - Sensor bias: constant offsets on what the controller sees.
+    - Computation overrun: the new input applied ``delay`` samples late (zero
+      input before the first one arrives); every ``skip_every``-th sample's
+      new input lost (the previous one held).
+    """
+
+    force_limit: tuple = section_field(math.inf, limits, "|Fx|, |Fy| [N]: one limit or two")
+    torque_limit: tuple = section_field(math.inf, limits, "|M0|..|M3| [N m]: one limit or four")
+    actuator_limit: tuple = section_field(
+        math.inf, limits, "each piezo moment [N m]: one limit or 2N"
+    )
+    failed_actuator: str = section_field(
+        "none", text, "the failing channel (Fx, Fy, M0..M3, tau1_1.., tau2_1..) or none"
+    )
+    failure_time: float = section_field(0.0, nonnegative, "from when it fails [s]")
+    failure_mode: str = section_field(
+        "zero", choice("zero", "hold"), "zero, or hold its last value"
+    )
+    stuck_from: float = section_field(0.0, nonnegative, "when the sensors stick [s]")
+    stuck_samples: int = section_field(0, integer(0), "for how many samples (0: never)")
+    bias_q_r: float = section_field(0.0, finite, "offset on the rigid coordinates [m, rad]")
+    bias_qd_r: float = section_field(0.0, finite, "offset on the rigid rates [m/s, rad/s]")
+    bias_xi: float = section_field(0.0, finite, "offset on the elastic coordinates [m]")
+    bias_xi_rate: float = section_field(0.0, finite, "offset on the elastic rates [m/s]")
+    bias_tip_acceleration: float = section_field(
+        0.0, finite, "offset on the measured tip accelerations [m/s^2]"
+    )
+    delay: int = section_field(0, integer(0), "samples between computing an input and applying it")
+    skip_every: int = section_field(
+        0, integer(0), "every k-th sample's new input is lost (0: none)"
+    )
+
+    BIASES = ("bias_q_r", "bias_qd_r", "bias_xi", "bias_xi_rate", "bias_tip_acceleration")
+
+    def limit_vector(self, n_modes):
+        """The (n,) limits of the real forces, inf where there is none."""
+        m = 2 * n_modes
+        out = []
+        for value, size in (
+            (self.force_limit, 2),
+            (self.torque_limit, 4),
+            (self.actuator_limit, m),
+        ):
+            out += list(value) if isinstance(value, tuple) else [value] * size
+        return np.array(out, dtype=float)
+
+    def bias_vector(self, n_modes):
+        """(2n + 2,) offsets on [q; qd; u12'', u23''] as the noise is laid out."""
+        m = 2 * n_modes
+        return np.concatenate(
+            [
+                np.full(6, self.bias_q_r),
+                np.full(m, self.bias_xi),
+                np.full(6, self.bias_qd_r),
+                np.full(m, self.bias_xi_rate),
+                np.full(2, self.bias_tip_acceleration),
+            ]
+        )
+
+    @property
+    def saturates(self):
+        return any(
+            (v != math.inf) if not isinstance(v, tuple) else any(x != math.inf for x in v)
+            for v in (self.force_limit, self.torque_limit, self.actuator_limit)
+        )
+
+    @property
+    def biased(self):
+        return any(getattr(self, k) != 0.0 for k in self.BIASES)
+
+    def active(self):
+        """{key: value} of the faults that are on (empty when none)."""
+        on = {}
+        if self.saturates:
+            on.update(
+                force_limit=self.force_limit,
+                torque_limit=self.torque_limit,
+                actuator_limit=self.actuator_limit,
+            )
+        if self.failed_actuator != "none":
+            on.update(
+                failed_actuator=self.failed_actuator,
+                failure_time=self.failure_time,
+                failure_mode=self.failure_mode,
+            )
+        if self.stuck_samples > 0:
+            on.update(stuck_from=self.stuck_from, stuck_samples=self.stuck_samples)
+        on.update({k: getattr(self, k) for k in self.BIASES if getattr(self, k) != 0.0})
+        if self.delay:
+            on["delay"] = self.delay
+        if self.skip_every:
+            on["skip_every"] = self.skip_every
+        return on
+
+    def check(self, n_modes, continuous, at=""):
+        """Cross-field checks against the robot and the time base (ScenarioError)."""
+        m = 2 * n_modes
+        for name, size in (("force_limit", 2), ("torque_limit", 4), ("actuator_limit", m)):
+            value = getattr(self, name)
+            if isinstance(value, tuple) and len(value) != size:
+                raise ScenarioError(
+                    f"{at}faults.{name} = {list(value)!r}: expected one limit or a list of {size}"
+                )
+        names = channel_names(n_modes)
+        if self.failed_actuator != "none" and self.failed_actuator not in names:
+            raise ScenarioError(
+                f"{at}faults.failed_actuator = {self.failed_actuator!r}: expected none or one "
+                f"of {', '.join(names)} (robot.n_modes = {n_modes})"
+            )
+        if continuous and (self.delay or self.skip_every):
+            key = "delay" if self.delay else "skip_every"
+            raise ScenarioError(
+                f"{at}faults.{key} = {getattr(self, key)!r}: counted in samples, expected "
+                "simulation.continuous = false"
+            )
+
+
 SECTIONS = {
     "simulation": Simulation,
     "initial": Initial,
@@ -418,6 +576,7 @@ SECTIONS = {
     "vibration": Vibration,
     "plant": Plant,
     "noise": Noise,
+    "faults": Faults,
 }
 
 
@@ -531,6 +690,7 @@ class Scenario(Document):
     vibration: Vibration = field(default_factory=Vibration)
     plant: Plant = field(default_factory=Plant)
     noise: Noise = field(default_factory=Noise)
+    faults: Faults = field(default_factory=Faults)
 
     @classmethod
     def from_dict(cls, document, source="<dict>"):
@@ -581,6 +741,7 @@ class Scenario(Document):
                     f"a list of 2 N = {m} numbers (robot.n_modes = "
                     f"{self.robot.n_modes})"
                 )
+        self.faults.check(self.robot.n_modes, self.simulation.continuous, at)
         free = [n for n in RIGID_NAMES if n not in self.tracking.prescribed]
         self.plant.parameters(self.robot, source="plant" if source is None else source)
         if "th3" not in free:

@@ -19,7 +19,8 @@ from spacerobot.control import controller, tracking, vibration
 from spacerobot.errors import ParameterError
 from spacerobot.model.robot import Model
 from spacerobot.simulation import loop
-from spacerobot.simulation.scenario import RIGID_NAMES, Scenario
+from spacerobot.simulation.limits import RunLimits, check_run
+from spacerobot.simulation.scenario import RIGID_NAMES, Scenario, channel_names
 from spacerobot.simulation.workspace import Settings, allocate
 
 __all__ = ["simulate", "SimulationResult", "Simulator", "STATUS"]
@@ -36,11 +37,14 @@ class SimulationResult:
     ----------
     t : (K+1,) sample times [s]
     q, qd : (K+1, n) states at the samples
-    F, F_rigid, F_disturbance, F_lqr : (K+1, n) real forces and their parts
+    F, F_rigid, F_disturbance, F_lqr : (K+1, n) real forces applied to the plant, and the
+        parts the controller computed (they add up to F unless ``[faults]`` alter the input)
     e, ed, y_t, y_e, V : (K+1, 3)
     u12, u23 : (K+1,) tip deflections [m]
     riccati_iterations : (K+1,) doublings of the Riccati solver per sample
     gain_error : (K+1,) relative gain error per sample (zero unless check_gain)
+    riccati_fallback : (K+1,) 1 where scipy solved the sample's DARE after the compiled solvers
+        failed (``vibration.riccati_fallback``)
     final_state : (2n,) the last plant state [q; qd] (past the last row if the run diverged)
     status : Status (0 finished, 1 diverged, 2 Riccati failure, 3 singular, 4 interrupted)
     message : str
@@ -65,6 +69,7 @@ class SimulationResult:
     u23: np.ndarray
     riccati_iterations: np.ndarray
     gain_error: np.ndarray
+    riccati_fallback: np.ndarray
     status: int
     message: str
     wall_time: float
@@ -88,6 +93,7 @@ class SimulationResult:
         "u12",
         "u23",
         "riccati_iterations",
+        "riccati_fallback",
         "final_state",
     )
 
@@ -123,6 +129,7 @@ def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
         noise=bool(scenario.noise.active),
         freeze_sgn=False,
         riccati_max_iter=int(vb.riccati_max_iter),
+        riccati_fallback=bool(vb.riccati_fallback),
         period=float(sim.period),
         beta=float(tr.beta),
         eps=float(tr.eps),
@@ -131,6 +138,25 @@ def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
         divergence_bound=float(sim.divergence_bound),
         riccati_tol=float(vb.riccati_tol),
         newton_tol=float(vb.newton_tol),
+        **_fault_settings(scenario),
+    )
+
+
+def _fault_settings(scenario):
+    """The Settings fields of the scenario's ``[faults]``."""
+    fl, T = scenario.faults, scenario.simulation.period
+    names = channel_names(scenario.robot.n_modes)
+    failed = names.index(fl.failed_actuator) if fl.failed_actuator != "none" else -1
+    return dict(
+        faults=fl.saturates or failed >= 0 or fl.delay > 0 or fl.skip_every > 0,
+        failed_channel=failed,
+        failure_sample=int(math.ceil(fl.failure_time / T - 1e-9)),
+        failure_hold=fl.failure_mode == "hold",
+        delay=int(fl.delay),
+        skip_every=int(fl.skip_every),
+        bias=fl.biased,
+        stuck_start=int(math.ceil(fl.stuck_from / T - 1e-9)),
+        stuck_samples=int(fl.stuck_samples),
     )
 
 
@@ -151,6 +177,11 @@ class Simulator:
     check_gain : bool
         Also solve every sample's Riccati equation to full convergence and log
         the relative gain error of the solution the loop uses (``gain_error``).
+    limits : RunLimits, optional
+        What the run may need in memory and estimated time
+        (``spacerobot.simulation.limits``); a scenario beyond them, or whose
+        target or initial energy is not finite, raises ParameterError before
+        anything is allocated.
 
     Attributes
     ----------
@@ -161,8 +192,16 @@ class Simulator:
     status : Status
     """
 
-    def __init__(self, scenario: Scenario, law=None, law_params=None, check_gain=False):
+    def __init__(
+        self,
+        scenario: Scenario,
+        law=None,
+        law_params=None,
+        check_gain=False,
+        limits: RunLimits | None = None,
+    ):
         self.scenario = sc = scenario
+        check_run(sc, limits)
         self.model = model = Model(sc.robot)
         if sc.vibration.law != "none" and model.G_inv is None:
             raise ParameterError(
@@ -214,6 +253,8 @@ class Simulator:
             )
         )
         md.Rw[:] = vb.r_weight * np.eye(2 * N)
+        w.faults.limits[:] = sc.faults.limit_vector(N)
+        w.faults.bias[:] = sc.faults.bias_vector(N)
         ini, x = sc.initial, w.state.x
         x[:6] = ini.q_r
         x[6:n] = ini.xi
@@ -283,7 +324,8 @@ class Simulator:
             return (
                 f"{STATUS[Status.RICCATI_FAILED]} at t = {t:.4f} s (after "
                 f"{int(w.report.riccati_iterations[0])} doublings, cap "
-                f"{sc.vibration.riccati_max_iter})"
+                f"{sc.vibration.riccati_max_iter}"
+                + ("; scipy's QZ failed too)" if sc.vibration.riccati_fallback else ")")
             )
         if self.status in STATUS:
             return f"{STATUS[self.status]} at t = {t:.4f} s"
@@ -310,7 +352,13 @@ class Simulator:
 
 
 def simulate(
-    scenario: Scenario, chunk=250, progress=None, law=None, law_params=None, check_gain=False
+    scenario: Scenario,
+    chunk=250,
+    progress=None,
+    law=None,
+    law_params=None,
+    check_gain=False,
+    limits=None,
 ):
     """Run a scenario to its end (or until it fails) and return a SimulationResult.
 
@@ -323,13 +371,15 @@ def simulate(
     law, law_params : optional
         A control law of one's own and its parameters (see ``Simulator`` and
         ``spacerobot.control.controller``).
+    check_gain, limits : optional
+        See ``Simulator``.
 
     Notes
     -----
     Ctrl-C stops the run between chunks; the result then has status 4
     (interrupted) and holds every sample computed so far.
     """
-    sim = Simulator(scenario, law=law, law_params=law_params, check_gain=check_gain)
+    sim = Simulator(scenario, law=law, law_params=law_params, check_gain=check_gain, limits=limits)
     total = sim.n_samples + 1
     try:
         while sim.advance(chunk) == Status.RUNNING:

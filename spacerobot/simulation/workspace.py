@@ -13,6 +13,8 @@ part                     holds
                          tip values, the target, the law constants, LQR weights
 ``plant``                the simulated plant's constants (they differ under
                          ``[plant]`` mismatch) and the drawn sensor noise
+``faults``               the limits, offsets, input queue and held values of
+                         ``[faults]``
 ``state``                what one sample hands the next: the plant state, the
                          held input, the Riccati solution of the warm start,
                          the decay rates alpha, the signs of z
@@ -44,6 +46,7 @@ __all__ = [
     "Settings",
     "ModelData",
     "PlantData",
+    "FaultData",
     "LoopState",
     "Measurement",
     "TrackingBuffers",
@@ -80,7 +83,17 @@ class Settings(NamedTuple):
     check_gain: bool  # solve each DARE to full convergence as well
     noise: bool  # the controller sees the drawn noise
     freeze_sgn: bool  # hold sgn(z) (the loop diagnosis linearises with it)
+    faults: bool  # a fault or limit alters the plant's input ([faults])
+    failed_channel: int  # index of the failed real force (-1: none)
+    failure_sample: int  # from this sample
+    failure_hold: bool  # it holds its last value (else gives zero)
+    delay: int  # samples between computing an input and applying it
+    skip_every: int  # every k-th sample's new input is lost (0: none)
+    bias: bool  # the controller sees constant sensor offsets
+    stuck_start: int  # the sensors stick from this sample ...
+    stuck_samples: int  # ... for this many (0: never)
     riccati_max_iter: int
+    riccati_fallback: bool  # scipy's solver when the compiled one fails
     period: float  # T [s]
     beta: float
     eps: float
@@ -151,6 +164,31 @@ class PlantData(NamedTuple):
         )
 
 
+class FaultData(NamedTuple):
+    """What the faults of ``[faults]`` need: limits, offsets, the input queue, held values."""
+
+    G: np.ndarray  # (n, n) input matrix: Q = G F
+    limits: np.ndarray  # (n,) of the real forces, inf where none
+    bias: np.ndarray  # (2n + 2,) sensor offsets, laid out as the noise
+    queue: np.ndarray  # (delay + 1, n) real forces computed, not yet applied
+    F_command: np.ndarray  # (n,) the real forces the controller computed
+    F_applied: np.ndarray  # (n,) the real forces applied to the plant
+    held: np.ndarray  # (1,) the failed channel's last value
+    last_xm: np.ndarray  # (2n,) the last state seen (stuck sensors)
+    last_udd: np.ndarray  # (2,) the last tip accelerations seen
+
+    @classmethod
+    def allocate(cls, model, n, delay=0):
+        G = np.ascontiguousarray(model.G)
+        return cls(
+            G,
+            np.full(n, np.inf),
+            np.zeros(2 * n + 2),
+            np.zeros((delay + 1, n)),
+            *_zeros(n, n, 1, 2 * n, 2),
+        )
+
+
 class LoopState(NamedTuple):
     """What one sample hands the next."""
 
@@ -161,6 +199,7 @@ class LoopState(NamedTuple):
     alpha: np.ndarray  # (3,) decay rates of Eq. (4.3) (alpha[0] for the original law)
     sgn: np.ndarray  # (3,) sgn(z_i) of Eq. (4.30)
     gain_error: np.ndarray  # (1,) relative gain error at the last sample (check_gain)
+    fallback: np.ndarray  # int64 (1,): scipy solved this sample's DARE
 
     @classmethod
     def allocate(cls, n, N):
@@ -173,6 +212,7 @@ class LoopState(NamedTuple):
             np.zeros(3),
             np.zeros(3),
             np.zeros(1),
+            np.zeros(1, np.int64),
         )
 
 
@@ -321,6 +361,7 @@ class Report(NamedTuple):
     sample: np.ndarray  # int64: the last sample computed (or the next to compute)
     state_index: np.ndarray  # int64: the state entry that diverged (-1 if none)
     riccati_iterations: np.ndarray  # int64: doublings of the last Riccati solve
+    riccati_fallbacks: np.ndarray  # int64: samples whose DARE scipy solved
 
     @classmethod
     def allocate(cls):
@@ -345,10 +386,11 @@ class Logs(NamedTuple):
     u23: np.ndarray
     riccati_iterations: np.ndarray
     gain_error: np.ndarray
+    riccati_fallback: np.ndarray  # 1 where scipy solved the sample's DARE
 
     @classmethod
     def allocate(cls, rows, n):
-        return cls(*_zeros(*([(rows, n)] * 6 + [(rows, 3)] * 5 + [rows] * 4)))
+        return cls(*_zeros(*([(rows, n)] * 6 + [(rows, 3)] * 5 + [rows] * 5)))
 
 
 class LoopWorkspace(NamedTuple):
@@ -357,6 +399,7 @@ class LoopWorkspace(NamedTuple):
     settings: Settings
     model: ModelData
     plant: PlantData
+    faults: FaultData
     state: LoopState
     measurement: Measurement
     tracking: TrackingBuffers
@@ -378,6 +421,7 @@ def allocate(settings: Settings, model, n_samples, plant=None, noise=None, n_par
         settings=settings,
         model=ModelData.allocate(model),
         plant=PlantData.allocate(model if plant is None else plant, noise),
+        faults=FaultData.allocate(model, n, settings.delay),
         state=LoopState.allocate(n, N),
         measurement=Measurement.allocate(n, N),
         tracking=TrackingBuffers.allocate(n_params),

@@ -70,7 +70,13 @@ FD_STEP = 1e-6
 
 # Parts of the workspace that carry the loop from one sample to the next (restored after a
 # diagnosis): (part, buffers); every buffer of LoopState and Report.
-_CARRIED = (("state", None), ("report", None), ("riccati", ("Kd",)), ("tracking", ("u_r",)))
+_CARRIED = (
+    ("state", None),
+    ("report", None),
+    ("faults", None),
+    ("riccati", ("Kd",)),
+    ("tracking", ("u_r",)),
+)
 
 
 def _carried(w):
@@ -306,6 +312,14 @@ def _accelerations(w):
     return np.concatenate([w.measurement.qdd[:6], w.measurement.udd])
 
 
+def _load(w, acc, X0, have_X):
+    """Set the measured accelerations [qdd_r; udd] and the Riccati warm start of a point."""
+    w.measurement.qdd[:6] = acc[:6]
+    w.measurement.udd[:] = acc[6:]
+    w.state.X[:] = X0
+    w.state.have_X[0] = have_X
+
+
 def _message(code):
     return STATUS_MESSAGES.get(Status(code), str(code))
 
@@ -314,7 +328,7 @@ def _spectrum_at(probe, k, nulls, E_condition):
     w, n = probe.base, probe.n
     kern = probe.sim.kernels
     sample_map = probe.entry("map")
-    state, ms = w.state, w.measurement
+    state = w.state
     if probe.entry("measure")(kern, w) != Status.RUNNING:
         return None, f"the mass matrix is singular at t = {k * probe.T:.4f} s"
     z0 = np.concatenate([state.x, _accelerations(w)])
@@ -332,10 +346,7 @@ def _spectrum_at(probe, k, nulls, E_condition):
 
     def f(z):
         state.x[:] = z[: 2 * n]
-        ms.qdd[:6] = z[2 * n : 2 * n + 6]
-        ms.udd[:] = z[2 * n + 6 :]
-        state.X[:] = X0
-        state.have_X[0] = have_X
+        _load(w, z[2 * n :], X0, have_X)
         c = sample_map(kern, frozen, k, False)
         if c != Status.RUNNING:
             raise SolverError(
@@ -569,7 +580,7 @@ def _analytic(probe, idx):
 def _finite_differences(probe, k, idx):
     """S and D by central differences of the compiled measurement and controller."""
     w = probe.frozen
-    state, ms = w.state, w.measurement
+    state = w.state
     kern = probe.sim.kernels
     measure, control = probe.entry("measure"), probe.entry("control")
     n = probe.n
@@ -583,10 +594,7 @@ def _finite_differences(probe, k, idx):
         return _accelerations(w)[idx]
 
     def controlled(acc):
-        ms.qdd[:6] = acc[:6]
-        ms.udd[:] = acc[6:]
-        state.X[:] = X0
-        state.have_X[0] = have_X
+        _load(w, acc, X0, have_X)
         code = control(kern, w, k, False)
         if code != Status.RUNNING:
             raise SolverError(

@@ -80,7 +80,7 @@ from pathlib import Path
 import numpy as np
 
 from spacerobot.errors import ParameterError, ScenarioError
-from spacerobot.simulation.metrics import Docking, true_outcome
+from spacerobot.simulation.metrics import Docking, docking_lost_at, true_outcome
 from spacerobot.simulation.results import atomic_write, versions
 from spacerobot.simulation.scenario import (
     Scenario,
@@ -120,6 +120,8 @@ COLUMNS = (
     "max_torque_Nm",
     "max_tip_deflection_m",
     "target_acceleration",
+    "faults",
+    "docking_lost_at",
     "wall_time",
 )
 #: Columns that differ between two executions of the same run.
@@ -461,6 +463,8 @@ def list_sweeps():
 
 def format_value(value):
     """A table cell: floats by repr (read back exactly), bools as true/false."""
+    if value is None:
+        return ""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
@@ -501,6 +505,8 @@ def run_one(run: Run, success: Docking, save_dir=None):
             max_torque_Nm=float(np.abs(F[:, 2:6]).max()),
             max_tip_deflection_m=tip,
             target_acceleration=acc,
+            faults=";".join(f"{k}={format_value(v)}" for k, v in summary["faults"].items()),
+            docking_lost_at=docking_lost_at(result, success),
         )
     except Exception as exc:  # noqa: BLE001 - the row records it
         row.update(status=ERROR, docked=False, message=f"{type(exc).__name__}: {exc}")

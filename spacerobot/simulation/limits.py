@@ -1,0 +1,175 @@
+"""What a run will need, checked before it starts: memory, time, and finite derived quantities.
+
+A scenario can be well formed and still impossible: a duration whose logs need
+more memory than the machine has, a substep count that would run for years, a
+target whose motion overflows, an initial state whose energy does. :func:`check_run`
+refuses each with a :class:`~spacerobot.errors.ParameterError` that names the key,
+its value and the limit or the estimate, before anything is allocated.
+
+The limits (:class:`RunLimits`) are half the machine's memory and 24 hours of
+estimated run time by default; ``python -m spacerobot.sim --max-memory GB
+--max-hours H`` or ``Simulator(..., limits=RunLimits(...))`` raise them.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from spacerobot.errors import ParameterError
+
+__all__ = ["RunLimits", "estimate", "check_run", "physical_memory"]
+
+#: Bytes of the logs per sample and coordinate (6 (n,) arrays of float64), per sample
+#: (five (3,) arrays and five scalars), and of the noise per sample and state entry.
+_PER_COORDINATE, _PER_SAMPLE = 6 * 8, (5 * 3 + 5) * 8
+
+#: Cost model of one sample [us]: c_plant n^2 per RK4 substep, c_control (4N)^2 for the
+#: controller (hold, Riccati, gain). Fitted to make bench at N = 5 (8 and 500 us); an
+#: estimate, meant to tell an hour from a year.
+_C_PLANT, _C_CONTROL = 0.03, 1.25
+
+
+def physical_memory():
+    """The machine's memory in bytes (8 GiB if it cannot be read)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 8 * 2**30
+
+
+@dataclass(frozen=True)
+class RunLimits:
+    """What a run may need: ``memory_bytes`` for its logs, ``run_time_s`` of estimated time.
+
+    None for a field means its default: half the machine's memory, 24 hours.
+    """
+
+    memory_bytes: float | None = None
+    run_time_s: float | None = None
+
+    @property
+    def memory(self):
+        return physical_memory() / 2 if self.memory_bytes is None else float(self.memory_bytes)
+
+    @property
+    def run_time(self):
+        return 24 * 3600.0 if self.run_time_s is None else float(self.run_time_s)
+
+
+def estimate(scenario):
+    """(bytes of the logs and noise, seconds of run time) a scenario will need, estimated."""
+    sim, N = scenario.simulation, scenario.robot.n_modes
+    n = 6 + 2 * N
+    rows = sim.duration / sim.period + 1.0
+    memory = rows * (n * _PER_COORDINATE + _PER_SAMPLE)
+    if scenario.noise.active:
+        memory += rows * (2 * n + 2) * 8
+    per_sample = sim.substeps * _C_PLANT * n * n + _C_CONTROL * (4 * N) ** 2
+    if sim.continuous:  # the controller at every stage (its gain once a sample)
+        per_sample += 4 * sim.substeps * 20.0
+    return memory, rows * per_sample * 1e-6
+
+
+def _size(b):
+    for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
+        if b >= scale:
+            return f"{b / scale:.3g} {unit}"
+    return f"{b / 2**10:.3g} KiB"
+
+
+def _duration(s):
+    for unit, scale, above in (
+        ("years", 365.25 * 86400, 1.0),
+        ("days", 86400, 2.0),
+        ("hours", 3600, 1.0),
+    ):
+        if s >= above * scale:
+            return f"{s / scale:.3g} {unit}"
+    return f"{s:.3g} s"
+
+
+def check_run(scenario, limits: RunLimits | None = None):
+    """Refuse a scenario that cannot fit in memory, would run too long, or overflows.
+
+    Raises
+    ------
+    ParameterError
+        Naming the key and its value and the estimate against the limit, or the
+        derived quantity that is not finite and where.
+    """
+    limits = limits or RunLimits()
+    sim = scenario.simulation
+    memory, seconds = estimate(scenario)
+    if memory > limits.memory:
+        raise ParameterError(
+            f"simulation.duration = {sim.duration!r} at simulation.period = {sim.period!r}: "
+            f"the logs of {sim.duration / sim.period:.3g} samples need {_size(memory)}, more than "
+            f"the limit {_size(limits.memory)} (raise it with --max-memory GB)"
+        )
+    if seconds > limits.run_time:
+        raise ParameterError(
+            f"simulation.substeps = {sim.substeps!r} over {sim.duration / sim.period:.3g} samples "
+            f"(simulation.duration = {sim.duration!r}): the run would take about "
+            f"{_duration(seconds)}, more than the limit {_duration(limits.run_time)} "
+            "(raise it with --max-hours H)"
+        )
+    _check_target(scenario)
+    _check_initial_energy(scenario)
+
+
+def _check_target(scenario):
+    """The target's position, velocity and acceleration stay finite over the run."""
+    tg, sim = scenario.target, scenario.simulation
+    rows = int(round(sim.duration / sim.period)) + 1
+    t = np.arange(rows) * sim.period
+    a, w, ph = (np.array(v, dtype=float) for v in (tg.amplitude, tg.frequency, tg.phase))
+    off, rate = np.array(tg.offset, dtype=float), np.array(tg.rate, dtype=float)
+    with np.errstate(all="ignore"):
+        arg = np.outer(t, w) + ph
+        derived = {
+            "position": off + a * np.sin(arg) + np.outer(t, rate),
+            "velocity": a * w * np.cos(arg) + rate,
+            "acceleration": -a * w * w * np.sin(arg),
+        }
+    first = []
+    for what, values in derived.items():
+        bad = ~np.isfinite(values)
+        if bad.any():
+            k, i = (int(v) for v in np.argwhere(bad)[0])
+            first.append((k, what, i, values[k, i]))
+    if first:
+        k, what, i, value = min(first)
+        culprits = ", ".join(
+            f"target.{key}[{i}] = {getattr(tg, key)[i]!r}"
+            for key in ("amplitude", "frequency", "phase", "offset", "rate")
+            if getattr(tg, key)[i] != 0.0
+        )
+        raise ParameterError(
+            f"{culprits}: the target's {what} is {value} at t = {t[k]:g} s: expected a "
+            "target whose motion stays finite over the run"
+        )
+
+
+def _check_initial_energy(scenario):
+    """The initial state's kinetic and strain energy are finite."""
+    from spacerobot.model.robot import Robot
+
+    robot = Robot(params=scenario.robot)
+    n, ini = robot.n, scenario.initial
+    q, qd = np.zeros(n), np.zeros(n)
+    q[:6], q[6:], qd[:6], qd[6:] = ini.q_r, ini.xi, ini.qd_r, ini.xi_rate
+    with np.errstate(all="ignore"):
+        try:
+            energy = robot.energy(q, qd)
+        except ValueError:
+            energy = math.inf
+    if not math.isfinite(energy):
+        raise ParameterError(
+            f"initial.xi = {ini.xi!r}, initial.xi_rate = {ini.xi_rate!r}, initial.qd_r = "
+            f"{list(ini.qd_r)!r}: the initial energy is {energy}: expected a state whose kinetic "
+            "and strain energy are finite"
+        )
