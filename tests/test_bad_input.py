@@ -501,6 +501,64 @@ CASES = [
         "known-case1",
         "Chapter 4",
     ),
+    # contradictory options
+    CLI("animate-without-plots", ["unknown-case1", "--animate", "--no-plots"], "--animate"),
+    CLI(
+        "animate-with-diagnose",
+        ["unknown-case1", "--diagnose", "0.1", "--animate"],
+        "--animate",
+        "--diagnose",
+    ),
+    CLI("max-memory-negative", ["unknown-case1", "--max-memory", "-1"], "--max-memory", "'-1'"),
+    CLI("max-hours-text", ["unknown-case1", "--max-hours", "long"], "--max-hours", "'long'"),
+    # well formed but impossible: memory, time, overflow (refused before any run)
+    CLI(
+        "logs-beyond-memory",
+        ["unknown-case1", "--duration", "1e7"],
+        "simulation.duration = 10000000.0",
+        "TiB",
+        "--max-memory",
+    ),
+    CLI(
+        "logs-beyond-a-given-memory",
+        ["unknown-case1", "--max-memory", "0.001"],
+        "simulation.duration = 5.0",
+        "1.02 MiB",
+    ),
+    CLI(
+        "substeps-beyond-a-day",
+        ["unknown-case1", "--substeps", "10000000"],
+        "simulation.substeps = 10000000",
+        "hours",
+        "--max-hours",
+    ),
+    CLI(
+        "case-mode-beyond-memory",
+        ["case2", "--duration", "1e7"],
+        "unknown-case2-full-modification",
+        "simulation.duration",
+    ),
+    U(
+        "target-overflows",
+        {"target.frequency": [1e300, 0.0, 0.0]},
+        "target.amplitude[0] = 10.0",
+        "target.frequency[0] = 1e+300",
+        "acceleration",
+    ),
+    U("target-rate-overflows", {"target.rate": [1e308, 0.0, 0.0]}, "target.rate[0]", "position"),
+    U("initial-energy-overflows", {"initial.xi": 1e200}, "initial.xi = 1e+200", "energy"),
+    # faults
+    U("faults-negative-limit", {"faults.force_limit": -1.0}, "faults.force_limit", "-1.0"),
+    U(
+        "faults-limit-list-length",
+        {"faults.torque_limit": [1e4, 1e4]},
+        "faults.torque_limit",
+        "a list of 4",
+    ),
+    U("faults-unknown-channel", {"faults.failed_actuator": "M7"}, "'M7'", "tau1_1"),
+    U("faults-unknown-mode", {"faults.failure_mode": "stuck"}, "'stuck'", "hold"),
+    U("faults-negative-delay", {"faults.delay": -1}, "faults.delay", "-1"),
+    U("faults-unknown-key", {"faults.latency": 1}, "faults", "latency"),
 ]
 
 
@@ -749,6 +807,14 @@ SWEEP_CASES = [
     ("sweep-workers-negative", {}, ["--workers -1"], ["--workers", "-1"]),
     ("sweep-workers-text", {}, ["--workers", "'many'"], ["--workers", "many"]),
     ("sweep-resume-without-out", {}, ["--resume", "--out"], ["--resume"]),
+    ("sweep-dry-run-with-resume", {}, ["--resume", "--dry-run"], ["--resume", "--out", "x"]),
+    ("sweep-dry-run-with-save-runs", {}, ["--save-runs", "--dry-run"], ["--save-runs"]),
+    (
+        "sweep-run-beyond-memory",
+        {"set": {"robot.n_modes": 3, "simulation.duration": 1e7}},
+        ["run r00000", "simulation.duration = 10000000.0", "--max-memory"],
+        [],
+    ),
 ]
 
 

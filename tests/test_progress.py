@@ -1,8 +1,17 @@
-"""Progress reports: a redrawn bar on a terminal, a few plain lines anywhere else."""
+"""Progress reports: a redrawn bar on a terminal, a few plain lines anywhere else.
+
+And output into a pipe whose reader has gone: quiet, the work goes on.
+"""
 
 import io
+import os
+import subprocess
+import sys
+
+import pytest
 
 from spacerobot.cli import progress as P
+from spacerobot.cli.common import run_reporting_errors
 
 
 class _Clock:
@@ -54,3 +63,47 @@ def test_a_terminal_gets_tqdm():
     bar(100, 100)
     bar.close()
     assert bar.bar is None
+
+
+# --- a reader that goes away: the output stops, the work does not -------------------
+
+
+class _ClosedPipe(io.StringIO):
+    """A stream whose reader has gone: every write raises BrokenPipeError."""
+
+    def write(self, text):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    def fileno(self):
+        raise io.UnsupportedOperation("no file descriptor")
+
+
+def test_a_closed_pipe_stops_the_output_and_not_the_work(tmp_path, monkeypatch):
+    monkeypatch.setattr(sys, "stdout", _ClosedPipe())
+    result = tmp_path / "result.txt"
+
+    def body():
+        for k in range(3):
+            print(f"line {k}", flush=True)
+        result.write_text("done")
+        return 0
+
+    assert run_reporting_errors(body) == 0
+    assert result.read_text() == "done"
+    assert isinstance(sys.stdout, _ClosedPipe)  # restored after the call
+
+
+@pytest.mark.parametrize(
+    "argv", [["spacerobot.sweep", "saturation", "--dry-run"], ["spacerobot.sim", "--list"]]
+)
+def test_a_command_into_a_closed_pipe_exits_quietly(argv):
+    read, write = os.pipe()
+    os.close(read)  # the reader is gone before the command writes its first line
+    try:
+        p = subprocess.run(
+            [sys.executable, "-m", *argv], stdout=write, stderr=subprocess.PIPE, timeout=120
+        )
+    finally:
+        os.close(write)
+    assert p.returncode == 0, p.stderr.decode()
+    assert p.stderr == b""  # no traceback, no "Exception ignored"

@@ -18,9 +18,9 @@ import warnings
 from datetime import UTC, datetime
 from pathlib import Path
 
-from spacerobot.cli.common import Parser, parse_value, run_reporting_errors
+from spacerobot.cli.common import Parser, parse_value, positive_number, run_reporting_errors
 from spacerobot.cli.progress import Progress
-from spacerobot.errors import ScenarioError, SolverError
+from spacerobot.errors import ParameterError, ScenarioError, SolverError
 from spacerobot.studies import reproduction
 from spacerobot.studies.known_target import KnownScenario, load_any, run_known_target
 
@@ -43,14 +43,20 @@ def _apply_overrides(scenario, overrides, origins=None):
     return scenario
 
 
-def run_scenario(scenario, out_dir, plots=True, animate=False, case=None, progress=True):
-    """Simulate one scenario and write its outputs; returns (result, summary)."""
+def run_scenario(
+    scenario, out_dir, plots=True, animate=False, case=None, progress=True, limits=None
+):
+    """Simulate one scenario and write its outputs; returns (result, summary).
+
+    `limits` (a :class:`~spacerobot.simulation.limits.RunLimits`) bounds the
+    memory and the estimated time the run may need.
+    """
     from spacerobot.simulation import simulate
     from spacerobot.simulation.results import write_results
 
     bar = Progress(scenario.name) if progress else None
     try:
-        result = simulate(scenario, progress=bar)
+        result = simulate(scenario, progress=bar, limits=limits)
     finally:
         if bar:
             bar.close()
@@ -209,8 +215,43 @@ def _build_parser():
         "loop and the measured-acceleration loop gain at these times [s] "
         "(diagnosis.json)",
     )
+    ap.add_argument(
+        "--max-memory",
+        type=positive_number("GiB"),
+        metavar="GB",
+        help="memory a run's logs may take, in GiB (default half the machine's)",
+    )
+    ap.add_argument(
+        "--max-hours",
+        type=positive_number("hours"),
+        metavar="H",
+        help="estimated run time a run may take [h] (default 24)",
+    )
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     return ap
+
+
+def _check_flags(args):
+    """ScenarioError for options that contradict each other."""
+    if args.animate and args.no_plots:
+        raise ScenarioError(
+            "--animate with --no-plots: expected one of them (the animation is a plot)"
+        )
+    if args.diagnose and (args.animate or args.no_plots):
+        flag = "--animate" if args.animate else "--no-plots"
+        raise ScenarioError(
+            f"{flag} with --diagnose: expected --diagnose alone (it writes diagnosis.json "
+            "and runs no simulation to plot)"
+        )
+
+
+def _limits(args):
+    from spacerobot.simulation.limits import RunLimits
+
+    return RunLimits(
+        memory_bytes=None if args.max_memory is None else args.max_memory * 2**30,
+        run_time_s=None if args.max_hours is None else args.max_hours * 3600.0,
+    )
 
 
 def _overrides(args):
@@ -304,6 +345,7 @@ def _main(args):
                 f"the dissertation: {', '.join(v.label for v in reproduction.VARIANTS)}"
             )
         return 0
+    _check_flags(args)
     if args.config and args.scenario:
         raise ScenarioError(
             f"--config {args.config} and SCENARIO {args.scenario}: expected one scenario, not both"
@@ -377,9 +419,16 @@ def _main(args):
             or getattr(getattr(sc, "tracking", None), "redundancy", "") == "bang-bang"
             else 1
         )
-    models = {}
+    from spacerobot.simulation.limits import check_run
+
+    models, limits = {}, _limits(args)
     for _, sc, _, _ in runs:
         _check_actuators(sc, source if len(runs) == 1 else sc.name, models)
+        if not isinstance(sc, KnownScenario) and not args.diagnose:
+            try:
+                check_run(sc, limits)
+            except ParameterError as exc:
+                raise ParameterError(f"{source if len(runs) == 1 else sc.name}: {exc}") from None
     if args.diagnose:
         for _, sc, _, _ in runs:
             late = [t for t in args.diagnose if t > sc.simulation.duration]
@@ -401,7 +450,7 @@ def _main(args):
             continue
         try:
             result, summary = run_scenario(
-                sc, out, plots=not args.no_plots, animate=args.animate, case=case
+                sc, out, plots=not args.no_plots, animate=args.animate, case=case, limits=limits
             )
         except SolverError as exc:
             if not reproducing:

@@ -69,7 +69,13 @@ def _main(args):
         raise ScenarioError(f"--workers {args.workers}: expected a number of workers >= 0")
     if args.resume and not args.out:
         raise ScenarioError("--resume: expected --out DIR, the folder of the sweep to complete")
+    if args.dry_run and (args.resume or args.save_runs):
+        flag = "--resume" if args.resume else "--save-runs"
+        raise ScenarioError(
+            f"{flag} with --dry-run: expected one of them (--dry-run lists the runs and runs none)"
+        )
     spec = SweepSpec.from_file(args.spec)
+    _check_runs(spec)
     if args.dry_run:
         print("\t".join(("run", *spec.labels)))
         for run in spec.runs():
@@ -108,6 +114,18 @@ def _main(args):
     print(f"sweep {spec.name}: {result.message}; outputs in {out}")
     print(_summary(result.rows, spec))
     return 0 if result.complete else 1
+
+
+def _check_runs(spec):
+    """ParameterError, before any run, for a run beyond the limits of memory, time or range."""
+    from spacerobot.errors import ParameterError
+    from spacerobot.simulation.limits import check_run
+
+    for run in spec.runs():
+        try:
+            check_run(run.scenario)
+        except ParameterError as exc:
+            raise ParameterError(f"{spec.source}: run {run.id}: {exc}") from None
 
 
 def _summary(rows, spec):
