@@ -689,6 +689,25 @@ def test_end_to_end(argv, words, tmp_path):
         assert w in lines[0], (w, lines[0])
 
 
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["--modes", "9"], ["n_modes = 9", "1..8"]),
+        (["--modes", "x"], ["--modes", "'x'", "integer"]),
+    ],
+)
+def test_the_model_summary_refuses_bad_options_in_one_line(argv, words, capsys):
+    from spacerobot.cli import summary
+
+    try:
+        code = summary.main(argv)
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    lines = capsys.readouterr().err.splitlines()
+    assert code == 2 and len(lines) == 1 and "Traceback" not in lines[0], lines
+    assert all(w in lines[0] for w in words), lines
+
+
 # --- sweep specs (python -m spacerobot.sweep) ----------------------------------------
 
 SWEEP_BASE = {

@@ -94,7 +94,12 @@ def test_a_closed_pipe_stops_the_output_and_not_the_work(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize(
-    "argv", [["spacerobot.sweep", "saturation", "--dry-run"], ["spacerobot.sim", "--list"]]
+    "argv",
+    [
+        ["spacerobot.sweep", "saturation", "--dry-run"],
+        ["spacerobot.sim", "--list"],
+        ["spacerobot", "--modes", "1"],
+    ],
 )
 def test_a_command_into_a_closed_pipe_exits_quietly(argv):
     read, write = os.pipe()

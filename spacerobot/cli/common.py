@@ -11,7 +11,14 @@ import traceback
 
 from spacerobot.errors import ParameterError, ScenarioError, SolverError
 
-__all__ = ["Parser", "run_reporting_errors", "parse_value", "PipeSafe", "positive_number"]
+__all__ = [
+    "Parser",
+    "run_reporting_errors",
+    "parse_value",
+    "PipeSafe",
+    "positive_number",
+    "count",
+]
 
 
 def parse_value(text):
@@ -20,6 +27,14 @@ def parse_value(text):
         return tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text  # a bare word: a string
+
+
+def count(text):
+    """An argparse type: an integer (its range is checked where it is used)."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer") from None
 
 
 def positive_number(what):

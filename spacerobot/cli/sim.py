@@ -18,7 +18,13 @@ import warnings
 from datetime import UTC, datetime
 from pathlib import Path
 
-from spacerobot.cli.common import Parser, parse_value, positive_number, run_reporting_errors
+from spacerobot.cli.common import (
+    Parser,
+    count,
+    parse_value,
+    positive_number,
+    run_reporting_errors,
+)
 from spacerobot.cli.progress import Progress
 from spacerobot.errors import ParameterError, ScenarioError, SolverError
 from spacerobot.studies import reproduction
@@ -171,13 +177,6 @@ def _times(text):
     return times
 
 
-def _count(text):
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected an integer") from None
-
-
 def _build_parser():
     ap = Parser(
         prog="python -m spacerobot.sim",
@@ -193,8 +192,8 @@ def _build_parser():
     ap.add_argument("--continuous", action="store_true", help="controller in continuous time")
     ap.add_argument("--duration", type=_seconds, metavar="S")
     ap.add_argument("--period", type=_seconds, metavar="S")
-    ap.add_argument("--substeps", type=_count, metavar="K")
-    ap.add_argument("--modes", type=_count, metavar="N")
+    ap.add_argument("--substeps", type=count, metavar="K")
+    ap.add_argument("--modes", type=count, metavar="N")
     ap.add_argument(
         "--set",
         action="append",

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 
+from spacerobot.cli.common import Parser, count, run_reporting_errors
 from spacerobot.model.dynamics import repeat_forward_dynamics
 from spacerobot.model.robot import Robot
 
@@ -46,9 +46,18 @@ def time_kernels(robot: Robot, count=2000):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m spacerobot", description=__doc__.splitlines()[0])
-    ap.add_argument("--modes", type=int, default=5, help="modes per arm (default 5)")
+    ap = Parser(
+        prog="python -m spacerobot",
+        description=__doc__.splitlines()[0],
+        expected="the options of --help",
+    )
+    ap.add_argument("--modes", type=count, default=5, help="modes per arm (default 5)")
+    ap.add_argument("--debug", action="store_true", help="show tracebacks")
     args = ap.parse_args(argv)
+    return run_reporting_errors(lambda: _main(args), args.debug)
+
+
+def _main(args):
     t = time.perf_counter()
     robot = Robot(n_modes=args.modes)
     timing = time_kernels(robot)
