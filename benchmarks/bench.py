@@ -56,9 +56,8 @@ import numpy as np
 from numba import njit, types
 
 from spacerobot import simulation
-from spacerobot.cli.summary import _repeat_forward_dynamics
 from spacerobot.control import riccati, tracking, vibration, zoh
-from spacerobot.model.dynamics import forward_dynamics, rk4_step
+from spacerobot.model.dynamics import forward_dynamics, repeat_forward_dynamics, rk4_step
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.robot import Robot
 from spacerobot.simulation import loop
@@ -653,7 +652,7 @@ def bench_kernels(cfg, nm, sample, log=print):
             _py(lambda: nm._f_h(q, qd, p)),
         ),
         "forward_dynamics": (
-            lambda c: _repeat_forward_dynamics(
+            lambda c: repeat_forward_dynamics(
                 k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K, M, h, L, qdd, c
             ),
             _py(
@@ -796,7 +795,7 @@ def compiled_parts(cfg, sample, log=print):
     )
     out, info = {}, {}
     out["measure"] = _median_us(
-        lambda c: _repeat_forward_dynamics(
+        lambda c: repeat_forward_dynamics(
             k.mass_matrix, k.velocity_term, q, qd, Q_prev, p, model.K, M, h, L, qdd, c
         ),
         cfg,

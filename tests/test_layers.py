@@ -153,3 +153,20 @@ def test_the_old_module_names_keep_working(name):
 
     module = importlib.import_module(name)
     assert module.__all__ and all(hasattr(module, n) for n in module.__all__)
+
+
+def test_every_module_imports():
+    """Every module of the package and of benchmarks/ imports: a name moved or renamed
+    elsewhere is found here, not by the first user of the module."""
+    import importlib
+
+    pytest.importorskip("sympy")  # benchmarks.naive lambdifies the derivation
+    names = [m for m, _ in _modules() if not m.endswith("__main__")]  # that one runs
+    names += [f"benchmarks.{p.stem}" for p in sorted((ROOT.parent / "benchmarks").glob("*.py"))]
+    failed = []
+    for name in names:
+        try:
+            importlib.import_module(name)
+        except ImportError as exc:
+            failed.append(f"{name}: {exc}")
+    assert len(names) > 50 and not failed, "\n".join(failed)
