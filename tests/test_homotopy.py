@@ -423,10 +423,31 @@ def test_raise_on_failure_raises_solver_error_with_the_message():
 
 
 def test_nan_jacobian_gives_status_5():
+    """DF undefined everywhere: every shorter step is tried in vain, then status 5."""
     result = homotopy_solve(freudenstein_roth, lambda w: np.full((2, 2), np.nan), [0.5, -2.0])
     assert result.status == homotopy.NON_FINITE == 5
-    assert "DF(w) returned nan" in result.message
-    assert result.njev == 1
+    assert "DF(w) returned nan" in result.message and "left the domain of F" in result.message
+    assert result.njev < 100
+
+
+def _bounded(w):
+    """w - 2 scaled, defined only for w < 2.05 (NaN beyond), like Eq. (3.30) on its slab."""
+    return np.where(w < 2.05, (w - 2.0) * (1 + 0.3 * np.sin(3 * w)), np.nan)
+
+
+def _bounded_jacobian(w):
+    d = (1 + 0.3 * np.sin(3 * w)) + (w - 2.0) * 0.9 * np.cos(3 * w)
+    return np.diag(np.where(w < 2.05, d, np.nan))
+
+
+@pytest.mark.parametrize("a", [[0.0], [-3.0], [0.0, 0.0]])
+def test_a_step_out_of_the_domain_of_F_is_retried_shorter(a):
+    """The zero curve from a stays where F is defined, but the predictor overshoots past
+    w = 2.05, where F is NaN: without the retry the solve ended there with status 5 (at
+    lambda = 1.38, 0.94 and 1.07 for these starts); shorter steps reach the root."""
+    result = homotopy_solve(_bounded, _bounded_jacobian, a)
+    assert result.status == homotopy.CONVERGED, result.message
+    np.testing.assert_allclose(result.w, 2.0, atol=1e-10)
 
 
 def test_nan_function_value_gives_status_5():

@@ -479,5 +479,6 @@ def test_robustness_table_rows():
     assert len(rows) == 1
     row = rows[0]
     assert row["runs"] == 2 and 0 <= row["successes"] <= 2 and row["defined"] == 2
+    assert sum(row["failures"].values()) == row["runs"] - row["successes"]
     assert row["reference_cost"] == pytest.approx(COST[2], abs=1e-6)
     assert "| 2 | redundant | w* + N(0, 0.3^2 I) | newton |" in planning.format_robustness(rows)

@@ -55,6 +55,9 @@ jumped a hairpin bend onto the returning branch, fell back onto the part of
 the curve already followed or landed on another branch of the zeros of rho_a
 is then retried shorter, where FIXPNF would carry on (back towards (0, a),
 or towards a wrong end game); ``_rejection`` names the problems that needed it.
+A step whose points fall where F is not defined (F returns NaN or inf) is
+retried shorter too, where FIXPNF stops: the curve itself stays inside the
+domain, and only the predictor stepped out of it.
 
 :func:`homotopy_solve` never raises when the curve cannot be followed to
 lambda = 1: it returns a :class:`HomotopyResult` whose ``status`` and
@@ -117,6 +120,8 @@ __all__ = [
 ]
 
 EPS = np.finfo(float).eps
+#: The rejection of a step whose points fall where F is not defined.
+UNDEFINED = "F not defined"
 
 # status codes of a solve (spacerobot.codes.HomotopyStatus; messages in STATUS)
 (
@@ -714,8 +719,11 @@ def _step(hom, track, control, tol, arc_tol, hmin):
 
     The corrector tolerance is `arc_tol`, or `tol` where a tangent component
     changed by more than ``curvature_switch * hold`` over the last step. A
-    step whose correction fails (see :func:`_rejection`) is retried with half
-    the step size; below the minimum step the status is STEP_TOO_SMALL, or
+    step whose correction fails (see :func:`_rejection`), or whose predicted
+    or corrected points fall where F or DF is not defined (a NaN or inf: in
+    the planner, outside the slab of w where Eq. 3.30 is defined), is retried
+    with half the step size; below the minimum step the status is
+    STEP_TOO_SMALL, NON_FINITE when F was undefined at the last try, or
     CURVE_LOST when the last failure was a point at lambda < 0.
     """
     rel = abs_ = arc_tol
@@ -726,13 +734,24 @@ def _step(hom, track, control, tol, arc_tol, hmin):
     h_floor = max(hmin, 4.0 * EPS * (1.0 + track.s))
     while True:
         z0 = _predict(track, h)
-        correction = _correct(hom, z0, track.orientation, rel, abs_, control.max_corrector)
-        reason = _rejection(track, correction, z0, h)
+        try:
+            correction = _correct(hom, z0, track.orientation, rel, abs_, control.max_corrector)
+        except _Stop as stop:
+            if stop.status != NON_FINITE:
+                raise
+            # F (or DF) is not defined there: the step left the domain of F, try a shorter one
+            reason, undefined = UNDEFINED, stop.detail
+        else:
+            reason = _rejection(track, correction, z0, h)
         if reason is None:
             break
         h_failed = h
         h = 0.5 * h
         if h < h_floor:
+            if reason == UNDEFINED:
+                raise _Stop(
+                    NON_FINITE, f"{undefined}; every step down to h = {h:.3g} left the domain of F"
+                )
             status = CURVE_LOST if reason == "lambda < 0" else STEP_TOO_SMALL
             raise _Stop(
                 status, f"h = {h:.3g} < {h_floor:.3g} at {_where(track.y)} (last failure: {reason})"

@@ -9,9 +9,11 @@ This sits beside the solvers it measures, and needs nothing above them.
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import numpy as np
 
+from spacerobot.codes import HomotopyStatus, PlanStatus
 from spacerobot.errors import SolverError, check_choice, check_count
 from spacerobot.planning.kinematics import CASES, N_COORDINATES
 from spacerobot.planning.planner import Planner
@@ -69,7 +71,9 @@ def robustness_table(
         (successes at the reference's cost, mirror images included),
         ``plans`` (distinct plans found), ``mean_nfev``, ``mean_njev`` (over
         all runs), ``mean_nfev_success``, ``mean_njev_success`` (over the
-        successes), ``mean_time`` [s] and ``reference_cost``.
+        successes), ``mean_time`` [s], ``reference_cost`` and ``failures``
+        (the failed runs counted by how they ended: the plan's status, and
+        for the homotopy its own, e.g. ``"NOT_CONVERGED/NON_FINITE"``).
     """
     c = CASES[case] if isinstance(case, int) and case in CASES else case
     n_guesses = check_count(n_guesses, "n_guesses")
@@ -122,9 +126,18 @@ def robustness_table(
                         ),
                         "mean_time": float(np.mean([p.wall_time for p in plans])),
                         "reference_cost": reference.cost,
+                        "failures": dict(Counter(_failure(p) for p in plans if not p.success)),
                     }
                 )
     return rows
+
+
+def _failure(plan):
+    """How a failed plan ended: its status name, with the homotopy's own after a slash."""
+    name = PlanStatus(plan.status).name
+    if plan.method == "homotopy" and plan.solver_status is not None:
+        name += "/" + HomotopyStatus(plan.solver_status).name
+    return name
 
 
 def format_robustness(rows) -> str:
