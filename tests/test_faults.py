@@ -95,7 +95,14 @@ def test_a_failing_writer_leaves_the_old_file_and_no_temporary(tmp_path):
 
 def _interrupt_when(cmd, ready, cwd, timeout=240):
     """Start `cmd`, send SIGINT once `ready()` holds, return (exit status, stdout and stderr)."""
-    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    # a shell's background job inherits SIGINT ignored, and Python then installs no handler
+    proc = subprocess.Popen(
+        cmd,
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     err = []
     reader = threading.Thread(target=lambda: err.append(proc.stdout.read().decode()), daemon=True)
     reader.start()
