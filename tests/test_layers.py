@@ -170,3 +170,19 @@ def test_every_module_imports():
         except ImportError as exc:
             failed.append(f"{name}: {exc}")
     assert len(names) > 50 and not failed, "\n".join(failed)
+
+
+def test_generated_kernels_import_nothing_of_the_package():
+    """generated/ is layer 0, but for each N's entries.py: emitted beside the kernels, it
+    belongs to the model layer (it binds the kernels into model.dynamics)."""
+    generated = ROOT.parent / "generated"
+    bad = []
+    for path in sorted(generated.rglob("*.py")):
+        rel = path.relative_to(generated).with_suffix("")
+        parts = [p for p in rel.parts if p != "__init__"]
+        module = ".".join(["spacerobot.generated", *parts])
+        allowed = 1 if path.name == "entries.py" else 0
+        for line, target, _ in _imports(module, path):
+            if _layer(target) > allowed:
+                bad.append(f"{module}:{line} imports {target}")
+    assert not bad, "\n".join(bad)

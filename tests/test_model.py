@@ -202,3 +202,36 @@ def test_properties_over_states_and_parameters(pdict, rigid, seed):
 
 def test_package_exports():
     assert spacerobot.Robot is Robot and spacerobot.Parameters is Parameters
+
+
+@pytest.mark.parametrize("n_modes", [1, 5])
+def test_the_bound_entry_is_the_runtime_forward_dynamics(n_modes):
+    """generated/n{N}/entries.py's forward_dynamics is the first-class-function one, to the bit,
+    and the facade returns it."""
+    from spacerobot.model import dynamics
+
+    robot = Robot(n_modes=n_modes)
+    m, k = robot.model, robot.model.kernels
+    q, qd = _state(robot, np.random.default_rng(n_modes))
+    F = np.random.default_rng(7).normal(size=robot.n) * 100
+    Q = m.G @ F
+    outs = []
+    for fd, first in (
+        (k.entries.forward_dynamics, ()),
+        (dynamics.forward_dynamics, (k.mass_matrix, k.velocity_term)),
+    ):
+        M, L, h, qdd = (
+            np.zeros((robot.n, robot.n)),
+            np.zeros((robot.n, robot.n)),
+            np.zeros(robot.n),
+            np.zeros(robot.n),
+        )
+        assert fd(*first, q, qd, Q, m.p, m.K, M, h, L, qdd)
+        outs.append(qdd)
+    np.testing.assert_array_equal(outs[0], outs[1])
+    np.testing.assert_array_equal(robot.forward_dynamics(q, qd, F), outs[0])
+    np.testing.assert_array_equal(robot.forward_dynamics(list(q), qd, F.tolist()), outs[0])
+    bad = qd.copy()
+    bad[3] = np.nan
+    with pytest.raises(NonFiniteError, match="qd: entry 3 is nan"):
+        robot.forward_dynamics(q, bad, F)

@@ -22,6 +22,7 @@ from spacerobot.model.linalg import cholesky, cholesky_solve
 
 __all__ = [
     "forward_dynamics",
+    "solve_accelerations",
     "rk4_stage_state",
     "rk4_combine",
     "rk4_step",
@@ -35,6 +36,28 @@ _MASS, _VEL = SIGNATURES["mass_matrix"], SIGNATURES["velocity_term"]
 
 #: Stage times of the classical RK4 tableau, as fractions of the step.
 RK4_NODES = (0.0, 0.5, 0.5, 1.0)
+
+
+@njit(cache=True)
+def solve_accelerations(q, Q, K, M, h, L, qdd):
+    """qdd = M^-1 (Q - h - K q) of Eq. (2.19), given M and h = C qd already evaluated.
+
+    The part of :func:`forward_dynamics` after the kernels, shared with the
+    per-N entries of ``generated/n{N}/entries.py``, which call the kernels by
+    name (a function that receives them as arguments cannot be cached there).
+    L is the Cholesky factor's workspace. Returns False if M is not positive
+    definite.
+    """
+    n = q.shape[0]
+    for i in range(n):
+        s = Q[i] - h[i]
+        for j in range(n):
+            s -= K[i, j] * q[j]
+        qdd[i] = s
+    if not cholesky(M, L):
+        return False
+    cholesky_solve(L, qdd, qdd)
+    return True
 
 
 @njit(types.boolean(_MASS, _VEL, VEC, VEC, VEC, VEC, MAT, MAT, VEC, MAT, VEC), cache=True)
@@ -56,18 +79,9 @@ def forward_dynamics(mass_matrix, velocity_term, q, qd, Q, p, K, M, h, L, qdd):
     bool
         False if M(q) is not positive definite (qdd then undefined).
     """
-    n = q.shape[0]
     mass_matrix(q, p, M)
     velocity_term(q, qd, p, h)
-    for i in range(n):
-        s = Q[i] - h[i]
-        for j in range(n):
-            s -= K[i, j] * q[j]
-        qdd[i] = s
-    if not cholesky(M, L):
-        return False
-    cholesky_solve(L, qdd, qdd)
-    return True
+    return solve_accelerations(q, Q, K, M, h, L, qdd)
 
 
 @njit(cache=True)

@@ -10,10 +10,12 @@ closed loop has its own workspace (``spacerobot.simulation.workspace``).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import scipy.linalg
+from numba import njit
 
 from spacerobot.errors import ParameterError, SolverError, check_vector
 from spacerobot.model import kernels as _kernels
@@ -270,16 +272,20 @@ class Robot:
     def forward_dynamics(self, q, qd, F):
         """qdd of Eq. (2.19) with Q = G F, shape (n,).
 
-        Compiled loops use ``spacerobot.model.dynamics.forward_dynamics`` on a
-        workspace instead; this checked version is for people.
+        One compiled call (``spacerobot.model.dynamics.forward_dynamics`` with
+        this N's kernels bound, ``generated/n{N}/entries.py``) on the robot's
+        workspace. Arguments that are already contiguous float64 vectors of
+        length n are checked in one compiled pass; anything else goes through
+        the full checks (and their messages).
         """
-        q, qd = self._q(q), self._q(qd, "qd")
-        m = self.model
-        rhs = m.G @ check_vector(F, self.n, "F") - self.velocity_term(q, qd) - m.K @ q
-        try:
-            return scipy.linalg.cho_solve(scipy.linalg.cho_factor(self.mass_matrix(q)), rhs)
-        except np.linalg.LinAlgError:
-            raise SolverError(f"M(q) is not positive definite at q = {q!r}") from None
+        n, m, d = self.n, self.model, self.data
+        if not (_plain(q, n) and _plain(qd, n) and _plain(F, n) and _finite(q, qd, F)):
+            q, qd, F = self._q(q), self._q(qd, "qd"), check_vector(F, n, "F")
+        np.dot(m.G, F, out=d.Q)
+        qdd = np.empty(n)
+        if not m.kernels.entries.forward_dynamics(q, qd, d.Q, m.p, m.K, d.M, d.h, d.L, qdd):
+            raise SolverError(f"M(q) is not positive definite at q = {q!r}")
+        return qdd
 
     def natural_frequencies(self, q=None):
         """Natural frequencies [rad/s] of the arms' elastic coordinates with the rigid ones locked.
@@ -292,3 +298,20 @@ class Robot:
         K = self.model.K[6:, 6:]
         w2 = scipy.linalg.eigh(K, M, eigvals_only=True)
         return np.sqrt(np.abs(w2))
+
+
+def _plain(x, n):
+    """x is already what the compiled code takes: a C-contiguous float64 vector of length n."""
+    return (
+        type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (n,) and x.flags.c_contiguous
+    )
+
+
+@njit(cache=True)
+def _finite(a, b, c):
+    """Every entry of the three vectors is finite."""
+    for x in (a, b, c):
+        for v in x:
+            if not math.isfinite(v):
+                return False
+    return True
