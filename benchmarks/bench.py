@@ -655,11 +655,7 @@ def bench_kernels(cfg, nm, sample, log=print):
             lambda c: repeat_forward_dynamics(
                 k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K, M, h, L, qdd, c
             ),
-            _py(
-                lambda: forward_dynamics(
-                    k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K, M, h, L, qdd
-                )
-            ),
+            _py(lambda: k.entries.forward_dynamics(q, qd, Q, p, model.K, M, h, L, qdd)),
             _py(lambda: naive.forward_dynamics(nm, q, qd, Q)),
             None,
         ),
@@ -715,6 +711,17 @@ def bench_kernels(cfg, nm, sample, log=print):
         )
     out["forward_dynamics_facade"] = {
         "compiled_python_us": _median_us(_py(lambda: robot.forward_dynamics(q, qd, F)), cfg)
+    }
+    # the runtime's function with the kernels as first-class arguments, entered from Python
+    out["forward_dynamics_first_class"] = {
+        "compiled_python_us": _median_us(
+            _py(
+                lambda: forward_dynamics(
+                    k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K, M, h, L, qdd
+                )
+            ),
+            cfg,
+        )
     }
     return out
 
@@ -1550,7 +1557,7 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
     log("kernels, per call (N = 5):")
     doc["kernels_us"] = kern = bench_kernels(cfg, nm5, sample, log)
     doc["forward_dynamics_us"] = kern["forward_dynamics"]["compiled_loop_us"]
-    doc["forward_dynamics_python_us"] = kern["forward_dynamics"]["compiled_python_us"]
+    doc["forward_dynamics_python_us"] = kern["forward_dynamics_facade"]["compiled_python_us"]
     doc["ratio_kernels_vs_lambdify"] = {k: v["ratio"] for k, v in kern.items() if "ratio" in v}
 
     log("one sample, by parts (N = 5):")
