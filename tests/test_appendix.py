@@ -83,6 +83,8 @@ sp = pytest.importorskip("sympy")
 derive = pytest.importorskip("derive")
 from models import symbolic_model  # noqa: E402  (after the importorskips)
 
+from derive.symbols import BODY_CONSTANTS  # noqa: E402
+
 N = 2  # modes per arm
 
 #: Entries the scan does not let us read, and why.
@@ -221,25 +223,7 @@ def notation():
             if i != j:
                 setattr(a, f"s{i}{j}", sp.sin(th[i] - th[j]))
                 setattr(a, f"c{i}{j}", sp.cos(th[i] - th[j]))
-    for k in (
-        "m0",
-        "m1",
-        "m2",
-        "m3",
-        "L0",
-        "L1",
-        "L2",
-        "L3",
-        "S0x",
-        "S0y",
-        "I0",
-        "S1",
-        "I1",
-        "S2",
-        "I2",
-        "S3",
-        "I3",
-    ):
+    for k in BODY_CONSTANTS:
         setattr(a, k, getattr(s, k))
     # lumped quantities (A.4)
     a.mt = a.m0 + a.m1 + a.m2 + a.m3
