@@ -61,6 +61,7 @@ from spacerobot.model.dynamics import forward_dynamics, repeat_forward_dynamics,
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.robot import Robot
 from spacerobot.simulation import loop
+from spacerobot.simulation.bound import LOOP_KERNELS_TYPE
 from spacerobot.simulation.results import atomic_write, versions
 from spacerobot.simulation.scenario import load_scenario
 from spacerobot.simulation.workspace import buffers
@@ -488,7 +489,7 @@ _LAZY = {}
 def _loop_control(w):
     """_loop_control_impl compiled with an explicit signature (cached on disk, every N)."""
     if "control" not in _LAZY:
-        sig = f8(loop.KERNEL_TUPLE, numba.typeof(w), VEC, VEC, MAT, f8, i8)
+        sig = f8(LOOP_KERNELS_TYPE, numba.typeof(w), VEC, VEC, MAT, f8, i8)
         d = njit(sig, cache=True)(_loop_control_impl)
         _refresh_if_stale(d)
         _LAZY["control"] = d
@@ -597,7 +598,7 @@ class Sample:
         w = again.w
         self.sim, self.w, self.k = again, w, failed
         self.x, self.Q_prev, self.X_prev = w.state.x.copy(), w.state.Q.copy(), w.state.X.copy()
-        loop.entry("begin")(again.kernels, w, failed)  # fails in the Riccati solve
+        loop.entry("begin")(again.kernels, again.held, failed)  # fails in the Riccati solve
         X = scipy.linalg.solve_discrete_are(w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw)
         riccati.dare_gain(w.riccati.Ad, w.riccati.Bd, w.model.Rw, X, w.riccati.Kd, w.riccati.ric)
         w.state.X[:, :] = X

@@ -2,9 +2,10 @@
 
 Every function here runs in compiled code on the parts of one
 ``LoopWorkspace`` (``spacerobot.simulation.workspace``) and allocates
-nothing. ``kern`` is the tuple of the kernels of one N (:data:`LOOP_KERNELS`)
-and the law of one's own (a no-op unless the run has one), passed as Numba
-first-class functions, so one cached compilation serves every N.
+nothing. ``kern`` is a :class:`~spacerobot.simulation.bound.LoopKernels`: the
+kernels of one N and the law of one's own (a no-op unless the run has one) as
+Numba first-class functions, bound once, so one cached compilation serves every
+N and entering the loop from Python costs about a microsecond.
 
 The entry points compiled for Python (:func:`entry`) are ``run`` (samples
 k0..k1-1), ``begin`` and ``end`` (one sample around a Python law) and, for the
@@ -23,11 +24,10 @@ from numba import njit, types
 from spacerobot.codes import Redundancy, Status, TrackingLaw
 from spacerobot.control import controller, riccati, tracking, vibration, zoh
 from spacerobot.model.dynamics import RK4_NODES, forward_dynamics, rk4_combine, rk4_stage_state
-from spacerobot.model.kernels import SIGNATURES
+from spacerobot.simulation import bound
+from spacerobot.simulation.bound import LOOP_KERNELS_TYPE
 
 __all__ = [
-    "LOOP_KERNELS",
-    "KERNEL_TUPLE",
     "entry",
     "RUNNING",
     "FINISHED",
@@ -36,17 +36,6 @@ __all__ = [
     "SINGULAR",
     "INTERRUPTED",
 ]
-
-#: Kernels the loop calls, in the order of the kernel tuple.
-LOOP_KERNELS = (
-    "mass_matrix",
-    "velocity_term",
-    "tracking_kinematics",
-    "partition_rigid",
-    "partition_coupling",
-    "partition_elastic",
-)
-KERNEL_TUPLE = types.Tuple([SIGNATURES[k] for k in LOOP_KERNELS] + [controller.LAW_SIGNATURE])
 
 # the codes as plain integers for compiled code (spacerobot.codes names them)
 RUNNING, FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR, INTERRUPTED = map(int, Status)
@@ -103,7 +92,17 @@ def measure(kern, w, x, Q):
     n = x.shape[0] // 2
     ib, pl = w.integrator, w.plant
     ok = forward_dynamics(
-        kern[0], kern[1], x[:n], x[n:], Q, pl.p, pl.K, ib.M, ib.h, ib.L, w.measurement.qdd
+        kern.mass_matrix,
+        kern.velocity_term,
+        x[:n],
+        x[n:],
+        Q,
+        pl.p,
+        pl.K,
+        ib.M,
+        ib.h,
+        ib.L,
+        w.measurement.qdd,
     )
     sense_tips(w, x)
     return ok
@@ -320,7 +319,7 @@ def control(kern, w, t, x, update_gain, first):
     Q = state.Q
     q_r, qd_r = x[:6], x[n : n + 6]
     target_motion(md, t, tr)
-    kern[2](q_r, qd_r, ms.u, ms.ud, md.p, tr.y_e, tr.J_r, tr.J_u, tr.Jdot_qd)
+    kern.tracking_kinematics(q_r, qd_r, ms.u, ms.ud, md.p, tr.y_e, tr.J_r, tr.J_u, tr.Jdot_qd)
     tracking.tracking_errors(
         tr.y_t, tr.yd_t, tr.y_e, tr.J_r, tr.J_u, qd_r, ms.ud, st.beta, tr.e, tr.ed, tr.z
     )
@@ -337,7 +336,7 @@ def control(kern, w, t, x, update_gain, first):
     if st.tracking >= USER_COMPILED:
         controller.fill_measurements(x, ms.u, ms.ud, ms.udd, tr.y_t, tr.yd_t, tr.ydd_t, ms.meas)
         if st.tracking == USER_COMPILED:
-            kern[6](t, ms.meas, tr.law_params, Q)
+            kern.law(t, ms.meas, tr.law_params, Q)
         # (a Python law has written Q already, see Simulator._advance_python)
         for i in range(6):
             tr.Q_r[i] = Q[i]
@@ -345,7 +344,7 @@ def control(kern, w, t, x, update_gain, first):
             vb.Q_er[i] = 0.0
             vb.Q_ec[i] = Q[6 + i]
         return RUNNING
-    kern[3](q_r, qd_r, md.p, tr.M_r, tr.C_r)
+    kern.partition_rigid(q_r, qd_r, md.p, tr.M_r, tr.C_r)
     if st.tracking == ORIGINAL:
         tr.V[0] = tracking.original_law(
             tr.z, tr.ed, tr.ydd_t, tr.Jdot_qd, tr.J_r, st.beta, alpha[0], tr.u_r
@@ -396,10 +395,10 @@ def control(kern, w, t, x, update_gain, first):
         return RUNNING
     # qdd*: measured rigid acceleration (naive, Eq. 4.43) or commanded u_r (modified, Eq. 4.50)
     qdd_star = ms.qdd[:6] if law == vibration.NAIVE else tr.u_r
-    kern[4](q_r, qd_r, qdd_star, md.p, vb.M_re, vb.M_er, vb.C_re, vb.K_re, vb.C_er)
+    kern.partition_coupling(q_r, qd_r, qdd_star, md.p, vb.M_re, vb.M_er, vb.C_re, vb.K_re, vb.C_er)
     vibration.disturbance_rejection(vb.M_er, vb.C_er, qdd_star, qd_r, vb.Q_er)
     if update_gain:
-        kern[5](q_r, qd_r, qdd_star, md.p, vb.M_e, vb.C_e, vb.K_e)
+        kern.partition_elastic(q_r, qd_r, qdd_star, md.p, vb.M_e, vb.C_e, vb.K_e)
         if not vibration.system_matrices(
             law,
             st.full_modification,
@@ -515,7 +514,17 @@ def plant_period(kern, w, sample):
                     return code
                 apply_faults(w, sample, False)
             if not forward_dynamics(
-                kern[0], kern[1], xs[:n], xs[n:], Q, pl.p, pl.K, ib.M, ib.h, ib.L, ms.qdd
+                kern.mass_matrix,
+                kern.velocity_term,
+                xs[:n],
+                xs[n:],
+                Q,
+                pl.p,
+                pl.K,
+                ib.M,
+                ib.h,
+                ib.L,
+                ms.qdd,
             ):
                 return SINGULAR
             for i in range(n):
@@ -554,6 +563,7 @@ def sample_end(kern, w, k, n_samples):
     return DIVERGED if bad >= 0 else RUNNING
 
 
+@njit(cache=True)
 def _run_samples(kern, w, k0, k1, n_samples):
     """Samples k0..k1-1 of the loop: measure, control, log, plant.
 
@@ -577,16 +587,19 @@ def _run_samples(kern, w, k0, k1, n_samples):
     return RUNNING
 
 
+@njit(cache=True)
 def _measure_only(kern, w):
     """Measure at the current state under the held input (the loop diagnosis' entry)."""
     return RUNNING if measure(kern, w, w.state.x, w.state.Q) else SINGULAR
 
 
+@njit(cache=True)
 def _control_only(kern, w, k, first):
     """The controller alone at sample k on the measurements in w (the loop diagnosis' entry)."""
     return control(kern, w, k * w.settings.period, w.state.x, True, first)
 
 
+@njit(cache=True)
 def _sample_map(kern, w, k, first):
     """One sample of the closed loop, (x_k, a_k) -> (x_k+1, a_k+1), in place (the loop
     diagnosis' entry). x is state.x; a the measured accelerations qdd[:6] and udd (under the
@@ -622,22 +635,51 @@ def _example_type():
 def entry(name):
     """A loop entry point compiled with an explicit signature (cached for every N).
 
-    ``run(kern, w, k0, k1, n_samples)``, ``begin(kern, w, k)``,
-    ``end(kern, w, k, n_samples)``, ``measure(kern, w)``,
-    ``control(kern, w, k, first)``, ``map(kern, w, k, first)``; each returns a
-    status code.
+    ``run(kern, h, k0, k1, n_samples)``, ``begin(kern, h, k)``,
+    ``end(kern, h, k, n_samples)``, ``measure(kern, h)``,
+    ``control(kern, h, k, first)``, ``map(kern, h, k, first)``; each returns a
+    status code. ``kern`` is a LoopKernels (``bound.bind``), ``h`` the
+    HeldWorkspace of the run's LoopWorkspace (``bound.hold``): with both bound
+    once, entering costs about a microsecond.
     """
     if name not in _COMPILED:
-        kern, ws = KERNEL_TUPLE, _example_type()
+        kern, held = LOOP_KERNELS_TYPE, bound.held_type(_example_type())
         i8, b1 = types.int64, types.boolean
         table = {
-            "run": (_run_samples, types.int64(kern, ws, i8, i8, i8)),
-            "begin": (sample_begin.py_func, types.int64(kern, ws, i8)),
-            "end": (sample_end.py_func, types.int64(kern, ws, i8, i8)),
-            "measure": (_measure_only, types.int64(kern, ws)),
-            "control": (_control_only, types.int64(kern, ws, i8, b1)),
-            "map": (_sample_map, types.int64(kern, ws, i8, b1)),
+            "run": (_run_held, types.int64(kern, held, i8, i8, i8)),
+            "begin": (_begin_held, types.int64(kern, held, i8)),
+            "end": (_end_held, types.int64(kern, held, i8, i8)),
+            "measure": (_measure_held, types.int64(kern, held)),
+            "control": (_control_held, types.int64(kern, held, i8, b1)),
+            "map": (_map_held, types.int64(kern, held, i8, b1)),
         }
         f, sig = table[name]
         _COMPILED[name] = njit(sig, cache=True)(f)
     return _COMPILED[name]
+
+
+# the entries' bodies: unwrap the held workspace
+
+
+def _run_held(kern, h, k0, k1, n_samples):
+    return _run_samples(kern, h.w, k0, k1, n_samples)
+
+
+def _begin_held(kern, h, k):
+    return sample_begin(kern, h.w, k)
+
+
+def _end_held(kern, h, k, n_samples):
+    return sample_end(kern, h.w, k, n_samples)
+
+
+def _measure_held(kern, h):
+    return _measure_only(kern, h.w)
+
+
+def _control_held(kern, h, k, first):
+    return _control_only(kern, h.w, k, first)
+
+
+def _map_held(kern, h, k, first):
+    return _sample_map(kern, h.w, k, first)

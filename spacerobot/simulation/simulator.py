@@ -18,7 +18,7 @@ from spacerobot.codes import STATUS_MESSAGES, Redundancy, Status, TrackingLaw
 from spacerobot.control import controller, tracking, vibration
 from spacerobot.errors import ParameterError
 from spacerobot.model.robot import Model
-from spacerobot.simulation import loop
+from spacerobot.simulation import bound, loop
 from spacerobot.simulation.limits import RunLimits, check_run
 from spacerobot.simulation.scenario import RIGID_NAMES, Scenario, channel_names
 from spacerobot.simulation.workspace import Settings, allocate
@@ -260,7 +260,8 @@ class Simulator:
         x[6:n] = ini.xi
         x[n : n + 6] = ini.qd_r
         x[n + 6 :] = ini.xi_rate
-        self.kernels = tuple(getattr(model.kernels, k) for k in loop.LOOP_KERNELS) + (compiled_law,)
+        self.kernels = bound.bind(model.kernels, compiled_law)
+        self.held = bound.hold(w)
         self.k = 0
         self.status = Status.RUNNING
         self.wall_time = 0.0
@@ -272,7 +273,7 @@ class Simulator:
         k1 = min(self.k + samples, self.n_samples + 1)
         t = time.perf_counter()
         if self.python_law is None:
-            code = loop.entry("run")(self.kernels, self.w, self.k, k1, self.n_samples)
+            code = loop.entry("run")(self.kernels, self.held, self.k, k1, self.n_samples)
         else:
             code = self._advance_python(k1)
         self.wall_time += time.perf_counter() - t
@@ -282,17 +283,17 @@ class Simulator:
 
     def _advance_python(self, k1):
         """The loop with a Python law: compiled measurement and plant, the law in between."""
-        w, kern, law = self.w, self.kernels, self.python_law
+        w, h, kern, law = self.w, self.held, self.kernels, self.python_law
         begin, end = loop.entry("begin"), loop.entry("end")
         T = self.scenario.simulation.period
         Q, rep = w.state.Q, w.report
         for k in range(self.k, k1):
-            code = begin(kern, w, k)
+            code = begin(kern, h, k)
             if code == Status.RUNNING:
                 law(k * T, w.measurement.meas, w.tracking.law_params, Q)
                 w.tracking.Q_r[:] = Q[:6]  # its parts, for the logs
                 w.vibration.Q_ec[:] = Q[6:]
-                code = end(kern, w, k, self.n_samples)
+                code = end(kern, h, k, self.n_samples)
             if code != Status.RUNNING:
                 rep.status[0], rep.sample[0] = code, k
                 return code

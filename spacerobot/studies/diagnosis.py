@@ -52,7 +52,7 @@ import scipy.linalg
 
 from spacerobot.codes import STATUS_MESSAGES, Status, VibrationLaw
 from spacerobot.errors import ParameterError, SolverError
-from spacerobot.simulation import loop
+from spacerobot.simulation import bound, loop
 from spacerobot.simulation.scenario import Scenario
 from spacerobot.simulation.simulator import Simulator
 
@@ -289,7 +289,9 @@ class _Probe:
             value[...] = saved[key]
 
     def entry(self, name):
-        return loop.entry(name)
+        """loop.entry(name) taking the LoopWorkspace itself (held at every call)."""
+        f = loop.entry(name)
+        return lambda kern, w, *args: f(kern, bound.hold(w), *args)
 
 
 def _fd_jacobian(f, z0, step):

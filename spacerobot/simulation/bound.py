@@ -1,0 +1,126 @@
+"""The loop's kernels bound once: a compiled record of first-class functions.
+
+The compiled loop (``spacerobot.simulation.loop``) calls six generated kernels
+of one N and, when a run has one, a compiled law of one's own. It takes them as
+Numba first-class functions, so one cached compilation serves every N. Passing
+them from Python as a tuple of dispatchers costs about 50 us a function every
+time a compiled function is entered (Numba converts each one), which made
+``Simulator.advance(1)`` and the Python-law path cost 10-30 times the loop's
+own time per sample. :func:`bind` converts them once, into a Numba StructRef
+whose fields are the functions: entering the loop with it costs about 1 us.
+"""
+
+from __future__ import annotations
+
+from numba import njit, types
+from numba.experimental import structref
+
+from spacerobot.control.controller import LAW_SIGNATURE
+from spacerobot.model.kernels import SIGNATURES
+
+__all__ = [
+    "LOOP_KERNELS",
+    "LoopKernels",
+    "LOOP_KERNELS_TYPE",
+    "bind",
+    "HeldWorkspace",
+    "held_type",
+    "hold",
+]
+
+#: Kernels the loop calls, the fields of a LoopKernels before ``law``.
+LOOP_KERNELS = (
+    "mass_matrix",
+    "velocity_term",
+    "tracking_kinematics",
+    "partition_rigid",
+    "partition_coupling",
+    "partition_elastic",
+)
+
+
+@structref.register
+class LoopKernelsType(types.StructRef):
+    """Numba type of :class:`LoopKernels`."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(t)) for name, t in fields)
+
+
+class LoopKernels(structref.StructRefProxy):
+    """The kernels of one N and a law, as compiled code holds them (build it with :func:`bind`)."""
+
+
+structref.define_proxy(LoopKernels, LoopKernelsType, [*LOOP_KERNELS, "law"])
+
+#: The one Numba type of every LoopKernels (every N, every law).
+LOOP_KERNELS_TYPE = LoopKernelsType(
+    [(name, SIGNATURES[name]) for name in LOOP_KERNELS] + [("law", LAW_SIGNATURE)]
+)
+
+
+@njit(
+    LOOP_KERNELS_TYPE(*(SIGNATURES[name] for name in LOOP_KERNELS), LAW_SIGNATURE),
+    cache=True,
+)
+def _new(mass_matrix, velocity_term, tracking_kinematics, partition_rigid, coupling, elastic, law):
+    k = structref.new(LOOP_KERNELS_TYPE)
+    k.mass_matrix = mass_matrix
+    k.velocity_term = velocity_term
+    k.tracking_kinematics = tracking_kinematics
+    k.partition_rigid = partition_rigid
+    k.partition_coupling = coupling
+    k.partition_elastic = elastic
+    k.law = law
+    return k
+
+
+def bind(kernels, law):
+    """The LoopKernels of `kernels` (a ``spacerobot.model.kernels.Kernels``) and a compiled law.
+
+    Parameters
+    ----------
+    kernels : Kernels
+        The generated kernels of one N.
+    law : numba dispatcher
+        A law ``law(t, meas, params, Q)`` compiled with
+        ``controller.LAW_SIGNATURE`` (``controller.no_law`` when the run has none).
+    """
+    return _new(*(getattr(kernels, name) for name in LOOP_KERNELS), law)
+
+
+@structref.register
+class HeldWorkspaceType(types.StructRef):
+    """Numba type of :class:`HeldWorkspace`."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(t)) for name, t in fields)
+
+
+class HeldWorkspace(structref.StructRefProxy):
+    """A LoopWorkspace as compiled code holds it (build it with :func:`hold`).
+
+    A LoopWorkspace is a tree of NamedTuples of about two hundred arrays;
+    Numba unboxes every array each time a compiled function is entered with
+    it, about 40 us in all. Held once, it is entered as one pointer. The
+    arrays are the workspace's own: what the loop writes, Python reads in
+    ``w`` and the other way round.
+    """
+
+
+structref.define_proxy(HeldWorkspace, HeldWorkspaceType, ["w"])
+
+
+def held_type(workspace_type):
+    """The Numba type of a HeldWorkspace of a LoopWorkspace of Numba type `workspace_type`."""
+    return HeldWorkspaceType([("w", workspace_type)])
+
+
+@njit(cache=True)
+def _hold(w):
+    return HeldWorkspace(w)
+
+
+def hold(w):
+    """The HeldWorkspace of LoopWorkspace `w` (its arrays shared, not copied)."""
+    return _hold(w)
