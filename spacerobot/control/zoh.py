@@ -8,6 +8,9 @@ singular whenever a rigid-like elastic mode has no stiffness):
 
 ``expm``
     e^A by scaling and squaring with the [13/13] Pade approximant (Higham 2005).
+``balance``
+    The diagonal similarity (Parlett and Reinsch 1969, LAPACK's ``dgebal``
+    without permutations) that ``discretize`` applies first.
 ``discretize``
     Ad, Bd of Eq. (4.45).
 
@@ -16,6 +19,9 @@ The functions work on buffers the caller owns (:class:`ExpmWorkspace`,
 
 References
 ----------
+B. N. Parlett and C. Reinsch, "Balancing a matrix for calculation of
+eigenvalues and eigenvectors", Numer. Math. 13, 293-304, 1969.
+
 N. J. Higham, "The scaling and squaring method for the matrix exponential
 revisited", SIAM J. Matrix Anal. Appl. 26(4), 1179-1193, 2005.
 """
@@ -30,7 +36,15 @@ from numba import njit
 
 from spacerobot.model.linalg import copy_into, lu_factor, lu_solve_many, norm1
 
-__all__ = ["ExpmWorkspace", "DiscretizeWorkspace", "expm", "discretize", "THETA_13", "PADE_13"]
+__all__ = [
+    "ExpmWorkspace",
+    "DiscretizeWorkspace",
+    "expm",
+    "balance",
+    "discretize",
+    "THETA_13",
+    "PADE_13",
+]
 
 #: Largest 1-norm for which the [13/13] Pade approximant of e^A is accurate to
 #: unit roundoff in double precision (Higham 2005, Table 2.3).
@@ -105,19 +119,22 @@ class DiscretizeWorkspace(NamedTuple):
         The augmented matrix [[A T, B T], [0, 0]].
     E : (nx + nu, nx + nu)
         Its exponential [[Ad, Bd], [0, I]].
+    d : (nx + nu,)
+        The balancing scale factors (powers of 2) of Z.
     expm : ExpmWorkspace
         Buffers of the exponential, for size nx + nu.
     """
 
     Z: np.ndarray
     E: np.ndarray
+    d: np.ndarray
     expm: ExpmWorkspace
 
     @classmethod
     def allocate(cls, nx, nu):
         """Zeroed buffers for nx states and nu inputs."""
         m = nx + nu
-        return cls(np.zeros((m, m)), np.zeros((m, m)), ExpmWorkspace.allocate(m))
+        return cls(np.zeros((m, m)), np.zeros((m, m)), np.ones(m), ExpmWorkspace.allocate(m))
 
 
 @njit(cache=True)
@@ -215,6 +232,67 @@ def expm(A, out, work):
 
 
 @njit(cache=True)
+def balance(A, d, max_sweeps=32):
+    """Balance A in place by a diagonal similarity, A <- D^-1 A D, D = diag(d).
+
+    Parlett and Reinsch (1969), in radix 2 (so that the scaling is exact in
+    floating point), as LAPACK's ``dgebal`` with ``job = 'S'``: sweep over the
+    rows and columns, scaling row i by 1/f and column i by f, a power of 2,
+    until no scaling reduces the sum of the off-diagonal 1-norms of a row and
+    its column by 5 %. A row or column that is zero off the diagonal keeps
+    d_i = 1. The eigenvalues do not change and, for e^A = D e^{D^-1 A D} D^-1,
+    neither does the exponential: only the norm that decides the scaling and
+    squaring does.
+
+    Parameters
+    ----------
+    A : (n, n) float64
+        Balanced in place.
+    d : (n,) float64
+        Output, the scale factors.
+    max_sweeps : int
+        Cap on sweeps (the iteration converges in a few).
+
+    Returns
+    -------
+    int
+        Sweeps performed.
+    """
+    n = A.shape[0]
+    for i in range(n):
+        d[i] = 1.0
+    for sweep in range(1, max_sweeps + 1):
+        done = True
+        for i in range(n):
+            c, r = 0.0, 0.0
+            for j in range(n):
+                if j != i:
+                    c += abs(A[j, i])
+                    r += abs(A[i, j])
+            if c == 0.0 or r == 0.0:
+                continue
+            total = c + r
+            f = 1.0
+            g = 0.5 * r
+            while c < g:
+                f *= 2.0
+                c *= 4.0
+            g = 2.0 * r
+            while c > g:
+                f *= 0.5
+                c *= 0.25
+            if (c + r) / f < 0.95 * total:
+                done = False
+                d[i] *= f
+                for j in range(n):
+                    A[i, j] /= f
+                    A[j, i] *= f
+        if done:
+            return sweep
+    return max_sweeps
+
+
+@njit(cache=True)
 def discretize(A, B, T, Ad, Bd, work):
     """Zero-order-hold discretisation Ad = e^{A T}, Bd = int_0^T e^{A s} ds B of Eq. (4.45).
 
@@ -223,7 +301,11 @@ def discretize(A, B, T, Ad, Bd, work):
         expm([[A, B], [0, 0]] T) = [[Ad, Bd], [0, I]]
 
     which equals Eq. (4.45b), Bd = (e^{A T} - I) A^-1 B, where A is invertible
-    but needs no A^-1.
+    but needs no A^-1. The augmented matrix is balanced first
+    (:func:`balance`): the elastic system's A is badly scaled (at N = 5 on
+    ``unknown-case2``, ||A T||_1 is about 1.4e3 while rho(A T) is about 0.27),
+    and balancing brings the norm near 2, so that the exponential needs no
+    squarings instead of nine, which is faster and loses fewer digits.
 
     Parameters
     ----------
@@ -255,11 +337,14 @@ def discretize(A, B, T, Ad, Bd, work):
             Z[i, j] = A[i, j] * T
         for j in range(nu):
             Z[i, nx + j] = B[i, j] * T
+    d = work.d
+    balance(Z, d)
     s = expm(Z, work.E, work.expm)
+    # e^Z = D e^{D^-1 Z D} D^-1
     E = work.E
     for i in range(nx):
         for j in range(nx):
-            Ad[i, j] = E[i, j]
+            Ad[i, j] = E[i, j] * d[i] / d[j]
         for j in range(nu):
-            Bd[i, j] = E[i, nx + j]
+            Bd[i, j] = E[i, nx + j] * d[i] / d[nx + j]
     return s
