@@ -441,11 +441,16 @@ def newton_step(Ad, Bd, Q, R, X, Xnext, work, tol, max_iter):
 
 
 @njit(cache=True)
-def newton_dare(Ad, Bd, Q, R, X, work, tol, max_steps, stein_tol, stein_max_iter):
+def newton_dare(Ad, Bd, Q, R, X, work, tol, max_steps, stein_tol, stein_max_iter, residual_tol=0.0):
     """Refine an approximate DARE solution X in place by Newton-Hewer steps (warm start).
 
-    Repeats :func:`newton_step` until ||X_{j+1} - X_j||_1 / ||X_{j+1}||_1 <= tol.
-    From the previous sample's solution of a slowly varying problem one or two
+    Repeats :func:`newton_step` until ||X_{j+1} - X_j||_1 / ||X_{j+1}||_1 <= tol
+    or, with ``residual_tol > 0``, until the relative residual of X_{j+1}
+    (:func:`dare_residual`) is at most residual_tol. The change test needs
+    one step more than the accuracy asks for (its last step only confirms
+    that X_j was already converged); the residual test stops at X_j itself,
+    for about three matrix products a step instead of a Stein solve. From
+    the previous sample's solution of a slowly varying problem one or two
     steps suffice.
 
     Parameters
@@ -463,6 +468,9 @@ def newton_dare(Ad, Bd, Q, R, X, work, tol, max_steps, stein_tol, stein_max_iter
         Cap on Newton steps.
     stein_tol, stein_max_iter : float, int
         Passed to :func:`stein_doubling`.
+    residual_tol : float, optional
+        Relative DARE residual at which to stop; 0 (the default) tests the
+        change only.
 
     Returns
     -------
@@ -493,6 +501,8 @@ def newton_dare(Ad, Bd, Q, R, X, work, tol, max_steps, stein_tol, stein_max_iter
         if not math.isfinite(change):
             return False, step, total, change
         if change <= tol:
+            return True, step, total, change
+        if residual_tol > 0.0 and dare_residual(Ad, Bd, Q, R, X, work) <= residual_tol:
             return True, step, total, change
     return False, max_steps, total, change
 

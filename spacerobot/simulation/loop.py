@@ -24,6 +24,7 @@ from numba import njit, types
 from spacerobot.codes import Redundancy, Status, TrackingLaw
 from spacerobot.control import controller, riccati, tracking, vibration, zoh
 from spacerobot.model.dynamics import RK4_NODES, forward_dynamics, rk4_combine, rk4_stage_state
+from spacerobot.model.linalg import copy_into
 from spacerobot.simulation import bound
 from spacerobot.simulation.bound import LOOP_KERNELS_TYPE
 
@@ -228,21 +229,62 @@ def scipy_fallback(Ad, Bd, Q, R, X):
 
 
 @njit(cache=True)
+def _distance(A, B):
+    """sum |A - B| over the entries."""
+    s = 0.0
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            s += abs(A[i, j] - B[i, j])
+    return s
+
+
+@njit(cache=True)
+def _keep_older(state, rb):
+    """Swap X and X_older, and their Ad (through the scratch rb.X_swap)."""
+    copy_into(state.X, rb.X_swap)
+    copy_into(state.X_older, state.X)
+    copy_into(rb.X_swap, state.X_older)
+    copy_into(state.Ad_of_X, rb.X_swap)
+    copy_into(state.Ad_of_X_older, state.Ad_of_X)
+    copy_into(rb.X_swap, state.Ad_of_X_older)
+
+
+@njit(cache=True)
 def solve_riccati(w):
     """Solve the DARE (4.47) for state.X at this sample. False if it failed.
 
-    Warm start (default): Newton-Hewer steps from the previous sample's X, each
-    a Stein equation solved by doubling, until X changes by less than the
-    Newton tolerance. Cold start (first sample, a failed warm start, or
+    Warm start (default): Newton-Hewer steps, each a Stein equation solved by
+    doubling, until X changes by less than the Newton tolerance, from the
+    solution of the last sample or of the one before, whichever solved the
+    DARE whose Ad is nearer this one's. Once the sliding-mode tracking law
+    chatters, u_r (and with it K_e and K_re of the full modification, Eq.
+    4.54c) alternates between two branches from sample to sample: the last
+    sample's gain is then often not stabilising for this one, while the one
+    before's is close. Cold start (first sample, a failed warm start, or
     ``riccati = "sda"``): structure-preserving doubling, which alone is
     accurate to about 1e-6 on this robot (its early doublings lose digits),
     then one Newton step (about 1e-11, see spacerobot.control.riccati). Where
     both fail, scipy's QZ method (``riccati_fallback``, counted in the report
     and the logs) before the sample is declared failed.
+
+    Afterwards state.X is this sample's solution and state.X_older the last
+    sample's.
     """
     st, rb, md, state = w.settings, w.riccati, w.model, w.state
     iterations = w.report.riccati_iterations
-    if st.warm_start and state.have_X[0] == 1:
+    warm = st.warm_start and state.have_X[0] == 1
+    older = (
+        warm
+        and state.have_X_older[0] == 1
+        and _distance(rb.Ad, state.Ad_of_X_older) < _distance(rb.Ad, state.Ad_of_X)
+    )
+    # X_older <- the last sample's X; the warm start (the nearer of the two) in X
+    _keep_older(state, rb)
+    state.have_X_older[0] = state.have_X[0]
+    if not older:
+        copy_into(state.X_older, state.X)
+    copy_into(rb.Ad, state.Ad_of_X)
+    if warm:
         ok, _, stein, _ = riccati.newton_dare(
             rb.Ad,
             rb.Bd,
@@ -254,6 +296,7 @@ def solve_riccati(w):
             4,
             st.riccati_tol,
             st.riccati_max_iter,
+            st.residual_tol,
         )
         iterations[0] = stein
         if ok:

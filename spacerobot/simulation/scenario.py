@@ -325,6 +325,12 @@ class Vibration(Section):
     newton_tol: float = section_field(
         1.0e-6, positive, "relative change of X ending the warm-started Newton steps"
     )
+    residual_tol: float = section_field(
+        1.0e-12,
+        nonnegative,
+        "relative DARE residual that also ends them, a step earlier (0: the change only; "
+        "docs/performance.md)",
+    )
     riccati_max_iter: int = section_field(200, integer(1), "iteration cap of the Riccati solver")
     riccati_fallback: bool = section_field(
         True, boolean, "when the compiled solve fails, scipy's (QZ) before the run fails"

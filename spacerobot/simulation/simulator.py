@@ -138,6 +138,7 @@ def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
         divergence_bound=float(sim.divergence_bound),
         riccati_tol=float(vb.riccati_tol),
         newton_tol=float(vb.newton_tol),
+        residual_tol=float(vb.residual_tol),
         **_fault_settings(scenario),
     )
 

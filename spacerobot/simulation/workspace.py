@@ -102,6 +102,7 @@ class Settings(NamedTuple):
     divergence_bound: float
     riccati_tol: float
     newton_tol: float
+    residual_tol: float
 
     @classmethod
     def zero(cls):
@@ -196,6 +197,10 @@ class LoopState(NamedTuple):
     Q: np.ndarray  # held generalized force (n,)
     X: np.ndarray  # (4N, 4N) the last Riccati solution (warm start)
     have_X: np.ndarray  # int64 (1,): X solves a nearby DARE
+    Ad_of_X: np.ndarray  # (4N, 4N) the Ad of the DARE X solves
+    X_older: np.ndarray  # (4N, 4N) the Riccati solution before X (the other warm start)
+    have_X_older: np.ndarray  # int64 (1,): X_older solves a nearby DARE
+    Ad_of_X_older: np.ndarray  # (4N, 4N) the Ad of the DARE X_older solves
     alpha: np.ndarray  # (3,) decay rates of Eq. (4.3) (alpha[0] for the original law)
     sgn: np.ndarray  # (3,) sgn(z_i) of Eq. (4.30)
     gain_error: np.ndarray  # (1,) relative gain error at the last sample (check_gain)
@@ -209,6 +214,10 @@ class LoopState(NamedTuple):
             np.zeros(n),
             np.zeros((nx, nx)),
             np.zeros(1, np.int64),
+            np.zeros((nx, nx)),
+            np.zeros((nx, nx)),
+            np.zeros(1, np.int64),
+            np.zeros((nx, nx)),
             np.zeros(3),
             np.zeros(3),
             np.zeros(1),
@@ -327,6 +336,7 @@ class RiccatiBuffers(NamedTuple):
     Kd: np.ndarray  # (2N, 4N) the gain the loop applies
     X_ref: np.ndarray  # fully converged solution, when the gain is checked
     Kd_ref: np.ndarray
+    X_swap: np.ndarray  # (4N, 4N) scratch of the warm start's bookkeeping
     disc: DiscretizeWorkspace
     ric: RiccatiWorkspace
 
@@ -334,7 +344,7 @@ class RiccatiBuffers(NamedTuple):
     def allocate(cls, N):
         nx, m = 4 * N, 2 * N
         return cls(
-            *_zeros((nx, nx), (nx, m), (m, nx), (nx, nx), (m, nx)),
+            *_zeros((nx, nx), (nx, m), (m, nx), (nx, nx), (m, nx), (nx, nx)),
             DiscretizeWorkspace.allocate(nx, m),
             RiccatiWorkspace.allocate(nx, m),
         )

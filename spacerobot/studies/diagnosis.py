@@ -320,6 +320,7 @@ def _load(w, acc, X0, have_X):
     w.measurement.udd[:] = acc[6:]
     w.state.X[:] = X0
     w.state.have_X[0] = have_X
+    w.state.have_X_older[0] = 0  # the warm start is X0 itself
 
 
 def _message(code):
