@@ -16,7 +16,7 @@ import pytest
 
 import spacerobot
 from spacerobot import planning
-from spacerobot.errors import DimensionError, ParameterError
+from spacerobot.errors import DimensionError, NonFiniteError, ParameterError
 from spacerobot.planning import (
     CASES,
     NOT_CONVERGED,
@@ -482,3 +482,36 @@ def test_robustness_table_rows():
     assert sum(row["failures"].values()) == row["runs"] - row["successes"]
     assert row["reference_cost"] == pytest.approx(COST[2], abs=1e-6)
     assert "| 2 | redundant | w* + N(0, 0.3^2 I) | newton |" in planning.format_robustness(rows)
+
+
+def test_vectorized_desired_output_samples_like_the_pointwise_one():
+    """A vectorized y_d is called once per derivative and gives the pointwise values."""
+    base = example_output()
+    assert base.vectorized
+    pointwise = DesiredOutput(
+        lambda t: base.position(t), lambda t: base.velocity(t), lambda t: base.acceleration(t), 5.0
+    )
+    t = np.linspace(0.0, 5.0, 41)
+    for a, b in zip(base.sample(t), pointwise.sample(t), strict=True):
+        assert a.shape == (41, 3) and a.flags.c_contiguous
+        assert np.array_equal(a, b)
+
+
+def test_vectorized_desired_output_bad_values_raise():
+    base = example_output()
+    wrong = DesiredOutput(
+        base.position, lambda t: np.zeros((t.size, 3)), base.acceleration, 5.0, vectorized=True
+    )
+    with pytest.raises(DimensionError, match=r"velocity\(t\).*expected shape \(3, 11\)"):
+        wrong.sample(np.linspace(0.0, 5.0, 11))
+
+    def position(t):
+        y = base.position(t)
+        y[1, t > 2.0] = np.nan
+        return y
+
+    bad = DesiredOutput(position, base.velocity, base.acceleration, 5.0, vectorized=True)
+    with pytest.raises(NonFiniteError, match=r"position\(2\.5\): entry 1 is nan"):
+        bad.sample(np.linspace(0.0, 5.0, 11))
+    with pytest.raises(ParameterError, match="vectorized"):
+        DesiredOutput(base.position, base.velocity, base.acceleration, 5.0, vectorized="yes")

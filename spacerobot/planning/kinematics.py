@@ -18,6 +18,7 @@ import numpy as np
 
 from spacerobot.errors import (
     DimensionError,
+    NonFiniteError,
     ParameterError,
     SolverError,
     check_matrix,
@@ -162,12 +163,18 @@ class DesiredOutput:
         m/s^2 for x and y; psi = cos th3 and its rates).
     t_f : float
         Final time [s].
+    vectorized : bool, optional
+        The callables also take an array t of shape (K,) and return (3, K),
+        column k at t[k] (the convention of ``scipy.integrate.solve_ivp``'s
+        ``vectorized``): :meth:`sample` then calls each once instead of once
+        per time (about 2000 times per plan). Default False.
     """
 
     position: Callable
     velocity: Callable
     acceleration: Callable
     t_f: float
+    vectorized: bool = False
 
     def __post_init__(self):
         for name in ("position", "velocity", "acceleration"):
@@ -177,6 +184,10 @@ class DesiredOutput:
                     f"got {type(getattr(self, name)).__name__}"
                 )
         object.__setattr__(self, "t_f", check_positive(self.t_f, "DesiredOutput.t_f"))
+        if not isinstance(self.vectorized, (bool, np.bool_)):
+            raise ParameterError(
+                f"DesiredOutput.vectorized = {self.vectorized!r}: expected True or False"
+            )
 
     def sample(self, t):
         """``(y_d, y_d', y_d'')`` at the times t, each (len(t), 3); checks shape and finiteness."""
@@ -184,6 +195,9 @@ class DesiredOutput:
         out = []
         for name in ("position", "velocity", "acceleration"):
             fn = getattr(self, name)
+            if self.vectorized:
+                out.append(_columns(fn(t), t, f"DesiredOutput.{name}"))
+                continue
             rows = np.empty((t.size, 3))
             for i, ti in enumerate(t):
                 rows[i] = check_vector(fn(float(ti)), 3, f"DesiredOutput.{name}({ti:g})")
@@ -191,23 +205,40 @@ class DesiredOutput:
         return tuple(out)
 
 
+def _columns(values, t, name):
+    """(K, 3) rows from a vectorized y_d's (3, K) values at the times t, checked."""
+    arr = np.asarray(values, dtype=float)
+    if arr.shape != (3, t.size):
+        raise DimensionError(
+            f"{name}(t) for t of shape ({t.size},): expected shape (3, {t.size}), got {arr.shape}"
+        )
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i, k = (int(v) for v in np.argwhere(bad)[0])
+        raise NonFiniteError(f"{name}({t[k]:g}): entry {i} is {arr[i, k]}: expected finite values")
+    return np.ascontiguousarray(arr.T)
+
+
 _OMEGA = 0.2 * math.pi
 _SQRT2 = math.sqrt(2.0)
 
 
+# t a float (values (3,)) or an array (K,) (values (3, K)): the example is vectorized
+
+
 def _example_position(t):
-    c = math.cos(_OMEGA * t)
+    c = np.cos(_OMEGA * t)
     return np.array([7.5 * c + 7.5, -7.5 * c + 7.5, _SQRT2 / 2.0 - 0.2 * _SQRT2 * t])
 
 
 def _example_velocity(t):
-    s = 7.5 * _OMEGA * math.sin(_OMEGA * t)
-    return np.array([-s, s, -0.2 * _SQRT2])
+    s = 7.5 * _OMEGA * np.sin(_OMEGA * t)
+    return np.array([-s, s, np.full_like(s, -0.2 * _SQRT2)])
 
 
 def _example_acceleration(t):
-    c = 7.5 * _OMEGA**2 * math.cos(_OMEGA * t)
-    return np.array([-c, c, 0.0])
+    c = 7.5 * _OMEGA**2 * np.cos(_OMEGA * t)
+    return np.array([-c, c, np.zeros_like(c)])
 
 
 def example_output() -> DesiredOutput:
@@ -217,7 +248,9 @@ def example_output() -> DesiredOutput:
     ``psi = sqrt(2)/2 - 0.2 sqrt(2) t``: the tip from (15, 0) m at 45 deg to
     (0, 15) m at 135 deg, at rest at both ends; psi falls at a constant rate.
     """
-    return DesiredOutput(_example_position, _example_velocity, _example_acceleration, 5.0)
+    return DesiredOutput(
+        _example_position, _example_velocity, _example_acceleration, 5.0, vectorized=True
+    )
 
 
 def project_onto_output(q, y, kinematics=None, *, tol=1e-13, max_iter=20):
