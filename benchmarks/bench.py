@@ -466,19 +466,25 @@ def _loop_gain(Ad, Bd, R, X, Kd, ric, count):
     return s
 
 
-def _loop_control_impl(kern, w, x, Q_prev, X_prev, t, count):
+def _loop_control_impl(kern, h, x, Q_prev, warm, have_older, t, count):
     """Measurement and controller of one sample (the loop's measure and control), `count`
-    times, each from the previous sample's Riccati solution as in the loop."""
+    times, each from the loop's warm starts at that sample: warm = (4, nx, nx) stack of
+    X, X_older and their Ad's (``Sample.warm``)."""
+    w = h.w
     s = 0.0
-    nx = X_prev.shape[0]
-    X, have_X = w.state.X, w.state.have_X
+    st = w.state
+    nx = warm.shape[1]
     for _ in range(count):
         for i in range(nx):
             for j in range(nx):
-                X[i, j] = X_prev[i, j]
-        have_X[0] = 1
-        loop.measure(kern, w, x, Q_prev)
-        code = loop.control(kern, w, t, x, True, False)
+                st.X[i, j] = warm[0, i, j]
+                st.X_older[i, j] = warm[1, i, j]
+                st.Ad_of_X[i, j] = warm[2, i, j]
+                st.Ad_of_X_older[i, j] = warm[3, i, j]
+        st.have_X[0] = 1
+        st.have_X_older[0] = have_older
+        loop.measure(kern, h, x, Q_prev)
+        code = loop.control(kern, h, t, x, True, False)
         s += w.state.Q[0] + code
     return s
 
@@ -486,10 +492,11 @@ def _loop_control_impl(kern, w, x, Q_prev, X_prev, t, count):
 _LAZY = {}
 
 
-def _loop_control(w):
+def _loop_control(h):
     """_loop_control_impl compiled with an explicit signature (cached on disk, every N)."""
     if "control" not in _LAZY:
-        sig = f8(LOOP_KERNELS_TYPE, numba.typeof(w), VEC, VEC, MAT, f8, i8)
+        warm = numba.types.float64[:, :, ::1]
+        sig = f8(LOOP_KERNELS_TYPE, numba.typeof(h), VEC, VEC, warm, i8, f8, i8)
         d = njit(sig, cache=True)(_loop_control_impl)
         _refresh_if_stale(d)
         _LAZY["control"] = d
@@ -555,8 +562,10 @@ class Sample:
     """The loop's workspace at a real sample k: matrices of sample k, state x_k, inputs.
 
     Attributes: sim (Simulator), w (its workspace), k, t, x (state at k), Q_prev (the held
-    input under which the accelerations are measured at k), X_prev (the Riccati solution of
-    sample k - 1), Q (the input computed at k), X, Kd (sample k's solution and gain).
+    input under which the accelerations are measured at k), warm and have_older (the loop's
+    two warm starts at k: X, X_older, their Ad's, stacked), X_prev (the one the loop starts
+    sample k's Newton steps from), Q (the input computed at k), X, Kd (sample k's solution
+    and gain).
 
     With ``allow_failure``, a run whose controller fails at or before sample k gives its
     failing sample instead, with scipy's solve_discrete_are standing in for the Riccati
@@ -574,7 +583,8 @@ class Sample:
             sim.advance(1)
         if sim.status == simulation.RUNNING:
             self.k = sim.k
-            self.x, self.Q_prev, self.X_prev = w.state.x.copy(), w.state.Q.copy(), w.state.X.copy()
+            self.x, self.Q_prev = w.state.x.copy(), w.state.Q.copy()
+            self._keep_warm_starts(w)
             sim.advance(1)
         if sim.status != simulation.RUNNING:
             if not allow_failure:
@@ -585,7 +595,22 @@ class Sample:
             self._stand_in(sc, sim)
         else:
             self.Q, self.X, self.Kd = w.state.Q.copy(), w.state.X.copy(), w.riccati.Kd.copy()
+            # the start the loop chose, by its own rule, for sample k's Ad
+            before = w.state._replace(
+                X=self.warm[0],
+                X_older=self.warm[1],
+                Ad_of_X=self.warm[2],
+                Ad_of_X_older=self.warm[3],
+                have_X_older=np.array([self.have_older]),
+            )
+            self.X_prev = self.warm[1 if loop.prefers_older(before, w.riccati.Ad) else 0].copy()
         self.t = self.k * sc.simulation.period
+
+    def _keep_warm_starts(self, w):
+        st = w.state
+        self.warm = np.stack([st.X, st.X_older, st.Ad_of_X, st.Ad_of_X_older])
+        self.have_older = int(st.have_X_older[0])
+        self.X_prev = st.X.copy()
 
     def _stand_in(self, sc, sim):
         """Replay the failing sample up to its Riccati solve; scipy's solution in its place."""
@@ -597,7 +622,8 @@ class Sample:
             again.advance(failed)
         w = again.w
         self.sim, self.w, self.k = again, w, failed
-        self.x, self.Q_prev, self.X_prev = w.state.x.copy(), w.state.Q.copy(), w.state.X.copy()
+        self.x, self.Q_prev = w.state.x.copy(), w.state.Q.copy()
+        self._keep_warm_starts(w)
         loop.entry("begin")(again.kernels, again.held, failed)  # fails in the Riccati solve
         X = scipy.linalg.solve_discrete_are(w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw)
         riccati.dare_gain(w.riccati.Ad, w.riccati.Bd, w.model.Rw, X, w.riccati.Kd, w.riccati.ric)
@@ -1009,11 +1035,12 @@ def compiled_parts(cfg, sample, log=print):
         lambda c: _loop_gain(w.riccati.Ad, w.riccati.Bd, w.model.Rw, X, Kd, ric, c), cfg
     )
     out["sum_of_parts"] = sum(out[p_] for p_ in PARTS)
-    ctl = _loop_control(w)
+    held = sample.sim.held
+    ctl = _loop_control(held)
     kern = sample.sim.kernels
     x_c = x0.copy()
     out["controller"] = _median_us(
-        lambda c: ctl(kern, w, x_c, Q_prev, sample.X_prev, sample.t, c), cfg
+        lambda c: ctl(kern, held, x_c, Q_prev, sample.warm, sample.have_older, sample.t, c), cfg
     )
     info["riccati_mode"] = "warm" if warm else "sda"
     log(

@@ -32,7 +32,14 @@ from spacerobot.control.riccati import (
     sda,
     stein_doubling,
 )
-from spacerobot.control.zoh import THETA_13, DiscretizeWorkspace, ExpmWorkspace, discretize, expm
+from spacerobot.control.zoh import (
+    THETA_13,
+    DiscretizeWorkspace,
+    ExpmWorkspace,
+    balance,
+    discretize,
+    expm,
+)
 from spacerobot.errors import DimensionError, ParameterError, SolverError
 from spacerobot.model.linalg import lu_factor, lu_solve_many
 
@@ -246,6 +253,49 @@ def test_discretize_robot_matches_scipy_and_eq_4_45b(robot):
     assert rel(Bd, Bd_ref) < 2e-13
     Bd_formula = (scipy.linalg.expm(A * T) - np.eye(NX)) @ np.linalg.solve(A, B)
     assert rel(Bd, Bd_formula) < 2e-13
+
+
+def test_balance_is_an_exact_diagonal_similarity():
+    """D^-1 A D in powers of 2 (so exact), same eigenvalues, a far smaller norm."""
+    rng = np.random.default_rng(7)
+    n = 8
+    s = 2.0 ** rng.integers(-12, 12, n)
+    A0 = rng.standard_normal((n, n))
+    A = A0 * s[:, None] / s[None, :]  # badly scaled on purpose
+    Ab, d = A.copy(), np.zeros(n)
+    sweeps = balance(Ab, d)
+    assert 1 <= sweeps < 32
+    assert np.all(np.log2(d) == np.round(np.log2(d)))
+    assert np.array_equal(Ab, A / d[:, None] * d[None, :])  # exact: powers of 2
+    assert np.linalg.norm(Ab, 1) < 1e-3 * np.linalg.norm(A, 1)
+    ev, evb = np.sort_complex(np.linalg.eigvals(A)), np.sort_complex(np.linalg.eigvals(Ab))
+    assert np.allclose(ev, evb, rtol=1e-9, atol=1e-9 * abs(ev).max())
+
+
+def test_balance_leaves_zero_rows_alone():
+    """A row that is zero off the diagonal (the augmented matrix's input rows) keeps d = 1."""
+    A = np.array([[1.0, 1e6, 3.0], [1e-6, 2.0, 0.5], [0.0, 0.0, 0.0]])
+    d = np.zeros(3)
+    balance(A, d)
+    assert d[2] == 1.0 and d[0] != 1.0
+
+
+def test_discretize_badly_scaled_matches_mpmath(robot):
+    """The robot's elastic A at N = 5 is badly scaled (||A T||_1 >> rho(A T)): balanced,
+    the exponential needs no squarings and still agrees with a 40-digit reference."""
+    mpmath = pytest.importorskip("mpmath")
+    A, B = robot_continuous(robot)
+    assert np.linalg.norm(A * T, 1) > 50 * spectral_radius(A * T)
+    Z = np.zeros((NX + NU, NX + NU))
+    Z[:NX, :NX], Z[:NX, NX:] = A * T, B * T
+    Ad, Bd = np.zeros((NX, NX)), np.zeros((NX, NU))
+    work = DiscretizeWorkspace.allocate(NX, NU)
+    squarings = discretize(A, B, T, Ad, Bd, work)
+    assert squarings < int(np.ceil(np.log2(np.linalg.norm(Z, 1) / THETA_13)))
+    with mpmath.workdps(40):
+        E = np.array(mpmath.expm(mpmath.matrix(Z.tolist())).tolist(), dtype=float)
+    assert rel(Ad, E[:NX, :NX]) < 1e-14
+    assert rel(Bd, E[:NX, NX:]) < 1e-14
 
 
 @pytest.mark.parametrize("seed", range(4))

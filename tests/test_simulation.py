@@ -296,6 +296,24 @@ def test_warm_started_riccati_gain_matches_a_converged_solution():
     assert (r.gain_error[1:] > 0).all()  # the check ran at every sample
 
 
+
+def test_chattering_samples_warm_start_from_the_solution_before():
+    """Once the sliding-mode law chatters (about t = 1 s at N = 5), u_r and with it K_e, K_re
+    alternate between two branches from sample to sample: the last sample's gain is then often
+    not stabilising, and the loop starts Newton from the solution before when its Ad is nearer.
+    Measured over these 1.15 s: 80 samples solved from scratch (SDA), 12 of the 150 after
+    t = 1 s; with the last sample's X as the only warm start, 319 and 59. The gain stays
+    within 1e-6 of a converged solution."""
+    sc = load_scenario("unknown-case2").override("simulation.duration", 1.15)
+    r = simulate(sc, check_gain=True)
+    assert r.success, r.message
+    chatter = np.sign(r.F_rigid[1000:, 0])
+    assert np.mean(chatter[1:] != chatter[:-1]) > 0.5  # the law does chatter there
+    cold = r.riccati_cold_start
+    assert cold[0] == 1
+    assert cold.sum() < 120 and cold[1000:].sum() < 25, (cold.sum(), cold[1000:].sum())
+    assert r.gain_error.max() < 1e-6, r.gain_error.max()
+
 LOOP_ALLOCATIONS = """
 import warnings
 warnings.filterwarnings("ignore")

@@ -96,10 +96,12 @@ class Model:
         self.n_modes, self.n = k.n_modes, k.n
         self.arms = (arm_integrals(params, 1), arm_integrals(params, 2))
         self.p = constant_vector(params, self.arms, k.constants)
+        # K and G are constant: evaluated once, by the generated Python (compiling them would
+        # add about 4 s to a cold start for one call each)
         self.K = np.zeros((self.n, self.n))
-        k.stiffness_matrix(self.p, self.K)
+        k.stiffness_matrix.py_func(self.p, self.K)
         self.G = np.zeros((self.n, self.n))
-        k.input_matrix(self.p, self.G)
+        k.input_matrix.py_func(self.p, self.G)
         # With the default actuators and N = 2, G is singular: phi_2 (clamped-
         # clamped) has zero slope at L/2 and at L. Then F = G^-1 Q is undefined.
         cond = np.linalg.cond(self.G)

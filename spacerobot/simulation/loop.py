@@ -42,6 +42,14 @@ __all__ = [
 RUNNING, FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR, INTERRUPTED = map(int, Status)
 ORIGINAL, MODIFIED, USER_COMPILED, USER_PYTHON = map(int, TrackingLaw)
 ZERO, BANG_BANG = map(int, Redundancy)
+# True and False as runtime values: a literal True or False argument makes Numba compile
+# one more specialisation of the function it is passed to (control: 8 s of a cold start)
+YES, NO = np.ones(1, np.bool_), np.zeros(1, np.bool_)
+#: Cap on the warm start's Newton steps before the loop solves the sample's DARE from scratch.
+#: From a stabilising start Newton-Hewer converges; SDA and one Newton step cost about as
+#: much as eight steps (N = 5: 210 us against about 30 us a step). With a cap of 4 instead,
+#: 1696 of the 5000 samples of unknown-case2 went to SDA; with 8, 696.
+WARM_NEWTON_STEPS = 8
 
 
 # ---------------------------------------------------------------------------
@@ -75,8 +83,9 @@ def tip_values(tip1, tip2, v, out):
 
 
 @njit(cache=True)
-def sense_tips(w, x):
+def sense_tips(h, x):
     """Tip deflections u12, u23 and their rates at x, accelerations from qdd (Eq. 2.9)."""
+    w = h.w
     n = x.shape[0] // 2
     md, ms = w.model, w.measurement
     tip_values(md.tip1, md.tip2, x[6:n], ms.u)
@@ -88,8 +97,9 @@ def sense_tips(w, x):
 
 
 @njit(cache=True)
-def measure(kern, w, x, Q):
+def measure(kern, h, x, Q):
     """The plant's accelerations at x under Q, and the tip deflections, rates, accelerations."""
+    w = h.w
     n = x.shape[0] // 2
     ib, pl = w.integrator, w.plant
     ok = forward_dynamics(
@@ -105,15 +115,16 @@ def measure(kern, w, x, Q):
         ib.L,
         w.measurement.qdd,
     )
-    sense_tips(w, x)
+    sense_tips(h, x)
     return ok
 
 
 @njit(cache=True)
-def seen_state(w, x, k):
+def seen_state(h, x, k):
     """The state the controller sees at sample k: x itself, or x with that sample's noise and
     the sensor offsets added, or, while the sensors are stuck, the last state seen before
     (the tip deflections, rates and accelerations made to match)."""
+    w = h.w
     st = w.settings
     if not (st.noise or st.bias or st.stuck_samples > 0):
         return x
@@ -137,7 +148,7 @@ def seen_state(w, x, k):
     if st.bias:
         for i in range(m2):
             ms.xm[i] += fd.bias[i]
-    sense_tips(w, ms.xm)
+    sense_tips(h, ms.xm)
     if st.noise:
         ms.udd[0] += noise[k, m2]
         ms.udd[1] += noise[k, m2 + 1]
@@ -152,10 +163,11 @@ def seen_state(w, x, k):
 
 
 @njit(cache=True)
-def apply_faults(w, k, sample_start):
+def apply_faults(h, k, sample_start):
     """The input that reaches the plant: state.Q becomes G F_applied, where F_applied is the
     controller's real forces F = G^-1 Q after the faults of ``[faults]`` at sample k (an
     overrun's delay and skip only at a sample's start, ``sample_start``)."""
+    w = h.w
     st = w.settings
     if not st.faults:
         return
@@ -206,17 +218,40 @@ def apply_faults(w, k, sample_start):
 
 
 def scipy_dare(Ad, Bd, Q, R, X):
-    """X of the DARE (4.47) by scipy's QZ method, in place; False if it fails (Python)."""
+    """X of the DARE (4.47) by scipy's QZ method, in place; False if it fails (Python).
+
+    Three scalings of the problem are tried in turn, each leaving X unchanged:
+    none; the state by D from ``scipy.linalg.matrix_balance(Ad)`` (no
+    permutation), x = D z; and that with the inputs scaled too, u = E v with
+    e_j = ||(D^-1 Bd)_j||_1^-1/2. Scaled, the DARE is that of D^-1 Ad D,
+    D^-1 Bd E, D Q D and E R E, with the solution D X D. At N = 7 and 8 the
+    elastic system is badly scaled (cond Bd about 6e8: the nearly dependent
+    quasi-comparison functions) and scipy fails at some samples on one
+    scaling ("too far from generalized Schur form") and solves another.
+    """
     import scipy.linalg
 
+    nx, nu = Bd.shape
     try:
-        sol = scipy.linalg.solve_discrete_are(Ad, Bd, Q, R)
+        _, (d, _) = scipy.linalg.matrix_balance(Ad, permute=False, separate=True)
     except (ValueError, np.linalg.LinAlgError):
-        return False
-    if not np.all(np.isfinite(sol)):
-        return False
-    X[:, :] = 0.5 * (sol + sol.T)
-    return True
+        d = np.ones(nx)
+    e = 1.0 / np.sqrt(np.maximum(np.abs(Bd / d[:, None]).sum(axis=0), 1e-300))
+    for dz, ez in ((np.ones(nx), np.ones(nu)), (d, np.ones(nu)), (d, e)):
+        try:
+            sol = scipy.linalg.solve_discrete_are(
+                Ad / dz[:, None] * dz[None, :],
+                Bd / dz[:, None] * ez[None, :],
+                Q * dz[:, None] * dz[None, :],
+                R * ez[:, None] * ez[None, :],
+            )
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        sol = sol / dz[:, None] / dz[None, :]
+        if np.all(np.isfinite(sol)):
+            X[:, :] = 0.5 * (sol + sol.T)
+            return True
+    return False
 
 
 @njit(cache=True)
@@ -239,6 +274,15 @@ def _distance(A, B):
 
 
 @njit(cache=True)
+def prefers_older(state, Ad):
+    """True if the warm start for the DARE of Ad is state.X_older rather than state.X: it
+    exists and solved the DARE whose Ad is nearer (sum of |differences|)."""
+    return state.have_X_older[0] == 1 and _distance(Ad, state.Ad_of_X_older) < _distance(
+        Ad, state.Ad_of_X
+    )
+
+
+@njit(cache=True)
 def _keep_older(state, rb):
     """Swap X and X_older, and their Ad (through the scratch rb.X_swap)."""
     copy_into(state.X, rb.X_swap)
@@ -250,7 +294,7 @@ def _keep_older(state, rb):
 
 
 @njit(cache=True)
-def solve_riccati(w):
+def solve_riccati(h):
     """Solve the DARE (4.47) for state.X at this sample. False if it failed.
 
     Warm start (default): Newton-Hewer steps, each a Stein equation solved by
@@ -270,14 +314,11 @@ def solve_riccati(w):
     Afterwards state.X is this sample's solution and state.X_older the last
     sample's.
     """
+    w = h.w
     st, rb, md, state = w.settings, w.riccati, w.model, w.state
     iterations = w.report.riccati_iterations
     warm = st.warm_start and state.have_X[0] == 1
-    older = (
-        warm
-        and state.have_X_older[0] == 1
-        and _distance(rb.Ad, state.Ad_of_X_older) < _distance(rb.Ad, state.Ad_of_X)
-    )
+    older = warm and prefers_older(state, rb.Ad)
     # X_older <- the last sample's X; the warm start (the nearer of the two) in X
     _keep_older(state, rb)
     state.have_X_older[0] = state.have_X[0]
@@ -293,7 +334,7 @@ def solve_riccati(w):
             state.X,
             rb.ric,
             st.newton_tol,
-            4,
+            WARM_NEWTON_STEPS,
             st.riccati_tol,
             st.riccati_max_iter,
             st.residual_tol,
@@ -306,6 +347,7 @@ def solve_riccati(w):
     )
     iterations[0] = iters
     state.have_X[0] = 0
+    state.cold_start[0] = 1
     if ok:
         _, _, stein, change = riccati.newton_dare(
             rb.Ad,
@@ -331,8 +373,9 @@ def solve_riccati(w):
 
 
 @njit(cache=True)
-def gain_error(w):
+def gain_error(h):
     """max |Kd - Kd_ref| / max |Kd_ref| against a fully converged solution (SDA, 2 Newton steps)."""
+    w = h.w
     st, rb, md = w.settings, w.riccati, w.model
     ok, _, _ = riccati.sda(
         rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, st.riccati_tol, st.riccati_max_iter
@@ -350,11 +393,12 @@ def gain_error(w):
 
 
 @njit(cache=True)
-def control(kern, w, t, x, update_gain, first):
+def control(kern, h, t, x, update_gain, first):
     """Generalized forces Q (into state.Q) from the measurements at state x and time t.
 
     Returns a status code (RUNNING when all went well).
     """
+    w = h.w
     n = x.shape[0] // 2
     m = n - 6
     st, md, tr, vb, rb, ms = w.settings, w.model, w.tracking, w.vibration, w.riccati, w.measurement
@@ -464,12 +508,12 @@ def control(kern, w, t, x, update_gain, first):
         ):
             return SINGULAR
         zoh.discretize(vb.A, vb.B, st.period, rb.Ad, rb.Bd, rb.disc)
-        if not solve_riccati(w):
+        if not solve_riccati(h):
             return RICCATI_FAILED
         if not riccati.dare_gain(rb.Ad, rb.Bd, md.Rw, state.X, rb.Kd, rb.ric):
             return RICCATI_FAILED
         if st.check_gain:
-            state.gain_error[0] = gain_error(w)
+            state.gain_error[0] = gain_error(h)
     for i in range(m):
         vb.xe[i] = x[6 + i]
         vb.xe[m + i] = x[n + 6 + i]
@@ -485,8 +529,9 @@ def control(kern, w, t, x, update_gain, first):
 
 
 @njit(cache=True)
-def log_sample(w, k, x):
+def log_sample(h, k, x):
     """Row k of the logs: the state, the real forces and their parts, errors, deflections."""
+    w = h.w
     n = x.shape[0] // 2
     m = n - 6
     Gi = w.model.G_inv
@@ -522,11 +567,14 @@ def log_sample(w, k, x):
     lg.gain_error[k] = w.state.gain_error[0]
     lg.riccati_fallback[k] = w.state.fallback[0]
     w.state.fallback[0] = 0
+    lg.riccati_cold_start[k] = w.state.cold_start[0]
+    w.state.cold_start[0] = 0
 
 
 @njit(cache=True)
-def first_bad_entry(w, x):
+def first_bad_entry(h, x):
     """Index of the first state entry that is not finite or beyond the bound, or -1."""
+    w = h.w
     bound = w.settings.divergence_bound
     for i in range(x.shape[0]):
         if not (abs(x[i]) <= bound):
@@ -535,9 +583,10 @@ def first_bad_entry(w, x):
 
 
 @njit(cache=True)
-def plant_period(kern, w, sample):
+def plant_period(kern, h, sample):
     """Advance the plant over one period from sample `sample`: RK4 substeps with the input held
     (discrete) or recomputed at every stage (continuous). Returns a status code."""
+    w = h.w
     st, ib, pl, ms = w.settings, w.integrator, w.plant, w.measurement
     x, xs, k = w.state.x, ib.xs, ib.k
     Q = w.state.Q
@@ -549,13 +598,12 @@ def plant_period(kern, w, sample):
             rk4_stage_state(x, k, s, dt, xs)
             if st.continuous and (j > 0 or s > 0):
                 # the controller at this stage, with the accelerations of the previous stage
-                sense_tips(w, xs)
-                code = control(
-                    kern, w, t + (j + RK4_NODES[s]) * dt, seen_state(w, xs, sample), False, False
-                )
+                sense_tips(h, xs)
+                stage_t = t + (j + RK4_NODES[s]) * dt
+                code = control(kern, h, stage_t, seen_state(h, xs, sample), NO[0], NO[0])
                 if code != RUNNING:
                     return code
-                apply_faults(w, sample, False)
+                apply_faults(h, sample, NO[0])
             if not forward_dynamics(
                 kern.mass_matrix,
                 kern.velocity_term,
@@ -583,23 +631,25 @@ def plant_period(kern, w, sample):
 
 
 @njit(cache=True)
-def sample_begin(kern, w, k):
+def sample_begin(kern, h, k):
     """Measure at sample k and compute the control (a Python law acts in between). Status code."""
+    w = h.w
     x = w.state.x
-    if not measure(kern, w, x, w.state.Q):
+    if not measure(kern, h, x, w.state.Q):
         return SINGULAR
-    return control(kern, w, k * w.settings.period, seen_state(w, x, k), True, k == 0)
+    return control(kern, h, k * w.settings.period, seen_state(h, x, k), YES[0], k == 0)
 
 
 @njit(cache=True)
-def sample_end(kern, w, k, n_samples):
+def sample_end(kern, h, k, n_samples):
     """Apply the faults, log sample k and advance the plant to k + 1. Status code."""
-    apply_faults(w, k, True)
-    log_sample(w, k, w.state.x)
+    w = h.w
+    apply_faults(h, k, YES[0])
+    log_sample(h, k, w.state.x)
     if k == n_samples:
         return FINISHED
-    code = plant_period(kern, w, k)
-    bad = first_bad_entry(w, w.state.x)
+    code = plant_period(kern, h, k)
+    bad = first_bad_entry(h, w.state.x)
     w.report.state_index[0] = bad
     if code != RUNNING:
         return code
@@ -607,20 +657,21 @@ def sample_end(kern, w, k, n_samples):
 
 
 @njit(cache=True)
-def _run_samples(kern, w, k0, k1, n_samples):
+def _run_samples(kern, h, k0, k1, n_samples):
     """Samples k0..k1-1 of the loop: measure, control, log, plant.
 
     On a failure the rows up to the failing sample are complete and state.x
     holds the state reached; the report holds the status, the last sample
     logged and the offending state entry.
     """
+    w = h.w
     rep = w.report
     for k in range(k0, k1):
-        code = sample_begin(kern, w, k)
+        code = sample_begin(kern, h, k)
         if code != RUNNING:
-            log_sample(w, k, w.state.x)
+            log_sample(h, k, w.state.x)
         else:
-            code = sample_end(kern, w, k, n_samples)
+            code = sample_end(kern, h, k, n_samples)
         if code != RUNNING:
             rep.status[0] = code
             rep.sample[0] = k
@@ -631,36 +682,39 @@ def _run_samples(kern, w, k0, k1, n_samples):
 
 
 @njit(cache=True)
-def _measure_only(kern, w):
+def _measure_only(kern, h):
     """Measure at the current state under the held input (the loop diagnosis' entry)."""
-    return RUNNING if measure(kern, w, w.state.x, w.state.Q) else SINGULAR
+    w = h.w
+    return RUNNING if measure(kern, h, w.state.x, w.state.Q) else SINGULAR
 
 
 @njit(cache=True)
-def _control_only(kern, w, k, first):
+def _control_only(kern, h, k, first):
     """The controller alone at sample k on the measurements in w (the loop diagnosis' entry)."""
-    return control(kern, w, k * w.settings.period, w.state.x, True, first)
+    w = h.w
+    return control(kern, h, k * w.settings.period, w.state.x, YES[0], first)
 
 
 @njit(cache=True)
-def _sample_map(kern, w, k, first):
+def _sample_map(kern, h, k, first):
     """One sample of the closed loop, (x_k, a_k) -> (x_k+1, a_k+1), in place (the loop
     diagnosis' entry). x is state.x; a the measured accelerations qdd[:6] and udd (under the
     input held before the sample). Control, the plant over the period, then the measurement at
     the new state under the new input. Nothing is logged. Status code."""
+    w = h.w
     x = w.state.x
     n = x.shape[0] // 2
     md, ms = w.model, w.measurement
     tip_values(md.tip1, md.tip2, x[6:n], ms.u)
     tip_values(md.tip1, md.tip2, x[n + 6 :], ms.ud)
-    code = control(kern, w, k * w.settings.period, x, True, first)
+    code = control(kern, h, k * w.settings.period, x, YES[0], first)
     if code != RUNNING:
         return code
-    apply_faults(w, k, True)
-    code = plant_period(kern, w, k)
+    apply_faults(h, k, YES[0])
+    code = plant_period(kern, h, k)
     if code != RUNNING:
         return code
-    return RUNNING if measure(kern, w, x, w.state.Q) else SINGULAR
+    return RUNNING if measure(kern, h, x, w.state.Q) else SINGULAR
 
 
 _COMPILED = {}
@@ -705,24 +759,24 @@ def entry(name):
 
 
 def _run_held(kern, h, k0, k1, n_samples):
-    return _run_samples(kern, h.w, k0, k1, n_samples)
+    return _run_samples(kern, h, k0, k1, n_samples)
 
 
 def _begin_held(kern, h, k):
-    return sample_begin(kern, h.w, k)
+    return sample_begin(kern, h, k)
 
 
 def _end_held(kern, h, k, n_samples):
-    return sample_end(kern, h.w, k, n_samples)
+    return sample_end(kern, h, k, n_samples)
 
 
 def _measure_held(kern, h):
-    return _measure_only(kern, h.w)
+    return _measure_only(kern, h)
 
 
 def _control_held(kern, h, k, first):
-    return _control_only(kern, h.w, k, first)
+    return _control_only(kern, h, k, first)
 
 
 def _map_held(kern, h, k, first):
-    return _sample_map(kern, h.w, k, first)
+    return _sample_map(kern, h, k, first)

@@ -153,6 +153,7 @@ def summarize(result, settle_time=None):
         "peak_forces": peak_forces(result),
         "docked": Docking().docked(result),
         "riccati_fallbacks": int(result.riccati_fallback.sum()),
+        "riccati_cold_starts": int(result.riccati_cold_start.sum()),
         "faults": sc.faults.active(),
         "docking_lost_at_s": docking_lost_at(result),
         "failed_at_s": None if result.success else float(result.t[-1]),

@@ -45,6 +45,8 @@ class SimulationResult:
     gain_error : (K+1,) relative gain error per sample (zero unless check_gain)
     riccati_fallback : (K+1,) 1 where scipy solved the sample's DARE after the compiled solvers
         failed (``vibration.riccati_fallback``)
+    riccati_cold_start : (K+1,) 1 where the sample's DARE was solved from scratch (doubling)
+        rather than from a nearby solution (the first sample, a failed warm start)
     final_state : (2n,) the last plant state [q; qd] (past the last row if the run diverged)
     status : Status (0 finished, 1 diverged, 2 Riccati failure, 3 singular, 4 interrupted)
     message : str
@@ -70,6 +72,7 @@ class SimulationResult:
     riccati_iterations: np.ndarray
     gain_error: np.ndarray
     riccati_fallback: np.ndarray
+    riccati_cold_start: np.ndarray
     status: int
     message: str
     wall_time: float
@@ -94,6 +97,7 @@ class SimulationResult:
         "u23",
         "riccati_iterations",
         "riccati_fallback",
+        "riccati_cold_start",
         "final_state",
     )
 

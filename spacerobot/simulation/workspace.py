@@ -205,6 +205,7 @@ class LoopState(NamedTuple):
     sgn: np.ndarray  # (3,) sgn(z_i) of Eq. (4.30)
     gain_error: np.ndarray  # (1,) relative gain error at the last sample (check_gain)
     fallback: np.ndarray  # int64 (1,): scipy solved this sample's DARE
+    cold_start: np.ndarray  # int64 (1,): this sample's DARE was solved from scratch
 
     @classmethod
     def allocate(cls, n, N):
@@ -221,6 +222,7 @@ class LoopState(NamedTuple):
             np.zeros(3),
             np.zeros(3),
             np.zeros(1),
+            np.zeros(1, np.int64),
             np.zeros(1, np.int64),
         )
 
@@ -397,10 +399,11 @@ class Logs(NamedTuple):
     riccati_iterations: np.ndarray
     gain_error: np.ndarray
     riccati_fallback: np.ndarray  # 1 where scipy solved the sample's DARE
+    riccati_cold_start: np.ndarray  # 1 where the sample's DARE was solved from scratch (SDA)
 
     @classmethod
     def allocate(cls, rows, n):
-        return cls(*_zeros(*([(rows, n)] * 6 + [(rows, 3)] * 5 + [rows] * 5)))
+        return cls(*_zeros(*([(rows, n)] * 6 + [(rows, 3)] * 5 + [rows] * 6)))
 
 
 class LoopWorkspace(NamedTuple):
