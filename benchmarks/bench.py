@@ -56,7 +56,7 @@ import numpy as np
 from numba import njit, types
 
 from spacerobot import simulation
-from spacerobot.control import riccati, tracking, vibration, zoh
+from spacerobot.control import controller, riccati, tracking, vibration, zoh
 from spacerobot.model.dynamics import forward_dynamics, repeat_forward_dynamics, rk4_step
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.robot import Robot
@@ -103,6 +103,7 @@ FULL = dict(
     one_off=True,
     reference_digits=40,
     whole_duration=None,
+    python_samples=300,
 )
 QUICK = dict(
     repeats=3,
@@ -117,6 +118,7 @@ QUICK = dict(
     one_off=False,
     reference_digits=0,
     whole_duration=0.05,
+    python_samples=20,
 )
 
 
@@ -125,6 +127,11 @@ QUICK = dict(
 #: both agree; on a shared one the CPU time is not inflated by waiting for a core.
 CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
 _CLOCK = [time.process_time]
+
+
+def _clock():
+    """The clock chosen for the run (CLOCKS)."""
+    return _CLOCK[0]()
 
 
 def _median_us(run, cfg, naive=False):
@@ -1418,6 +1425,86 @@ def one_off(cfg, log=print):
 
 
 # ---------------------------------------------------------------------------
+# 4b. calls from Python: advance(1), a Python law, one plan
+# ---------------------------------------------------------------------------
+
+
+@njit(controller.LAW_SIGNATURE.signature, cache=True)
+def _zero_law(t, meas, params, Q):
+    """A compiled law of one's own that applies no force (the loop's cost without a law)."""
+    for i in range(Q.shape[0]):
+        Q[i] = 0.0
+
+
+def _python_zero_law(t, meas, params, Q):
+    Q[:] = 0.0
+
+
+def python_calls(cfg, log=print, n_modes=3):
+    """Per sample [us]: ``Simulator.advance(1)`` and ``advance(250)`` with a compiled law,
+    a plain-Python law, and the scenario's own laws by ``advance(1)``; unknown-case2, N = 3,
+    samples 200..200 + count."""
+    sc = scenario(n_modes).override("simulation.duration", 2.0)
+    count = cfg["python_samples"]
+
+    def per_sample(step, law):
+        best = math.inf
+        for _ in range(cfg["whole_repeats"]):
+            s = simulation.Simulator(sc, law=law)
+            s.advance(200)
+            k0, t0 = s.k, _clock()
+            while s.k < k0 + count and s.advance(step) == simulation.RUNNING:
+                pass
+            best = min(best, (_clock() - t0) / max(s.k - k0, 1) * 1e6)
+        return best
+
+    out = {
+        "advance1_us": per_sample(1, _zero_law),
+        "advance250_us": per_sample(250, _zero_law),
+        "python_law_us": per_sample(1, _python_zero_law),
+        "own_laws_advance1_us": per_sample(1, None),
+        "own_laws_advance250_us": per_sample(250, None),
+        "n_modes": n_modes,
+        "samples": count,
+    }
+    log(
+        f"  N = {n_modes}, per sample: advance(1) {out['advance1_us']:.1f} us, advance(250) "
+        f"{out['advance250_us']:.1f} us (a compiled law); a Python law {out['python_law_us']:.1f}"
+        f" us; the scenario's laws advance(1) {out['own_laws_advance1_us']:.1f}, advance(250) "
+        f"{out['own_laws_advance250_us']:.1f} us"
+    )
+    return out
+
+
+def plan_time(cfg, log=print, case=2):
+    """A warm ``Planner(CASES[case]).solve("homotopy")`` [ms] (construction included), median."""
+    from spacerobot.planning import CASES, Planner
+
+    Planner(CASES[case]).solve("homotopy")  # compiled, cached
+    times = []
+    for _ in range(cfg["repeats"]):
+        t0 = _clock()
+        plan = Planner(CASES[case]).solve("homotopy")
+        times.append((_clock() - t0) * 1e3)
+    t0 = _clock()
+    p = Planner(CASES[case])
+    construct = (_clock() - t0) * 1e3
+    out = {
+        "plan_ms": statistics.median(times),
+        "construct_ms": construct,
+        "status": int(plan.status),
+        "nfev": int(plan.nfev),
+        "njev": int(plan.njev),
+        "n_steps": p.n_steps,
+    }
+    log(
+        f"  plan, case {case} (homotopy): {out['plan_ms']:.1f} ms ({plan.nfev} F / {plan.njev} DF "
+        f"shootings of {p.n_steps} RK4 steps; construction {construct:.2f} ms)"
+    )
+    return out
+
+
+# ---------------------------------------------------------------------------
 # 5. N = 1..8
 # ---------------------------------------------------------------------------
 
@@ -1682,10 +1769,17 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
             nrun3["wall_per_simulated_s"], same3["wall_per_simulated_s"]
         )
 
+    log("calls from Python:")
+    doc["python_calls"] = pc = python_calls(cfg, log)
+    doc["advance1_us"], doc["python_law_us"] = pc["advance1_us"], pc["python_law_us"]
+    doc["plan"] = plan_time(cfg, log)
+    doc["plan_ms"] = doc["plan"]["plan_ms"]
+
     if with_one_off:
         log("one-off costs:")
         doc["one_off"] = one_off(cfg, log)
         doc["cached_start_s"] = doc["one_off"]["cached_start_s"]
+        doc["cold_start_s"] = doc["one_off"].get("cold_compile_s")
     if with_modes:
         log("N = 1..8:")
         doc["modes"] = sweep_modes(cfg, log=log)
@@ -1807,6 +1901,20 @@ def format_table(doc):
             if "3" in same
             else ""
         )
+    )
+    pc = doc["python_calls"]
+    L.append("")
+    L.append(
+        f"From Python, N = {pc['n_modes']}, per sample [us]: advance(1) {_f(pc['advance1_us'])}, "
+        f"advance(250) {_f(pc['advance250_us'])} (a compiled law of one's own); a plain-Python "
+        f"law {_f(pc['python_law_us'])}; the scenario's laws advance(1) "
+        f"{_f(pc['own_laws_advance1_us'])}, advance(250) {_f(pc['own_laws_advance250_us'])}"
+    )
+    pl = doc["plan"]
+    L.append(
+        f"One plan, case 2, homotopy, warm: {_f(pl['plan_ms'])} ms ({pl['nfev']} F / "
+        f"{pl['njev']} DF shootings of {pl['n_steps']} RK4 steps; construction "
+        f"{_f(pl['construct_ms'])} ms)"
     )
     if "one_off" in doc:
         o = doc["one_off"]

@@ -296,7 +296,6 @@ def test_warm_started_riccati_gain_matches_a_converged_solution():
     assert (r.gain_error[1:] > 0).all()  # the check ran at every sample
 
 
-
 def test_chattering_samples_warm_start_from_the_solution_before():
     """Once the sliding-mode law chatters (about t = 1 s at N = 5), u_r and with it K_e, K_re
     alternate between two branches from sample to sample: the last sample's gain is then often
@@ -313,6 +312,7 @@ def test_chattering_samples_warm_start_from_the_solution_before():
     assert cold[0] == 1
     assert cold.sum() < 120 and cold[1000:].sum() < 25, (cold.sum(), cold[1000:].sum())
     assert r.gain_error.max() < 1e-6, r.gain_error.max()
+
 
 LOOP_ALLOCATIONS = """
 import warnings
