@@ -57,6 +57,7 @@ from numba import njit, types
 
 from spacerobot import simulation
 from spacerobot.control import controller, riccati, tracking, vibration, zoh
+from spacerobot.model import held
 from spacerobot.model.dynamics import forward_dynamics, repeat_forward_dynamics, rk4_step
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.robot import Robot
@@ -80,6 +81,10 @@ REQUIRED_KEYS = (
     "riccati_us",
     "riccati_rel_error",
     "cached_start_s",
+    "forward_dynamics_python_us",
+    "advance1_us",
+    "python_law_us",
+    "plan_ms",
 )
 
 SCENARIO = "unknown-case2"
@@ -689,7 +694,7 @@ def bench_kernels(cfg, nm, sample, log=print):
             lambda c: repeat_forward_dynamics(
                 k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K, M, h, L, qdd, c
             ),
-            _py(lambda: k.entries.forward_dynamics(q, qd, Q, p, model.K, M, h, L, qdd)),
+            _py(lambda: held.forward(robot._held, q, qd, F, qdd)),
             _py(lambda: naive.forward_dynamics(nm, q, qd, Q)),
             None,
         ),

@@ -9,7 +9,6 @@ both call. Layout::
     generated/n{N}/kinematics.py output, Jacobians, Chapter 3 output
     generated/n{N}/perturbation.py   M0, C0, M1, C1, K1, d
     generated/n{N}/partition.py      M_r, C_r, M_e, C_e, K_e, M_re, M_er, C_re, K_re, C_er, d_e
-    generated/n{N}/entries.py        compiled entries for calls from Python (kernels bound)
 """
 
 from __future__ import annotations
@@ -287,41 +286,6 @@ def _package_init(model: Model, kernels_by_module):
     return "\n".join(lines)
 
 
-def _entries(n_modes):
-    """Source of ``n{N}/entries.py``: compiled entry points with this N's kernels bound.
-
-    The runtime's compiled functions take the kernels as first-class function
-    arguments (one cached compilation for every N); entering such a function
-    from Python converts each of them, about 30 us a call. These entries call
-    this N's kernels by name instead (so that Numba can cache them), and a call
-    from Python costs what a plain compiled call does.
-    """
-    return "\n".join(
-        [
-            f'"""Compiled entry points for calls from Python, N = {n_modes} (kernels bound).',
-            "",
-            banner(n_modes),
-            '"""',
-            "from numba import njit",
-            "",
-            "from spacerobot.model import dynamics as _dynamics",
-            "",
-            "from .dynamics import mass_matrix, velocity_term",
-            "",
-            '__all__ = ["forward_dynamics"]',
-            "",
-            "",
-            "@njit(cache=True)",
-            "def forward_dynamics(q, qd, Q, p, K, M, h, L, qdd):",
-            '    """qdd of Eq. (2.19): model.dynamics.forward_dynamics with the kernels bound."""',
-            "    mass_matrix(q, p, M)",
-            "    velocity_term(q, qd, p, h)",
-            "    return _dynamics.solve_accelerations(q, Q, K, M, h, L, qdd)",
-            "",
-        ]
-    )
-
-
 def _registry(modes):
     return "\n".join(
         [
@@ -361,7 +325,6 @@ def generate_modes(out_dir, n_modes, log=print):
         by_module[mod] = kernels
         log(f"  n{n_modes}/{mod}.py: " + ", ".join(f"{k.name} {k.ops} ops" for k in kernels))
     (pkg / "__init__.py").write_text(_package_init(model, by_module))
-    (pkg / "entries.py").write_text(_entries(n_modes))
 
 
 def generate(out_dir, modes=DEFAULT_MODES, log=print):

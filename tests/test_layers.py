@@ -173,16 +173,14 @@ def test_every_module_imports():
 
 
 def test_generated_kernels_import_nothing_of_the_package():
-    """generated/ is layer 0, but for each N's entries.py: emitted beside the kernels, it
-    belongs to the model layer (it binds the kernels into model.dynamics)."""
+    """generated/ is layer 0: the kernels import nothing of the package."""
     generated = ROOT.parent / "generated"
     bad = []
     for path in sorted(generated.rglob("*.py")):
         rel = path.relative_to(generated).with_suffix("")
         parts = [p for p in rel.parts if p != "__init__"]
         module = ".".join(["spacerobot.generated", *parts])
-        allowed = 1 if path.name == "entries.py" else 0
         for line, target, _ in _imports(module, path):
-            if _layer(target) > allowed:
+            if _layer(target) > 0:
                 bad.append(f"{module}:{line} imports {target}")
     assert not bad, "\n".join(bad)

@@ -205,33 +205,32 @@ def test_package_exports():
 
 
 @pytest.mark.parametrize("n_modes", [1, 5])
-def test_the_bound_entry_is_the_runtime_forward_dynamics(n_modes):
-    """generated/n{N}/entries.py's forward_dynamics is the first-class-function one, to the bit,
-    and the facade returns it."""
-    from spacerobot.model import dynamics
+def test_the_held_forward_dynamics_is_the_runtime_one(n_modes):
+    """spacerobot.model.held.forward on the bound robot is the first-class-function forward
+    dynamics under Q = G F, to the bit, and the facade returns it for any input it accepts."""
+    from spacerobot.model import dynamics, held
 
     robot = Robot(n_modes=n_modes)
-    m, k = robot.model, robot.model.kernels
+    m, k, n = robot.model, robot.model.kernels, robot.n
     q, qd = _state(robot, np.random.default_rng(n_modes))
-    F = np.random.default_rng(7).normal(size=robot.n) * 100
-    Q = m.G @ F
-    outs = []
-    for fd, first in (
-        (k.entries.forward_dynamics, ()),
-        (dynamics.forward_dynamics, (k.mass_matrix, k.velocity_term)),
-    ):
-        M, L, h, qdd = (
-            np.zeros((robot.n, robot.n)),
-            np.zeros((robot.n, robot.n)),
-            np.zeros(robot.n),
-            np.zeros(robot.n),
-        )
-        assert fd(*first, q, qd, Q, m.p, m.K, M, h, L, qdd)
-        outs.append(qdd)
-    np.testing.assert_array_equal(outs[0], outs[1])
-    np.testing.assert_array_equal(robot.forward_dynamics(q, qd, F), outs[0])
-    np.testing.assert_array_equal(robot.forward_dynamics(list(q), qd, F.tolist()), outs[0])
+    F = np.random.default_rng(7).normal(size=n) * 100
+    M, L, h, ref = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n), np.zeros(n)
+    assert dynamics.forward_dynamics(
+        k.mass_matrix, k.velocity_term, q, qd, m.G @ F, m.p, m.K, M, h, L, ref
+    )
+    qdd = np.zeros(n)
+    assert held.forward(robot._held, q, qd, F, qdd) == held.OK
+    np.testing.assert_array_equal(qdd, ref)
+    np.testing.assert_array_equal(robot.forward_dynamics(q, qd, F), ref)
+    np.testing.assert_array_equal(robot.forward_dynamics(list(q), qd, F.tolist()), ref)
+    strided = np.zeros(2 * n)
+    strided[::2] = q
+    np.testing.assert_array_equal(robot.forward_dynamics(strided[::2], qd, F), ref)
+    assert held.forward(robot._held, q[:-1], qd, F, qdd) == held.BAD_LENGTH
+    with pytest.raises(DimensionError, match=rf"F: expected shape \({n},\)"):
+        robot.forward_dynamics(q, qd, F[:-1])
     bad = qd.copy()
     bad[3] = np.nan
+    assert held.forward(robot._held, q, bad, F, qdd) == held.NON_FINITE
     with pytest.raises(NonFiniteError, match="qd: entry 3 is nan"):
         robot.forward_dynamics(q, bad, F)

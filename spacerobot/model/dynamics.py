@@ -42,10 +42,8 @@ RK4_NODES = (0.0, 0.5, 0.5, 1.0)
 def solve_accelerations(q, Q, K, M, h, L, qdd):
     """qdd = M^-1 (Q - h - K q) of Eq. (2.19), given M and h = C qd already evaluated.
 
-    The part of :func:`forward_dynamics` after the kernels, shared with the
-    per-N entries of ``generated/n{N}/entries.py``, which call the kernels by
-    name (a function that receives them as arguments cannot be cached there).
-    L is the Cholesky factor's workspace. Returns False if M is not positive
+    The part of :func:`forward_dynamics` after the kernels. L is the Cholesky
+    factor's workspace. Returns False if M is not positive
     definite.
     """
     n = q.shape[0]

@@ -9,7 +9,6 @@ Numba recompile it in every process).
 
 from __future__ import annotations
 
-import importlib
 import warnings
 from dataclasses import dataclass
 
@@ -71,12 +70,6 @@ class Kernels:
     n_modes: int
     n: int
     constants: tuple
-
-    @property
-    def entries(self):
-        """``spacerobot.generated.n{N}.entries``: compiled entries with the kernels bound,
-        for calls from Python (imported on first use)."""
-        return importlib.import_module(f"{self.module.__name__}.entries")
 
     def __getattr__(self, name):
         if name in SIGNATURES:

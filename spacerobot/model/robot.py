@@ -10,14 +10,13 @@ closed loop has its own workspace (``spacerobot.simulation.workspace``).
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
 import scipy.linalg
-from numba import njit
 
 from spacerobot.errors import ParameterError, SolverError, check_vector
+from spacerobot.model import held as _held
 from spacerobot.model import kernels as _kernels
 from spacerobot.model.modes import arm_integrals
 from spacerobot.model.parameters import Parameters
@@ -156,6 +155,7 @@ class Robot:
             params = params.replace(n_modes=n_modes)
         self.model = Model(params)
         self.data = Workspace(self.model)
+        self._held = _held.bind(self.model, self.data)
 
     @classmethod
     def from_toml(cls, path: str | Path, n_modes: int | None = None):
@@ -274,18 +274,21 @@ class Robot:
     def forward_dynamics(self, q, qd, F):
         """qdd of Eq. (2.19) with Q = G F, shape (n,).
 
-        One compiled call (``spacerobot.model.dynamics.forward_dynamics`` with
-        this N's kernels bound, ``generated/n{N}/entries.py``) on the robot's
-        workspace. Arguments that are already contiguous float64 vectors of
-        length n are checked in one compiled pass; anything else goes through
-        the full checks (and their messages).
+        One compiled call (``spacerobot.model.held.forward``: Q = G F, then
+        ``spacerobot.model.dynamics.forward_dynamics``) on the robot's kernels
+        and workspace, bound once. Contiguous float64 vectors of length n go
+        straight in and are checked there; anything else goes through the full
+        checks (and their messages) first.
         """
-        n, m, d = self.n, self.model, self.data
-        if not (_plain(q, n) and _plain(qd, n) and _plain(F, n) and _finite(q, qd, F)):
-            q, qd, F = self._q(q), self._q(qd, "qd"), check_vector(F, n, "F")
-        np.dot(m.G, F, out=d.Q)
-        qdd = np.empty(n)
-        if not m.kernels.entries.forward_dynamics(q, qd, d.Q, m.p, m.K, d.M, d.h, d.L, qdd):
+        qdd = np.empty(self.n)
+        try:
+            code = _held.forward(self._held, q, qd, F, qdd)
+        except TypeError:  # not C-contiguous float64 vectors: convert and check them
+            code = _held.BAD_LENGTH
+        if code in (_held.BAD_LENGTH, _held.NON_FINITE):
+            q, qd, F = self._q(q), self._q(qd, "qd"), check_vector(F, self.n, "F")
+            code = _held.forward(self._held, q, qd, F, qdd)
+        if code != _held.OK:
             raise SolverError(f"M(q) is not positive definite at q = {q!r}")
         return qdd
 
@@ -300,20 +303,3 @@ class Robot:
         K = self.model.K[6:, 6:]
         w2 = scipy.linalg.eigh(K, M, eigvals_only=True)
         return np.sqrt(np.abs(w2))
-
-
-def _plain(x, n):
-    """x is already what the compiled code takes: a C-contiguous float64 vector of length n."""
-    return (
-        type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (n,) and x.flags.c_contiguous
-    )
-
-
-@njit(cache=True)
-def _finite(a, b, c):
-    """Every entry of the three vectors is finite."""
-    for x in (a, b, c):
-        for v in x:
-            if not math.isfinite(v):
-                return False
-    return True

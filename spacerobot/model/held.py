@@ -1,0 +1,118 @@
+"""A robot's kernels and buffers bound once, for calls from Python at compiled speed.
+
+``Robot.forward_dynamics`` is one compiled call. Entering a compiled function
+from Python costs about 50 us per Numba first-class function argument (Numba
+converts each one) and about 0.3 us per array; :func:`bind` converts this N's
+kernels once and holds them with the robot's constants and buffers in a Numba
+StructRef (:class:`RobotData`), so that :func:`forward` takes it and the four
+vectors of the call. One cached compilation serves every N.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, types
+from numba.experimental import structref
+
+from spacerobot.model import dynamics
+from spacerobot.model.kernels import MAT, SIGNATURES, VEC
+
+__all__ = [
+    "RobotData",
+    "ROBOT_DATA_TYPE",
+    "bind",
+    "forward",
+    "OK",
+    "BAD_LENGTH",
+    "NON_FINITE",
+    "NOT_POSITIVE_DEFINITE",
+]
+
+#: Codes of :func:`forward`.
+OK, BAD_LENGTH, NON_FINITE, NOT_POSITIVE_DEFINITE = 0, 1, 2, 3
+
+_ARRAYS = ("p", "K", "G", "Q", "M", "h", "L")
+
+
+@structref.register
+class RobotDataType(types.StructRef):
+    """Numba type of :class:`RobotData`."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(t)) for name, t in fields)
+
+
+class RobotData(structref.StructRefProxy):
+    """Kernels, constants and buffers of one robot as compiled code holds them (:func:`bind`)."""
+
+
+structref.define_proxy(RobotData, RobotDataType, ["mass_matrix", "velocity_term", *_ARRAYS])
+
+#: The one Numba type of every RobotData (every N).
+ROBOT_DATA_TYPE = RobotDataType(
+    [("mass_matrix", SIGNATURES["mass_matrix"]), ("velocity_term", SIGNATURES["velocity_term"])]
+    + [(name, VEC if name in ("p", "Q", "h") else MAT) for name in _ARRAYS]
+)
+
+
+@njit(
+    ROBOT_DATA_TYPE(
+        SIGNATURES["mass_matrix"], SIGNATURES["velocity_term"], VEC, MAT, MAT, VEC, MAT, VEC, MAT
+    ),
+    cache=True,
+)
+def _new(mass_matrix, velocity_term, p, K, G, Q, M, h, L):
+    rd = structref.new(ROBOT_DATA_TYPE)
+    rd.mass_matrix = mass_matrix
+    rd.velocity_term = velocity_term
+    rd.p = p
+    rd.K = K
+    rd.G = G
+    rd.Q = Q
+    rd.M = M
+    rd.h = h
+    rd.L = L
+    return rd
+
+
+def bind(model, work):
+    """The RobotData of a ``Model`` and its ``Workspace`` (whose Q, M, h, L it shares)."""
+    k = model.kernels
+    return _new(
+        k.mass_matrix,
+        k.velocity_term,
+        np.ascontiguousarray(model.p),
+        np.ascontiguousarray(model.K),
+        np.ascontiguousarray(model.G),
+        work.Q,
+        work.M,
+        work.h,
+        work.L,
+    )
+
+
+@njit(types.int64(ROBOT_DATA_TYPE, VEC, VEC, VEC, VEC), cache=True)
+def forward(rd, q, qd, F, qdd):
+    """qdd of Eq. (2.19) under Q = G F, into qdd; a code (OK, BAD_LENGTH, NON_FINITE,
+    NOT_POSITIVE_DEFINITE).
+
+    The explicit signature accepts only C-contiguous float64 vectors: anything
+    else raises TypeError before the call, and the caller checks it the long way.
+    """
+    n = rd.K.shape[0]
+    if q.shape[0] != n or qd.shape[0] != n or F.shape[0] != n or qdd.shape[0] != n:
+        return BAD_LENGTH
+    for i in range(n):
+        if not (math.isfinite(q[i]) and math.isfinite(qd[i]) and math.isfinite(F[i])):
+            return NON_FINITE
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += rd.G[i, j] * F[j]
+        rd.Q[i] = s
+    ok = dynamics.forward_dynamics(
+        rd.mass_matrix, rd.velocity_term, q, qd, rd.Q, rd.p, rd.K, rd.M, rd.h, rd.L, qdd
+    )
+    return OK if ok else NOT_POSITIVE_DEFINITE
