@@ -582,7 +582,10 @@ def first_bad_entry(h, x):
     return -1
 
 
-@njit(cache=True)
+# plant_period, sample_begin and sample_end have one caller each in the loop: inlined at Numba's
+# level, they are not compiled (and their callees linked and optimised again) as libraries of
+# their own, which took 9 s off a cold start
+@njit(cache=True, inline="always")
 def plant_period(kern, h, sample):
     """Advance the plant over one period from sample `sample`: RK4 substeps with the input held
     (discrete) or recomputed at every stage (continuous). Returns a status code."""
@@ -630,7 +633,7 @@ def plant_period(kern, h, sample):
 # ---------------------------------------------------------------------------
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sample_begin(kern, h, k):
     """Measure at sample k and compute the control (a Python law acts in between). Status code."""
     w = h.w
@@ -640,7 +643,7 @@ def sample_begin(kern, h, k):
     return control(kern, h, k * w.settings.period, seen_state(h, x, k), YES[0], k == 0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sample_end(kern, h, k, n_samples):
     """Apply the faults, log sample k and advance the plant to k + 1. Status code."""
     w = h.w
@@ -656,7 +659,6 @@ def sample_end(kern, h, k, n_samples):
     return DIVERGED if bad >= 0 else RUNNING
 
 
-@njit(cache=True)
 def _run_samples(kern, h, k0, k1, n_samples):
     """Samples k0..k1-1 of the loop: measure, control, log, plant.
 
@@ -681,21 +683,18 @@ def _run_samples(kern, h, k0, k1, n_samples):
     return RUNNING
 
 
-@njit(cache=True)
 def _measure_only(kern, h):
     """Measure at the current state under the held input (the loop diagnosis' entry)."""
     w = h.w
     return RUNNING if measure(kern, h, w.state.x, w.state.Q) else SINGULAR
 
 
-@njit(cache=True)
 def _control_only(kern, h, k, first):
     """The controller alone at sample k on the measurements in w (the loop diagnosis' entry)."""
     w = h.w
     return control(kern, h, k * w.settings.period, w.state.x, YES[0], first)
 
 
-@njit(cache=True)
 def _sample_map(kern, h, k, first):
     """One sample of the closed loop, (x_k, a_k) -> (x_k+1, a_k+1), in place (the loop
     diagnosis' entry). x is state.x; a the measured accelerations qdd[:6] and udd (under the
@@ -743,40 +742,13 @@ def entry(name):
         kern, held = LOOP_KERNELS_TYPE, bound.held_type(_example_type())
         i8, b1 = types.int64, types.boolean
         table = {
-            "run": (_run_held, types.int64(kern, held, i8, i8, i8)),
-            "begin": (_begin_held, types.int64(kern, held, i8)),
-            "end": (_end_held, types.int64(kern, held, i8, i8)),
-            "measure": (_measure_held, types.int64(kern, held)),
-            "control": (_control_held, types.int64(kern, held, i8, b1)),
-            "map": (_map_held, types.int64(kern, held, i8, b1)),
+            "run": (_run_samples, types.int64(kern, held, i8, i8, i8)),
+            "begin": (sample_begin.py_func, types.int64(kern, held, i8)),
+            "end": (sample_end.py_func, types.int64(kern, held, i8, i8)),
+            "measure": (_measure_only, types.int64(kern, held)),
+            "control": (_control_only, types.int64(kern, held, i8, b1)),
+            "map": (_sample_map, types.int64(kern, held, i8, b1)),
         }
         f, sig = table[name]
         _COMPILED[name] = njit(sig, cache=True)(f)
     return _COMPILED[name]
-
-
-# the entries' bodies: unwrap the held workspace
-
-
-def _run_held(kern, h, k0, k1, n_samples):
-    return _run_samples(kern, h, k0, k1, n_samples)
-
-
-def _begin_held(kern, h, k):
-    return sample_begin(kern, h, k)
-
-
-def _end_held(kern, h, k, n_samples):
-    return sample_end(kern, h, k, n_samples)
-
-
-def _measure_held(kern, h):
-    return _measure_only(kern, h)
-
-
-def _control_held(kern, h, k, first):
-    return _control_only(kern, h, k, first)
-
-
-def _map_held(kern, h, k, first):
-    return _sample_map(kern, h, k, first)
