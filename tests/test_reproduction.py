@@ -56,8 +56,9 @@ def test_mass_only_design_fails(sec43, case, variant, stop):
     """Sec. 4.2.3 says the mass-only design (Eq. 4.55) "still is able to produce good system
     performance". At N = 5 it does not: with the measured tip accelerations both cases
     diverge at 9 ms (the tip-acceleration loop gain is 1.64, test_diagnosis); without them
-    the vibration loop's real eigenvalue above one (test_diagnosis) ends case 1 at 0.544 s
-    and case 2 at 1.968 s, when the Riccati solve fails on the runaway state."""
+    the vibration loop's real eigenvalue above one (test_diagnosis) ends case 1 at 0.545 s,
+    when the state diverges (scipy's scaled fallback solves the DARE of 0.544 s), and case 2
+    at 1.968 s, when the Riccati solve fails on the runaway state."""
     r = sec43(case, variant)
     assert r.status != FINISHED
     assert stop[0] <= r.t[-1] <= stop[1], r.message
@@ -76,7 +77,7 @@ def test_naive_vibration_control_is_unstable(sec43):
 def test_original_law_bursts_in_discrete_time_only(sec43):
     """Sec. 4.1.1 and Fig. 4.1: the original law (Eqs. 4.4, 4.9, 4.10) bursts in discrete
     time. At N = 5 with the full modification both time bases dock; in discrete time about
-    14 % of the 20-ms windows oscillate at the sampling rate, in 4 separate bursts, against
+    15 % of the 20-ms windows oscillate at the sampling rate, in 4 separate bursts, against
     0.4 % in continuous time (metrics.bursting). The decoupled law chatters instead (its
     held sgn(z) delta term switches in more than 90 % of the windows): no bursts, as the
     dissertation says, but no smooth force either."""
