@@ -386,7 +386,7 @@ def stein_doubling(Ac, S, work, tol, max_iter):
 
 
 @njit(cache=True)
-def newton_step(Ad, Bd, Q, R, X, Xnext, work, tol, max_iter):
+def newton_step(Ad, Bd, Q, R, X, Xnext, work, tol, max_iter, gain_ready=False):
     """One Newton-Hewer (Kleinman) step for the DARE of Eq. (4.47).
 
     From an approximation X: K = (R + Bd' X Bd)^-1 Bd' X Ad (Eq. 4.48),
@@ -410,6 +410,9 @@ def newton_step(Ad, Bd, Q, R, X, Xnext, work, tol, max_iter):
         T1, T2.
     tol, max_iter : float, int
         Convergence test and cap of the Stein doubling.
+    gain_ready : bool, optional
+        work.K already holds the gain of X (e.g. from :func:`dare_residual`
+        on this X): it is not computed again.
 
     Returns
     -------
@@ -423,7 +426,7 @@ def newton_step(Ad, Bd, Q, R, X, Xnext, work, tol, max_iter):
     """
     n = Ad.shape[0]
     K, Ac = work.K, work.Ac
-    if not dare_gain(Ad, Bd, R, X, K, work):
+    if not gain_ready and not dare_gain(Ad, Bd, R, X, K, work):
         return False, 0, np.inf
     # Ac = Ad - Bd K
     np.dot(Bd, K, Ac)
@@ -486,8 +489,11 @@ def newton_dare(Ad, Bd, Q, R, X, work, tol, max_steps, stein_tol, stein_max_iter
     Xn = work.Xn
     total = 0
     change = np.inf
+    gain_ready = False  # work.K is the gain of X (left by a residual test)
     for step in range(1, max_steps + 1):
-        ok, iterations, _ = newton_step(Ad, Bd, Q, R, X, Xn, work, stein_tol, stein_max_iter)
+        ok, iterations, _ = newton_step(
+            Ad, Bd, Q, R, X, Xn, work, stein_tol, stein_max_iter, gain_ready
+        )
         total += iterations
         if not ok:
             return False, step, total, change
@@ -502,8 +508,11 @@ def newton_dare(Ad, Bd, Q, R, X, work, tol, max_steps, stein_tol, stein_max_iter
             return False, step, total, change
         if change <= tol:
             return True, step, total, change
-        if residual_tol > 0.0 and dare_residual(Ad, Bd, Q, R, X, work) <= residual_tol:
-            return True, step, total, change
+        if residual_tol > 0.0:
+            residual = dare_residual(Ad, Bd, Q, R, X, work)
+            if residual <= residual_tol:
+                return True, step, total, change
+            gain_ready = math.isfinite(residual)
     return False, max_steps, total, change
 
 

@@ -117,10 +117,6 @@ def held_type(workspace_type):
 
 
 @njit(cache=True)
-def _hold(w):
-    return HeldWorkspace(w)
-
-
 def hold(w):
     """The HeldWorkspace of LoopWorkspace `w` (its arrays shared, not copied)."""
-    return _hold(w)
+    return HeldWorkspace(w)
