@@ -10,7 +10,7 @@ I about the reference point,
 
     T = 1/2 m pd.pd + thd pd.(SKEW C^T S) + 1/2 I thd^2 .
 
-An arm adds its lateral deflection ``w = Phi^T xi`` to the body-fixed
+A flexible link (an arm) adds its lateral deflection ``w = Phi^T xi`` to the body-fixed
 position ``[x, w]`` of its points; integrating ``rho V.V`` over the arm gives
 the terms in ``xi`` below.
 """
@@ -69,45 +69,48 @@ def arm_energy(pd, thd, th, m, S, I, arm, xi, xid):
 
 
 def reference_velocities(s: Symbols, kin: Kinematics):
-    """Velocities of R, joint 1, joint 2 and joint 3 as lists of rotated vectors.
+    """Velocities of R and of every link's root as lists of rotated vectors.
 
     Each term ``(th_i, w)`` is body i's contribution in its own axes:
-    ``d/dt C_i^T r = C_i^T (thd_i SKEW r + rd)``.
+    ``d/dt C_i^T r = C_i^T (thd_i SKEW r + rd)``. Returns the base's, then
+    joint 1's, ..., joint L's.
     """
-    x0d, y0d, th0d, th1d, th2d, _ = s.qd[:6]
-    th0, th1, th2 = s.rigid[2:5]
-    N = s.n_modes
-    u12d = (s.arm1.tip.T * s.qd[6 : 6 + N, :])[0]
-    u23d = (s.arm2.tip.T * s.qd[6 + N :, :])[0]
+    x0d, y0d, th0d = s.qd[:3]
+    th0 = s.rigid[2]
     base = [(0, sp.Matrix([x0d, y0d]))]
-    root1 = base + [(th0, th0d * SKEW * sp.Matrix([0, s.L0]))]
-    root2 = root1 + [(th1, th1d * SKEW * sp.Matrix([s.L1, kin.u12]) + sp.Matrix([0, u12d]))]
-    root3 = root2 + [(th2, th2d * SKEW * sp.Matrix([s.L2, kin.u23]) + sp.Matrix([0, u23d]))]
-    return base, root1, root2, root3
+    out = [base, base + [(th0, th0d * SKEW * sp.Matrix([0, s.L0]))]]
+    for i in range(1, s.chain.n_links):
+        th, thd, L = s.link_angle(i), s.qd[2 + i], s.body[f"L{i}"]
+        if i in s.arms:
+            ud = (s.arms[i].tip.T * s.qd[s.slices[i], :])[0]
+            term = thd * SKEW * sp.Matrix([L, kin.deflection[i]]) + sp.Matrix([0, ud])
+        else:
+            term = thd * SKEW * sp.Matrix([L, 0])
+        out.append(out[-1] + [(th, term)])
+    return out
 
 
 def kinetic_energy(s: Symbols, kin: Kinematics | None = None):
     """Total kinetic energy T(q, qd) of Eq. (2.12)."""
     kin = kin or Kinematics(s)
-    th = s.rigid[2:]
-    thd = s.qd[2:6]
-    v0, v1, v2, v3 = reference_velocities(s, kin)
-    N = s.n_modes
+    v = reference_velocities(s, kin)
     S0 = sp.Matrix([s.S0x, s.S0y])
-    return (
-        rigid_body_energy(v0, thd[0], th[0], s.m0, S0, s.I0)
-        + arm_energy(v1, thd[1], th[1], s.m1, s.S1, s.I1, s.arm1, s.xi1, s.qd[6 : 6 + N])
-        + arm_energy(v2, thd[2], th[2], s.m2, s.S2, s.I2, s.arm2, s.xi2, s.qd[6 + N :])
-        + rigid_body_energy(v3, thd[3], th[3], s.m3, sp.Matrix([s.S3, 0]), s.I3)
-    )
+    T = rigid_body_energy(v[0], s.qd[2], s.rigid[2], s.m0, S0, s.I0)
+    for i in range(1, s.chain.n_links + 1):
+        th, thd = s.link_angle(i), s.qd[2 + i]
+        m, S, I = (s.body[f"{k}{i}"] for k in "mSI")
+        if i in s.arms:
+            T += arm_energy(v[i], thd, th, m, S, I, s.arms[i], s.xi[i], s.qd[s.slices[i], :])
+        else:
+            T += rigid_body_energy(v[i], thd, th, m, sp.Matrix([S, 0]), I)
+    return T
 
 
 def stiffness_matrix(s: Symbols):
-    """K = block-diag(0, K1, K2) of Eqs. (2.13)-(2.15)."""
+    """K = block-diag(0, K1, K2) of Eqs. (2.13)-(2.15): one block per flexible link."""
     K = sp.zeros(s.n, s.n)
-    N = s.n_modes
-    K[6 : 6 + N, 6 : 6 + N] = s.arm1.stiffness
-    K[6 + N :, 6 + N :] = s.arm2.stiffness
+    for i, arm in s.arms.items():
+        K[s.slices[i], s.slices[i]] = arm.stiffness
     return K
 
 
@@ -117,31 +120,33 @@ def strain_energy(s: Symbols):
 
 
 def force_symbols(s: Symbols):
-    """The real control forces F of Eq. (2.16), m = N actuators per arm."""
-    names = ["Fx", "Fy", "M0", "M1", "M2", "M3"]
-    names += [f"tau1_{j + 1}" for j in range(s.n_modes)]
-    names += [f"tau2_{j + 1}" for j in range(s.n_modes)]
+    """The real control forces F of Eq. (2.16): Fx, Fy, M0, one motor torque per
+    joint, and m = N_i actuators per flexible link i."""
+    names = ["Fx", "Fy", "M0"] + [f"M{i}" for i in range(1, s.chain.n_links + 1)]
+    for i in s.chain.flexible:
+        names += [f"tau{i}_{j + 1}" for j in range(len(s.xi[i]))]
     return sp.Matrix([sp.Symbol(k, real=True) for k in names])
 
 
 def virtual_work(s: Symbols, F, dq):
-    """The virtual work dW of Eq. (2.16) for forces F and a virtual displacement dq."""
-    N = s.n_modes
-    dth0, dth1, dth2, dth3 = dq[2:6]
-    dxi1 = sp.Matrix(dq[6 : 6 + N])
-    dxi2 = sp.Matrix(dq[6 + N :])
-    tau1 = sp.Matrix(F[6 : 6 + N])
-    tau2 = sp.Matrix(F[6 + N :])
-    return (
-        F[0] * dq[0]
-        + F[1] * dq[1]
-        + F[2] * dth0
-        + F[3] * (dth1 - dth0)
-        + F[4] * (dth2 - dth1 - (s.arm1.tip_slope.T * dxi1)[0])
-        + F[5] * (dth3 - dth2 - (s.arm2.tip_slope.T * dxi2)[0])
-        + (tau1.T * s.arm1.actuator_slopes.T * dxi1)[0]
-        + (tau2.T * s.arm2.actuator_slopes.T * dxi2)[0]
-    )
+    """The virtual work dW of Eq. (2.16) for forces F and a virtual displacement dq.
+
+    Motor i + 1 turns link i + 1 against the tip of link i, whose rotation is
+    ``th_i + Phi_i'(L_i)^T xi_i`` when link i is flexible; the actuators of a
+    flexible link work through the slopes at their abscissae (Eq. A.6).
+    """
+    nr = s.n_rigid
+    dth = dq[2:nr]
+    dW = F[0] * dq[0] + F[1] * dq[1] + F[2] * dth[0]
+    for i in range(1, s.chain.n_links + 1):
+        rel = dth[i] - dth[i - 1]
+        if i - 1 in s.arms:
+            rel -= (s.arms[i - 1].tip_slope.T * sp.Matrix(dq[s.slices[i - 1]]))[0]
+        dW += F[2 + i] * rel
+    for i, arm in s.arms.items():
+        tau = sp.Matrix(F[s.slices[i]])
+        dW += (tau.T * arm.actuator_slopes.T * sp.Matrix(dq[s.slices[i]]))[0]
+    return dW
 
 
 def input_matrix(s: Symbols):

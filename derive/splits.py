@@ -40,6 +40,8 @@ class Splits:
         self.lag = lagrange
         self.s = lagrange.s
         self.zero = self.s.elastic_zero()
+        self.r = slice(0, self.s.n_rigid)  # rigid rows/columns
+        self.e = slice(self.s.n_rigid, self.s.n)  # elastic ones
 
     def _at_rigid(self, expr):
         return expr.xreplace(self.zero)
@@ -48,7 +50,7 @@ class Splits:
     def rigid_residual(self):
         """f with the rigid accelerations only: M(q)[:, r] qdd_r + h(q, qd)."""
         s, lag = self.s, self.lag
-        return lag.mass_matrix[:, :6] * s.qdd[:6, :] + lag.velocity_term
+        return lag.mass_matrix[:, self.r] * s.qdd[self.r, :] + lag.velocity_term
 
     # --- perturbation (Eqs. 2.22, 2.23, Appendix B) ---
     @cached_property
@@ -59,12 +61,12 @@ class Splits:
     @cached_property
     def M0(self):
         """M0, the rigid block of M at q_e = 0 (Eq. B.1)."""
-        return self.M1[:6, :6]
+        return self.M1[self.r, self.r]
 
     @cached_property
     def C0(self):
         """C0, the rigid block of the Christoffel C at zero elastic motion (Eq. B.2)."""
-        return self._at_rigid(self.lag.coriolis_matrix[:6, :6])
+        return self._at_rigid(self.lag.coriolis_matrix[self.r, self.r])
 
     @cached_property
     def C1(self):
@@ -75,14 +77,14 @@ class Splits:
     def K1(self):
         """K1 = df/dq at the zero-order motion, carrying qdd0 (Eq. B.5)."""
         s = self.s
-        rates_zero = {v: 0 for v in s.qd[6:]}
+        rates_zero = {v: 0 for v in s.qd[self.e, :]}
         f = self.rigid_residual.xreplace(rates_zero)
         return self._at_rigid(f.jacobian(s.q)) + self.lag.stiffness_matrix
 
     @cached_property
     def d(self):
         """d = f(q0, qd0, qdd0) - Q0: zero rigid rows, d_e below (Eq. B.6)."""
-        return sp.Matrix([0] * 6 + list(self.d_e))
+        return sp.Matrix([0] * self.s.n_rigid + list(self.d_e))
 
     # --- direct partitioning (Eqs. 2.26, 2.27, Appendix C) ---
     @property
@@ -98,45 +100,45 @@ class Splits:
     @property
     def M_e(self):
         """M_e, the elastic block of M at q_e = 0 (Eq. C.8)."""
-        return self.M1[6:, 6:]
+        return self.M1[self.e, self.e]
 
     @property
     def M_re(self):
         """M_re, rigid rows and elastic columns of M at q_e = 0 (Eq. C.4)."""
-        return self.M1[:6, 6:]
+        return self.M1[self.r, self.e]
 
     @property
     def M_er(self):
         """M_er = M_re^T."""
-        return self.M1[6:, :6]
+        return self.M1[self.e, self.r]
 
     @property
     def C_e(self):
         """C_e = d h_e / d qd_e at zero elastic motion (Eq. C.9)."""
-        return self.C1[6:, 6:]
+        return self.C1[self.e, self.e]
 
     @property
     def C_re(self):
         """C_re = d h_r / d qd_e at zero elastic motion (Eq. C.5)."""
-        return self.C1[:6, 6:]
+        return self.C1[self.r, self.e]
 
     @property
     def K_e(self):
         """K_e = K + K_u + K_c, the elastic block of K1 (Eq. C.10)."""
-        return self.K1[6:, 6:]
+        return self.K1[self.e, self.e]
 
     @property
     def K_re(self):
         """K_re, the q_e coefficient of d_r (Eq. C.3: K_u + K_c of the rigid rows)."""
-        return self.K1[:6, 6:]
+        return self.K1[self.r, self.e]
 
     @cached_property
     def C_er(self):
         """C_er: elastic rows, rigid columns of the Christoffel C at zero elastic motion (C.15)."""
-        return self._at_rigid(self.lag.coriolis_matrix[6:, :6])
+        return self._at_rigid(self.lag.coriolis_matrix[self.e, self.r])
 
     @cached_property
     def d_e(self):
         """d_e = M_er qdd_r + C_er qd_r (Eq. C.14)."""
         s = self.s
-        return self.M_er * s.qdd[:6, :] + self.C_er * s.qd[:6, :]
+        return self.M_er * s.qdd[self.r, :] + self.C_er * s.qd[self.r, :]

@@ -1,13 +1,16 @@
 """The symbols of the derivation: coordinates, constants and modal integrals.
 
-Coordinates follow docs/model.md §1::
+Coordinates follow docs/model.md §1: for the dissertation's robot
 
     q = [x0, y0, th0, th1, th2, th3, xi1 (N), xi2 (N)],   n = 6 + 2 N
+
+and for any chain (`derive.chain`) x0, y0, th0, one angle per link, then the
+modal coordinates of each flexible link in order.
 
 The constants are kept as symbols, the modal integrals too (Appendix A writes
 them as Phi, Lambda, E, ...): the derivation never integrates a shape
 function. Their numeric values come from ``spacerobot.model.modes`` at run time, in
-the order of :func:`constant_symbols`, which the generated code records.
+the order of :meth:`Symbols.constants`, which the generated code records.
 """
 
 from __future__ import annotations
@@ -16,9 +19,12 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from .chain import Chain
+
+#: The dissertation's rigid coordinates.
 RIGID_NAMES = ("x0", "y0", "th0", "th1", "th2", "th3")
 
-#: Body constants (docs/model.md §6): masses, lengths, first and second
+#: Body constants of the dissertation's robot (docs/model.md §6): masses, lengths, first and second
 #: moments. S1, I1, S2, I2 are the arms' moments about their roots.
 BODY_CONSTANTS = (
     "m0",
@@ -106,32 +112,54 @@ def _arm(i, n):
 
 
 class Symbols:
-    """All symbols of the model with N modes per arm.
+    """All symbols of the model of one chain.
 
     Parameters
     ----------
-    n_modes : int
-        N, the number of shape functions per arm (1..8).
+    chain : Chain or int
+        The chain's structure (`derive.chain`); an int N stands for the
+        dissertation's robot with N modes per arm (1..8).
+
+    Notes
+    -----
+    Link i has the constants ``m{i}``, ``L{i}``, ``S{i}``, ``I{i}`` (first and
+    second moments about its root, along its axis), the angle ``th{i}`` and,
+    if flexible, the modal coordinates ``xi{i}_k`` and the modal-integral
+    symbols of :class:`ArmSymbols` with prefix index i. For the dissertation's
+    robot these are the names of Appendix A (arms 1 and 2, end-effector 3).
     """
 
-    def __init__(self, n_modes: int):
-        if not isinstance(n_modes, int) or not 1 <= n_modes <= 8:
-            raise ValueError(f"n_modes = {n_modes!r}: expected an integer in 1..8")
-        self.n_modes = N = n_modes
-        self.n = 6 + 2 * N
-        self.rigid = [sp.Symbol(s, real=True) for s in RIGID_NAMES]
-        self.xi1 = [sp.Symbol(f"xi1_{k + 1}", real=True) for k in range(N)]
-        self.xi2 = [sp.Symbol(f"xi2_{k + 1}", real=True) for k in range(N)]
-        self.q = sp.Matrix(self.rigid + self.xi1 + self.xi2)
+    def __init__(self, chain):
+        if not isinstance(chain, Chain):
+            if isinstance(chain, bool) or not isinstance(chain, int) or not 1 <= chain <= 8:
+                raise ValueError(f"n_modes = {chain!r}: expected an integer in 1..8")
+            chain = Chain.dissertation(chain)
+        self.chain = chain
+        #: N for the dissertation's structure, else None
+        self.n_modes = chain.dissertation_modes()
+        self.n = chain.n
+        self.n_rigid = nr = chain.n_rigid
+        links = range(1, chain.n_links + 1)
+        self.rigid = [sp.Symbol(s, real=True) for s in ("x0", "y0", "th0")]
+        self.rigid += [sp.Symbol(f"th{i}", real=True) for i in links]
+        #: {i: [xi{i}_1, ...]} and {i: ArmSymbols} of the flexible links
+        self.xi, self.arms = {}, {}
+        for i in chain.flexible:
+            N = chain.links[i - 1].n_modes
+            self.xi[i] = [sp.Symbol(f"xi{i}_{k + 1}", real=True) for k in range(N)]
+            self.arms[i] = _arm(i, N)
+        self.q = sp.Matrix(self.rigid + [x for i in chain.flexible for x in self.xi[i]])
         self.qd = sp.Matrix([sp.Symbol(f"{s.name}_d", real=True) for s in self.q])
         self.qdd = sp.Matrix([sp.Symbol(f"{s.name}_dd", real=True) for s in self.q])
-        self.body = {name: sp.Symbol(name, real=True) for name in BODY_CONSTANTS}
-        self.arm1 = _arm(1, N)
-        self.arm2 = _arm(2, N)
-        # Tip deflections u12, u23 and their rates as independent symbols for
-        # the tracking output of Eq. (4.12), where they are measured.
-        self.u = sp.Matrix(sp.symbols("u12 u23", real=True))
-        self.ud = sp.Matrix(sp.symbols("u12_d u23_d", real=True))
+        names = body_constants(chain)
+        self.body = {name: sp.Symbol(name, real=True) for name in names}
+        self._body_names = names
+        # Tip deflections u12, u23, ... of the flexible links and their rates as
+        # independent symbols for the tracking output of Eq. (4.12), where they are measured.
+        self.u = sp.Matrix([sp.Symbol(f"u{i}{i + 1}", real=True) for i in chain.flexible])
+        self.ud = sp.Matrix([sp.Symbol(f"u{i}{i + 1}_d", real=True) for i in chain.flexible])
+        self.slices = chain.elastic_slices()
+        assert nr == len(self.rigid)
 
     def __getattr__(self, name):
         try:
@@ -139,22 +167,60 @@ class Symbols:
         except KeyError:
             raise AttributeError(name) from None
 
+    # the dissertation's names for its two arms
+    @property
+    def arm1(self):
+        return self.arms[1]
+
+    @property
+    def arm2(self):
+        return self.arms[2]
+
+    @property
+    def xi1(self):
+        return self.xi[1]
+
+    @property
+    def xi2(self):
+        return self.xi[2]
+
+    def link_angle(self, i):
+        return self.rigid[2 + i]
+
     @property
     def q_r(self):
-        return self.q[:6, :]
+        return self.q[: self.n_rigid, :]
 
     @property
     def q_e(self):
-        return self.q[6:, :]
+        return self.q[self.n_rigid :, :]
 
     def constants(self):
-        """The constant vector ``p`` in its fixed order (body, arm 1, arm 2)."""
-        return [self.body[k] for k in BODY_CONSTANTS] + self.arm1.symbols() + self.arm2.symbols()
+        """The constant vector ``p`` in its fixed order (body, then each flexible link)."""
+        out = [self.body[k] for k in self._body_names]
+        for i in self.chain.flexible:
+            out += self.arms[i].symbols()
+        return out
 
     def elastic_zero(self, rates=True):
         """Substitution setting the elastic coordinates (and rates) to zero."""
-        sub = {s: 0 for s in self.q[6:]}
+        nr = self.n_rigid
+        sub = {s: 0 for s in self.q[nr:]}
         if rates:
-            sub.update({s: 0 for s in self.qd[6:]})
-            sub.update({s: 0 for s in self.qdd[6:]})
+            sub.update({s: 0 for s in self.qd[nr:]})
+            sub.update({s: 0 for s in self.qdd[nr:]})
         return sub
+
+
+def body_constants(chain):
+    """Names of the body constants of a chain, in the order of the constant vector.
+
+    Masses, lengths, the base's first moment and inertia, then ``S{i}, I{i}``
+    per link: `BODY_CONSTANTS` for the dissertation's robot.
+    """
+    links = range(1, chain.n_links + 1)
+    names = ["m0"] + [f"m{i}" for i in links] + ["L0"] + [f"L{i}" for i in links]
+    names += ["S0x", "S0y", "I0"]
+    for i in links:
+        names += [f"S{i}", f"I{i}"]
+    return tuple(names)

@@ -54,6 +54,8 @@ __all__ = [
     "sigma",
     "shape",
     "shape_functions",
+    "FAMILIES",
+    "check_family",
     "ModalIntegrals",
     "modal_integrals",
     "arm_integrals",
@@ -230,7 +232,7 @@ def shape(k, x, L, derivative=0):
     return result[()]  # a numpy scalar for scalar x, like a ufunc
 
 
-def shape_functions(n_modes, x, L, derivative=0):
+def shape_functions(n_modes, x, L, derivative=0, family="quasi-comparison"):
     """The vector Phi = [phi_1, ..., phi_N] of Eq. (2.10) at several abscissae.
 
     Parameters
@@ -243,6 +245,19 @@ def shape_functions(n_modes, x, L, derivative=0):
         Arm length [m].
     derivative : int, optional
         Order of the derivative with respect to x, 0..4.
+    family : str, optional
+        One of `FAMILIES`:
+
+        ``"quasi-comparison"``
+            The dissertation's functions of Eq. (2.11), clamped-free for k
+            odd, clamped-clamped for k even.
+        ``"clamped-free"``
+            The first N clamped-free beam eigenfunctions (admissible
+            functions: the k-th is quasi-comparison function 2k - 1).
+        ``"orthonormal"``
+            The quasi-comparison set orthonormalised by Gram-Schmidt in
+            ``int_0^L f g dx`` (and scaled so that ``int phi_k^2 = L``, as
+            Eq. 2.11's): the same span for every N, a mass matrix ``rho L I``.
 
     Returns
     -------
@@ -251,11 +266,53 @@ def shape_functions(n_modes, x, L, derivative=0):
     """
     if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
         raise ParameterError(f"n_modes = {n_modes!r}: expected an int >= 1")
+    family = check_family(family)
     x = check_vector(np.atleast_1d(x), None, "x")
-    out = np.empty((int(n_modes), x.shape[0]))
-    for k in range(1, n_modes + 1):
-        out[k - 1] = shape(k, x, L, derivative)
+    n = int(n_modes)
+    out = np.empty((n, x.shape[0]))
+    index = (lambda k: 2 * k - 1) if family == "clamped-free" else (lambda k: k)
+    for k in range(1, n + 1):
+        out[k - 1] = shape(index(k), x, L, derivative)
+    if family == "orthonormal":
+        out = _orthonormalisation(n, float(L)) @ out
     return out
+
+
+#: The shape-function families a flexible link can use (see `shape_functions`).
+FAMILIES = ("quasi-comparison", "clamped-free", "orthonormal")
+
+
+def check_family(family):
+    """Return `family` if it is one of `FAMILIES`, else raise ParameterError naming it."""
+    if not isinstance(family, str) or family not in FAMILIES:
+        raise ParameterError(
+            f"shapes = {family!r}: expected one of {', '.join(repr(f) for f in FAMILIES)}"
+        )
+    return family
+
+
+@functools.cache
+def _orthonormalisation(n_modes, L):
+    """T with ``T Phi`` orthogonal in ``int_0^L`` and ``int (T Phi)_k^2 = L`` (read-only).
+
+    Gram-Schmidt as a QR factorisation of the quadrature-weighted samples,
+    ``W^1/2 Phi^T = Q R``, so that ``Phi W Phi^T = R^T R`` and ``T = sqrt(L) R^-T``;
+    forming the Gram matrix and its Cholesky factor instead would square its
+    condition number. R is lower triangular in T, so ``(T Phi)_k`` spans what
+    ``phi_1..phi_k`` span: the set for N is the first N functions of the set
+    for N + 1. Signs are chosen so that the diagonal of T is positive.
+    """
+    t, w = _gauss_legendre(QUADRATURE_NODES)
+    x = 0.5 * L * (t + 1.0)
+    w = 0.5 * L * w
+    phi = np.empty((n_modes, x.shape[0]))
+    for k in range(1, n_modes + 1):
+        phi[k - 1] = shape(k, x, L)
+    _, R = np.linalg.qr(np.sqrt(w)[:, None] * phi.T)
+    R *= np.sign(np.diag(R))[:, None]  # positive diagonal: T keeps each phi_k's sign
+    T = math.sqrt(L) * np.linalg.inv(R).T
+    T.flags.writeable = False
+    return T
 
 
 # ----------------------------------------------------------- modal integrals
@@ -318,7 +375,9 @@ class ModalIntegrals:
         return self.mass.shape[0]
 
 
-def modal_integrals(mass, length, EI, n_modes, actuators, nodes=QUADRATURE_NODES):
+def modal_integrals(
+    mass, length, EI, n_modes, actuators, nodes=QUADRATURE_NODES, family="quasi-comparison"
+):
     """Compute the modal integrals of one uniform arm by Gauss-Legendre quadrature.
 
     Parameters
@@ -336,6 +395,8 @@ def modal_integrals(mass, length, EI, n_modes, actuators, nodes=QUADRATURE_NODES
     nodes : int, optional
         Number of Gauss-Legendre nodes; the default 64 reaches double
         precision for N <= 8 (module notes).
+    family : str, optional
+        The shape functions, one of `FAMILIES` (`shape_functions`).
 
     Returns
     -------
@@ -359,8 +420,13 @@ def modal_integrals(mass, length, EI, n_modes, actuators, nodes=QUADRATURE_NODES
     w = 0.5 * length * w
     rho = mass / length
 
-    phi = shape_functions(n_modes, x, length)
-    phi2 = shape_functions(n_modes, x, length, derivative=2)
+    family = check_family(family)
+
+    def values(at, d=0):
+        return shape_functions(n_modes, at, length, d, family)
+
+    phi = values(x)
+    phi2 = values(x, 2)
     mass_matrix = rho * (phi * w) @ phi.T
     stiffness = EI * (phi2 * w) @ phi2.T
 
@@ -369,9 +435,9 @@ def modal_integrals(mass, length, EI, n_modes, actuators, nodes=QUADRATURE_NODES
         first_moment=rho * (phi @ (w * x)),
         mass_matrix=0.5 * (mass_matrix + mass_matrix.T),
         stiffness=0.5 * (stiffness + stiffness.T),
-        tip=shape_functions(n_modes, length, length)[:, 0],
-        tip_slope=shape_functions(n_modes, length, length, derivative=1)[:, 0],
-        actuator_slopes=shape_functions(n_modes, actuators, length, derivative=1),
+        tip=values(length)[:, 0],
+        tip_slope=values(length, 1)[:, 0],
+        actuator_slopes=values(actuators, 1),
     )
 
 
