@@ -1,4 +1,5 @@
-"""Packages: everything under spacerobot/, and generated/ installed as spacerobot.generated.
+"""Packages: everything under spacerobot/, generated/ installed as spacerobot.generated, and
+derive/ (the derivation, which builds the kernels of a robot description on first use).
 
 The metadata is in pyproject.toml; only the package list needs code, because
 setuptools' find in pyproject.toml cannot rename a folder's packages.
@@ -7,7 +8,7 @@ setuptools' find in pyproject.toml cannot rename a folder's packages.
 from setuptools import find_packages, setup
 
 setup(
-    packages=find_packages(include=["spacerobot", "spacerobot.*"])
+    packages=find_packages(include=["spacerobot", "spacerobot.*", "derive"])
     + ["spacerobot.generated"]
     + [f"spacerobot.generated.{p}" for p in find_packages("generated")]
 )

@@ -19,6 +19,8 @@ LAYERS = {
     "spacerobot.codes": 0,
     "spacerobot.version": 0,
     "spacerobot.generated": 0,
+    "spacerobot.cache": 0,
+    "spacerobot.robots": 0,
     "spacerobot.model": 1,
     "spacerobot.planning": 2,
     "spacerobot.control": 2,

@@ -14,8 +14,12 @@ kinematics and mechanics alone:
 6. very stiff arms reproduce the rigid robot;
 7. arm 1 with the rest locked against the exact clamped-free beam with a tip
    mass.
+
+Checks 1-6 run on the asymmetric dissertation robot and on every shipped
+description (``spacerobot/robots/``: other chains, a payload), N = 3 per link.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -25,6 +29,7 @@ from numpy.polynomial.legendre import leggauss
 from scipy.optimize import brentq
 
 import spacerobot
+from spacerobot.model.description import SHIPPED, load_description
 from spacerobot.model.dynamics import Stages, rk4_run
 from spacerobot.model.modes import shape_functions
 
@@ -46,20 +51,29 @@ def asym(asymmetric):
     return spacerobot.Robot(params=params)
 
 
-def random_state(rng, n, xi_scale=0.05, rate_scale=0.3):
+@pytest.fixture(scope="module", params=("asymmetric",) + SHIPPED)
+def body(request, asymmetric):
+    """Each robot the checks run on: the asymmetric dissertation robot and every shipped
+    description (spacerobot/robots/), N = 3 modes on each flexible link."""
+    if request.param == "asymmetric":
+        return spacerobot.Robot(params=spacerobot.Parameters(n_modes=N_MODES, **asymmetric))
+    return spacerobot.Robot(description=request.param, n_modes=N_MODES)
+
+
+def random_state(rng, n, xi_scale=0.05, rate_scale=0.3, n_rigid=6):
     """A state with angles anywhere, deflections of order xi_scale."""
-    N = (n - 6) // 2
+    ne, na = n - n_rigid, n_rigid - 2
     q = np.concatenate(
-        [
-            rng.uniform(-2, 2, 2),
-            rng.uniform(-np.pi, np.pi, 4),
-            xi_scale * rng.standard_normal(2 * N),
-        ]
+        [rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi, na), xi_scale * rng.standard_normal(ne)]
     )
     qd = np.concatenate(
-        [rate_scale * rng.standard_normal(6), xi_scale * rng.standard_normal(2 * N)]
+        [rate_scale * rng.standard_normal(n_rigid), xi_scale * rng.standard_normal(ne)]
     )
     return q, qd
+
+
+def robot_state(rng, robot, **kw):
+    return random_state(rng, robot.n, n_rigid=robot.n_rigid, **kw)
 
 
 # ------------------------------------------------------------ kinematics by hand
@@ -91,19 +105,20 @@ def rigid_points(m, S, I):
 def mass_points(robot, q, qd, nodes=80):
     """Masses, inertial positions and velocities of a discretisation of the robot.
 
-    Rigid bodies are replaced by point masses with the same m, S, I; each arm
-    by the Gauss-Legendre nodes of its length, weighted by rho * w_k (the
+    Rigid bodies are replaced by point masses with the same m, S, I; each flexible
+    link by the Gauss-Legendre nodes of its length, weighted by rho * w_k (the
     quadrature of int rho (...) dx). Velocities are differentiated by hand from
-    R + C0^T [0, L0] (joint 1), root_i + C_i^T [x, w_i(x)] (arms), joint 2 at
-    x = L1, joint 3 at x = L2, and root_3 + C3^T r (body 3).
+    R + C0^T [0, L0] (joint 1), root_i + C_i^T [x, w_i(x)] (flexible links),
+    root_i + C_i^T r (rigid links), joint i + 1 at x = L_i. A payload is two more
+    point masses at the far end of the last link. Any chain, read from
+    ``robot.description``.
     """
-    P = robot.params
-    N = robot.n_modes
+    d = robot.description
+    nr = robot.n_rigid
     R, Rd = q[0:2], qd[0:2]
-    th, thd = q[2:6], qd[2:6]
-    xi = (q[6 : 6 + N], q[6 + N :])
-    xid = (qd[6 : 6 + N], qd[6 + N :])
+    th, thd = q[2:nr], qd[2:nr]
     C = [rot(t) for t in th]
+    slices = robot.chain.elastic_slices()
 
     masses, pos, vel = [], [], []
 
@@ -114,29 +129,36 @@ def mass_points(robot, q, qd, nodes=80):
             pos.append(ref + C[k] @ r)
             vel.append(refd + thd[k] * SKEW @ C[k] @ r)
 
-    rigid(P.m0, [P.S0x, P.S0y], P.I0, R, Rd, 0)
+    b = d.base
+    rigid(b.mass, list(b.first_moment), b.inertia, R, Rd, 0)
 
-    root = R + C[0] @ np.array([0.0, P.L0])
-    rootd = Rd + thd[0] * SKEW @ C[0] @ np.array([0.0, P.L0])
+    root = R + C[0] @ np.array([0.0, b.mount])
+    rootd = Rd + thd[0] * SKEW @ C[0] @ np.array([0.0, b.mount])
     t, w = leggauss(nodes)
-    for i, (m, L) in enumerate([(P.m1, P.L1), (P.m2, P.L2)]):
-        k = i + 1
-        x = 0.5 * L * (t + 1.0)
-        wx = 0.5 * L * w * (m / L)
-        phi = shape_functions(N, x, L)  # (N, nodes)
-        defl, defld = xi[i] @ phi, xid[i] @ phi  # w(x), dw/dt(x)
-        body = np.stack([x, defl])  # body-axes positions (2, nodes)
-        bodyd = np.stack([np.zeros_like(x), defld])
-        masses.extend(wx)
-        pos.extend((root[:, None] + C[k] @ body).T)
-        vel.extend((rootd[:, None] + thd[k] * SKEW @ C[k] @ body + C[k] @ bodyd).T)
-        # next root: the tip of this arm, x = L
-        tip = shape_functions(N, L, L)[:, 0]
-        end = np.array([L, xi[i] @ tip])
-        endd = np.array([0.0, xid[i] @ tip])
+    for k, link in enumerate(d.links, start=1):
+        L = link.length
+        if not link.flexible:
+            rigid(link.mass, [link.first_moment, 0.0], link.inertia, root, rootd, k)
+            end, endd = np.array([L, 0.0]), np.zeros(2)
+        else:
+            N, shapes = link.n_modes, link.shapes
+            xi, xid = q[slices[k]], qd[slices[k]]
+            x = 0.5 * L * (t + 1.0)
+            wx = 0.5 * L * w * (link.mass / L)
+            phi = shape_functions(N, x, L, family=shapes)  # (N, nodes)
+            defl, defld = xi @ phi, xid @ phi  # w(x), dw/dt(x)
+            body = np.stack([x, defl])  # body-axes positions (2, nodes)
+            bodyd = np.stack([np.zeros_like(x), defld])
+            masses.extend(wx)
+            pos.extend((root[:, None] + C[k] @ body).T)
+            vel.extend((rootd[:, None] + thd[k] * SKEW @ C[k] @ body + C[k] @ bodyd).T)
+            tip = shape_functions(N, L, L, family=shapes)[:, 0]
+            end, endd = np.array([L, xi @ tip]), np.array([0.0, xid @ tip])
+        if k == len(d.links) and d.payload is not None:
+            p = d.payload
+            rigid(p.mass, [p.mass * L, 0.0], p.inertia + p.mass * L * L, root, rootd, k)
+        # next root: the far end of this link
         root, rootd = root + C[k] @ end, rootd + thd[k] * SKEW @ C[k] @ end + C[k] @ endd
-
-    rigid(P.m3, [P.S3, 0.0], P.I3, root, rootd, 3)
     return np.array(masses), np.array(pos), np.array(vel)
 
 
@@ -159,16 +181,16 @@ def model_momenta(robot, q, qd):
     Rotating the whole system by dphi about O moves R by dphi SKEW R
     (dx0 = -y0 dphi, dy0 = x0 dphi) and turns every absolute angle by dphi;
     the body-frame deflections xi do not change. Hence
-    p_phi = sum_j p_j dq_j/dphi = x0 p_y0 - y0 p_x0 + p_th0 + ... + p_th3.
+    p_phi = sum_j p_j dq_j/dphi = x0 p_y0 - y0 p_x0 + p_th0 + ... + p_th3 (to th_L).
     """
     p = robot.mass_matrix(q) @ qd
-    return p[0:2], q[0] * p[1] - q[1] * p[0] + p[2:6].sum()
+    return p[0:2], q[0] * p[1] - q[1] * p[0] + p[2 : robot.n_rigid].sum()
 
 
 # ----------------------------------------------------------------- 1. energy
 
 
-def test_kinetic_energy_from_kinematics(asym):
+def test_kinetic_energy_from_kinematics(body):
     """1/2 qd' M qd = sum 1/2 m |V|^2 from the kinematics (docs/model.md §1, §6).
 
     Tolerance 1e-12 relative: T is a sum of positive terms (no cancellation),
@@ -179,30 +201,30 @@ def test_kinetic_energy_from_kinematics(asym):
     rng = np.random.default_rng(1)
     errors = []
     for _ in range(5):
-        q, qd = random_state(rng, asym.n, xi_scale=0.3, rate_scale=1.0)
-        T_model = asym.kinetic_energy(q, qd)
-        T_kin = kinematic_energy(asym, q, qd)
+        q, qd = robot_state(rng, body, xi_scale=0.3, rate_scale=1.0)
+        T_model = body.kinetic_energy(q, qd)
+        T_kin = kinematic_energy(body, q, qd)
         errors.append(abs(T_model - T_kin) / T_kin)
     assert max(errors) < 1e-12, errors
 
 
-def test_kinetic_energy_each_rate(asym):
+def test_kinetic_energy_each_rate(body):
     """The same, one rate at a time and in pairs: every diagonal entry and
     every off-diagonal coupling of M is checked, not just one quadratic form."""
     rng = np.random.default_rng(2)
-    q, _ = random_state(rng, asym.n, xi_scale=0.3)
-    n = asym.n
-    M = asym.mass_matrix(q)
+    q, _ = robot_state(rng, body, xi_scale=0.3)
+    n = body.n
+    M = body.mass_matrix(q)
     eye = np.eye(n)
     # T(e_i) = M_ii / 2, T(e_i + e_j) = (M_ii + M_jj)/2 + M_ij.
     Mk = np.empty((n, n))
-    diag = np.array([2 * kinematic_energy(asym, q, eye[i]) for i in range(n)])
+    diag = np.array([2 * kinematic_energy(body, q, eye[i]) for i in range(n)])
     for i in range(n):
         for j in range(n):
             Mk[i, j] = (
                 diag[i]
                 if i == j
-                else (kinematic_energy(asym, q, eye[i] + eye[j]) - 0.5 * (diag[i] + diag[j]))
+                else (kinematic_energy(body, q, eye[i] + eye[j]) - 0.5 * (diag[i] + diag[j]))
             )
     # Entries are compared to the scale of their row and column
     # (sqrt(M_ii M_jj) bounds |M_ij| for an SPD M). The polarisation
@@ -216,11 +238,11 @@ def test_kinetic_energy_each_rate(asym):
 # ----------------------------------------------------------------- 2. M SPD
 
 
-def test_mass_matrix_symmetric_positive_definite(robot, asym):
+def test_mass_matrix_symmetric_positive_definite(robot, body):
     rng = np.random.default_rng(3)
-    for r in (robot, asym):
+    for r in (robot, body):
         for _ in range(10):
-            q, _ = random_state(rng, r.n, xi_scale=0.2)
+            q, _ = robot_state(rng, r, xi_scale=0.2)
             M = r.mass_matrix(q)
             # Each entry is printed from one expression per (i, j) pair or
             # mirrored; asymmetry beyond rounding (1e-14 of max|M|) is a bug.
@@ -234,7 +256,7 @@ def test_mass_matrix_symmetric_positive_definite(robot, asym):
 # ----------------------------------------------------------------- 3. Mdot - 2C
 
 
-def test_mdot_minus_2c_skew(robot, asym):
+def test_mdot_minus_2c_skew(robot, body):
     """With C in Christoffel form, Mdot - 2C is skew-symmetric.
 
     Mdot = dM/dq . qd by central differences with step h along qd:
@@ -244,9 +266,9 @@ def test_mdot_minus_2c_skew(robot, asym):
     """
     rng = np.random.default_rng(4)
     h = 1e-4
-    for r in (robot, asym):
+    for r in (robot, body):
         for _ in range(5):
-            q, qd = random_state(rng, r.n, xi_scale=0.2, rate_scale=1.0)
+            q, qd = robot_state(rng, r, xi_scale=0.2, rate_scale=1.0)
             Mdot = (r.mass_matrix(q + h * qd) - r.mass_matrix(q - h * qd)) / (2 * h)
             C = r.coriolis_matrix(q, qd)
             S = Mdot - 2 * C
@@ -257,7 +279,7 @@ def test_mdot_minus_2c_skew(robot, asym):
             assert np.abs(C @ qd - hv).max() <= 1e-12 * np.abs(hv).max()
 
 
-def test_velocity_term_from_lagrange(asym):
+def test_velocity_term_from_lagrange(body):
     """h = Mdot qd - dT/dq (Lagrange), both terms by differences of M.
 
     dT/dq_k = 1/2 qd' dM/dq_k qd; central differences with h = 1e-5,
@@ -265,18 +287,18 @@ def test_velocity_term_from_lagrange(asym):
     """
     rng = np.random.default_rng(5)
     h = 1e-5
-    n = asym.n
+    n = body.n
     for _ in range(3):
-        q, qd = random_state(rng, n, xi_scale=0.2, rate_scale=1.0)
-        Mdot = (asym.mass_matrix(q + h * qd) - asym.mass_matrix(q - h * qd)) / (2 * h)
+        q, qd = robot_state(rng, body, xi_scale=0.2, rate_scale=1.0)
+        Mdot = (body.mass_matrix(q + h * qd) - body.mass_matrix(q - h * qd)) / (2 * h)
         dT = np.empty(n)
         for k in range(n):
             e = np.zeros(n)
             e[k] = h
-            dM = (asym.mass_matrix(q + e) - asym.mass_matrix(q - e)) / (2 * h)
+            dM = (body.mass_matrix(q + e) - body.mass_matrix(q - e)) / (2 * h)
             dT[k] = 0.5 * qd @ dM @ qd
         expected = Mdot @ qd - dT
-        got = asym.velocity_term(q, qd)
+        got = body.velocity_term(q, qd)
         assert np.abs(got - expected).max() < 1e-7 * np.abs(Mdot @ qd).max()
 
 
@@ -309,10 +331,13 @@ def integrate(robot, q0, qd0, F, dt, t_end):
     return out
 
 
-def free_state(n):
-    N = (n - 6) // 2
-    q = np.concatenate([[0.3, -0.2, 0.1, 0.4, -0.3, 0.2], np.full(2 * N, 0.01)])
-    qd = np.concatenate([[0.05, -0.03, 0.1, -0.2, 0.15, 0.3], np.zeros(2 * N)])
+def free_state(robot):
+    """A moving state with small deflections (angles 0.1, 0.4, -0.3, 0.2, ... by link)."""
+    nr, ne = robot.n_rigid, robot.n - robot.n_rigid
+    angles = np.resize([0.1, 0.4, -0.3, 0.2], nr - 2)
+    rates = np.resize([0.1, -0.2, 0.15, 0.3], nr - 2)
+    q = np.concatenate([[0.3, -0.2], angles, np.full(ne, 0.01)])
+    qd = np.concatenate([[0.05, -0.03], rates, np.zeros(ne)])
     return q, qd
 
 
@@ -329,24 +354,24 @@ def highest_frequency(robot, q):
 DTS = (0.005, 0.0025, 0.00125)
 
 
-def test_energy_conservation_rk4_order(asym):
+def test_energy_conservation_rk4_order(body):
     """Free motion (F = 0) conserves T + V; RK4's drift falls ~16-32x per halving.
 
     The highest frequency of the free N = 3 model is ~100 rad/s, so the dts
-    give omega dt = 0.5, 0.25, 0.125 (asymptotic regime; asserted). The drift
+    give omega dt = 0.5, 0.25, 0.125 (bodyptotic regime; asserted). The drift
     there (1e-4 .. 1e-7 of E) is far above rounding (~1e-16 E per step, a
     few hundred steps). Ratio > 10 required: order 4 gives 16 (32 for the
     linear part, whose RK4 energy error per step is (omega dt)^6 / 72);
     order 3 would give 8.
     """
-    n = asym.n
-    q0, qd0 = free_state(n)
-    assert highest_frequency(asym, q0) * DTS[0] < 0.55
-    E0 = asym.energy(q0, qd0)
+    n = body.n
+    q0, qd0 = free_state(body)
+    assert highest_frequency(body, q0) * DTS[0] < 0.55
+    E0 = body.energy(q0, qd0)
     drifts = []
     for dt in DTS:
-        out = integrate(asym, q0, qd0, np.zeros(n), dt, 0.5)
-        E = np.array([asym.energy(x[:n], x[n:]) for x in out])
+        out = integrate(body, q0, qd0, np.zeros(n), dt, 0.5)
+        E = np.array([body.energy(x[:n], x[n:]) for x in out])
         drifts.append(np.abs(E - E0).max() / E0)
     ratios = [drifts[i] / drifts[i + 1] for i in range(len(drifts) - 1)]
     print("energy drift", drifts, "ratios", ratios)
@@ -358,7 +383,7 @@ def test_energy_conservation_rk4_order(asym):
 # ----------------------------------------------------------------- 5. momentum
 
 
-def test_momentum_formulas_from_kinematics(asym):
+def test_momentum_formulas_from_kinematics(body):
     """(M qd)[0:2] = sum m V and p_phi = sum m r x V, at random states.
 
     Tolerance 1e-10 relative to the size of each momentum: same argument as
@@ -366,39 +391,45 @@ def test_momentum_formulas_from_kinematics(asym):
     """
     rng = np.random.default_rng(6)
     for _ in range(5):
-        q, qd = random_state(rng, asym.n, xi_scale=0.3, rate_scale=1.0)
-        lin_k, ang_k = kinematic_momenta(asym, q, qd)
-        lin_m, ang_m = model_momenta(asym, q, qd)
-        m, r, v = mass_points(asym, q, qd)
+        q, qd = robot_state(rng, body, xi_scale=0.3, rate_scale=1.0)
+        lin_k, ang_k = kinematic_momenta(body, q, qd)
+        lin_m, ang_m = model_momenta(body, q, qd)
+        m, r, v = mass_points(body, q, qd)
         scale_lin = np.sum(m * np.linalg.norm(v, axis=1))
         scale_ang = np.sum(m * np.linalg.norm(r, axis=1) * np.linalg.norm(v, axis=1))
         assert np.abs(lin_k - lin_m).max() < 1e-10 * scale_lin
         assert abs(ang_k - ang_m) < 1e-10 * scale_ang
 
 
-def test_momentum_conservation_internal_torques(asym):
+def internal_forces(robot):
+    """Constant motor torques (40, -25, 8, 12, ... N m) and piezo moments (3, -2, ...)."""
+    nr, ne = robot.n_rigid, robot.n - robot.n_rigid
+    return np.concatenate([[0, 0, 0], np.resize([40.0, -25.0, 8.0, 12.0], nr - 3),
+                           np.resize([3.0, -2.0], ne)])  # fmt: skip
+
+
+def test_momentum_conservation_internal_torques(body):
     """Joint torques and piezo moments are internal: momenta stay constant.
 
     Fx = Fy = M0 = 0 and M1, M2, M3, tau constant. The drift of each momentum,
     relative to a momentum scale, must fall at RK4's order: ratio > 10 per
     halving of dt.
     """
-    n = asym.n
-    N = asym.n_modes
-    q0, qd0 = free_state(n)
-    F = np.concatenate([[0, 0, 0, 40.0, -25.0, 8.0], np.full(N, 3.0), np.full(N, -2.0)])
+    n, nr = body.n, body.n_rigid
+    q0, qd0 = free_state(body)
+    F = internal_forces(body)
     # The generalized forces sum to zero along a translation and a rotation
     # of everything (they do no work in a rigid motion).
-    Q = asym.generalized_forces(F)
-    assert abs(Q[0]) < 1e-14 and abs(Q[1]) < 1e-14 and abs(Q[2:6].sum()) < 1e-12
-    lin0, ang0 = model_momenta(asym, q0, qd0)
-    m, r, v = mass_points(asym, q0, qd0)
+    Q = body.generalized_forces(F)
+    assert abs(Q[0]) < 1e-14 and abs(Q[1]) < 1e-14 and abs(Q[2:nr].sum()) < 1e-12
+    lin0, ang0 = model_momenta(body, q0, qd0)
+    m, r, v = mass_points(body, q0, qd0)
     scale_lin = np.sum(m * np.linalg.norm(v, axis=1))
     scale_ang = np.sum(m * np.linalg.norm(r, axis=1) * np.linalg.norm(v, axis=1))
     drift_lin, drift_ang = [], []
     for dt in DTS:
-        out = integrate(asym, q0, qd0, F, dt, 0.5)
-        lin, ang = zip(*(model_momenta(asym, x[:n], x[n:]) for x in out))
+        out = integrate(body, q0, qd0, F, dt, 0.5)
+        lin, ang = zip(*(model_momenta(body, x[:n], x[n:]) for x in out))
         drift_lin.append(np.abs(np.array(lin) - lin0).max() / scale_lin)
         drift_ang.append(np.abs(np.array(ang) - ang0).max() / scale_ang)
     print("linear momentum drift", drift_lin, "angular", drift_ang)
@@ -407,7 +438,7 @@ def test_momentum_conservation_internal_torques(asym):
         assert d[-1] > 1e-12, "drift at rounding level: choose larger dts"
         assert min(d[i] / d[i + 1] for i in range(len(d) - 1)) > 10, d
     # The torques do move the system: the rigid rates change by O(1).
-    assert np.abs(out[-1, n + 2 : n + 6] - qd0[2:6]).max() > 0.05
+    assert np.abs(out[-1, n + 2 : n + nr] - qd0[2:nr]).max() > 0.05
 
 
 # ----------------------------------------------------------------- 6. rigid limit
@@ -415,43 +446,66 @@ def test_momentum_conservation_internal_torques(asym):
 
 def rigid_dynamics(robot, qr, qdr, Qr):
     """Accelerations of the rigid robot M0 qdd + C0 qd = Q_r (partition_rigid)."""
-    M0 = np.zeros((6, 6))
-    C0 = np.zeros((6, 6))
+    nr = robot.n_rigid
+    M0 = np.zeros((nr, nr))
+    C0 = np.zeros((nr, nr))
     robot.model.kernels.partition_rigid(qr, qdr, robot.model.p, M0, C0)
     return np.linalg.solve(M0, Qr - C0 @ qdr)
 
 
 def rigid_rk4(robot, qr, qdr, Qr, dt, t_end):
+    """RK4 of the rigid robot; the states at every step, the initial one included."""
     x = np.concatenate([qr, qdr])
+    out = [x]
     for _ in range(int(round(t_end / dt))):
 
         def f(x):
-            return np.concatenate([x[6:], rigid_dynamics(robot, x[:6], x[6:], Qr)])
+            nr = robot.n_rigid
+            return np.concatenate([x[nr:], rigid_dynamics(robot, x[:nr], x[nr:], Qr)])
 
         k1 = f(x)
         k2 = f(x + dt / 2 * k1)
         k3 = f(x + dt / 2 * k2)
         k4 = f(x + dt * k3)
         x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return x
+        out.append(x)
+    return np.array(out)
 
 
-STIFF = (1e4, 1e6)
+STIFF = (1, 1e4, 1e6)
+SAMPLE = 1e-3  # the rigid reference's step and the times compared
 
 
-@pytest.fixture(scope="module")
-def stiff_robots():
-    base = spacerobot.Parameters(n_modes=N_MODES)
-    return {
-        f: spacerobot.Robot(params=base.replace(EI1=base.EI1 * f, EI2=base.EI2 * f)) for f in STIFF
-    }
+@pytest.fixture(scope="module", params=SHIPPED)
+def stiff_robots(request):
+    """{factor: robot} of one shipped description with every EI times the factor, N = 3."""
+    d = load_description(request.param).with_modes(N_MODES)
+
+    def stiffer(f):
+        links = tuple(
+            dataclasses.replace(lk, EI=lk.EI * f) if lk.flexible else lk for lk in d.links
+        )
+        return spacerobot.Robot(description=dataclasses.replace(d, links=links))
+
+    return {f: stiffer(f) for f in STIFF}
 
 
-def joint_torques(N):
-    return np.concatenate([[0, 0, 0, 30.0, -20.0, 10.0], np.zeros(2 * N)])
+def joint_torques(robot):
+    """Motor torques 30, -20, 10, 15, ... N m on joints 1..L, nothing else."""
+    nr = robot.n_rigid
+    return np.concatenate(
+        [[0, 0, 0], np.resize([30.0, -20.0, 10.0, 15.0], nr - 3), np.zeros(robot.n - nr)]
+    )
 
 
-def test_stiff_arms_quasistatic_accelerations(stiff_robots, robot):
+def rigid_state(robot):
+    nr = robot.n_rigid
+    qr = np.concatenate([[0.3, -0.2, 0.1], np.resize([0.7, -0.4, 0.5], nr - 3)])
+    qdr = np.concatenate([[0.05, -0.03, 0.2], np.resize([-0.3, 0.25, 0.4], nr - 3)])
+    return qr, qdr
+
+
+def test_stiff_arms_quasistatic_accelerations(stiff_robots):
     """At the quasi-static deflection, stiff arms give the rigid accelerations.
 
     At q_e = 0 the stiffness does not act (K q = 0): the accelerations there do
@@ -462,31 +516,33 @@ def test_stiff_arms_quasistatic_accelerations(stiff_robots, robot):
     qdd_r differs from the rigid robot's qdd_r0 by O(|q_e*|) = O(1/EI). Checked:
     relative error < 1e-4 at EI x 1e6 and falling ~100x from EI x 1e4 to 1e6.
     """
-    N = N_MODES
-    qr = np.array([0.3, -0.2, 0.1, 0.7, -0.4, 0.5])
-    qdr = np.array([0.05, -0.03, 0.2, -0.3, 0.25, 0.4])
-    F = joint_torques(N)
-    q0 = np.concatenate([qr, np.zeros(2 * N)])
-    qd0 = np.concatenate([qdr, np.zeros(2 * N)])
+    soft = stiff_robots[1]
+    nr, ne = soft.n_rigid, soft.n - soft.n_rigid
+    qr, qdr = rigid_state(soft)
+    F = joint_torques(soft)
+    q0 = np.concatenate([qr, np.zeros(ne)])
+    qd0 = np.concatenate([qdr, np.zeros(ne)])
     # at q_e = 0, EI is invisible
-    a_soft = robot.forward_dynamics(q0, qd0, F)
+    a_soft = soft.forward_dynamics(q0, qd0, F)
     errs = {}
     for f, r in stiff_robots.items():
-        assert np.array_equal(r.mass_matrix(q0), robot.mass_matrix(q0))
+        if f == 1:
+            continue
+        assert np.array_equal(r.mass_matrix(q0), soft.mass_matrix(q0))
         np.testing.assert_allclose(r.forward_dynamics(q0, qd0, F), a_soft, rtol=1e-9, atol=1e-12)
         Q = r.generalized_forces(F)
-        a0 = rigid_dynamics(r, qr, qdr, Q[:6])
+        a0 = rigid_dynamics(r, qr, qdr, Q[:nr])
         M = r.mass_matrix(q0)
         h = r.velocity_term(q0, qd0)
-        Ke = r.model.K[6:, 6:]
-        qe = np.linalg.solve(Ke, Q[6:] - h[6:] - M[6:, :6] @ a0)
+        Ke = r.model.K[nr:, nr:]
+        qe = np.linalg.solve(Ke, Q[nr:] - h[nr:] - M[nr:, :nr] @ a0)
         a = r.forward_dynamics(np.concatenate([qr, qe]), qd0, F)
         errs[f] = (
-            np.abs(a[:6] - a0).max() / np.abs(a0).max(),
-            np.abs(a[6:]).max() / np.abs(a_soft[6:]).max(),
+            np.abs(a[:nr] - a0).max() / np.abs(a0).max(),
+            np.abs(a[nr:]).max() / np.abs(a_soft[nr:]).max(),
         )
     print("quasi-static rigid limit: rel err of qdd_r, |qdd_e| / |qdd_e(EI)|", errs)
-    lo, hi = STIFF
+    lo, hi = STIFF[1:]
     assert errs[hi][0] < 1e-4 and errs[hi][1] < 1e-4
     assert errs[lo][0] / errs[hi][0] > 30 and errs[lo][1] / errs[hi][1] > 30
 
@@ -497,38 +553,35 @@ def test_stiff_arms_follow_rigid_motion(stiff_robots):
     Released from q_e = 0, a stiff arm oscillates about its quasi-static
     deflection at omega ~ sqrt(EI): q_e = O(1/EI), and the rigid coordinates
     feel it through O(1) accelerations at frequency omega, i.e. O(1/omega^2)
-    = O(1/EI) in position and O(1/omega) in rate. Checked: position error
-    < 1e-5 of the rigid displacement at EI x 1e6, falling > 30x from 1e4 to 1e6;
-    the rate error falls > 5x (O(1/sqrt(EI)) gives 10x).
-    RK4 step omega_max dt <= 0.5, omega_max the highest frequency of the free
-    model at the start (5.2e3 rad/s at EI x 1e4, 5.2e4 at EI x 1e6).
+    = O(1/EI) in position and O(1/omega) in rate. The errors are the largest
+    over the samples every 1 ms (an oscillating error read at one instant can
+    hit a node). Checked: position error < 1e-5 of the rigid displacement at
+    EI x 1e6, falling > 30x from 1e4 to 1e6; the rate error falls > 5x
+    (O(1/sqrt(EI)) gives 10x). RK4 step omega_max dt <= 0.5, omega_max the
+    highest frequency of the free model at the start (5.2e3 rad/s at EI x 1e4,
+    5.2e4 at EI x 1e6 for the dissertation's robot).
     """
-    N = N_MODES
-    qr = np.array([0.3, -0.2, 0.1, 0.7, -0.4, 0.5])
-    qdr = np.array([0.05, -0.03, 0.2, -0.3, 0.25, 0.4])
-    F = joint_torques(N)
     t_end = 0.1
     errs = {}
     for f, r in stiff_robots.items():
-        n = r.n
-        w_max = highest_frequency(r, np.concatenate([qr, np.zeros(2 * N)]))
-        dt = t_end / math.ceil(t_end * w_max / 0.5)
-        out = integrate(
-            r,
-            np.concatenate([qr, np.zeros(2 * N)]),
-            np.concatenate([qdr, np.zeros(2 * N)]),
-            F,
-            dt,
-            t_end,
-        )
-        xr = rigid_rk4(r, qr, qdr, r.generalized_forces(F)[:6], 1e-3, t_end)
-        disp = np.abs(xr[:6] - qr).max()
+        if f == 1:
+            continue
+        n, nr = r.n, r.n_rigid
+        qr, qdr = rigid_state(r)
+        F = joint_torques(r)
+        q0 = np.concatenate([qr, np.zeros(n - nr)])
+        w_max = highest_frequency(r, q0)
+        substeps = math.ceil(SAMPLE * w_max / 0.5)
+        out = integrate(r, q0, np.concatenate([qdr, np.zeros(n - nr)]), F,
+                        SAMPLE / substeps, t_end)[::substeps]  # fmt: skip
+        xr = rigid_rk4(r, qr, qdr, r.generalized_forces(F)[:nr], SAMPLE, t_end)
+        disp = np.abs(xr[-1, :nr] - qr).max()
         errs[f] = (
-            np.abs(out[-1, :6] - xr[:6]).max() / disp,
-            np.abs(out[-1, n : n + 6] - xr[6:]).max() / np.abs(xr[6:] - qdr).max(),
+            np.abs(out[:, :nr] - xr[:, :nr]).max() / disp,
+            np.abs(out[:, n : n + nr] - xr[:, nr:]).max() / np.abs(xr[-1, nr:] - qdr).max(),
         )
     print("rigid-motion tracking: rel err of q_r, qd_r", errs)
-    lo, hi = STIFF
+    lo, hi = STIFF[1:]
     assert errs[hi][0] < 1e-5
     assert errs[lo][0] / errs[hi][0] > 30
     assert errs[lo][1] / errs[hi][1] > 5

@@ -15,9 +15,11 @@ from dataclasses import dataclass
 from numba import types
 from numba.core.errors import NumbaExperimentalFeatureWarning
 
+from derive.chain import Chain
 from spacerobot import generated
+from spacerobot.model import build
 
-__all__ = ["Kernels", "load", "VEC", "MAT"]
+__all__ = ["Kernels", "load", "load_chain", "VEC", "MAT"]
 
 # Kernels passed as first-class functions are what this module is for.
 warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
@@ -55,21 +57,31 @@ SIGNATURES = {
 
 @dataclass(frozen=True)
 class Kernels:
-    """The generated kernels for one number of modes.
+    """The generated kernels of one chain.
 
     Attributes
     ----------
     module : module
-        ``spacerobot.generated.n{N}``.
-    n_modes, n : int
+        ``spacerobot.generated.n{N}`` for the dissertation's robot, else a
+        package built into the cache (``spacerobot.model.build``).
+    n_modes : int or None
+        N modes per arm of the dissertation's robot; None for another chain.
+    n : int
     constants : tuple of str
         Order of the constant vector p.
+    chain : Chain
+        The structure (``derive.chain``).
     """
 
     module: object
-    n_modes: int
+    n_modes: int | None
     n: int
     constants: tuple
+    chain: Chain
+
+    @property
+    def n_rigid(self):
+        return self.chain.n_rigid
 
     def __getattr__(self, name):
         if name in SIGNATURES:
@@ -81,8 +93,15 @@ _CACHE = {}
 
 
 def load(n_modes: int) -> Kernels:
-    """The kernels for N = n_modes (one of ``generated.SHIPPED_MODES``)."""
-    if n_modes not in _CACHE:
-        m = generated.load(n_modes)
-        _CACHE[n_modes] = Kernels(m, m.N_MODES, m.N_COORDINATES, m.CONSTANTS)
-    return _CACHE[n_modes]
+    """The dissertation's kernels for N = n_modes (one of ``generated.SHIPPED_MODES``)."""
+    if n_modes not in generated.SHIPPED_MODES:
+        generated.load(n_modes)  # raises, naming the shipped N
+    return load_chain(Chain.dissertation(n_modes))
+
+
+def load_chain(chain: Chain) -> Kernels:
+    """The kernels of any chain, building them into the user's cache on first use."""
+    if chain not in _CACHE:
+        m = build.chain_module(chain)
+        _CACHE[chain] = Kernels(m, m.N_MODES, m.N_COORDINATES, m.CONSTANTS, Chain.from_key(m.CHAIN))
+    return _CACHE[chain]

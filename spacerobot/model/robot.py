@@ -18,53 +18,21 @@ import scipy.linalg
 from spacerobot.errors import ParameterError, SolverError, check_vector
 from spacerobot.model import held as _held
 from spacerobot.model import kernels as _kernels
-from spacerobot.model.modes import arm_integrals
+from spacerobot.model.description import Description, load_description
 from spacerobot.model.parameters import Parameters
 
 __all__ = ["Model", "Workspace", "Robot", "constant_vector"]
 
 
 def constant_vector(params: Parameters, arms, names):
-    """The constant vector ``p`` in the order ``names`` of the generated kernels.
+    """The constant vector ``p`` of the dissertation's robot in the order ``names``.
 
     The arms are uniform (docs/model.md §6): first and second moments about
-    their roots ``S_i = m_i L_i / 2``, ``I_i = m_i L_i^2 / 3``.
+    their roots ``S_i = m_i L_i / 2``, ``I_i = m_i L_i^2 / 3``
+    (`spacerobot.model.description.Description.constant_vector`).
     """
-    P = params
-    value = {
-        "m0": P.m0,
-        "m1": P.m1,
-        "m2": P.m2,
-        "m3": P.m3,
-        "L0": P.L0,
-        "L1": P.L1,
-        "L2": P.L2,
-        "L3": P.L3,
-        "S0x": P.S0x,
-        "S0y": P.S0y,
-        "I0": P.I0,
-        "S3": P.S3,
-        "I3": P.I3,
-        "S1": P.m1 * P.L1 / 2,
-        "I1": P.m1 * P.L1**2 / 3,
-        "S2": P.m2 * P.L2 / 2,
-        "I2": P.m2 * P.L2**2 / 3,
-    }
-    table = {
-        "Pm": "mass",
-        "Px": "first_moment",
-        "E": "mass_matrix",
-        "K": "stiffness",
-        "Pt": "tip",
-        "Ps": "tip_slope",
-        "Ga": "actuator_slopes",
-    }
-    for i, arm in enumerate(arms, start=1):
-        for prefix, field in table.items():
-            a = getattr(arm, field)
-            for idx in np.ndindex(a.shape):
-                value[f"{prefix}{i}_" + "_".join(str(k + 1) for k in idx)] = a[idx]
-    return np.array([value[k] for k in names], dtype=np.float64)
+    description = Description.from_parameters(params)
+    return description.constant_vector(names, dict(enumerate(arms, start=1)))
 
 
 class Model:
@@ -72,16 +40,29 @@ class Model:
 
     Parameters
     ----------
-    params : Parameters
+    params : Parameters, optional
+        The dissertation's robot with these parameters (its defaults if both
+        arguments are left out).
+    description : Description, optional
+        Any planar chain (`spacerobot.model.description`); its kernels are
+        built into the user's cache on first use (`spacerobot.model.build`).
 
     Attributes
     ----------
-    params : Parameters
-    n_modes, n : int
-        N modes per arm and n = 6 + 2N coordinates.
-    arms : tuple of ModalIntegrals
+    params : Parameters or None
+        The parameters of a robot of the dissertation's structure; None for
+        another chain.
+    description : Description
+    chain : Chain
+        The structure; ``chain.n_rigid`` rigid coordinates come first in q.
+    n_modes : int or None
+        N modes per arm of the dissertation's robot (None for another chain).
+    n, n_rigid : int
+        Coordinates and rigid coordinates (6 + 2N and 6 for the dissertation's).
+    integrals : dict
+        ``{i: ModalIntegrals}`` of the flexible links; ``arms`` is their tuple.
     kernels : Kernels
-        The generated kernels for this N.
+        The generated kernels of the chain.
     p : (len(CONSTANTS),) ndarray
         Constant vector every kernel takes.
     K, G, G_inv : (n, n) ndarray
@@ -89,12 +70,21 @@ class Model:
         sec. 4); G_inv is None when G is singular (G_condition >= 1e12).
     """
 
-    def __init__(self, params: Parameters | None = None):
-        self.params = params = params if params is not None else Parameters()
-        self.kernels = k = _kernels.load(params.n_modes)
-        self.n_modes, self.n = k.n_modes, k.n
-        self.arms = (arm_integrals(params, 1), arm_integrals(params, 2))
-        self.p = constant_vector(params, self.arms, k.constants)
+    def __init__(self, params: Parameters | None = None, description=None):
+        if description is None:
+            params = params if params is not None else Parameters()
+            description = Description.from_parameters(params)
+        elif params is not None:
+            raise ParameterError("Model: expected params or description, got both")
+        else:
+            params = description.to_parameters() if description.fits_parameters() else None
+        self.params, self.description = params, description
+        self.chain = description.chain
+        self.kernels = k = _kernels.load_chain(self.chain)
+        self.n_modes, self.n, self.n_rigid = k.n_modes, k.n, self.chain.n_rigid
+        self.integrals = description.integrals()
+        self.arms = tuple(self.integrals.values())
+        self.p = description.constant_vector(k.constants, self.integrals)
         # K and G are constant: evaluated once, by the generated Python (compiling them would
         # add about 4 s to a cold start for one call each)
         self.K = np.zeros((self.n, self.n))
@@ -113,6 +103,8 @@ class Model:
         return self.kernels.module.COORDINATES
 
     def __repr__(self):
+        if self.n_modes is None:
+            return f"Model(chain={self.chain.key!r}, n={self.n})"
         return f"Model(n_modes={self.n_modes}, n={self.n})"
 
 
@@ -138,22 +130,39 @@ class Robot:
     ----------
     n_modes : int, optional
         N modes per arm (one of ``spacerobot.generated.SHIPPED_MODES``);
-        defaults to ``params.n_modes`` (5).
+        defaults to ``params.n_modes`` (5). With a description, N modes on
+        every flexible link.
     params : Parameters, optional
         Physical parameters; the dissertation's (Sec. 3.4) by default.
+    description : Description or str, optional
+        Any planar chain instead (`spacerobot.model.description`): a
+        Description, the name of a shipped one or a file path.
 
     Examples
     --------
     >>> robot = Robot()
     >>> robot.n_modes, robot.n
     (5, 16)
+    >>> Robot(description="one-flexible-arm", n_modes=3).chain.key
+    'F3-R'
     """
 
-    def __init__(self, n_modes: int | None = None, params: Parameters | None = None):
-        params = params if params is not None else Parameters()
-        if n_modes is not None and n_modes != params.n_modes:
-            params = params.replace(n_modes=n_modes)
-        self.model = Model(params)
+    def __init__(
+        self, n_modes: int | None = None, params: Parameters | None = None, description=None
+    ):
+        if description is not None:
+            if params is not None:
+                raise ParameterError("Robot: expected params or description, got both")
+            if not isinstance(description, Description):
+                description = load_description(description)
+            if n_modes is not None:
+                description = description.with_modes(n_modes)
+            self.model = Model(description=description)
+        else:
+            params = params if params is not None else Parameters()
+            if n_modes is not None and n_modes != params.n_modes:
+                params = params.replace(n_modes=n_modes)
+            self.model = Model(params)
         self.data = Workspace(self.model)
         self._held = _held.bind(self.model, self.data)
 
@@ -164,8 +173,23 @@ class Robot:
 
     # sizes and constants
     @property
-    def params(self) -> Parameters:
+    def params(self) -> Parameters | None:
+        """The parameters of a robot of the dissertation's structure (None for another chain)."""
         return self.model.params
+
+    @property
+    def description(self) -> Description:
+        return self.model.description
+
+    @property
+    def chain(self):
+        """The structure (``derive.chain.Chain``); its ``key`` names it, e.g. ``F5-F5-R``."""
+        return self.model.chain
+
+    @property
+    def n_rigid(self) -> int:
+        """Rigid coordinates x0, y0, th0 and one angle per link, first in q."""
+        return self.model.n_rigid
 
     @property
     def n_modes(self) -> int:
@@ -176,6 +200,8 @@ class Robot:
         return self.model.n
 
     def __repr__(self):
+        if self.n_modes is None:
+            return f"Robot(chain={self.chain.key!r})"
         return f"Robot(n_modes={self.n_modes})"
 
     def _q(self, q, name="q"):
@@ -221,10 +247,12 @@ class Robot:
         """
         Q = check_vector(Q, self.n, "Q")
         if self.model.G_inv is None:
-            P = self.params
+            acts = " and ".join(
+                str(tuple(lk.actuator_positions())) for lk in self.description.links if lk.flexible
+            )
             raise ParameterError(
                 f"G is singular (condition number {self.model.G_condition:.1e}) with actuators "
-                f"{tuple(P.actuator_positions(1))} and {tuple(P.actuator_positions(2))}: "
+                f"{acts}: "
                 "expected abscissae where every shape function has a nonzero slope combination"
             )
         return self.model.G_inv @ Q
@@ -243,17 +271,19 @@ class Robot:
         return out
 
     def joint_positions(self, q):
-        """Joints 1, 2, 3 and the output point in inertial axes, shape (4, 2)."""
-        out = np.empty((4, 2))
+        """Joints 1, 2, 3 and the output point in inertial axes, shape (4, 2).
+
+        For any chain: joints 1..L and the output point, shape (L + 1, 2).
+        """
+        out = np.empty((self.chain.n_links + 1, 2))
         self.model.kernels.joint_positions(self._q(q), self.model.p, out)
         return out
 
     def tip_deflections(self, q):
-        """[u12, u23] of Eq. (2.9)."""
+        """[u12, u23] of Eq. (2.9): the tip deflection of each flexible link."""
         q = self._q(q)
-        N = self.n_modes
-        a1, a2 = self.model.arms
-        return np.array([a1.tip @ q[6 : 6 + N], a2.tip @ q[6 + N :]])
+        slices = self.chain.elastic_slices()
+        return np.array([arm.tip @ q[slices[i]] for i, arm in self.model.integrals.items()])
 
     # energy
     def kinetic_energy(self, q, qd):
@@ -292,14 +322,29 @@ class Robot:
             raise SolverError(f"M(q) is not positive definite at q = {q!r}")
         return qdd
 
-    def natural_frequencies(self, q=None):
-        """Natural frequencies [rad/s] of the arms' elastic coordinates with the rigid ones locked.
+    def natural_frequencies(self, q=None, locked=True):
+        """Natural frequencies [rad/s] of the linearised robot at q (rest, zero deflection).
 
-        The eigenvalues of ``K_e x = w^2 M_e(q) x`` for the elastic block at q
-        (zero deflection by default).
+        Parameters
+        ----------
+        q : (n,) array_like, optional
+            The configuration (zeros by default).
+        locked : bool, optional
+            True: the rigid coordinates are locked, ``K_e x = w^2 M_e(q) x`` for
+            the elastic block. False: every coordinate is free (a floating base and
+            joints without torque), ``K x = w^2 M(q) x`` without its ``n_rigid``
+            zero frequencies.
+
+        Returns
+        -------
+        (n - n_rigid,) ndarray
+            Ascending.
         """
         q = np.zeros(self.n) if q is None else self._q(q)
-        M = self.mass_matrix(q)[6:, 6:]
-        K = self.model.K[6:, 6:]
-        w2 = scipy.linalg.eigh(K, M, eigvals_only=True)
+        nr = self.n_rigid
+        M, K = self.mass_matrix(q), self.model.K
+        if locked:
+            w2 = scipy.linalg.eigh(K[nr:, nr:], M[nr:, nr:], eigvals_only=True)
+        else:
+            w2 = scipy.linalg.eigh(K, M, eigvals_only=True)[nr:]
         return np.sqrt(np.abs(w2))

@@ -1,0 +1,131 @@
+"""Kernels of any chain: the shipped ones, or built on first use into the user's cache.
+
+The dissertation's robot ships its kernels for N = 1..8 (``spacerobot.generated``).
+Any other chain (`derive.chain.Chain`) is derived the first time it is used, by
+``derive.generate.generate_chain`` (the code behind ``python -m derive --robot``),
+into
+
+    $XDG_CACHE_HOME/spacerobot/chains/<chain key>-<derive source hash>/
+
+(``~/.cache/spacerobot`` by default), and imported from there. The kernels depend on
+the structure only (masses, lengths, stiffnesses and the modal integrals are
+arguments), so the folder is keyed by the chain's key (``F5-R``) and the hash of the
+derivation's sources and SymPy version that every generated banner records: a
+change of either builds again, a change of numbers does not. The build writes into a
+temporary folder that replaces the target when complete, under a file lock, so
+concurrent first uses build once and an interrupted build leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import importlib.util
+import sys
+import time
+from pathlib import Path
+
+from derive.chain import Chain
+from spacerobot.cache import cache_root
+from spacerobot.errors import ParameterError
+
+__all__ = ["chain_module", "chain_folder"]
+
+_LOADED = {}
+
+
+def _cache_root():
+    return cache_root() / "chains"
+
+
+def _source_hash():
+    try:
+        from derive.generate import source_hash
+    except ImportError as exc:  # SymPy missing
+        raise ParameterError(
+            f"building kernels needs the derivation's dependencies ({exc}): "
+            "expected SymPy installed (pip install 'spacerobot[derive]')"
+        ) from None
+    return source_hash()
+
+
+def chain_folder(chain: Chain) -> Path:
+    """Where the kernels of `chain` are (or will be) built."""
+    return _cache_root() / f"{chain.key}-{_source_hash()}"
+
+
+def _import(folder: Path, chain: Chain):
+    name = "spacerobot_chain_" + folder.name.replace("-", "_")
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(
+        name, folder / "__init__.py", submodule_search_locations=[str(folder)]
+    )
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception:
+        del sys.modules[name]
+        raise
+    if module.CHAIN != chain.key:
+        raise ParameterError(
+            f"{folder}: holds the kernels of the chain {module.CHAIN!r}, expected {chain.key!r}: "
+            "remove the folder and run again"
+        )
+    return module
+
+
+def _build(folder: Path, chain: Chain, log):
+    from derive.generate import generate_chain
+
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    with open(folder.parent / f".{folder.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if (folder / "__init__.py").is_file():
+            return  # built by another process meanwhile
+        log(
+            f"building the kernels of the chain {chain.key} (first use, n = {chain.n}) "
+            f"into {folder} ..."
+        )
+        t = time.perf_counter()
+        try:
+            generate_chain(folder, chain, log=lambda *a: None)
+        except Exception as exc:
+            raise ParameterError(
+                f"the chain {chain.key} could not be derived: {type(exc).__name__}: {exc}"
+            ) from exc
+        log(f"built the kernels of the chain {chain.key} in {time.perf_counter() - t:.1f} s")
+
+
+def _stderr(message):
+    print(message, file=sys.stderr, flush=True)
+
+
+def chain_module(chain: Chain, log=_stderr):
+    """The kernel module of `chain`: shipped for the dissertation's robot, else built once.
+
+    Parameters
+    ----------
+    chain : Chain
+    log : callable, optional
+        Called with a progress line before and after a build (stderr by default).
+
+    Returns
+    -------
+    module
+        With the kernels and ``N_COORDINATES``, ``COORDINATES``, ``CONSTANTS``, ``CHAIN``.
+    """
+    N = chain.dissertation_modes()
+    if N is not None:
+        from spacerobot import generated
+
+        if N in generated.SHIPPED_MODES:
+            return generated.load(N)
+    if chain.key in _LOADED:
+        return _LOADED[chain.key]
+    folder = chain_folder(chain)
+    if not (folder / "__init__.py").is_file():
+        _build(folder, chain, log)
+    module = _import(folder, chain)
+    _LOADED[chain.key] = module
+    return module

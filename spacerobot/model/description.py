@@ -1,0 +1,559 @@
+"""A robot description: a planar chain of rigid and flexible links on a floating base.
+
+A description is a TOML file with a ``[base]`` table, one ``[[link]]`` table
+per body after the base (from the base to the output point) and an optional
+``[payload]``::
+
+    name = "one flexible arm"
+
+    [base]
+    mass = 40.0            # kg
+    inertia = 83.333       # kg m^2, about the base's origin o0
+    first_moment = [0, 0]  # kg m, S0x, S0y in base axes (default: o0 at the mass centre)
+    mount = 2.5            # m, L0: joint 1 at [0, L0] in base axes
+
+    [[link]]
+    type = "flexible"      # a uniform Euler-Bernoulli beam
+    mass = 100.0
+    length = 10.0
+    EI = 1.0e4             # N m^2
+    modes = 5              # N, 1..8
+    shapes = "quasi-comparison"   # or "clamped-free", "orthonormal"
+    actuators = [2, 4, 6, 8, 10]  # N abscissae in (0, length]; default j length / N
+
+    [[link]]
+    type = "rigid"
+    mass = 2.0
+    length = 2.0           # from its joint to its far end (the output point if last)
+    first_moment = 2.0     # kg m about its joint, along the link (default m length / 2)
+    inertia = 2.667        # kg m^2 about its joint (default m length^2 / 3)
+
+    [payload]              # optional, fixed at the far end of the last (rigid) link
+    mass = 50.0
+    inertia = 5.0          # about its own mass centre
+
+The derivation reads only the structure (`chain`: which links are flexible,
+with how many modes); the numbers become the constant vector of the kernels.
+The dissertation's robot is the shipped description ``dissertation`` and the
+``[robot]`` table of a scenario maps onto it (:meth:`Description.from_parameters`).
+Shipped descriptions live in ``spacerobot/robots/``; `SHIPPED` lists them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import numbers
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from derive.chain import MAX_LINKS, Chain, Link
+from spacerobot.errors import ParameterError, ScenarioError
+from spacerobot.model.modes import FAMILIES, ModalIntegrals, modal_integrals
+from spacerobot.model.parameters import MAX_MODES, Parameters
+
+__all__ = ["Base", "LinkBody", "Payload", "Description", "load_description", "SHIPPED"]
+
+_ROBOTS = "spacerobot.robots"
+
+
+def _shipped():
+    return tuple(
+        sorted(p.name[:-5] for p in resources.files(_ROBOTS).iterdir() if p.name.endswith(".toml"))
+    )
+
+
+def _number(value, name, positive=True):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(f"{name} = {value!r}: expected a number, got {type(value).__name__}")
+    value = float(value)
+    if not math.isfinite(value) or (positive and value <= 0.0):
+        kind = "a positive finite number" if positive else "a finite number"
+        raise ParameterError(f"{name} = {value!r}: expected {kind}")
+    return value
+
+
+def _check_inertia(name, inertia, first_moment_sq, mass):
+    bound = first_moment_sq / mass
+    if inertia < bound:
+        raise ParameterError(
+            f"{name} = {inertia!r}: expected at least first moment^2 / mass = {bound!r} "
+            "(a moment of inertia about a point cannot be below it)"
+        )
+
+
+@dataclass(frozen=True)
+class Base:
+    """The floating rigid base, body 0 (Sec. 2.1).
+
+    Attributes
+    ----------
+    mass, inertia : float
+        m0 [kg] and I0 about the base's origin o0 [kg m^2].
+    first_moment : tuple of float
+        (S0x, S0y) about o0 in base axes [kg m].
+    mount : float
+        L0 [m]: joint 1 sits at ``[0, L0]`` in base axes.
+    """
+
+    mass: float = 40.0
+    inertia: float = 83.333
+    first_moment: tuple = (0.0, 0.0)
+    mount: float = 2.5
+
+    def __post_init__(self):
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
+        set_("mass", _number(self.mass, "base.mass"))
+        set_("inertia", _number(self.inertia, "base.inertia"))
+        set_("mount", _number(self.mount, "base.mount"))
+        S = self.first_moment
+        if isinstance(S, (str, bytes)) or not hasattr(S, "__len__") or len(S) != 2:
+            raise ParameterError(f"base.first_moment = {S!r}: expected two numbers [S0x, S0y]")
+        S = tuple(_number(v, f"base.first_moment[{k}]", positive=False) for k, v in enumerate(S))
+        set_("first_moment", S)
+        _check_inertia("base.inertia", self.inertia, S[0] * S[0] + S[1] * S[1], self.mass)
+
+
+@dataclass(frozen=True)
+class LinkBody:
+    """One link after the base.
+
+    Attributes
+    ----------
+    flexible : bool
+    mass, length : float
+        [kg], [m]; the link's far end is at ``[length, w(length)]`` in its axes.
+    first_moment, inertia : float
+        About the link's joint, along its axis [kg m], [kg m^2]. A flexible
+        link is a uniform beam: ``m L / 2`` and ``m L^2 / 3``; a rigid link
+        takes them given, or uniform by default.
+    EI : float or None
+        Bending stiffness of a flexible link [N m^2].
+    n_modes : int
+        N shape functions of a flexible link (0 for a rigid one).
+    shapes : str
+        The shape-function family (`spacerobot.model.modes.FAMILIES`).
+    actuators : tuple of float or None
+        The N actuator abscissae of a flexible link; None for ``j L / N``.
+    name : str
+    """
+
+    flexible: bool
+    mass: float
+    length: float
+    first_moment: float | None = None
+    inertia: float | None = None
+    EI: float | None = None
+    n_modes: int = 0
+    shapes: str = "quasi-comparison"
+    actuators: tuple | None = None
+    name: str = ""
+
+    def __post_init__(self):
+        who = f"link {self.name!r}" if self.name else "link"
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
+        set_("mass", _number(self.mass, f"{who}: mass"))
+        set_("length", _number(self.length, f"{who}: length"))
+        m, L = self.mass, self.length
+        if self.flexible:
+            for key in ("first_moment", "inertia"):
+                if getattr(self, key) is not None:
+                    raise ParameterError(
+                        f"{who}: {key} = {getattr(self, key)!r}: a flexible link is a uniform "
+                        "beam (its moments are m L / 2 and m L^2 / 3); leave it out"
+                    )
+            if self.EI is None:
+                raise ParameterError(f"{who}: EI is missing: a flexible link needs its EI [N m^2]")
+            set_("EI", _number(self.EI, f"{who}: EI"))
+            N = self.n_modes
+            if (
+                isinstance(N, bool)
+                or not isinstance(N, numbers.Integral)
+                or not 1 <= N <= MAX_MODES
+            ):
+                raise ParameterError(f"{who}: modes = {N!r}: expected an int in 1..{MAX_MODES}")
+            set_("n_modes", int(N))
+            if self.shapes not in FAMILIES:
+                raise ParameterError(
+                    f"{who}: shapes = {self.shapes!r}: expected one of "
+                    + ", ".join(repr(f) for f in FAMILIES)
+                )
+            set_("actuators", _check_actuators(self.actuators, who, int(N), L))
+        else:
+            for key, value in (("EI", self.EI), ("actuators", self.actuators)):
+                if value is not None:
+                    raise ParameterError(
+                        f"{who}: {key} = {value!r}: a rigid link has no {key}; leave it out "
+                        "or make the link flexible"
+                    )
+            if self.n_modes:
+                raise ParameterError(
+                    f"{who}: modes = {self.n_modes!r}: a rigid link has no modes; leave it out"
+                )
+            S = m * L / 2 if self.first_moment is None else self.first_moment
+            I = m * L * L / 3 if self.inertia is None else self.inertia  # noqa: E741
+            set_("first_moment", _number(S, f"{who}: first_moment", positive=False))
+            set_("inertia", _number(I, f"{who}: inertia"))
+            _check_inertia(f"{who}: inertia", self.inertia, S * S, m)
+
+    @property
+    def S(self):
+        """First moment about the joint [kg m] (``m L / 2`` for a flexible link)."""
+        return self.mass * self.length / 2 if self.flexible else self.first_moment
+
+    @property
+    def I(self):  # noqa: E743
+        """Moment of inertia about the joint [kg m^2] (``m L^2 / 3`` for a flexible link)."""
+        return self.mass * self.length**2 / 3 if self.flexible else self.inertia
+
+    def actuator_positions(self):
+        """The actuator abscissae (Eq. 2.16), ``j L / N`` by default (docs/model.md §4)."""
+        if self.actuators is not None:
+            return np.array(self.actuators)
+        N = self.n_modes
+        x = self.length * np.arange(1, N + 1, dtype=np.float64) / N
+        x[-1] = self.length
+        return x
+
+    def integrals(self) -> ModalIntegrals:
+        """The modal integrals of a flexible link (`spacerobot.model.modes`)."""
+        return modal_integrals(
+            self.mass,
+            self.length,
+            self.EI,
+            self.n_modes,
+            self.actuator_positions(),
+            family=self.shapes,
+        )
+
+
+def _check_actuators(value, who, N, L):
+    if value is None:
+        return None
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__"):
+        raise ParameterError(f"{who}: actuators = {value!r}: expected {N} numbers")
+    if len(value) != N:
+        raise ParameterError(
+            f"{who}: actuators = {value!r}: expected {N} abscissae, one per mode "
+            f"(modes = {N}, so that G is square), got {len(value)}"
+        )
+    x = tuple(_number(v, f"{who}: actuators[{j}]", positive=False) for j, v in enumerate(value))
+    for j, v in enumerate(x):
+        if not 0.0 < v <= L:
+            raise ParameterError(
+                f"{who}: actuators[{j}] = {v!r}: expected an abscissa in (0, length] = (0, {L!r}]"
+            )
+    if len(set(x)) != len(x):
+        raise ParameterError(f"{who}: actuators = {value!r}: expected distinct abscissae")
+    return x
+
+
+@dataclass(frozen=True)
+class Payload:
+    """A rigid payload fixed at the far end of the last link (its mass centre there)."""
+
+    mass: float
+    inertia: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "mass", _number(self.mass, "payload.mass"))
+        I = _number(self.inertia, "payload.inertia", positive=False)  # noqa: E741
+        if I < 0.0:
+            raise ParameterError(f"payload.inertia = {I!r}: expected a number >= 0")
+        object.__setattr__(self, "inertia", I)
+
+
+@dataclass(frozen=True)
+class Description:
+    """A planar robot: a floating base, a chain of links, an optional payload.
+
+    Attributes
+    ----------
+    base : Base
+    links : tuple of LinkBody
+    payload : Payload or None
+        Merged into the last link, which must then be rigid.
+    name : str
+    """
+
+    base: Base
+    links: tuple
+    payload: Payload | None = None
+    name: str = ""
+
+    def __post_init__(self):
+        links = tuple(self.links)
+        if not 1 <= len(links) <= MAX_LINKS:
+            raise ParameterError(
+                f"{self.name or 'robot'}: {len(links)} [[link]] tables: expected 1..{MAX_LINKS}"
+            )
+        object.__setattr__(self, "links", links)
+        if self.payload is not None and links[-1].flexible:
+            raise ParameterError(
+                f"payload on the flexible link {links[-1].name or len(links)!r}: a payload is "
+                "fixed to a rigid last link; add a rigid [[link]] (the end-effector) after it"
+            )
+
+    # ----------------------------------------------------------------- structure
+    @property
+    def chain(self) -> Chain:
+        """The structure the derivation reads (`derive.chain.Chain`)."""
+        return Chain(tuple(Link(lk.n_modes if lk.flexible else 0) for lk in self.links))
+
+    @property
+    def n(self):
+        return self.chain.n
+
+    @property
+    def n_rigid(self):
+        return self.chain.n_rigid
+
+    def with_modes(self, n_modes):
+        """The same robot with N modes on every flexible link (default actuators if N changes)."""
+        links = []
+        for lk in self.links:
+            if lk.flexible and lk.n_modes != n_modes:
+                lk = dataclasses.replace(lk, n_modes=n_modes, actuators=None)
+            links.append(lk)
+        return dataclasses.replace(self, links=tuple(links))
+
+    def with_shapes(self, family):
+        """The same robot with every flexible link on the shape-function family `family`."""
+        links = tuple(
+            dataclasses.replace(lk, shapes=family) if lk.flexible else lk for lk in self.links
+        )
+        return dataclasses.replace(self, links=links)
+
+    def digest(self):
+        """A short hash of every number of the description (for file names and logs)."""
+        return hashlib.sha256(repr(self).encode()).hexdigest()[:12]
+
+    # ------------------------------------------------------------------ numbers
+    def integrals(self):
+        """{link index i: ModalIntegrals} of the flexible links."""
+        return {i: lk.integrals() for i, lk in enumerate(self.links, start=1) if lk.flexible}
+
+    def body_values(self):
+        """{name: value} of the body constants (m_i, L_i, S_i, I_i, S0x, S0y, I0, L0)."""
+        b = self.base
+        value = {
+            "m0": b.mass,
+            "L0": b.mount,
+            "S0x": b.first_moment[0],
+            "S0y": b.first_moment[1],
+            "I0": b.inertia,
+        }
+        for i, lk in enumerate(self.links, start=1):
+            m, S, I = lk.mass, lk.S, lk.I  # noqa: E741
+            if i == len(self.links) and self.payload is not None:
+                p, L = self.payload, lk.length
+                m, S, I = m + p.mass, S + p.mass * L, I + p.inertia + p.mass * L * L  # noqa: E741
+            value.update({f"m{i}": m, f"L{i}": lk.length, f"S{i}": S, f"I{i}": I})
+        return value
+
+    def constant_vector(self, names, integrals=None):
+        """The constant vector ``p`` in the order ``names`` of the kernels' CONSTANTS."""
+        value = self.body_values()
+        integrals = self.integrals() if integrals is None else integrals
+        table = {
+            "Pm": "mass",
+            "Px": "first_moment",
+            "E": "mass_matrix",
+            "K": "stiffness",
+            "Pt": "tip",
+            "Ps": "tip_slope",
+            "Ga": "actuator_slopes",
+        }
+        for i, arm in integrals.items():
+            for prefix, field in table.items():
+                a = getattr(arm, field)
+                for idx in np.ndindex(a.shape):
+                    value[f"{prefix}{i}_" + "_".join(str(k + 1) for k in idx)] = a[idx]
+        missing = [k for k in names if k not in value]
+        if missing:
+            raise ParameterError(
+                f"constant {missing[0]!r} of the kernels is not in the description {self.name!r}: "
+                "the kernels were built for another chain"
+            )
+        return np.array([value[k] for k in names], dtype=np.float64)
+
+    # ------------------------------------------------------ the dissertation's robot
+    @classmethod
+    def from_parameters(cls, params: Parameters | None = None):
+        """The description of the dissertation's robot with these parameters (Sec. 3.4)."""
+        P = params if params is not None else Parameters()
+        arm = lambda i: LinkBody(  # noqa: E731
+            flexible=True,
+            mass=getattr(P, f"m{i}"),
+            length=getattr(P, f"L{i}"),
+            EI=getattr(P, f"EI{i}"),
+            n_modes=P.n_modes,
+            actuators=getattr(P, f"actuators{i}"),
+            name=f"arm {i}",
+        )
+        ee = LinkBody(
+            flexible=False,
+            mass=P.m3,
+            length=P.L3,
+            first_moment=P.S3,
+            inertia=P.I3,
+            name="end-effector",
+        )
+        base = Base(mass=P.m0, inertia=P.I0, first_moment=(P.S0x, P.S0y), mount=P.L0)
+        return cls(base=base, links=(arm(1), arm(2), ee), name="dissertation")
+
+    def fits_parameters(self):
+        """Whether `to_parameters` applies: the dissertation's structure, Eq. (2.11)'s shapes."""
+        return self.chain.dissertation_modes() is not None and all(
+            lk.shapes == "quasi-comparison" for lk in self.links if lk.flexible
+        )
+
+    def to_parameters(self) -> Parameters:
+        """The `Parameters` of a description of the dissertation's structure.
+
+        Raises
+        ------
+        ParameterError
+            If the structure is not two flexible arms of equal N on the
+            quasi-comparison functions and a rigid end-effector (the runtime
+            of Chapters 3 and 4 knows that robot only), naming what differs.
+        """
+        chain = self.chain
+        if chain.dissertation_modes() is None:
+            raise ParameterError(
+                f"robot {self.name!r} is the chain {chain.key}: the Chapter 3 and 4 runtime "
+                "expects the dissertation's F<N>-F<N>-R (two flexible arms of equal N and a "
+                "rigid end-effector)"
+            )
+        a1, a2, ee = self.links
+        for lk in (a1, a2):
+            if lk.shapes != "quasi-comparison":
+                raise ParameterError(
+                    f"link {lk.name!r}: shapes = {lk.shapes!r}: the Chapter 3 and 4 runtime "
+                    "uses the quasi-comparison functions of Eq. (2.11)"
+                )
+        v = self.body_values()
+        return Parameters(
+            m0=v["m0"], m1=v["m1"], m2=v["m2"], m3=v["m3"], L0=v["L0"], L1=v["L1"],
+            L2=v["L2"], L3=v["L3"], S0x=v["S0x"], S0y=v["S0y"], I0=v["I0"], I3=v["I3"],
+            S3=v["S3"], EI1=a1.EI, EI2=a2.EI, n_modes=a1.n_modes,
+            actuators1=a1.actuators, actuators2=a2.actuators,
+        )  # fmt: skip
+
+    # ---------------------------------------------------------------------- TOML
+    @classmethod
+    def from_dict(cls, d, source="<dict>"):
+        """Build a description from the tables of a TOML document (see the module docstring).
+
+        Raises
+        ------
+        ParameterError
+            Naming `source`, the table, the key and what was expected.
+        """
+        try:
+            return cls._from_dict(d, source)
+        except ParameterError as exc:
+            raise ParameterError(f"{source}: {exc}") from None
+
+    @classmethod
+    def _from_dict(cls, d, source):
+        if not isinstance(d, dict):
+            raise ParameterError(f"expected a table, got {type(d).__name__}")
+        _only(d, ("name", "base", "link", "payload", "description"), "the top level")
+        base = d.get("base", {})
+        if not isinstance(base, dict):
+            raise ParameterError(f"base = {base!r}: expected a table [base]")
+        _only(base, ("mass", "inertia", "first_moment", "mount"), "[base]")
+        links = d.get("link")
+        if not isinstance(links, list) or not links or not all(isinstance(x, dict) for x in links):
+            raise ParameterError(
+                "no [[link]] tables: expected one [[link]] table per body after the base"
+            )
+        bodies = []
+        for k, t in enumerate(links, start=1):
+            kind = t.get("type")
+            where = f"[[link]] {k}"
+            if kind not in ("rigid", "flexible"):
+                raise ParameterError(f"{where}: type = {kind!r}: expected 'rigid' or 'flexible'")
+            keys = ("type", "name", "mass", "length", "first_moment", "inertia")
+            if kind == "flexible":
+                keys += ("EI", "modes", "shapes", "actuators")
+            _only(t, keys, f"{where} ({kind})")
+            for key in ("mass", "length") + (("EI", "modes") if kind == "flexible" else ()):
+                if key not in t:
+                    raise ParameterError(f"{where}: {key} is missing")
+            acts = t.get("actuators")
+            bodies.append(
+                LinkBody(
+                    flexible=kind == "flexible",
+                    mass=t["mass"],
+                    length=t["length"],
+                    first_moment=t.get("first_moment"),
+                    inertia=t.get("inertia"),
+                    EI=t.get("EI"),
+                    n_modes=t.get("modes", 0),
+                    shapes=t.get("shapes", "quasi-comparison"),
+                    actuators=tuple(acts) if isinstance(acts, list) else acts,
+                    name=str(t.get("name", f"link {k}")),
+                )
+            )
+        payload = d.get("payload")
+        if payload is not None:
+            if not isinstance(payload, dict):
+                raise ParameterError(f"payload = {payload!r}: expected a table [payload]")
+            _only(payload, ("mass", "inertia"), "[payload]")
+            if "mass" not in payload:
+                raise ParameterError("[payload]: mass is missing")
+            payload = Payload(**payload)
+        fm = base.get("first_moment", (0.0, 0.0))
+        base = Base(**{**base, "first_moment": tuple(fm) if isinstance(fm, list) else fm})
+        return cls(base=base, links=tuple(bodies), payload=payload, name=str(d.get("name", "")))
+
+    @classmethod
+    def from_toml(cls, path):
+        """Read a description file (see the module docstring)."""
+        source = str(path)
+        try:
+            with open(path, "rb") as f:
+                document = tomllib.load(f)
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
+        if not document.get("name"):
+            document["name"] = Path(path).stem
+        return cls.from_dict(document, source)
+
+
+def _only(table, keys, where):
+    for key in table:
+        if key not in keys:
+            raise ParameterError(f"{where}: unknown key {key!r}: expected one of {', '.join(keys)}")
+
+
+#: Names of the shipped descriptions (``spacerobot/robots/<name>.toml``).
+SHIPPED = _shipped()
+
+
+def load_description(name_or_path) -> Description:
+    """A shipped description by name (`SHIPPED`) or a description file by path.
+
+    Raises
+    ------
+    ScenarioError
+        If `name_or_path` is neither a shipped name nor a readable file.
+    """
+    text = str(name_or_path)
+    if text in SHIPPED:
+        with resources.as_file(resources.files(_ROBOTS) / f"{text}.toml") as path:
+            return Description.from_toml(path)
+    path = Path(text)
+    if not path.is_file():
+        raise ScenarioError(
+            f"robot {text!r}: expected a description file or one of the shipped "
+            f"{', '.join(SHIPPED)}"
+        )
+    return Description.from_toml(path)

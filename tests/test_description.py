@@ -1,0 +1,300 @@
+"""Robot descriptions (spacerobot.model.description), the kernels of any chain (derive.chain,
+spacerobot.model.build) and the shape-function families (spacerobot.model.modes)."""
+
+import filecmp
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import spacerobot
+from derive.chain import Chain, Link
+from derive.generate import main as derive_main
+from spacerobot.errors import ParameterError, ScenarioError
+from spacerobot.model import build
+from spacerobot.model.description import SHIPPED, Description, load_description
+from spacerobot.model.modes import modal_integrals, shape_functions
+
+ROOT = Path(__file__).resolve().parent.parent
+GENERATED = ROOT / "generated"
+ROBOTS = ROOT / "spacerobot" / "robots"
+
+
+# ------------------------------------------------------------------ the dissertation's robot
+
+
+def test_the_dissertation_description_is_the_default_parameters():
+    d = load_description("dissertation")
+    assert d.chain == Chain.dissertation(5)
+    assert d.to_parameters() == spacerobot.Parameters()
+    a = spacerobot.Robot()
+    b = spacerobot.Robot(description="dissertation")
+    assert np.array_equal(a.model.p, b.model.p)
+    assert np.array_equal(a.model.G, b.model.G)
+
+
+def test_parameters_map_onto_a_description_and_back(asymmetric):
+    P = spacerobot.Parameters(n_modes=3, actuators1=(1.0, 4.0, 10.0), **asymmetric)
+    d = Description.from_parameters(P)
+    assert d.to_parameters() == P
+    assert d.chain.key == "F3-F3-R"
+
+
+def test_a_payload_is_merged_into_the_last_link():
+    """heavy-payload: 20 kg and 2 kg m^2 at x = L3 of the end-effector (parallel axes)."""
+    d = load_description("heavy-payload")
+    P = d.to_parameters()
+    base = spacerobot.Parameters()
+    assert P.m3 == base.m3 + 20.0
+    assert P.S3 == base.S3 + 20.0 * base.L3
+    assert P.I3 == base.I3 + 2.0 + 20.0 * base.L3**2
+    a = spacerobot.Robot(description=d, n_modes=2)
+    b = spacerobot.Robot(params=P.replace(n_modes=2))
+    assert np.array_equal(a.model.p, b.model.p)
+
+
+@pytest.mark.parametrize(
+    "name, key", [("dissertation", "F5-F5-R"), ("heavy-payload", "F5-F5-R"),
+                  ("one-flexible-arm", "F5-R"), ("three-link", "R-F5-R")]
+)  # fmt: skip
+def test_shipped_descriptions(name, key):
+    d = load_description(name)
+    assert d.chain.key == key
+    assert d.name == name
+    assert d.with_modes(2).chain.key == key.replace("5", "2")
+
+
+def test_every_shipped_description_is_listed():
+    assert sorted(SHIPPED) == sorted(p.stem for p in ROBOTS.glob("*.toml"))
+
+
+# ------------------------------------------------------------ derivation of a description
+
+
+def _description_with_modes(tmp_path, n_modes):
+    text = (ROBOTS / "dissertation.toml").read_text().replace("modes = 5", f"modes = {n_modes}")
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
+    return path
+
+
+def _same_package(a: Path, b: Path):
+    names = sorted(p.name for p in a.glob("*.py"))
+    assert names == sorted(p.name for p in b.glob("*.py"))
+    match, mismatch, errors = filecmp.cmpfiles(a, b, names, shallow=False)
+    assert not mismatch and not errors, (mismatch, errors)
+
+
+def test_derive_robot_gives_generated_for_the_dissertation(tmp_path, capsys):
+    """``python -m derive --robot FILE --out DIR`` on the dissertation's description with
+    N = 2 writes generated/n2 to the byte (same kernels, same banner)."""
+    out = tmp_path / "kernels"
+    path = _description_with_modes(tmp_path, 2)
+    assert derive_main(["--robot", str(path), "--out", str(out)]) == 0
+    _same_package(out, GENERATED / "n2")
+    assert "derived the chain F2-F2-R" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_derive_shipped_dissertation_description_gives_generated_n5(tmp_path):
+    out = tmp_path / "kernels"
+    assert derive_main(["--robot", "dissertation", "--out", str(out)]) == 0
+    _same_package(out, GENERATED / "n5")
+
+
+def test_derive_robot_refusals(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[[link]]\ntype = "elastic"\nmass = 1.0\nlength = 1.0\n')
+    assert derive_main(["--robot", str(bad), "--out", str(tmp_path / "k")]) == 2
+    err = capsys.readouterr().err
+    assert "type = 'elastic': expected 'rigid' or 'flexible'" in err and "bad.toml" in err
+    # a folder of the user's is never replaced
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    assert derive_main(["--robot", "one-flexible-arm", "--out", str(mine)]) == 2
+    assert "is not a kernel package" in capsys.readouterr().err
+    assert (mine / "notes.txt").read_text() == "keep"
+    with pytest.raises(SystemExit):
+        derive_main(["--robot", "one-flexible-arm", "--modes", "3", "--out", str(tmp_path)])
+
+
+def test_kernels_are_built_on_first_use_into_the_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(build, "_LOADED", {})
+    chain = Chain((Link(1), Link(0)))
+    lines = []
+    module = build.chain_module(chain, log=lines.append)
+    folder = build.chain_folder(chain)
+    assert folder.parent == tmp_path / "spacerobot" / "chains"
+    assert folder.name.startswith("F1-R-")
+    assert (folder / "__init__.py").is_file()
+    assert module.CHAIN == "F1-R" and module.N_COORDINATES == 6
+    assert len(lines) == 2 and "building the kernels of the chain F1-R" in lines[0]
+    assert "built the kernels of the chain F1-R in" in lines[1]
+    # no temporary folders are left, and the second use does not build again
+    assert sorted(p.name for p in folder.parent.iterdir() if not p.name.startswith(".F1-R")) == [
+        folder.name
+    ]
+    monkeypatch.setattr(build, "_LOADED", {})
+    again = []
+    build.chain_module(chain, log=again.append)
+    assert again == []
+
+
+def test_the_shipped_kernels_are_not_rebuilt(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    lines = []
+    module = build.chain_module(Chain.dissertation(3), log=lines.append)
+    assert module.__name__ == "spacerobot.generated.n3" and lines == []
+
+
+# ---------------------------------------------------------------------------- refusals
+
+
+def _doc(**changes):
+    d = {
+        "base": {"mass": 40.0, "inertia": 83.333, "mount": 2.5},
+        "link": [
+            {"type": "flexible", "mass": 100.0, "length": 10.0, "EI": 1e4, "modes": 3},
+            {"type": "rigid", "mass": 2.0, "length": 2.0},
+        ],
+    }
+    for key, value in changes.items():
+        where, _, name = key.partition("__")
+        if where == "link0":
+            d["link"][0][name] = value
+        elif where == "link1":
+            d["link"][1][name] = value
+        elif where == "base":
+            d["base"][name] = value
+        else:
+            d[key] = value
+    return d
+
+
+@pytest.mark.parametrize(
+    "changes, expected",
+    [
+        ({"link": []}, "no [[link]] tables"),
+        ({"link0__type": "beam"}, "type = 'beam': expected 'rigid' or 'flexible'"),
+        ({"link0__modes": 9}, "modes = 9: expected an int in 1..8"),
+        ({"link0__modes": 0}, "modes = 0: expected an int in 1..8"),
+        ({"link0__modes": 2.5}, "modes = 2.5: expected an int in 1..8"),
+        ({"link0__EI": -1.0}, "EI = -1.0: expected a positive finite number"),
+        ({"link0__shapes": "legendre"}, "shapes = 'legendre': expected one of"),
+        ({"link0__actuators": [1.0, 2.0]}, "expected 3 abscissae, one per mode"),
+        ({"link0__actuators": [1.0, 2.0, 11.0]}, "actuators[2] = 11.0: expected an abscissa in"),
+        ({"link0__actuators": [1.0, 1.0, 2.0]}, "expected distinct abscissae"),
+        ({"link0__inertia": 5.0}, "a flexible link is a uniform beam"),
+        ({"link0__colour": "red"}, "unknown key 'colour'"),
+        ({"link1__EI": 1e4}, "unknown key 'EI'"),
+        ({"link1__inertia": 1.0}, "expected at least first moment^2 / mass"),
+        ({"link1__mass": float("nan")}, "mass = nan: expected a positive finite number"),
+        ({"link1__mass": True}, "mass = True: expected a number, got bool"),
+        ({"base__mass": 0.0}, "base.mass = 0.0: expected a positive finite number"),
+        ({"base__first_moment": [1.0]}, "expected two numbers [S0x, S0y]"),
+        ({"base__inertia": 0.01, "base__first_moment": [3.0, 0.0]}, "base.inertia = 0.01"),
+        ({"payload": {"inertia": 1.0}}, "[payload]: mass is missing"),
+        ({"payload": {"mass": -2.0}}, "payload.mass = -2.0"),
+        ({"wheels": 4}, "unknown key 'wheels'"),
+    ],
+)
+def test_bad_descriptions_are_refused_in_one_line(changes, expected):
+    with pytest.raises(ParameterError) as info:
+        Description.from_dict(_doc(**changes), source="robot.toml")
+    message = str(info.value)
+    assert expected in message and message.startswith("robot.toml: ")
+    assert "\n" not in message
+
+
+def test_a_payload_on_a_flexible_last_link_is_refused():
+    d = _doc(payload={"mass": 5.0})
+    d["link"] = d["link"][:1]
+    with pytest.raises(ParameterError, match="fixed to a rigid last link"):
+        Description.from_dict(d)
+
+
+def test_ten_links_are_refused():
+    d = _doc()
+    d["link"] = [{"type": "rigid", "mass": 1.0, "length": 1.0}] * 10
+    with pytest.raises(ParameterError, match="10 \\[\\[link\\]\\] tables: expected 1..9"):
+        Description.from_dict(d)
+
+
+def test_unknown_robot_names_and_files(tmp_path):
+    with pytest.raises(ScenarioError, match="one of the shipped dissertation"):
+        load_description("no-such-robot")
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[[link]\n")
+    with pytest.raises(ScenarioError, match="invalid TOML"):
+        load_description(broken)
+
+
+def test_the_chapter_runtime_refuses_another_chain():
+    with pytest.raises(ParameterError, match="expects the dissertation's F<N>-F<N>-R"):
+        load_description("one-flexible-arm").to_parameters()
+    d = load_description("dissertation").with_shapes("orthonormal")
+    with pytest.raises(ParameterError, match="uses the quasi-comparison functions"):
+        d.to_parameters()
+
+
+# ------------------------------------------------------------------------- shape families
+
+
+def test_clamped_free_family_is_the_odd_quasi_comparison_functions():
+    x = np.linspace(0.0, 7.0, 13)
+    cf = shape_functions(4, x, 7.0, 2, family="clamped-free")
+    qc = shape_functions(7, x, 7.0, 2)
+    np.testing.assert_array_equal(cf, qc[[0, 2, 4, 6]])
+
+
+@pytest.mark.parametrize("N", [3, 8])
+def test_orthonormal_family_is_orthonormal_and_nested(N):
+    """int phi_i phi_j = L delta_ij (a mass matrix m I), and the set for N - 1 is the first
+    N - 1 functions of the set for N. Tolerance: the QR of the quadrature samples leaves
+    about cond(R) eps (cond(R) = sqrt(cond of the Gram matrix), 5e4 at N = 8); measured
+    2e-12 of m at N = 8."""
+    mi = modal_integrals(100.0, 10.0, 1e4, N, np.linspace(10.0 / N, 10.0, N), family="orthonormal")
+    assert np.abs(mi.mass_matrix - 100.0 * np.eye(N)).max() < 1e-9 * 100.0
+    x = np.linspace(0.0, 10.0, 11)
+    a = shape_functions(N, x, 10.0, family="orthonormal")
+    b = shape_functions(N - 1, x, 10.0, family="orthonormal")
+    np.testing.assert_allclose(a[: N - 1], b, rtol=0, atol=1e-12 * np.abs(a).max())
+
+
+def test_orthonormal_family_spans_the_quasi_comparison_set():
+    """Same span, same physics: every natural frequency (rigid coordinates locked and
+    free) of the orthonormalised set equals the quasi-comparison set's. At N = 5 the
+    Gram matrix's condition (3e5) leaves about 1e-10; asserted 1e-8 relative."""
+    d = load_description("dissertation").with_modes(5)
+    qc = spacerobot.Robot(description=d)
+    on = spacerobot.Robot(description=d.with_shapes("orthonormal"))
+    for locked in (True, False):
+        np.testing.assert_allclose(
+            on.natural_frequencies(locked=locked), qc.natural_frequencies(locked=locked),
+            rtol=1e-8,
+        )  # fmt: skip
+    nr = qc.n_rigid
+    assert np.linalg.cond(on.mass_matrix(np.zeros(qc.n))[nr:, nr:]) < 1e-3 * np.linalg.cond(
+        qc.mass_matrix(np.zeros(qc.n))[nr:, nr:]
+    )
+
+
+# ------------------------------------------------------------------------ a robot of any chain
+
+
+@pytest.mark.parametrize("name", ["one-flexible-arm", "three-link"])
+def test_a_robot_of_another_chain(name):
+    r = spacerobot.Robot(description=name, n_modes=2)
+    nr = r.n_rigid
+    assert r.params is None and r.n == nr + 2
+    assert r.model.coordinates[:3] == ("x0", "y0", "th0")
+    q = np.zeros(r.n)
+    q[nr:] = [0.1, -0.02]
+    assert r.tip_deflections(q).shape == (1,)
+    P = r.joint_positions(q)
+    assert P.shape == (r.chain.n_links + 1, 2)
+    np.testing.assert_allclose(P[-1], r.end_effector(q)[:2])
+    assert r.natural_frequencies().shape == (2,)
+    assert repr(r) == f"Robot(chain={r.chain.key!r})"
