@@ -27,6 +27,7 @@ from spacerobot.cli.common import (
 )
 from spacerobot.cli.progress import Progress
 from spacerobot.errors import ParameterError, ScenarioError, SolverError
+from spacerobot.model.description import Description
 from spacerobot.studies import reproduction
 from spacerobot.studies.known_target import KnownScenario, load_any, run_known_target
 
@@ -71,9 +72,17 @@ def run_scenario(
         from spacerobot import plots as P
 
         arrays = result.arrays()
-        P.write_chapter4_figures(arrays, scenario.robot, out_dir, case or 1)
-        if animate:
-            P.animate(arrays, scenario.robot, Path(out_dir) / "animation.gif")
+        robot = scenario.robot
+        if isinstance(robot, Description) and robot.fits_parameters():
+            robot = robot.to_parameters()  # the dissertation's structure: its figures
+        if isinstance(robot, Description):
+            from spacerobot.plots.chain import write_chain_figures
+
+            write_chain_figures(arrays, robot, out_dir)
+        else:
+            P.write_chapter4_figures(arrays, robot, out_dir, case or 1)
+            if animate:
+                P.animate(arrays, robot, Path(out_dir) / "animation.gif")
     return result, summary
 
 
@@ -287,13 +296,23 @@ def _check_actuators(sc, source, models):
     if not isinstance(sc, KnownScenario) and sc.vibration.law == "none":
         return
     if sc.robot not in models:
-        from spacerobot.model.robot import Model
+        from spacerobot.simulation.simulator import model_of
 
-        models[sc.robot] = Model(sc.robot).G_condition
+        models[sc.robot] = model_of(sc.robot).G_condition
     condition = models[sc.robot]
     if condition < 1e12:  # the threshold of Model.G_inv
         return
     r = sc.robot
+    if isinstance(r, Description):
+        shown = ", ".join(
+            f"{lk.name} actuators {list(map(float, lk.actuator_positions()))!r}"
+            for lk in r.links
+            if lk.flexible
+        )
+        raise ScenarioError(
+            f"{source}: robot.description = {r.source!r} with {shown}: expected actuator "
+            f"abscissae giving an invertible input matrix G (its condition is {condition:.1e})"
+        )
     shown = ", ".join(
         f"robot.{name} = {list(map(float, r.actuator_positions(arm)))!r}"
         + (" (the default)" if getattr(r, name) is None else "")
@@ -428,8 +447,23 @@ def _main(args):
                 check_run(sc, limits)
             except ParameterError as exc:
                 raise ParameterError(f"{source if len(runs) == 1 else sc.name}: {exc}") from None
+    if args.animate:
+        for _, sc, _, _ in runs:
+            r = getattr(sc, "robot", None)
+            if isinstance(r, Description) and not r.fits_parameters():
+                raise ScenarioError(
+                    f"--animate: {source} runs the chain {r.chain.key}: the animation draws "
+                    "the dissertation's robot, expected no --animate (the run writes "
+                    "timelapse.png)"
+                )
     if args.diagnose:
         for _, sc, _, _ in runs:
+            if isinstance(sc.robot, Description) and sc.robot.chain.dissertation_modes() is None:
+                raise ScenarioError(
+                    f"--diagnose: {source} runs the chain {sc.robot.chain.key}: the loop "
+                    "diagnosis is written for the dissertation's two arms (F<N>-F<N>-R), "
+                    "expected such a robot"
+                )
             late = [t for t in args.diagnose if t > sc.simulation.duration]
             if late:
                 raise ScenarioError(

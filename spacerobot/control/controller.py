@@ -1,7 +1,8 @@
 """Plugging in a control law of one's own.
 
 A law is a function ``law(t, meas, params, Q)`` that writes the generalized
-forces Q (n = 6 + 2N entries; the real forces are F = G^-1 Q) from
+forces Q (n = 6 + 2N entries, n_r + m for any chain; the real forces are
+F = G^-1 Q) from
 
 - ``t``: the sample time [s];
 - ``meas``: what Sec. 4.1.2 says can be measured, in the layout of
@@ -49,15 +50,26 @@ __all__ = [
 LAW_SIGNATURE = types.FunctionType(types.void(types.float64, VEC, VEC, VEC))
 
 
-def measurement_layout(n_modes):
-    """{name: slice} of the measurement vector for N modes per arm."""
-    m = 2 * n_modes
+def measurement_layout(n_modes=None, *, n_rigid=6, n_elastic=None, n_tips=2):
+    """{name: slice} of the measurement vector.
+
+    Parameters
+    ----------
+    n_modes : int, optional
+        N modes per arm of the dissertation's robot (n_rigid = 6, 2N elastic
+        coordinates, two tips).
+    n_rigid, n_elastic, n_tips : int, optional
+        For any chain instead: its rigid and elastic coordinates and its
+        flexible links (``Model.n_rigid``, ``Model.n - Model.n_rigid``,
+        ``len(Model.arms)``).
+    """
+    m = 2 * n_modes if n_elastic is None else n_elastic
     sizes = [
-        ("q_r", 6),
-        ("qd_r", 6),
-        ("u", 2),
-        ("ud", 2),
-        ("udd", 2),
+        ("q_r", n_rigid),
+        ("qd_r", n_rigid),
+        ("u", n_tips),
+        ("ud", n_tips),
+        ("udd", n_tips),
         ("q_e", m),
         ("qd_e", m),
         ("y_t", 3),
@@ -71,29 +83,31 @@ def measurement_layout(n_modes):
     return out
 
 
-def measurement_size(n_modes):
-    return 27 + 4 * n_modes
+def measurement_size(n_rigid, n_elastic, n_tips):
+    """Length of the measurement vector (27 + 4N for the dissertation's robot)."""
+    return 2 * n_rigid + 3 * n_tips + 2 * n_elastic + 9
 
 
 @njit(cache=True)
-def fill_measurements(x, u, ud, udd, y_t, yd_t, ydd_t, meas):
-    """Pack the measurements in the layout of measurement_layout."""
+def fill_measurements(x, nr, u, ud, udd, y_t, yd_t, ydd_t, meas):
+    """Pack the measurements in the layout of measurement_layout (nr rigid coordinates)."""
     n = x.shape[0] // 2
-    m = n - 6
+    m = n - nr
+    nf = u.shape[0]
     k = 0
-    for i in range(6):
+    for i in range(nr):
         meas[k + i] = x[i]
-        meas[k + 6 + i] = x[n + i]
-    k = 12
-    for i in range(2):
+        meas[k + nr + i] = x[n + i]
+    k = 2 * nr
+    for i in range(nf):
         meas[k + i] = u[i]
-        meas[k + 2 + i] = ud[i]
-        meas[k + 4 + i] = udd[i]
-    k = 18
+        meas[k + nf + i] = ud[i]
+        meas[k + 2 * nf + i] = udd[i]
+    k = 2 * nr + 3 * nf
     for i in range(m):
-        meas[k + i] = x[6 + i]
-        meas[k + m + i] = x[n + 6 + i]
-    k = 18 + 2 * m
+        meas[k + i] = x[nr + i]
+        meas[k + m + i] = x[n + nr + i]
+    k += 2 * m
     for i in range(3):
         meas[k + i] = y_t[i]
         meas[k + 3 + i] = yd_t[i]
@@ -112,14 +126,17 @@ def station_keeping(t, meas, params, Q):
     """Example law: hold the initial configuration and damp the arms.
 
     ``Q_r = -k_p (q_r - q_r0) - k_d qd_r`` and ``Q_e = -c qd_e`` (collocated
-    rate feedback through the actuators). params = [k_p, k_d, c, q_r0 (6)].
+    rate feedback through the actuators). params = [k_p, k_d, c, q_r0 (n_r)].
     """
     kp, kd, c = params[0], params[1], params[2]
-    m = Q.shape[0] - 6
-    for i in range(6):
-        Q[i] = -kp * (meas[i] - params[3 + i]) - kd * meas[6 + i]
+    nr = params.shape[0] - 3
+    m = Q.shape[0] - nr
+    nf = (meas.shape[0] - 2 * nr - 2 * m - 9) // 3
+    for i in range(nr):
+        Q[i] = -kp * (meas[i] - params[3 + i]) - kd * meas[nr + i]
+    qd_e = 2 * nr + 3 * nf + m
     for i in range(m):
-        Q[6 + i] = -c * meas[18 + m + i]
+        Q[nr + i] = -c * meas[qd_e + i]
 
 
 def station_keeping_gains(scenario, k_p=2.0e3, k_d=4.0e3, c=50.0):

@@ -13,7 +13,8 @@ the rigid generalized force is then ``Q_r = M_r u_r + C_r qd_r`` (Eqs. 4.4,
   (Eq. 4.22) and ``[J_r u_r]_i = s_i`` (Eqs. 4.29-4.31) with
   ``s_i = y_t,i'' - [Jdot qd]_i + beta ed_i - [J_u qdd_u]_i + 1/2 alpha_i z_i
   + sgn(z_i) delta_i`` (Eq. 4.30); three components of u_r are prescribed and
-  Eq. (4.32) is solved for the other three.
+  Eq. (4.32) is solved for the other three (for any chain: n_r - 3 prescribed, 3
+  solved; J_u has one column per flexible link).
 """
 
 from __future__ import annotations
@@ -31,9 +32,9 @@ def tracking_errors(y_t, yd_t, y_e, J_r, J_u, qd_r, ud, beta, e, ed, z):
     """e = y_t - y_e, ed = yd_t - (J_r qd_r + J_u ud) (Eq. 4.15), z = ed + beta e (Eq. 4.2b)."""
     for i in range(3):
         yd = 0.0
-        for j in range(6):
+        for j in range(J_r.shape[1]):
             yd += J_r[i, j] * qd_r[j]
-        for j in range(2):
+        for j in range(J_u.shape[1]):
             yd += J_u[i, j] * ud[j]
         e[i] = y_t[i] - y_e[i]
         ed[i] = yd_t[i] - yd
@@ -54,14 +55,15 @@ def original_law(z, ed, ydd_t, Jdot_qd, J_r, beta, alpha, u_r):
         h1 += z[i] * (ydd_t[i] - Jdot_qd[i] + beta * ed[i])
     h2 = alpha * V
     den = 0.0
-    for j in range(6):
+    nr = J_r.shape[1]
+    for j in range(nr):
         g = 0.0  # (J^T z)_j
         for i in range(3):
             g += J_r[i, j] * z[i]
         u_r[j] = g
         den += g * g
     scale = (h1 + h2) / den if den > 0.0 else 0.0
-    for j in range(6):
+    for j in range(nr):
         u_r[j] *= scale
     return V
 
@@ -72,8 +74,9 @@ def prescribed_acceleration(t, redundancy, t_f, change, out):
 
     Bang-bang: ``+4 D / t_f^2`` for 0 < t < t_f / 2, ``-4 D / t_f^2`` for
     t_f / 2 < t < t_f, 0 after; D is the total change of the coordinate.
+    One entry per prescribed coordinate (n_r - 3 of them).
     """
-    for k in range(3):
+    for k in range(out.shape[0]):
         if redundancy == 0 or t <= 0.0 or t >= t_f:
             out[k] = 0.0
         elif t < 0.5 * t_f:
@@ -113,19 +116,19 @@ def modified_law(
     u_r,
     V,
 ):
-    """u_r of Eqs. (4.29)-(4.32) with three prescribed components.
+    """u_r of Eqs. (4.29)-(4.32) with n_r - 3 prescribed components (three for the robot).
 
     Parameters
     ----------
     sgn : (3,)
         The signs of z in the ``sgn(z_i) delta_i`` term (:func:`signs`); the
         simulator's loop diagnosis holds them fixed to linearise the loop.
-    prescribed, free : int64 (3,)
+    prescribed, free : int64 (n_r - 3,), (3,)
         Indices into q_r of the prescribed and the solved components.
-    u_prescribed : (3,)
+    u_prescribed : (n_r - 3,)
         Their values (see prescribed_acceleration).
     s, A3, LU3, piv3, b3 : buffers (3,), (3, 3), (3, 3), (3,), (3,)
-    u_r : (6,) output
+    u_r : (n_r,) output
     V : (3,) output, V_i = 1/2 z_i^2 (Eq. 4.22)
 
     Returns
@@ -135,17 +138,19 @@ def modified_law(
     """
     for i in range(3):
         jq = 0.0
-        for j in range(2):
+        for j in range(J_u.shape[1]):
             jq += J_u[i, j] * udd[j]
         s[i] = ydd_t[i] - Jdot_qd[i] + beta * ed[i] - jq + 0.5 * alpha[i] * z[i] + sgn[i] * delta[i]
         V[i] = 0.5 * z[i] * z[i]
-    for k in range(3):
+    n_pre = prescribed.shape[0]
+    for k in range(n_pre):
         u_r[prescribed[k]] = u_prescribed[k]
     # J_r[:, free] u_free = s - J_r[:, prescribed] u_prescribed      (Eq. 4.32)
     for i in range(3):
         b = s[i]
-        for k in range(3):
+        for k in range(n_pre):
             b -= J_r[i, prescribed[k]] * u_prescribed[k]
+        for k in range(3):
             A3[i, k] = J_r[i, free[k]]
         b3[i] = b
     if not lu_factor(A3, LU3, piv3):
@@ -159,5 +164,5 @@ def modified_law(
 def index_arrays(prescribed_names, rigid_names):
     """int64 index arrays (prescribed, free) into q_r from coordinate names."""
     pre = np.array([rigid_names.index(n) for n in prescribed_names], dtype=np.int64)
-    free = np.array([k for k in range(6) if k not in pre], dtype=np.int64)
+    free = np.array([k for k in range(len(rigid_names)) if k not in pre], dtype=np.int64)
     return pre, free

@@ -55,7 +55,7 @@ def _subtract_coupling(Mtarget, M_re, Y):
     for i in range(m):
         for j in range(m):
             s = 0.0
-            for k in range(6):
+            for k in range(M_re.shape[0]):
                 s += M_re[k, i] * Y[k, j]
             Mtarget[i, j] -= s
 
@@ -114,7 +114,7 @@ def disturbance_rejection(M_er, C_er, qdd_star, qd_r, Q_er):
     m = Q_er.shape[0]
     for i in range(m):
         s = 0.0
-        for j in range(6):
+        for j in range(M_er.shape[1]):
             s += M_er[i, j] * qdd_star[j] + C_er[i, j] * qd_r[j]
         Q_er[i] = s
 

@@ -285,6 +285,8 @@ class Description:
     links: tuple
     payload: Payload | None = None
     name: str = ""
+    #: where it was read from: a shipped name or a file path ("" if built in Python)
+    source: str = dataclasses.field(default="", compare=False)
 
     def __post_init__(self):
         links = tuple(self.links)
@@ -312,6 +314,27 @@ class Description:
     @property
     def n_rigid(self):
         return self.chain.n_rigid
+
+    def rigid_names(self):
+        """Names of the rigid coordinates: x0, y0, th0, th1, ..., th_L."""
+        return ("x0", "y0", "th0") + tuple(f"th{i}" for i in range(1, len(self.links) + 1))
+
+    def channel_names(self):
+        """Names of the real forces F (Eq. 2.17): Fx, Fy, M0..M_L, then tau{i}_j of each
+        flexible link i (the dissertation's Fx, Fy, M0..M3, tau1_1..tau1_N, tau2_1..tau2_N)."""
+        names = ("Fx", "Fy") + tuple(f"M{i}" for i in range(len(self.links) + 1))
+        for i, lk in enumerate(self.links, start=1):
+            if lk.flexible:
+                names += tuple(f"tau{i}_{j}" for j in range(1, lk.n_modes + 1))
+        return names
+
+    def tip_names(self):
+        """Names of the flexible links' tip deflections: u12, u23, ... (u{i}{i+1}, Eq. 2.9)."""
+        return tuple(f"u{i}{i + 1}" for i, lk in enumerate(self.links, start=1) if lk.flexible)
+
+    def modes(self):
+        """N of each flexible link, in order."""
+        return tuple(lk.n_modes for lk in self.links if lk.flexible)
 
     def with_modes(self, n_modes):
         """The same robot with N modes on every flexible link (default actuators if N changes)."""
@@ -525,7 +548,7 @@ class Description:
             raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
         if not document.get("name"):
             document["name"] = Path(path).stem
-        return cls.from_dict(document, source)
+        return dataclasses.replace(cls.from_dict(document, source), source=source)
 
 
 def _only(table, keys, where):
@@ -549,7 +572,7 @@ def load_description(name_or_path) -> Description:
     text = str(name_or_path)
     if text in SHIPPED:
         with resources.as_file(resources.files(_ROBOTS) / f"{text}.toml") as path:
-            return Description.from_toml(path)
+            return dataclasses.replace(Description.from_toml(path), source=text)
     path = Path(text)
     if not path.is_file():
         raise ScenarioError(

@@ -62,13 +62,16 @@ class RunLimits:
 
 def estimate(scenario):
     """(bytes of the logs and noise, seconds of run time) a scenario will need, estimated."""
-    sim, N = scenario.simulation, scenario.robot.n_modes
-    n = 6 + 2 * N
+    from spacerobot.simulation.scenario import described
+
+    sim, d = scenario.simulation, described(scenario.robot)
+    m, f = sum(d.modes()), len(d.modes())
+    n = len(d.rigid_names()) + m  # 6 + 2N for the dissertation's robot
     rows = sim.duration / sim.period + 1.0
     memory = rows * (n * _PER_COORDINATE + _PER_SAMPLE)
     if scenario.noise.active:
-        memory += rows * (2 * n + 2) * 8
-    per_sample = sim.substeps * _C_PLANT * n * n + _C_CONTROL * (4 * N) ** 2
+        memory += rows * (2 * n + f) * 8
+    per_sample = sim.substeps * _C_PLANT * n * n + _C_CONTROL * (2 * m) ** 2
     if sim.continuous:  # the controller at every stage (its gain once a sample)
         per_sample += 4 * sim.substeps * 20.0
     return memory, rows * per_sample * 1e-6
@@ -156,12 +159,12 @@ def _check_target(scenario):
 
 def _check_initial_energy(scenario):
     """The initial state's kinetic and strain energy are finite."""
-    from spacerobot.model.robot import Robot
+    from spacerobot.simulation.metrics import robot_of
 
-    robot = Robot(params=scenario.robot)
-    n, ini = robot.n, scenario.initial
+    robot = robot_of(scenario.robot)
+    n, nr, ini = robot.n, robot.n_rigid, scenario.initial
     q, qd = np.zeros(n), np.zeros(n)
-    q[:6], q[6:], qd[:6], qd[6:] = ini.q_r, ini.xi, ini.qd_r, ini.xi_rate
+    q[:nr], q[nr:], qd[:nr], qd[nr:] = ini.q_r, ini.xi, ini.qd_r, ini.xi_rate
     with np.errstate(all="ignore"):
         try:
             energy = robot.energy(q, qd)

@@ -70,16 +70,16 @@ def target_motion(model, t, tr):
 
 
 @njit(cache=True)
-def tip_values(tip1, tip2, v, out):
-    """[Phi_1(L1) . v_1, Phi_2(L2) . v_2] for the elastic part v = [v_1 (N); v_2 (N)]."""
-    N = tip1.shape[0]
-    a = 0.0
-    b = 0.0
-    for k in range(N):
-        a += tip1[k] * v[k]
-        b += tip2[k] * v[N + k]
-    out[0] = a
-    out[1] = b
+def tip_values(md, v, out):
+    """[Phi_1(L1) . v_1, Phi_2(L2) . v_2, ...] for the elastic part v = [v_1; v_2; ...] (Eq. 2.9).
+
+    One entry per flexible link; link k's tip values are ``md.tips[md.tip_start[k]:...[k + 1]]``.
+    """
+    for f in range(out.shape[0]):
+        a = 0.0
+        for j in range(md.tip_start[f], md.tip_start[f + 1]):
+            a += md.tips[j] * v[j]
+        out[f] = a
 
 
 @njit(cache=True)
@@ -88,12 +88,13 @@ def sense_tips(h, x):
     w = h.w
     n = x.shape[0] // 2
     md, ms = w.model, w.measurement
-    tip_values(md.tip1, md.tip2, x[6:n], ms.u)
-    tip_values(md.tip1, md.tip2, x[n + 6 :], ms.ud)
-    tip_values(md.tip1, md.tip2, ms.qdd[6:], ms.udd)
+    nr = md.n_rigid[0]
+    tip_values(md, x[nr:n], ms.u)
+    tip_values(md, x[n + nr :], ms.ud)
+    tip_values(md, ms.qdd[nr:], ms.udd)
     if not w.settings.tip_acceleration:
-        ms.udd[0] = 0.0
-        ms.udd[1] = 0.0
+        for f in range(ms.udd.shape[0]):
+            ms.udd[f] = 0.0
 
 
 @njit(cache=True)
@@ -131,14 +132,16 @@ def seen_state(h, x, k):
     ms, noise, fd = w.measurement, w.plant.noise, w.faults
     m2 = x.shape[0]
     n = m2 // 2
+    nr = w.model.n_rigid[0]
+    nf = ms.udd.shape[0]
     stuck = st.stuck_start <= k < st.stuck_start + st.stuck_samples and k > 0
     if stuck:
         for i in range(m2):
             ms.xm[i] = fd.last_xm[i]
-        tip_values(w.model.tip1, w.model.tip2, ms.xm[6:n], ms.u)
-        tip_values(w.model.tip1, w.model.tip2, ms.xm[n + 6 :], ms.ud)
-        ms.udd[0] = fd.last_udd[0]
-        ms.udd[1] = fd.last_udd[1]
+        tip_values(w.model, ms.xm[nr:n], ms.u)
+        tip_values(w.model, ms.xm[n + nr :], ms.ud)
+        for f in range(nf):
+            ms.udd[f] = fd.last_udd[f]
         return ms.xm
     for i in range(m2):
         ms.xm[i] = x[i]
@@ -150,15 +153,15 @@ def seen_state(h, x, k):
             ms.xm[i] += fd.bias[i]
     sense_tips(h, ms.xm)
     if st.noise:
-        ms.udd[0] += noise[k, m2]
-        ms.udd[1] += noise[k, m2 + 1]
+        for f in range(nf):
+            ms.udd[f] += noise[k, m2 + f]
     if st.bias:
-        ms.udd[0] += fd.bias[m2]
-        ms.udd[1] += fd.bias[m2 + 1]
+        for f in range(nf):
+            ms.udd[f] += fd.bias[m2 + f]
     for i in range(m2):
         fd.last_xm[i] = ms.xm[i]
-    fd.last_udd[0] = ms.udd[0]
-    fd.last_udd[1] = ms.udd[1]
+    for f in range(nf):
+        fd.last_udd[f] = ms.udd[f]
     return ms.xm
 
 
@@ -400,11 +403,12 @@ def control(kern, h, t, x, update_gain, first):
     """
     w = h.w
     n = x.shape[0] // 2
-    m = n - 6
     st, md, tr, vb, rb, ms = w.settings, w.model, w.tracking, w.vibration, w.riccati, w.measurement
+    nr = md.n_rigid[0]
+    m = n - nr
     state = w.state
     Q = state.Q
-    q_r, qd_r = x[:6], x[n : n + 6]
+    q_r, qd_r = x[:nr], x[n : n + nr]
     target_motion(md, t, tr)
     kern.tracking_kinematics(q_r, qd_r, ms.u, ms.ud, md.p, tr.y_e, tr.J_r, tr.J_u, tr.Jdot_qd)
     tracking.tracking_errors(
@@ -421,15 +425,15 @@ def control(kern, h, t, x, update_gain, first):
         if st.tracking == ORIGINAL:
             alpha[0] = max(math.log(Vt / st.eps), 0.0) / st.t_s if Vt > 0.0 else 0.0
     if st.tracking >= USER_COMPILED:
-        controller.fill_measurements(x, ms.u, ms.ud, ms.udd, tr.y_t, tr.yd_t, tr.ydd_t, ms.meas)
+        controller.fill_measurements(x, nr, ms.u, ms.ud, ms.udd, tr.y_t, tr.yd_t, tr.ydd_t, ms.meas)
         if st.tracking == USER_COMPILED:
             kern.law(t, ms.meas, tr.law_params, Q)
         # (a Python law has written Q already, see Simulator._advance_python)
-        for i in range(6):
+        for i in range(nr):
             tr.Q_r[i] = Q[i]
         for i in range(m):
             vb.Q_er[i] = 0.0
-            vb.Q_ec[i] = Q[6 + i]
+            vb.Q_ec[i] = Q[nr + i]
         return RUNNING
     kern.partition_rigid(q_r, qd_r, md.p, tr.M_r, tr.C_r)
     if st.tracking == ORIGINAL:
@@ -467,9 +471,9 @@ def control(kern, h, t, x, update_gain, first):
         ):
             return SINGULAR
     # Q_r = M_r u_r + C_r qd_r (Eqs. 4.4, 4.17)
-    for i in range(6):
+    for i in range(nr):
         s = 0.0
-        for j in range(6):
+        for j in range(nr):
             s += tr.M_r[i, j] * tr.u_r[j] + tr.C_r[i, j] * qd_r[j]
         tr.Q_r[i] = s
         Q[i] = s
@@ -478,10 +482,10 @@ def control(kern, h, t, x, update_gain, first):
         for i in range(m):
             vb.Q_er[i] = 0.0
             vb.Q_ec[i] = 0.0
-            Q[6 + i] = 0.0
+            Q[nr + i] = 0.0
         return RUNNING
     # qdd*: measured rigid acceleration (naive, Eq. 4.43) or commanded u_r (modified, Eq. 4.50)
-    qdd_star = ms.qdd[:6] if law == vibration.NAIVE else tr.u_r
+    qdd_star = ms.qdd[:nr] if law == vibration.NAIVE else tr.u_r
     kern.partition_coupling(q_r, qd_r, qdd_star, md.p, vb.M_re, vb.M_er, vb.C_re, vb.K_re, vb.C_er)
     vibration.disturbance_rejection(vb.M_er, vb.C_er, qdd_star, qd_r, vb.Q_er)
     if update_gain:
@@ -515,11 +519,11 @@ def control(kern, h, t, x, update_gain, first):
         if st.check_gain:
             state.gain_error[0] = gain_error(h)
     for i in range(m):
-        vb.xe[i] = x[6 + i]
-        vb.xe[m + i] = x[n + 6 + i]
+        vb.xe[i] = x[nr + i]
+        vb.xe[m + i] = x[n + nr + i]
     vibration.feedback(rb.Kd, vb.xe, vb.Q_ec)
     for i in range(m):
-        Q[6 + i] = vb.Q_er[i] + vb.Q_ec[i]
+        Q[nr + i] = vb.Q_er[i] + vb.Q_ec[i]
     return RUNNING
 
 
@@ -533,7 +537,8 @@ def log_sample(h, k, x):
     """Row k of the logs: the state, the real forces and their parts, errors, deflections."""
     w = h.w
     n = x.shape[0] // 2
-    m = n - 6
+    nr = w.model.n_rigid[0]
+    m = n - nr
     Gi = w.model.G_inv
     lg, tr, vb, ms = w.logs, w.tracking, w.vibration, w.measurement
     Q = w.state.Q
@@ -544,11 +549,11 @@ def log_sample(h, k, x):
         fr = 0.0
         fd = 0.0
         fl = 0.0
-        for j in range(6):
+        for j in range(nr):
             fr += Gi[i, j] * tr.Q_r[j]
         for j in range(m):
-            fd += Gi[i, 6 + j] * vb.Q_er[j]
-            fl += Gi[i, 6 + j] * vb.Q_ec[j]
+            fd += Gi[i, nr + j] * vb.Q_er[j]
+            fl += Gi[i, nr + j] * vb.Q_ec[j]
         for j in range(n):
             f += Gi[i, j] * Q[j]
         lg.F[k, i] = f
@@ -561,8 +566,8 @@ def log_sample(h, k, x):
         lg.y_t[k, i] = tr.y_t[i]
         lg.y_e[k, i] = tr.y_e[i]
         lg.V[k, i] = tr.V[i]
-    lg.u12[k] = ms.u[0]
-    lg.u23[k] = ms.u[1]
+    for f in range(ms.u.shape[0]):
+        lg.u[k, f] = ms.u[f]
     lg.riccati_iterations[k] = w.report.riccati_iterations[0]
     lg.gain_error[k] = w.state.gain_error[0]
     lg.riccati_fallback[k] = w.state.fallback[0]
@@ -697,15 +702,16 @@ def _control_only(kern, h, k, first):
 
 def _sample_map(kern, h, k, first):
     """One sample of the closed loop, (x_k, a_k) -> (x_k+1, a_k+1), in place (the loop
-    diagnosis' entry). x is state.x; a the measured accelerations qdd[:6] and udd (under the
+    diagnosis' entry). x is state.x; a the measured accelerations qdd[:n_r] and udd (under the
     input held before the sample). Control, the plant over the period, then the measurement at
     the new state under the new input. Nothing is logged. Status code."""
     w = h.w
     x = w.state.x
     n = x.shape[0] // 2
     md, ms = w.model, w.measurement
-    tip_values(md.tip1, md.tip2, x[6:n], ms.u)
-    tip_values(md.tip1, md.tip2, x[n + 6 :], ms.ud)
+    nr = md.n_rigid[0]
+    tip_values(md, x[nr:n], ms.u)
+    tip_values(md, x[n + nr :], ms.ud)
     code = control(kern, h, k * w.settings.period, x, YES[0], first)
     if code != RUNNING:
         return code

@@ -64,6 +64,19 @@ class Docking:
         )
 
 
+def robot_of(robot):
+    """A Robot of a scenario's robot: Parameters or a Description."""
+    from spacerobot.model.description import Description
+    from spacerobot.model.robot import Robot
+
+    return Robot(description=robot) if isinstance(robot, Description) else Robot(params=robot)
+
+
+def plant_robot(scenario):
+    """The simulated plant of a scenario as a Robot (its [robot] with the [plant] factors)."""
+    return robot_of(scenario.plant.parameters(scenario.robot))
+
+
 def true_outcome(result):
     """Final errors, peak tip deflection and target acceleration from the true states.
 
@@ -77,18 +90,15 @@ def true_outcome(result):
         The target's peak acceleration |(x_t'', y_t'')| over the scenario's
         whole duration (not only the part that ran) [m/s^2].
     """
-    from spacerobot.model.robot import Robot
-
     sc = result.scenario
-    robot = Robot(params=sc.plant.parameters(sc.robot))
+    robot = plant_robot(sc)
     q, qd, t = result.q[-1], result.qd[-1], result.t[-1]
     y_t, yd_t, _ = sc.target.evaluate(t)
     e = y_t - robot.end_effector(q)
     ed = yd_t - robot.jacobian(q) @ qd
-    N = robot.n_modes
-    a1, a2 = robot.model.arms
+    slices = robot.chain.elastic_slices()
     tips = np.concatenate(
-        [np.abs(result.q[:, 6 : 6 + N] @ a1.tip), np.abs(result.q[:, 6 + N :] @ a2.tip)]
+        [np.abs(result.q[:, slices[i]] @ arm.tip) for i, arm in robot.model.integrals.items()]
     )
     tg, sim = sc.target, sc.simulation
     a, w, ph = (np.array(v) for v in (tg.amplitude, tg.frequency, tg.phase))
@@ -103,10 +113,8 @@ def true_errors(result):
     The logged errors are those the controller saw (noisy, biased or stuck
     under ``[noise]`` and ``[faults]``); these use the states and the target.
     """
-    from spacerobot.model.robot import Robot
-
     sc = result.scenario
-    robot = Robot(params=sc.plant.parameters(sc.robot))
+    robot = plant_robot(sc)
     y_t = np.array([sc.target.evaluate(t)[0] for t in result.t])
     y_e = np.array([robot.end_effector(q) for q in result.q])
     return y_t - y_e

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spacerobot.simulation.metrics import RIGID_FORCES, Docking, bursting, docking_lost_at
+from spacerobot.simulation.metrics import Docking, bursting, docking_lost_at
+from spacerobot.simulation.scenario import channel_names
 
 __all__ = ["atomic_write", "write_text", "write_results", "summarize", "versions", "peak_forces"]
 
@@ -93,10 +94,9 @@ def peak_forces(result, start=START):
         that maximum, and ``max_after_start`` (NaN if the run stopped earlier).
     """
     F, t = result.F, result.t
-    names = ["Fx", "Fy", "M0", "M1", "M2", "M3"] + [
-        f"tau{i}_{j + 1}" for i in (1, 2) for j in range((F.shape[1] - 6) // 2)
-    ]
-    groups = {"force": range(0, 2), "torque": range(2, 6), "actuator": range(6, F.shape[1])}
+    names = channel_names(result.scenario.robot)
+    nr = _n_rigid(result)
+    groups = {"force": range(0, 2), "torque": range(2, nr), "actuator": range(nr, F.shape[1])}
     late = t > start
     out = {"start_s": start}
     for group, cols in groups.items():
@@ -114,6 +114,11 @@ def peak_forces(result, start=START):
     return out
 
 
+def _n_rigid(result):
+    """The rigid coordinates of a result's robot (6 for the dissertation's)."""
+    return sum(not c.startswith("tau") for c in channel_names(result.scenario.robot))
+
+
 def summarize(result, settle_time=None):
     """Figures of merit of a run (summary.json), as plain Python numbers.
 
@@ -123,7 +128,7 @@ def summarize(result, settle_time=None):
     sc = result.scenario
     t_s = sc.tracking.t_s if settle_time is None else settle_time
     after = result.t >= t_s
-    n = result.q.shape[1]
+    n, nr = result.q.shape[1], _n_rigid(result)
     F = result.F
     eps = sc.tracking.eps
     bound = float(np.sqrt(2 * eps))
@@ -143,13 +148,12 @@ def summarize(result, settle_time=None):
         "z_bound_sqrt_2eps": bound,
         "inside_eps_after_settle": bool(after.any() and np.all(result.V[after] <= eps)),
         "max_force_N": [float(np.abs(F[:, i]).max()) for i in range(2)],
-        "max_torque_Nm": [float(np.abs(F[:, i]).max()) for i in range(2, 6)],
-        "max_actuator_moment_Nm": float(np.abs(F[:, 6:]).max()) if n > 6 else 0.0,
+        "max_torque_Nm": [float(np.abs(F[:, i]).max()) for i in range(2, nr)],
+        "max_actuator_moment_Nm": float(np.abs(F[:, nr:]).max()) if n > nr else 0.0,
         "max_tip_deflection_after_settle_m": [
-            _max_after(result.u12, after),
-            _max_after(result.u23, after),
+            _max_after(result.u[:, j], after) for j in range(result.u.shape[1])
         ],
-        "final_tip_deflection_m": [float(result.u12[-1]), float(result.u23[-1])],
+        "final_tip_deflection_m": [float(v) for v in result.u[-1]],
         "peak_forces": peak_forces(result),
         "docked": Docking().docked(result),
         "riccati_fallbacks": int(result.riccati_fallback.sum()),
@@ -158,7 +162,7 @@ def summarize(result, settle_time=None):
         "docking_lost_at_s": docking_lost_at(result),
         "failed_at_s": None if result.success else float(result.t[-1]),
         "docking_criterion": Docking().__dict__,
-        "bursting": bursting(result.F_rigid[:, :6], names=RIGID_FORCES).__dict__,
+        "bursting": bursting(result.F_rigid[:, :nr], names=channel_names(sc.robot)[:nr]).__dict__,
         "wall_time_s": float(result.wall_time),
         "realtime_factor": float(result.realtime_factor),
         "versions": versions(),

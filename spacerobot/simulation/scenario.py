@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from spacerobot.errors import ParameterError, ScenarioError
+from spacerobot.model.description import SHIPPED as DESCRIPTIONS
+from spacerobot.model.description import Description, load_description
 from spacerobot.model.parameters import Parameters
 
 __all__ = [
@@ -134,6 +136,25 @@ def vector(length, item=finite):
     return check
 
 
+def any_vector(item=finite):
+    """A check: a non-empty list of values passing `item` (its length is the robot's,
+    checked with it by Scenario.check)."""
+
+    def check(value, where):
+        if not isinstance(value, (list, tuple)) or not value:
+            raise ScenarioError(f"{where} = {value!r}: expected a list of numbers")
+        return tuple(item(v, f"{where}[{k}]") for k, v in enumerate(value))
+
+    return check
+
+
+def names(value, where):
+    """A check: a list of coordinate names (which ones: Scenario.check, with the robot)."""
+    if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+        raise ScenarioError(f"{where} = {value!r}: expected a list of coordinate names")
+    return tuple(value)
+
+
 def one_or_list(item):
     """A check: one value passing `item`, or a non-empty list of them (length checked elsewhere)."""
 
@@ -220,10 +241,10 @@ class Initial(Section):
 
     q_r: tuple = section_field(
         (0.0, -15.0, 0.0, 0.5 * PI, 0.4775 * PI, 0.25 * PI),
-        vector(6),
-        "rigid coordinates [x0, y0, th0, th1, th2, th3] [m, rad]",
+        any_vector(),
+        "rigid coordinates [x0, y0, th0, th1, th2, th3] [m, rad] (n_r of them)",
     )
-    qd_r: tuple = section_field((0.0,) * 6, vector(6), "rigid rates")
+    qd_r: tuple = section_field((0.0,) * 6, any_vector(), "rigid rates")
     xi: float = section_field(
         0.01, number_or_vector, "every elastic coordinate xi, or a list of 2N [xi1 (N), xi2 (N)]"
     )
@@ -276,8 +297,8 @@ class Tracking(Section):
     )
     prescribed: tuple = section_field(
         ("th0", "th1", "th2"),
-        vector(3, choice(*RIGID_NAMES)),
-        "the three prescribed components of u_r (the redundancy)",
+        names,
+        "the three prescribed components of u_r (the redundancy; n_r - 3 of them)",
     )
     redundancy: str = section_field(
         "zero",
@@ -287,7 +308,7 @@ class Tracking(Section):
     bang_bang_time: float = section_field(4.0, positive, "t_f of Eq. (4.59) [s]")
     bang_bang_change: tuple = section_field(
         (PI / 6, PI / 4, -PI / 4),
-        vector(3),
+        any_vector(),
         "total changes D of the prescribed coordinates (docs/model.md §8)",
     )
 
@@ -309,8 +330,8 @@ class Vibration(Section):
     )
     q_weight: tuple = section_field(
         (2.0e4, 1.0e4, 2.0e4, 1.0e4),
-        vector(4, nonnegative),
-        "LQR Q on [xi1, xi2, xi1', xi2'] (docs/model.md §8)",
+        any_vector(nonnegative),
+        "LQR Q on [xi1, xi2, xi1', xi2'] (docs/model.md §8): per flexible link, then rates",
     )
     r_weight: float = section_field(1.0, positive, "LQR R = r_weight I")
     riccati: str = section_field(
@@ -374,7 +395,18 @@ class Plant(Section):
         The message names the factors behind the invalid parameter, e.g.
         ``"run.toml: plant.I3 = 0.001: expected factors giving valid plant
         parameters, got the plant's I3 = 0.333: expected at least ..."``.
+        A robot description (``[robot] description``) has no mismatch: the factors
+        are defined on the dissertation's parameters.
         """
+        if isinstance(robot, Description):
+            if self.matches:
+                return robot
+            changed = [f for f in self.FACTORS if getattr(self, f) != 1.0]
+            raise ScenarioError(
+                f"{source}: plant.{changed[0]} = {getattr(self, changed[0])!r}: the [plant] "
+                f"factors apply to the dissertation's [robot] parameters, expected none with "
+                f"robot.description = {robot.source!r}"
+            )
         values = robot.to_dict()
         for factor, names in self.FACTORS.items():
             for name in names:
@@ -420,27 +452,39 @@ class Noise(Section):
     def active(self):
         return any(getattr(self, k) > 0.0 for k in self.GROUPS)
 
-    def draw(self, n_modes, rows):
-        """(rows, 2n + 2) noise: on q, on qd (n = 6 + 2 n_modes each), then on the tip
-        accelerations."""
-        m = 2 * n_modes
+    def draw(self, robot, rows):
+        """(rows, 2n + f) noise: on q, on qd (n = n_r + m each; 6 + 2N for the dissertation's
+        robot), then on the f tip accelerations. `robot`: N, Parameters or a Description."""
+        d = described(robot)
+        nr, m, f = len(d.rigid_names()), sum(d.modes()), len(d.modes())
         std = np.concatenate(
             [
-                np.full(6, self.q_r),
+                np.full(nr, self.q_r),
                 np.full(m, self.xi),
-                np.full(6, self.qd_r),
+                np.full(nr, self.qd_r),
                 np.full(m, self.xi_rate),
-                np.full(2, self.tip_acceleration),
+                np.full(f, self.tip_acceleration),
             ]
         )
         return np.random.default_rng(self.seed).standard_normal((rows, std.size)) * std
 
 
-def channel_names(n_modes):
-    """Names of the real forces F (Eq. 2.17): Fx, Fy, M0..M3, tau1_1..tau1_N, tau2_1..tau2_N."""
-    return ("Fx", "Fy", "M0", "M1", "M2", "M3") + tuple(
-        f"tau{i}_{j}" for i in (1, 2) for j in range(1, n_modes + 1)
-    )
+def described(robot):
+    """The Description of a scenario's robot: a Description, Parameters (the dissertation's
+    robot) or N (the dissertation's robot with N modes per arm)."""
+    if isinstance(robot, Description):
+        return robot
+    if isinstance(robot, numbers.Integral):
+        robot = Parameters(n_modes=int(robot))
+    return Description.from_parameters(robot)
+
+
+def channel_names(robot):
+    """Names of the real forces F (Eq. 2.17): Fx, Fy, M0..M3, tau1_1..tau1_N, tau2_1..tau2_N.
+
+    `robot` is N (the dissertation's robot), Parameters or a Description.
+    """
+    return described(robot).channel_names()
 
 
 @dataclass(frozen=True)
@@ -491,28 +535,35 @@ class Faults(Section):
 
     BIASES = ("bias_q_r", "bias_qd_r", "bias_xi", "bias_xi_rate", "bias_tip_acceleration")
 
-    def limit_vector(self, n_modes):
+    @staticmethod
+    def _sizes(robot):
+        """(torques M0..M_L, piezo moments m, tips f) of a robot (Parameters or Description)."""
+        d = described(robot)
+        return len(d.links) + 1, sum(d.modes()), len(d.modes())
+
+    def limit_vector(self, robot):
         """The (n,) limits of the real forces, inf where there is none."""
-        m = 2 * n_modes
+        torques, m, _ = self._sizes(robot)
         out = []
         for value, size in (
             (self.force_limit, 2),
-            (self.torque_limit, 4),
+            (self.torque_limit, torques),
             (self.actuator_limit, m),
         ):
             out += list(value) if isinstance(value, tuple) else [value] * size
         return np.array(out, dtype=float)
 
-    def bias_vector(self, n_modes):
-        """(2n + 2,) offsets on [q; qd; u12'', u23''] as the noise is laid out."""
-        m = 2 * n_modes
+    def bias_vector(self, robot):
+        """(2n + f,) offsets on [q; qd; u12'', u23''] as the noise is laid out."""
+        torques, m, f = self._sizes(robot)
+        nr = torques + 2
         return np.concatenate(
             [
-                np.full(6, self.bias_q_r),
+                np.full(nr, self.bias_q_r),
                 np.full(m, self.bias_xi),
-                np.full(6, self.bias_qd_r),
+                np.full(nr, self.bias_qd_r),
                 np.full(m, self.bias_xi_rate),
-                np.full(2, self.bias_tip_acceleration),
+                np.full(f, self.bias_tip_acceleration),
             ]
         )
 
@@ -551,20 +602,20 @@ class Faults(Section):
             on["skip_every"] = self.skip_every
         return on
 
-    def check(self, n_modes, continuous, at=""):
+    def check(self, robot, continuous, at=""):
         """Cross-field checks against the robot and the time base (ScenarioError)."""
-        m = 2 * n_modes
-        for name, size in (("force_limit", 2), ("torque_limit", 4), ("actuator_limit", m)):
+        torques, m, _ = self._sizes(robot)
+        for name, size in (("force_limit", 2), ("torque_limit", torques), ("actuator_limit", m)):
             value = getattr(self, name)
             if isinstance(value, tuple) and len(value) != size:
                 raise ScenarioError(
                     f"{at}faults.{name} = {list(value)!r}: expected one limit or a list of {size}"
                 )
-        names = channel_names(n_modes)
+        names = channel_names(robot)
         if self.failed_actuator != "none" and self.failed_actuator not in names:
             raise ScenarioError(
                 f"{at}faults.failed_actuator = {self.failed_actuator!r}: expected none or one "
-                f"of {', '.join(names)} (robot.n_modes = {n_modes})"
+                f"of {', '.join(names)} ({_robot_words(robot)})"
             )
         if continuous and (self.delay or self.skip_every):
             key = "delay" if self.delay else "skip_every"
@@ -611,13 +662,71 @@ def document_values(document, source, sections, extra=()):
 
 
 def _robot(table, source):
-    """Checked Parameters of a ``[robot]`` table; errors read ``source: robot.key = value: ...``."""
-    _check_table(table, source, "robot", [f.name for f in dataclasses.fields(Parameters)])
+    """Checked Parameters of a ``[robot]`` table; errors read ``source: robot.key = value: ...``.
+
+    With ``description = "<shipped name or file>"`` the robot is that description
+    (``spacerobot.model.description``; a relative path is taken from the scenario
+    file's folder), and ``n_modes`` alone may be given besides (N on every flexible link).
+    """
+    keys = [f.name for f in dataclasses.fields(Parameters)] + ["description"]
+    _check_table(table, source, "robot", keys)
+    if "description" in table:
+        return _described_robot(table, source)
     try:
         return Parameters(**table)
     except ParameterError as exc:
         # Parameters' messages start with the field: "m1 = -1.0: expected ..."
         raise ScenarioError(f"{source}: robot.{exc}") from None
+
+
+def _described_robot(table, source):
+    name = table["description"]
+    if not isinstance(name, str):
+        raise ScenarioError(
+            f"{source}: robot.description = {name!r}: expected the name of a shipped robot "
+            "description or a file path"
+        )
+    others = [k for k in table if k not in ("description", "n_modes")]
+    if others:
+        raise ScenarioError(
+            f"{source}: robot.{others[0]} = {table[others[0]]!r}: with robot.description = "
+            f"{name!r} only n_modes may be set in [robot]: change the description file instead"
+        )
+    path = Path(name)
+    if name not in DESCRIPTIONS and not path.is_absolute():
+        folder = Path(source).parent if Path(source).is_file() else Path.cwd()
+        if (folder / path).is_file():
+            name = str((folder / path).resolve())
+    try:
+        d = load_description(name)
+        if "n_modes" in table:
+            N = table["n_modes"]
+            if isinstance(N, bool) or not isinstance(N, int) or not 1 <= N <= 8:
+                raise ParameterError(f"n_modes = {N!r}: expected an int in 1..8")
+            d = d.with_modes(N)
+    except (ParameterError, ScenarioError) as exc:
+        raise ScenarioError(f"{source}: robot.description = {name!r}: {exc}") from None
+    except OSError as exc:
+        raise ScenarioError(f"{source}: robot.description = {name!r}: {exc.strerror}") from None
+    return d
+
+
+def _robot_words(robot):
+    """How messages name the robot: 'robot.n_modes = 5', or its description."""
+    if isinstance(robot, Description):
+        return f"robot.description = {robot.source or robot.name!r}, chain {robot.chain.key}"
+    return f"robot.n_modes = {robot.n_modes}"
+
+
+def _robot_dict(robot):
+    """The [robot] table of a scenario's robot."""
+    if isinstance(robot, Description):
+        d = {"description": robot.source or robot.name}
+        modes = set(robot.modes())
+        if len(modes) == 1:
+            d["n_modes"] = modes.pop()
+        return d
+    return {k: v for k, v in robot.to_dict().items() if v is not None}
 
 
 #: The tables of a Chapter 3 (known-target) file, which needs ``kind = "known-target"``.
@@ -664,7 +773,7 @@ class Document:
         d.update(
             name=self.name,
             description=self.description,
-            robot={k: v for k, v in self.robot.to_dict().items() if v is not None},
+            robot=_robot_dict(self.robot),
         )
         for key in self.SECTIONS:
             d[key] = getattr(self, key).to_dict()
@@ -688,7 +797,7 @@ class Scenario(Document):
 
     name: str = "custom"
     description: str = ""
-    robot: Parameters = field(default_factory=Parameters)
+    robot: Parameters | Description = field(default_factory=Parameters)
     simulation: Simulation = field(default_factory=Simulation)
     initial: Initial = field(default_factory=Initial)
     target: Target = field(default_factory=Target)
@@ -733,28 +842,53 @@ class Scenario(Document):
                 f"{at}simulation.period = {s.period!r}: expected at most "
                 f"simulation.duration = {s.duration!r}"
             )
-        if len(set(self.tracking.prescribed)) != 3:
+        d = described(self.robot)
+        rigid, nf = d.rigid_names(), len(d.modes())
+        n_pre = len(rigid) - 3
+        of = "" if isinstance(self.robot, Parameters) else f" ({_robot_words(self.robot)})"
+        sized = [
+            ("initial.q_r", self.initial.q_r, len(rigid)),
+            ("initial.qd_r", self.initial.qd_r, len(rigid)),
+            ("vibration.q_weight", self.vibration.q_weight, 2 * nf),
+        ]
+        if self.tracking.redundancy == "bang-bang":  # else unused (Eq. 4.58)
+            sized.append(("tracking.bang_bang_change", self.tracking.bang_bang_change, n_pre))
+        for key, value, size in sized:
+            if len(value) != size:
+                raise ScenarioError(
+                    f"{at}{key} = {list(value)!r}: expected a list of {size} numbers{of}"
+                )
+        pre = self.tracking.prescribed
+        for k, v in enumerate(pre):
+            if v not in rigid:
+                raise ScenarioError(
+                    f"{at}tracking.prescribed[{k}] = {v!r}: expected one of "
+                    f"{', '.join(map(repr, rigid))}"
+                )
+        if len(pre) != n_pre or len(set(pre)) != n_pre:
             raise ScenarioError(
-                f"{at}tracking.prescribed = {list(self.tracking.prescribed)!r}: "
-                "expected three different coordinates"
+                f"{at}tracking.prescribed = {list(pre)!r}: "
+                f"expected {_WORDS.get(n_pre, n_pre)} different coordinates{of}"
             )
-        m = 2 * self.robot.n_modes
+        m = sum(d.modes())
         for name in ("xi", "xi_rate"):
             value = getattr(self.initial, name)
             if isinstance(value, tuple) and len(value) != m:
+                what = f"2 N = {m}" if isinstance(self.robot, Parameters) else f"{m}"
                 raise ScenarioError(
                     f"{at}initial.{name} = {list(value)!r}: expected one number or "
-                    f"a list of 2 N = {m} numbers (robot.n_modes = "
-                    f"{self.robot.n_modes})"
+                    f"a list of {what} numbers ({_robot_words(self.robot)})"
                 )
-        self.faults.check(self.robot.n_modes, self.simulation.continuous, at)
-        free = [n for n in RIGID_NAMES if n not in self.tracking.prescribed]
+        self.faults.check(self.robot, self.simulation.continuous, at)
         self.plant.parameters(self.robot, source="plant" if source is None else source)
-        if "th3" not in free:
+        if rigid[-1] in pre:
             raise ScenarioError(
-                f"{at}tracking.prescribed = {list(self.tracking.prescribed)!r}: th3 is "
+                f"{at}tracking.prescribed = {list(pre)!r}: {rigid[-1]} is "
                 "the output angle th_e and cannot be prescribed (J_r would be singular)"
             )
+
+
+_WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
 
 
 def _toml_value(v):

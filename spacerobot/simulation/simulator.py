@@ -17,10 +17,11 @@ import numpy as np
 from spacerobot.codes import STATUS_MESSAGES, Redundancy, Status, TrackingLaw
 from spacerobot.control import controller, tracking, vibration
 from spacerobot.errors import ParameterError
+from spacerobot.model.description import Description
 from spacerobot.model.robot import Model
 from spacerobot.simulation import bound, loop
 from spacerobot.simulation.limits import RunLimits, check_run
-from spacerobot.simulation.scenario import RIGID_NAMES, Scenario, channel_names
+from spacerobot.simulation.scenario import Scenario, channel_names
 from spacerobot.simulation.workspace import Settings, allocate
 
 __all__ = ["simulate", "SimulationResult", "Simulator", "STATUS"]
@@ -40,7 +41,8 @@ class SimulationResult:
     F, F_rigid, F_disturbance, F_lqr : (K+1, n) real forces applied to the plant, and the
         parts the controller computed (they add up to F unless ``[faults]`` alter the input)
     e, ed, y_t, y_e, V : (K+1, 3)
-    u12, u23 : (K+1,) tip deflections [m]
+    u : (K+1, f) tip deflections of the f flexible links [m], named by ``tip_names``
+        (u12, u23 for the dissertation's arms: ``result.u12``, ``result.u23``)
     riccati_iterations : (K+1,) doublings of the Riccati solver per sample
     gain_error : (K+1,) relative gain error per sample (zero unless check_gain)
     riccati_fallback : (K+1,) 1 where scipy solved the sample's DARE after the compiled solvers
@@ -67,8 +69,7 @@ class SimulationResult:
     y_t: np.ndarray
     y_e: np.ndarray
     V: np.ndarray
-    u12: np.ndarray
-    u23: np.ndarray
+    u: np.ndarray
     riccati_iterations: np.ndarray
     gain_error: np.ndarray
     riccati_fallback: np.ndarray
@@ -78,8 +79,9 @@ class SimulationResult:
     wall_time: float
     final_state: np.ndarray
     scenario: Scenario = field(repr=False)
+    tip_names: tuple = ("u12", "u23")
 
-    #: The arrays of results.npz.
+    #: The arrays of results.npz (u12, u23: one per flexible link, ``tip_names``).
     ARRAYS = (
         "t",
         "q",
@@ -109,9 +111,29 @@ class SimulationResult:
     def realtime_factor(self):
         return (self.t[-1] - self.t[0]) / self.wall_time if self.wall_time > 0 else math.inf
 
+    def __getattr__(self, name):
+        # the tip deflections by name: result.u12, result.u23 (dataclass fields come first)
+        tips = self.__dict__.get("tip_names", ())
+        if name in tips:
+            return self.__dict__["u"][:, tips.index(name)]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
     def arrays(self):
-        """The arrays saved in results.npz."""
-        return {k: getattr(self, k) for k in self.ARRAYS}
+        """The arrays saved in results.npz (the tip deflections under their names)."""
+        out = {}
+        for k in self.ARRAYS:
+            if k == "u12":
+                out.update({name: self.u[:, j] for j, name in enumerate(self.tip_names)})
+            elif k != "u23":
+                out[k] = getattr(self, k)
+        return out
+
+
+def model_of(robot):
+    """The controller's Model of a scenario's robot (Parameters or a Description)."""
+    if isinstance(robot, Description):
+        return Model(description=robot)
+    return Model(robot)
 
 
 def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
@@ -150,7 +172,7 @@ def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
 def _fault_settings(scenario):
     """The Settings fields of the scenario's ``[faults]``."""
     fl, T = scenario.faults, scenario.simulation.period
-    names = channel_names(scenario.robot.n_modes)
+    names = channel_names(scenario.robot)
     failed = names.index(fl.failed_actuator) if fl.failed_actuator != "none" else -1
     return dict(
         faults=fl.saturates or failed >= 0 or fl.delay > 0 or fl.skip_every > 0,
@@ -207,11 +229,14 @@ class Simulator:
     ):
         self.scenario = sc = scenario
         check_run(sc, limits)
-        self.model = model = Model(sc.robot)
+        self.model = model = model_of(sc.robot)
         if sc.vibration.law != "none" and model.G_inv is None:
+            where = (
+                f"N = {model.n_modes}" if model.n_modes is not None else f"chain {model.chain.key}"
+            )
             raise ParameterError(
                 f"G is singular (condition {model.G_condition:.1e}) with the actuators of "
-                f"N = {model.n_modes}: the real forces F = G^-1 Q are undefined; choose other "
+                f"{where}: the real forces F = G^-1 Q are undefined; choose other "
                 "actuator abscissae ([robot] actuators1, actuators2)"
             )
         sim = sc.simulation
@@ -233,7 +258,7 @@ class Simulator:
             raise TypeError(f"law = {law!r}: expected a function law(t, meas, params, Q)")
         # model mismatch ([plant]) and sensor noise ([noise])
         self.plant = model if sc.plant.matches else Model(sc.plant.parameters(sc.robot))
-        noise = sc.noise.draw(model.n_modes, self.n_samples + 1) if sc.noise.active else None
+        noise = sc.noise.draw(sc.robot, self.n_samples + 1) if sc.noise.active else None
         self.w = w = allocate(
             settings_of(sc, code, check_gain),
             model,
@@ -244,27 +269,33 @@ class Simulator:
         )
         if law_params is not None:
             w.tracking.law_params[: len(law_params)] = law_params
-        N, n = model.n_modes, model.n
+        n, nr = model.n, model.n_rigid
         tr, vb, md = sc.tracking, sc.vibration, w.model
         tg = sc.target
         md.target[:] = [tg.offset, tg.amplitude, tg.frequency, tg.phase, tg.rate]
         md.delta[:] = tr.delta
-        md.change[:] = tr.bang_bang_change
-        md.prescribed[:], md.free[:] = tracking.index_arrays(tr.prescribed, RIGID_NAMES)
-        qw = vb.q_weight
+        if tr.redundancy == "bang-bang":  # (zero redundancy, Eq. 4.58, never reads it)
+            md.change[:] = tr.bang_bang_change
+        md.prescribed[:], md.free[:] = tracking.index_arrays(
+            tr.prescribed, list(model.description.rigid_names())
+        )
+        # LQR weights: q_weight = [on xi of each flexible link ..., on their rates ...]
+        qw, modes = vb.q_weight, model.description.modes()
+        f = len(modes)
         md.Qw[:] = np.diag(
             np.concatenate(
-                [np.full(N, qw[0]), np.full(N, qw[1]), np.full(N, qw[2]), np.full(N, qw[3])]
+                [np.full(N, qw[k]) for k, N in enumerate(modes)]
+                + [np.full(N, qw[f + k]) for k, N in enumerate(modes)]
             )
         )
-        md.Rw[:] = vb.r_weight * np.eye(2 * N)
-        w.faults.limits[:] = sc.faults.limit_vector(N)
-        w.faults.bias[:] = sc.faults.bias_vector(N)
+        md.Rw[:] = vb.r_weight * np.eye(n - nr)
+        w.faults.limits[:] = sc.faults.limit_vector(sc.robot)
+        w.faults.bias[:] = sc.faults.bias_vector(sc.robot)
         ini, x = sc.initial, w.state.x
-        x[:6] = ini.q_r
-        x[6:n] = ini.xi
-        x[n : n + 6] = ini.qd_r
-        x[n + 6 :] = ini.xi_rate
+        x[:nr] = ini.q_r
+        x[nr:n] = ini.xi
+        x[n : n + nr] = ini.qd_r
+        x[n + nr :] = ini.xi_rate
         self.kernels = bound.bind(model.kernels, compiled_law)
         self.held = bound.hold(w)
         self.k = 0
@@ -296,8 +327,9 @@ class Simulator:
             code = begin(kern, h, k)
             if code == Status.RUNNING:
                 law(k * T, w.measurement.meas, w.tracking.law_params, Q)
-                w.tracking.Q_r[:] = Q[:6]  # its parts, for the logs
-                w.vibration.Q_ec[:] = Q[6:]
+                nr = self.model.n_rigid
+                w.tracking.Q_r[:] = Q[:nr]  # its parts, for the logs
+                w.vibration.Q_ec[:] = Q[nr:]
                 code = end(kern, h, k, self.n_samples)
             if code != Status.RUNNING:
                 rep.status[0], rep.sample[0] = code, k
@@ -354,6 +386,7 @@ class Simulator:
             wall_time=self.wall_time,
             final_state=w.state.x.copy(),
             scenario=self.scenario,
+            tip_names=self.model.description.tip_names(),
         )
 
 

@@ -117,31 +117,34 @@ class ModelData(NamedTuple):
     p: np.ndarray  # constant vector of the kernels
     K: np.ndarray  # (n, n) stiffness
     G_inv: np.ndarray  # (n, n), F = G^-1 Q
-    tip1: np.ndarray  # Phi_1(L1) (N,)
-    tip2: np.ndarray  # Phi_2(L2) (N,)
+    n_rigid: np.ndarray  # int64 (1,): n_r, the rigid coordinates first in q (6 for the robot)
+    tips: np.ndarray  # (m,) Phi_i(L_i) of each flexible link, end to end (m = n - n_r)
+    tip_start: np.ndarray  # int64 (f + 1,): link k's entries are tips[tip_start[k]:[k + 1]]
     target: np.ndarray  # (5, 3): offset, amplitude, frequency, phase, rate (Eq. 4.57)
     delta: np.ndarray  # (3,) bounds of Eq. (4.24)
-    change: np.ndarray  # (3,) bang-bang changes D (Eq. 4.59)
-    prescribed: np.ndarray  # int64 (3,) prescribed components of u_r
+    change: np.ndarray  # (n_r - 3,) bang-bang changes D (Eq. 4.59)
+    prescribed: np.ndarray  # int64 (n_r - 3,) prescribed components of u_r
     free: np.ndarray  # int64 (3,) the solved ones
-    Qw: np.ndarray  # (4N, 4N) LQR Q
-    Rw: np.ndarray  # (2N, 2N) LQR R
+    Qw: np.ndarray  # (2m, 2m) LQR Q
+    Rw: np.ndarray  # (m, m) LQR R
 
     @classmethod
     def allocate(cls, model):
-        n, N = model.n, model.n_modes
-        m = 2 * N
+        n, nr = model.n, model.n_rigid
+        m = n - nr
         G_inv = np.zeros((n, n)) if model.G_inv is None else np.ascontiguousarray(model.G_inv)
+        start = np.cumsum([0] + [arm.tip.shape[0] for arm in model.arms]).astype(np.int64)
         return cls(
             np.ascontiguousarray(model.p),
             np.ascontiguousarray(model.K),
             G_inv,
-            np.ascontiguousarray(model.arms[0].tip),
-            np.ascontiguousarray(model.arms[1].tip),
+            np.array([nr], np.int64),
+            np.concatenate([arm.tip for arm in model.arms]).astype(np.float64),
+            start,
             np.zeros((5, 3)),
             np.zeros(3),
-            np.zeros(3),
-            np.zeros(3, np.int64),
+            np.zeros(nr - 3),
+            np.zeros(nr - 3, np.int64),
             np.zeros(3, np.int64),
             np.zeros((2 * m, 2 * m)),
             np.zeros((m, m)),
@@ -153,15 +156,15 @@ class PlantData(NamedTuple):
 
     p: np.ndarray
     K: np.ndarray
-    noise: np.ndarray  # (K+1, 2n+2) per sample (one zero row when there is none)
+    noise: np.ndarray  # (K+1, 2n+f) per sample (one zero row when there is none)
 
     @classmethod
     def allocate(cls, plant, noise=None):
-        n = plant.n
+        n, f = plant.n, len(plant.arms)
         return cls(
             np.ascontiguousarray(plant.p),
             np.ascontiguousarray(plant.K),
-            np.zeros((1, 2 * n + 2)) if noise is None else np.ascontiguousarray(noise),
+            np.zeros((1, 2 * n + f)) if noise is None else np.ascontiguousarray(noise),
         )
 
 
@@ -170,23 +173,24 @@ class FaultData(NamedTuple):
 
     G: np.ndarray  # (n, n) input matrix: Q = G F
     limits: np.ndarray  # (n,) of the real forces, inf where none
-    bias: np.ndarray  # (2n + 2,) sensor offsets, laid out as the noise
+    bias: np.ndarray  # (2n + f,) sensor offsets, laid out as the noise
     queue: np.ndarray  # (delay + 1, n) real forces computed, not yet applied
     F_command: np.ndarray  # (n,) the real forces the controller computed
     F_applied: np.ndarray  # (n,) the real forces applied to the plant
     held: np.ndarray  # (1,) the failed channel's last value
     last_xm: np.ndarray  # (2n,) the last state seen (stuck sensors)
-    last_udd: np.ndarray  # (2,) the last tip accelerations seen
+    last_udd: np.ndarray  # (f,) the last tip accelerations seen
 
     @classmethod
     def allocate(cls, model, n, delay=0):
         G = np.ascontiguousarray(model.G)
+        f = len(model.arms)
         return cls(
             G,
             np.full(n, np.inf),
-            np.zeros(2 * n + 2),
+            np.zeros(2 * n + f),
             np.zeros((delay + 1, n)),
-            *_zeros(n, n, 1, 2 * n, 2),
+            *_zeros(n, n, 1, 2 * n, f),
         )
 
 
@@ -195,12 +199,12 @@ class LoopState(NamedTuple):
 
     x: np.ndarray  # plant state [q; qd] (2n,)
     Q: np.ndarray  # held generalized force (n,)
-    X: np.ndarray  # (4N, 4N) the last Riccati solution (warm start)
+    X: np.ndarray  # (2m, 2m) the last Riccati solution (warm start), m = n - n_r
     have_X: np.ndarray  # int64 (1,): X solves a nearby DARE
-    Ad_of_X: np.ndarray  # (4N, 4N) the Ad of the DARE X solves
-    X_older: np.ndarray  # (4N, 4N) the Riccati solution before X (the other warm start)
+    Ad_of_X: np.ndarray  # (2m, 2m) the Ad of the DARE X solves
+    X_older: np.ndarray  # (2m, 2m) the Riccati solution before X (the other warm start)
     have_X_older: np.ndarray  # int64 (1,): X_older solves a nearby DARE
-    Ad_of_X_older: np.ndarray  # (4N, 4N) the Ad of the DARE X_older solves
+    Ad_of_X_older: np.ndarray  # (2m, 2m) the Ad of the DARE X_older solves
     alpha: np.ndarray  # (3,) decay rates of Eq. (4.3) (alpha[0] for the original law)
     sgn: np.ndarray  # (3,) sgn(z_i) of Eq. (4.30)
     gain_error: np.ndarray  # (1,) relative gain error at the last sample (check_gain)
@@ -208,8 +212,8 @@ class LoopState(NamedTuple):
     cold_start: np.ndarray  # int64 (1,): this sample's DARE was solved from scratch
 
     @classmethod
-    def allocate(cls, n, N):
-        nx = 4 * N
+    def allocate(cls, n, m):
+        nx = 2 * m
         return cls(
             np.zeros(2 * n),
             np.zeros(n),
@@ -231,15 +235,16 @@ class Measurement(NamedTuple):
     """What the controller sees at a sample (Sec. 4.1.2)."""
 
     qdd: np.ndarray  # (n,) the plant's accelerations under the held input
-    u: np.ndarray  # (2,) tip deflections u12, u23
-    ud: np.ndarray  # (2,) their rates
-    udd: np.ndarray  # (2,) their accelerations
+    u: np.ndarray  # (f,) tip deflections u12, u23 (of each flexible link)
+    ud: np.ndarray  # (f,) their rates
+    udd: np.ndarray  # (f,) their accelerations
     xm: np.ndarray  # (2n,) the state plus that sample's noise
     meas: np.ndarray  # handed to a law of one's own (controller.measurement_layout)
 
     @classmethod
-    def allocate(cls, n, N):
-        return cls(*_zeros(n, 2, 2, 2, 2 * n, controller.measurement_size(N)))
+    def allocate(cls, n, nr, f):
+        size = controller.measurement_size(nr, n - nr, f)
+        return cls(*_zeros(n, f, f, f, 2 * n, size))
 
 
 class TrackingBuffers(NamedTuple):
@@ -254,72 +259,71 @@ class TrackingBuffers(NamedTuple):
     ed: np.ndarray
     z: np.ndarray
     V: np.ndarray  # (3,) V_i, or V in V[0] for the original law
-    u_r: np.ndarray  # (6,) commanded rigid acceleration
-    u_pre: np.ndarray  # (3,) prescribed components
+    u_r: np.ndarray  # (n_r,) commanded rigid acceleration
+    u_pre: np.ndarray  # (n_r - 3,) prescribed components
     s3: np.ndarray
     b3: np.ndarray
     piv3: np.ndarray  # int64 (3,)
-    J_r: np.ndarray  # (3, 6)
-    J_u: np.ndarray  # (3, 2)
+    J_r: np.ndarray  # (3, n_r)
+    J_u: np.ndarray  # (3, f)
     A3: np.ndarray
     LU3: np.ndarray
-    M_r: np.ndarray  # (6, 6)
+    M_r: np.ndarray  # (n_r, n_r)
     C_r: np.ndarray
-    Q_r: np.ndarray  # (6,) rigid generalized force
+    Q_r: np.ndarray  # (n_r,) rigid generalized force
     law_params: np.ndarray  # a law of one's own: its parameters
 
     @classmethod
-    def allocate(cls, n_params=1):
+    def allocate(cls, nr, f, n_params=1):
         return cls(
-            *_zeros(3, 3, 3, 3, 3, 3, 3, 3, 3, 6, 3, 3, 3),
+            *_zeros(3, 3, 3, 3, 3, 3, 3, 3, 3, nr, nr - 3, 3, 3),
             np.zeros(3, np.int64),
-            *_zeros((3, 6), (3, 2), (3, 3), (3, 3), (6, 6), (6, 6), 6, max(n_params, 1)),
+            *_zeros((3, nr), (3, f), (3, 3), (3, 3), (nr, nr), (nr, nr), nr, max(n_params, 1)),
         )
 
 
 class VibrationBuffers(NamedTuple):
     """Buffers of the vibration control (Sec. 4.2): partitioned matrices and the LQR system."""
 
-    Q_er: np.ndarray  # (2N,) disturbance rejection
-    Q_ec: np.ndarray  # (2N,) LQR feedback
-    xe: np.ndarray  # (4N,) elastic state
-    col: np.ndarray  # scratch (max(2N, 6),)
-    M_re: np.ndarray  # (6, 2N)
-    M_er: np.ndarray  # (2N, 6)
+    Q_er: np.ndarray  # (m,) disturbance rejection (m = n - n_r, 2N for the robot)
+    Q_ec: np.ndarray  # (m,) LQR feedback
+    xe: np.ndarray  # (2m,) elastic state
+    col: np.ndarray  # scratch (max(m, n_r),)
+    M_re: np.ndarray  # (n_r, m)
+    M_er: np.ndarray  # (m, n_r)
     C_re: np.ndarray
     K_re: np.ndarray
     C_er: np.ndarray
-    M_e: np.ndarray  # (2N, 2N)
+    M_e: np.ndarray  # (m, m)
     C_e: np.ndarray
     K_e: np.ndarray
-    L_r: np.ndarray  # (6, 6)
-    Y: np.ndarray  # (6, 2N)
-    Ms: np.ndarray  # (2N, 2N) M*, C*, K* of Eqs. (4.53)-(4.55)
+    L_r: np.ndarray  # (n_r, n_r)
+    Y: np.ndarray  # (n_r, m)
+    Ms: np.ndarray  # (m, m) M*, C*, K* of Eqs. (4.53)-(4.55)
     Cs: np.ndarray
     Ks: np.ndarray
     L_s: np.ndarray
-    A: np.ndarray  # (4N, 4N) Eq. (4.39)
-    B: np.ndarray  # (4N, 2N)
+    A: np.ndarray  # (2m, 2m) Eq. (4.39)
+    B: np.ndarray  # (2m, m)
 
     @classmethod
-    def allocate(cls, N):
-        m = 2 * N
+    def allocate(cls, nr, m):
         return cls(
             *_zeros(
                 m,
                 m,
                 2 * m,
-                max(m, 6),
-                (6, m),
-                (m, 6),
-                (6, m),
-                (6, m),
-                (m, 6),
+                max(m, nr),
+                (nr, m),
+                (m, nr),
+                (nr, m),
+                (nr, m),
+                (m, nr),
                 (m, m),
                 (m, m),
                 (m, m),
-                (6, 6),
-                (6, m),
+                (nr, nr),
+                (nr, m),
                 (m, m),
                 (m, m),
                 (m, m),
@@ -335,16 +339,16 @@ class RiccatiBuffers(NamedTuple):
 
     Ad: np.ndarray
     Bd: np.ndarray
-    Kd: np.ndarray  # (2N, 4N) the gain the loop applies
+    Kd: np.ndarray  # (m, 2m) the gain the loop applies
     X_ref: np.ndarray  # fully converged solution, when the gain is checked
     Kd_ref: np.ndarray
-    X_swap: np.ndarray  # (4N, 4N) scratch of the warm start's bookkeeping
+    X_swap: np.ndarray  # (2m, 2m) scratch of the warm start's bookkeeping
     disc: DiscretizeWorkspace
     ric: RiccatiWorkspace
 
     @classmethod
-    def allocate(cls, N):
-        nx, m = 4 * N, 2 * N
+    def allocate(cls, m):
+        nx = 2 * m
         return cls(
             *_zeros((nx, nx), (nx, m), (m, nx), (nx, nx), (m, nx), (nx, nx)),
             DiscretizeWorkspace.allocate(nx, m),
@@ -394,16 +398,15 @@ class Logs(NamedTuple):
     y_t: np.ndarray
     y_e: np.ndarray
     V: np.ndarray
-    u12: np.ndarray  # (K+1,)
-    u23: np.ndarray
+    u: np.ndarray  # (K+1, f) tip deflections u12, u23 (of each flexible link)
     riccati_iterations: np.ndarray
     gain_error: np.ndarray
     riccati_fallback: np.ndarray  # 1 where scipy solved the sample's DARE
     riccati_cold_start: np.ndarray  # 1 where the sample's DARE was solved from scratch (SDA)
 
     @classmethod
-    def allocate(cls, rows, n):
-        return cls(*_zeros(*([(rows, n)] * 6 + [(rows, 3)] * 5 + [rows] * 6)))
+    def allocate(cls, rows, n, f):
+        return cls(*_zeros(*([(rows, n)] * 6 + [(rows, 3)] * 5 + [(rows, f)] + [rows] * 4)))
 
 
 class LoopWorkspace(NamedTuple):
@@ -427,22 +430,23 @@ def allocate(settings: Settings, model, n_samples, plant=None, noise=None, n_par
     """A zeroed LoopWorkspace for `model` (a ``spacerobot.model.Model``) over n_samples.
 
     `plant` is the simulated plant's Model (the model itself without mismatch);
-    `noise` the (n_samples + 1, 2n + 2) draw, or None.
+    `noise` the (n_samples + 1, 2n + f) draw, or None (f flexible links).
     """
-    n, N = model.n, model.n_modes
+    n, nr, f = model.n, model.n_rigid, len(model.arms)
+    m = n - nr
     return LoopWorkspace(
         settings=settings,
         model=ModelData.allocate(model),
         plant=PlantData.allocate(model if plant is None else plant, noise),
         faults=FaultData.allocate(model, n, settings.delay),
-        state=LoopState.allocate(n, N),
-        measurement=Measurement.allocate(n, N),
-        tracking=TrackingBuffers.allocate(n_params),
-        vibration=VibrationBuffers.allocate(N),
-        riccati=RiccatiBuffers.allocate(N),
+        state=LoopState.allocate(n, m),
+        measurement=Measurement.allocate(n, nr, f),
+        tracking=TrackingBuffers.allocate(nr, f, n_params),
+        vibration=VibrationBuffers.allocate(nr, m),
+        riccati=RiccatiBuffers.allocate(m),
         integrator=IntegratorBuffers.allocate(n),
         report=Report.allocate(),
-        logs=Logs.allocate(n_samples + 1, n),
+        logs=Logs.allocate(n_samples + 1, n, f),
     )
 
 

@@ -120,7 +120,15 @@ class KnownScenario(Document):
     def from_dict(cls, document, source="<dict>"):
         if document.get("kind", KIND) != KIND:
             raise ScenarioError(f"{source}: kind = {document['kind']!r}: expected {KIND!r}")
-        return cls(**document_values(document, source, cls.SECTIONS, extra=("kind",)))
+        values = document_values(document, source, cls.SECTIONS, extra=("kind",))
+        robot = values.get("robot")
+        if robot is not None and not isinstance(robot, Parameters):
+            raise ScenarioError(
+                f"{source}: robot.description = {robot.source!r}: the Chapter 3 planner and "
+                "its first-order system are written for the dissertation's robot: expected "
+                "the [robot] parameters of Sec. 3.4 (a description runs under Chapter 4)"
+            )
+        return cls(**values)
 
 
 def _interpolate(t_grid, values, t):
