@@ -298,3 +298,23 @@ def test_a_robot_of_another_chain(name):
     np.testing.assert_allclose(P[-1], r.end_effector(q)[:2])
     assert r.natural_frequencies().shape == (2,)
     assert repr(r) == f"Robot(chain={r.chain.key!r})"
+
+
+def test_robot_from_toml_reads_a_description_or_parameters(tmp_path):
+    r = spacerobot.Robot.from_toml(ROBOTS / "three-link.toml", n_modes=2)
+    assert r.chain.key == "R-F2-R"
+    path = tmp_path / "params.toml"
+    path.write_text("[robot]\nm1 = 120.0\n")
+    r = spacerobot.Robot.from_toml(path, n_modes=2)
+    assert r.params.m1 == 120.0 and r.chain.key == "F2-F2-R"
+
+
+def test_the_summary_of_a_description(capsys):
+    from spacerobot.cli import summary
+
+    assert summary.main(["--robot", "three-link", "--modes", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "three-link, chain R-F2-R, n = 8 coordinates" in out
+    assert "natural frequencies, free [rad/s]" in out
+    assert summary.main(["--robot", "no-such-robot"]) == 2
+    assert "expected a description file or one of the shipped" in capsys.readouterr().err

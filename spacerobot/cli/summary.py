@@ -24,13 +24,19 @@ def _per_call(f, count):
     return best * 1e6
 
 
+def start_configuration(robot: Robot):
+    """q at rest with the arm angles of the Sec. 4.3 start (0.5 pi, 0.4775 pi, 0.25 pi, ...)."""
+    q = np.zeros(robot.n)
+    q[3 : robot.n_rigid] = np.resize([0.5 * np.pi, 0.4775 * np.pi, 0.25 * np.pi], robot.n_rigid - 3)
+    return q
+
+
 def time_kernels(robot: Robot, count=2000):
     """Per-call times in microseconds of M, C qd (Python call of the kernel) and forward dynamics
     (inside a compiled loop, so without Python's call overhead)."""
     m, d, k = robot.model, robot.data, robot.model.kernels
-    q = np.zeros(robot.n)
-    q[3:6] = [0.5 * np.pi, 0.4775 * np.pi, 0.25 * np.pi]
-    q[6:] = 0.01
+    q = start_configuration(robot)
+    q[robot.n_rigid :] = 0.01
     qd = np.full(robot.n, 0.1)
     Q = np.zeros(robot.n)
     args = (q, qd, Q, m.p, m.K, d.M, d.h, d.L, d.qdd)
@@ -51,7 +57,12 @@ def main(argv=None):
         description=__doc__.splitlines()[0],
         expected="the options of --help",
     )
-    ap.add_argument("--modes", type=count, default=5, help="modes per arm (default 5)")
+    ap.add_argument("--modes", type=count, default=None, help="modes per arm (default 5)")
+    ap.add_argument(
+        "--robot",
+        metavar="NAME|FILE",
+        help="a robot description (a shipped name or a file) instead of the dissertation's",
+    )
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     args = ap.parse_args(argv)
     return run_reporting_errors(lambda: _main(args), args.debug)
@@ -59,18 +70,33 @@ def main(argv=None):
 
 def _main(args):
     t = time.perf_counter()
-    robot = Robot(n_modes=args.modes)
+    if args.robot is not None:
+        robot = Robot(n_modes=args.modes, description=args.robot)
+    else:
+        robot = Robot(n_modes=5 if args.modes is None else args.modes)
     timing = time_kernels(robot)
     start = time.perf_counter() - t
     P = robot.params
-    print(f"spacerobot model: N = {robot.n_modes} modes per arm, n = {robot.n} coordinates")
+    if args.robot is None:
+        print(f"spacerobot model: N = {robot.n_modes} modes per arm, n = {robot.n} coordinates")
+    else:
+        d = robot.description
+        print(f"spacerobot model: {d.name}, chain {robot.chain.key}, n = {robot.n} coordinates")
     print("  q = [" + ", ".join(robot.model.coordinates) + "]")
-    print(
-        f"  masses m0..m3 = {P.m0}, {P.m1}, {P.m2}, {P.m3} kg; lengths L0..L3 = "
-        f"{P.L0}, {P.L1}, {P.L2}, {P.L3} m; EI = {P.EI1:g}, {P.EI2:g} N m^2"
-    )
-    q0 = np.zeros(robot.n)
-    q0[3:6] = [0.5 * np.pi, 0.4775 * np.pi, 0.25 * np.pi]
+    if args.robot is None:
+        print(
+            f"  masses m0..m3 = {P.m0}, {P.m1}, {P.m2}, {P.m3} kg; lengths L0..L3 = "
+            f"{P.L0}, {P.L1}, {P.L2}, {P.L3} m; EI = {P.EI1:g}, {P.EI2:g} N m^2"
+        )
+    else:
+        for lk in robot.description.links:
+            kind = (
+                f"flexible, EI {lk.EI:g} N m^2, {lk.n_modes} {lk.shapes}"
+                if lk.flexible
+                else "rigid"
+            )
+            print(f"  {lk.name}: {lk.mass} kg, {lk.length} m, {kind}")
+    q0 = start_configuration(robot)
     print(
         f"  cond M at the Sec. 4.3 start = {np.linalg.cond(robot.mass_matrix(q0)):.2e}, "
         f"cond G = {robot.model.G_condition:.2e}"
@@ -80,6 +106,9 @@ def _main(args):
         "  natural frequencies, rigid coordinates locked [rad/s]: "
         + ", ".join(f"{x:.3f}" for x in w)
     )
+    if args.robot is not None:
+        w = robot.natural_frequencies(q0, locked=False)
+        print("  natural frequencies, free [rad/s]: " + ", ".join(f"{x:.3f}" for x in w))
     print(
         f"  kernels: M {timing['mass_matrix_us']:.2f} us, C qd {timing['velocity_term_us']:.2f} us "
         f"(Python calls); forward dynamics {timing['forward_dynamics_us']:.2f} us (compiled loop)"

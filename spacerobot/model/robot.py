@@ -168,7 +168,18 @@ class Robot:
 
     @classmethod
     def from_toml(cls, path: str | Path, n_modes: int | None = None):
-        """A robot with parameters read from a TOML file (see Parameters.from_toml)."""
+        """A robot read from a TOML file: a robot description (``[[link]]`` tables, see
+        ``spacerobot.model.description``) or the dissertation's parameters
+        (Parameters.from_toml)."""
+        import tomllib
+
+        with open(path, "rb") as f:
+            try:
+                is_description = "link" in tomllib.load(f)
+            except tomllib.TOMLDecodeError:
+                is_description = False  # Parameters.from_toml names the error
+        if is_description:
+            return cls(n_modes=n_modes, description=Description.from_toml(path))
         return cls(n_modes=n_modes, params=Parameters.from_toml(path))
 
     # sizes and constants
