@@ -2,7 +2,7 @@
 PYTHON ?= python3
 N_MODES ?= 1 2 3 4 5 6 7 8
 
-.PHONY: help install derive test test-fast lint summary bench sweeps clean
+.PHONY: help install derive test test-fast lint summary bench sweeps convergence clean
 
 help:
 	@echo "make install   install the package with its test dependencies (editable)"
@@ -12,6 +12,7 @@ help:
 	@echo "make summary   print the model summary (sizes, frequencies, kernel timings)"
 	@echo "make bench     run the benchmark: prints a table, writes bench.json and bench_modes.png"
 	@echo "make sweeps    run the shipped sweeps (mismatch, docking, saturation, delay) on 2 local workers into sweeps/"
+	@echo "make convergence  the modal convergence study: prints its tables, writes docs/figures/convergence_*"
 	@echo "make lint      ruff: lint and check the formatting"
 	@echo "make clean     remove build files and Numba caches (the source-keyed ones in"
 	@echo "               XDG_CACHE_HOME/spacerobot, ~/.cache/spacerobot by default)"
@@ -39,6 +40,9 @@ sweeps:
 	$(PYTHON) -m spacerobot.sweep docking --out sweeps/docking
 	$(PYTHON) -m spacerobot.sweep saturation --out sweeps/saturation
 	$(PYTHON) -m spacerobot.sweep delay --out sweeps/delay
+
+convergence:
+	$(PYTHON) -m spacerobot.studies.convergence --out docs/figures
 
 lint:
 	$(PYTHON) -m ruff check .

@@ -8,4 +8,7 @@
     Why a closed loop diverges: the sampled-data loop's spectrum, the acceleration loop.
 ``sweep``
     Parameter sweeps on Dask.
+``convergence``
+    How the shape-function families converge with N against a finite-element reference
+    (docs/convergence.md, ``make convergence``).
 """
