@@ -162,9 +162,15 @@ def test_cli_refusals_for_another_chain(capsys):
     )
 
 
-def test_a_known_target_file_refuses_a_description():
+def test_a_known_target_file_refuses_a_one_link_description(tmp_path):
+    """The Chapter 3 planner resolves a redundancy: one link after the base has none."""
     from spacerobot.studies.known_target import KnownScenario
 
-    doc = {"kind": "known-target", "robot": {"description": "one-flexible-arm"}}
-    with pytest.raises(ScenarioError, match="the Chapter 3 planner and its first-order system"):
+    robot = tmp_path / "one-link.toml"
+    robot.write_text(
+        "[base]\nmass = 40.0\ninertia = 83.333\nmount = 2.5\n"
+        '[[link]]\ntype = "flexible"\nmass = 100.0\nlength = 10.0\nEI = 1.0e4\nmodes = 3\n'
+    )
+    doc = {"kind": "known-target", "robot": {"description": str(robot)}}
+    with pytest.raises(ScenarioError, match="resolves the redundancy of at least two links"):
         KnownScenario.from_dict(doc, source="k.toml")

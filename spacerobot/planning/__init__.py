@@ -1,6 +1,10 @@
 """Chapter 3, a target whose motion is known a priori: the optimal plan of the rigid robot
 and the design of the first-order controller about it.
 
+The planner works on any chain of L >= 2 links after the base (n = L + 2 planning
+coordinates, :meth:`PlanningKinematics.from_description`); the dissertation's robot is
+the case n = 5.
+
 ``kinematics``
     Planning coordinates, output map and desired output (Secs. 3.1, 3.4).
 ``shooting``
@@ -23,8 +27,10 @@ from spacerobot.planning.kinematics import (
     CASES,
     DesiredOutput,
     PlanningKinematics,
+    dependent,
     example_output,
     project_onto_output,
+    redundant,
 )
 from spacerobot.planning.planner import (
     CONVERGED,
@@ -47,6 +53,8 @@ __all__ = [
     "example_output",
     "CASES",
     "project_onto_output",
+    "redundant",
+    "dependent",
     "Planner",
     "Trajectory",
     "Plan",

@@ -13,7 +13,9 @@ Along a planned rigid motion q0(t) (the zero-order motion of Sec. 2.2):
   integrated; K(t) is interpolated linearly between the stored points).
 
 The matrices come from the generated perturbation kernels, evaluated on the
-plan's time grid.
+plan's time grid. The robot is any chain of the model (``Model.n_rigid`` = n_r
+rigid coordinates ``[x0, y0, th0, th1, ..., th_L]`` first, then the elastic
+ones); the dissertation's robot has n_r = 6.
 """
 
 from __future__ import annotations
@@ -38,7 +40,11 @@ __all__ = [
 
 @dataclass
 class ZeroOrderMotion:
-    """A rigid motion on a time grid: q0, qd0, qdd0 of shape (K, 6) (th0 included)."""
+    """A rigid motion on a time grid: q0, qd0, qdd0 of shape (K, n_r) (th0 included).
+
+    n_r is the number of rigid coordinates of the robot, ``[x0, y0, th0, th1,
+    ..., th_L]`` (6 for the dissertation's robot), taken from the columns of q.
+    """
 
     t: np.ndarray
     q: np.ndarray
@@ -47,8 +53,10 @@ class ZeroOrderMotion:
 
     def __post_init__(self):
         K = len(self.t)
+        q = np.asarray(self.q)
+        n_r = q.shape[1] if q.ndim == 2 else 6
         for name in ("q", "qd", "qdd"):
-            setattr(self, name, check_matrix(getattr(self, name), (K, 6), f"zero-order {name}"))
+            setattr(self, name, check_matrix(getattr(self, name), (K, n_r), f"zero-order {name}"))
         if K < 2 or not np.all(np.diff(self.t) > 0):
             raise DimensionError("zero-order t: expected an increasing grid of at least 2 times")
 
@@ -58,22 +66,33 @@ def inverse_dynamics(robot, motion: ZeroOrderMotion):
 
     Returns
     -------
-    Q0 : (K, 6) rigid generalized forces
+    Q0 : (K, n_r) rigid generalized forces
     F0 : (K, n) real forces F0 = G^-1 [Q0; 0]
     """
     m = robot.model
     if m.G_inv is None:
         raise ParameterError("G is singular with these actuators: F0 = G^-1 Q0 is undefined")
-    n = robot.n
-    M0, M1 = np.zeros((6, 6)), np.zeros((n, n))
-    C0, C1 = np.zeros((6, 6)), np.zeros((n, n))
-    Q0 = np.zeros((len(motion.t), 6))
+    n, n_r = robot.n, _rigid_count(robot, motion)
+    M0, M1 = np.zeros((n_r, n_r)), np.zeros((n, n))
+    C0, C1 = np.zeros((n_r, n_r)), np.zeros((n, n))
+    Q0 = np.zeros((len(motion.t), n_r))
     for k in range(len(motion.t)):
         m.kernels.perturbation_mass(motion.q[k], m.p, M0, M1)
         m.kernels.perturbation_damping(motion.q[k], motion.qd[k], m.p, C0, C1)
         Q0[k] = M0 @ motion.qdd[k] + C0 @ motion.qd[k]
-    Qfull = np.hstack([Q0, np.zeros((len(motion.t), n - 6))])
+    Qfull = np.hstack([Q0, np.zeros((len(motion.t), n - n_r))])
     return Q0, Qfull @ m.G_inv.T
+
+
+def _rigid_count(robot, motion):
+    """The robot's n_r rigid coordinates, checked against the motion's columns."""
+    n_r = robot.model.n_rigid
+    if motion.q.shape[1] != n_r:
+        raise DimensionError(
+            f"zero-order q: expected shape ({len(motion.t)}, {n_r}) for this robot's {n_r} "
+            f"rigid coordinates, got {motion.q.shape}"
+        )
+    return n_r
 
 
 @dataclass
@@ -102,9 +121,10 @@ def first_order_system(robot, motion: ZeroOrderMotion):
     u_p = -d (Eq. 3.35) supplies the maneuver's inertial loading of the arms.
     """
     m, n = robot.model, robot.n
+    n_r = _rigid_count(robot, motion)
     K = len(motion.t)
     A, B, d = np.zeros((K, 2 * n, 2 * n)), np.zeros((K, 2 * n, n)), np.zeros((K, n))
-    M0, M1, C0, C1, K1 = (np.zeros(s) for s in ((6, 6), (n, n), (6, 6), (n, n), (n, n)))
+    M0, M1, C0, C1, K1 = (np.zeros(s) for s in ((n_r, n_r), (n, n), (n_r, n_r), (n, n), (n, n)))
     for k in range(K):
         q, qd, qdd = motion.q[k], motion.qd[k], motion.qdd[k]
         m.kernels.perturbation_mass(q, m.p, M0, M1)

@@ -1,17 +1,23 @@
 """Optimal trajectory planning of the rigid robot (Sec. 3.1, Eqs. 3.1-3.30; example Sec. 3.4).
 
-The robot is rigid and its base does not rotate (th0 = 0). The planning
-coordinates are ``q = [x0, y0, th1, th2, th3]`` (n = 5) and the output is
-``y_e = f(q) = [x_e, y_e, psi]`` (Eq. 3.40 with the base offset L0)::
+The robot is rigid and its base does not rotate (th0 = 0). For a chain of L
+links after the base the planning coordinates are ``q = [x0, y0, th1, ...,
+th_L]`` (n = L + 2) and the output is ``y_e = f(q) = [x_e, y_e, psi]`` (Eq.
+3.40 with the base offset L0)::
 
-    x_e = x0 + L1 cos th1 + L2 cos th2 + L3 cos th3
-    y_e = y0 + L0 + L1 sin th1 + L2 sin th2 + L3 sin th3
-    psi = cos th3
+    x_e = x0 + L1 cos th1 + ... + L_L cos th_L
+    y_e = y0 + L0 + L1 sin th1 + ... + L_L sin th_L
+    psi = cos th_L
 
-with the Jacobian J = df/dq of Eq. (3.42). Among the motions that realise a
-desired output ``y_d(t)``, t in [0, t_f], from ``q(0) = c``, the planner finds
-the one that minimises ``L = integral qd^T W qd dt`` (Eqs. 3.7, 3.11; W = I in
-the dissertation, any symmetric positive definite W here).
+with the Jacobian J = df/dq of Eq. (3.42). The dissertation's robot (L = 3:
+two arms and the end-effector) is the case n = 5, ``q = [x0, y0, th1, th2,
+th3]``, which the notes below use; any chain of the robot descriptions is
+planned with ``kinematics=PlanningKinematics.from_description(...)``.
+
+Among the motions that realise a desired output ``y_d(t)``, t in [0, t_f],
+from ``q(0) = c``, the planner finds the one that minimises ``L = integral
+qd^T W qd dt`` (Eqs. 3.7, 3.11; W = I in the dissertation, any symmetric
+positive definite W here).
 
 Two formulations of the optimality conditions
 ---------------------------------------------
@@ -28,14 +34,14 @@ of the first variation, ``2 W v(t_f) . dq(t_f)``, must vanish for every
 of ``J^T``, which with ``J v = y_d'`` is ``v(t_f) = J_W^+(q(t_f)) y_d'(t_f)``
 (Eq. 3.29). Shooting on ``w = v(0)`` gives Eq. (3.30)::
 
-    F(w) = v(t_f; w) - J_W^+(q(t_f; w)) y_d'(t_f) = 0        (5 equations, 5 unknowns)
+    F(w) = v(t_f; w) - J_W^+(q(t_f; w)) y_d'(t_f) = 0        (n equations, n unknowns)
 
 *Does F(w) = 0 make the plan realise y_d?* The system keeps ``J v - y_d'``
 constant: ``d/dt (J v) = Jdot v + J vd = y_d''``. F(w) = 0 gives ``J v(t_f) =
 J J_W^+ y_d'(t_f) = y_d'(t_f)``, so the constant is zero, ``J(c) w = y_d'(0)``,
 and ``f(q(t)) - y_d(t) = f(c) - y_d(0)`` for all t. So F(w) = 0 does imply
-``J(c) w = y_d'(0)``: of its five equations, three (the range of J) say
-``J(c) w = y_d'(0)`` and two (the null space of J) are the transversality
+``J(c) w = y_d'(0)``: of its n equations, three (the range of J) say
+``J(c) w = y_d'(0)`` and n - 3 (the null space of J) are the transversality
 condition. Eq. (3.30) is the right system, provided ``f(c) = y_d(0)``, which
 the planner enforces by projecting c (below). Its iterates, however, do not
 realise y_d: with ``e = J(c) w - y_d'(0) != 0`` the output drifts as
@@ -45,13 +51,16 @@ diverges. F is therefore defined only on a slab of w (in the example, which
 starts at th3 = pi/4 in both cases, ``cos th3(t) = sqrt(2)/2 (1 - w_5 t)``
 and the slab is ``-0.083 < w_5 < 0.483`` rad/s); outside it the planner reports the
 singularity (``residual`` returns NaN there). ``unknowns="redundant"`` solves
-the same conditions on the remaining two unknowns instead: w is restricted
+the same conditions on the remaining n - 3 unknowns instead: w is restricted
 to ``J(c) w = y_d'(0)`` by taking the arm rates ``z = (th1d(0), th2d(0))`` as
 unknowns and solving J(c) w = y_d'(0) for ``(x0d, y0d, th3d)(0)`` (the
 columns [0, 1, 4] of J are nonsingular wherever sin th3 != 0), and the end
 condition is the (th1, th2) components of F, which with ``J F = 0`` (kept by
 the system) is all of it. Every iterate then realises y_d and F is defined
-on all of R^2.
+on all of R^2. On any chain the unknowns are the rates of th1 .. th_(L-1)
+(:func:`~spacerobot.planning.kinematics.redundant`) and the columns [0, 1,
+n - 1] of J (x0, y0, th_L; :func:`~spacerobot.planning.kinematics.dependent`)
+are solved for.
 
 **Pontryagin form** (Eqs. 3.8-3.15). State q, "control" y, ``qd = g(q, y, t) =
 J^+ y_d' + (I - J^+ J) y`` (Eq. 3.4), Hamiltonian ``H = qd^T W qd + p^T qd``.
@@ -150,14 +159,13 @@ from spacerobot.errors import (
 from spacerobot.planning import shooting
 from spacerobot.planning.kinematics import (
     CASES,
-    DEPENDENT,
-    N_COORDINATES,
-    REDUNDANT,
     DesiredOutput,
     PlanningKinematics,
     check_weight,
+    dependent,
     example_output,
     project_onto_output,
+    redundant,
 )
 from spacerobot.planning.shooting import EULER, PONTRYAGIN, STEP_OK, STEP_SINGULAR
 from spacerobot.planning.transcription import transcribe
@@ -194,8 +202,9 @@ class Trajectory:
     Attributes
     ----------
     t : (k,) grid times [s] (k = n_steps + 1, fewer when the integration stopped)
-    q, qd, qdd : (k, 5) configuration, rate and acceleration
-    costate : (k, 5) p(t) (Pontryagin form) or None
+    q, qd, qdd : (k, n) configuration, rate and acceleration (n = 5 for the
+        dissertation's robot)
+    costate : (k, n) p(t) (Pontryagin form) or None
     cost : float, ``integral qd^T W qd dt`` (RK4 quadrature; over the part integrated)
     status : int, CONVERGED (0) when integrated to t_f, else SINGULAR
     message : str
@@ -222,12 +231,13 @@ class Plan:
     Attributes
     ----------
     t : (K+1,) grid [s]
-    q, qd, qdd : (K+1, 5) the planned configuration, rate and acceleration
-        (qdd realised: ``J_W^+ (y_d'' - Jdot qd)`` along the plan). Rows up to
-        the failure when the last iterate's trajectory was singular; empty
-        (0, 5) when the desired output was rejected before solving.
+    q, qd, qdd : (K+1, n) the planned configuration, rate and acceleration
+        (qdd realised: ``J_W^+ (y_d'' - Jdot qd)`` along the plan; n = 5 for
+        the dissertation's robot). Rows up to the failure when the last
+        iterate's trajectory was singular; empty (0, n) when the desired output
+        was rejected before solving.
     cost : float, ``integral qd^T W qd dt``
-    w : (5,) the initial rate qd(0)
+    w : (n,) the initial rate qd(0)
     unknowns : the shooting unknowns solved for (v(0), the arm rates, or p(0))
     formulation : "euler" or "pontryagin"; unknowns_kind : "velocity" or "redundant"
     method : "homotopy" or "newton"
@@ -239,7 +249,7 @@ class Plan:
     output_error : float, ``max_t ||f(q(t)) - y_d(t)||_inf`` on the grid
     velocity_error : float, ``max_t ||J qd - y_d'||_inf`` on the grid
     lam, arclength : lambda reached and arc length followed (homotopy), else None
-    costate : (K+1, 5) p(t) (Pontryagin form) or None
+    costate : (K+1, n) p(t) (Pontryagin form) or None
     wall_time : float [s]
     solver : the solver's own result object
     """
@@ -294,12 +304,13 @@ class Planner:
 
     Parameters
     ----------
-    c : array_like, shape (5,)
-        Initial configuration ``q(0) = [x0, y0, th1, th2, th3]`` (e.g.
-        ``CASES[1]``).
+    c : array_like, shape (n,)
+        Initial configuration ``q(0) = [x0, y0, th1, ..., th_L]`` (n = L + 2
+        from the kinematics; the dissertation's ``[x0, y0, th1, th2, th3]``,
+        e.g. ``CASES[1]``).
     desired : DesiredOutput, optional
         Default :func:`example_output` (Eq. 3.41).
-    W : array_like, shape (5, 5), optional
+    W : array_like, shape (n, n), optional
         Symmetric positive definite weight of ``integral qd^T W qd dt``;
         default I (Eq. 3.11).
     formulation : {"euler", "pontryagin"}, optional
@@ -307,14 +318,16 @@ class Planner:
         shooting on p(0)); see the module notes.
     unknowns : {"velocity", "redundant"}, optional
         Euler form only: shoot on all of ``w = v(0)`` with Eq. (3.30) as
-        written, or on the arm rates ``(th1d, th2d)(0)`` with the rest from
+        written, or on the n - 3 arm rates ``(th1d, ..., th_(L-1)d)(0)``
+        (the dissertation's ``(th1d, th2d)(0)``) with the rest from
         ``J(c) w = y_d'(0)``.
     n_steps : int, optional
         RK4 steps on [0, t_f] (default 1000: the plans of Sec. 3.4 realise
         y_d to 5e-10, or 5e-9 with ``unknowns="redundant"``; the error falls
         as h^4).
     kinematics : PlanningKinematics, optional
-        Default: the lengths of ``spacerobot.Parameters()``.
+        The chain and its lengths (it sets n). Default: the lengths of
+        ``spacerobot.Parameters()`` (n = 5).
     project : bool, optional
         Project c onto ``f(q) = y_d(0)`` first (default True).
     output_tol : float, optional
@@ -363,8 +376,10 @@ class Planner:
             )
         self.n_steps = check_count(n_steps, "n_steps")
         self.output_tol = check_positive(output_tol, "output_tol")
-        self.W, self.Winv = check_weight(W)
-        self.c_given = check_vector(c, N_COORDINATES, "c").copy()
+        #: Number of planning coordinates, n = L + 2 (5 for the dissertation's robot).
+        self.n = self.kinematics.n
+        self.W, self.Winv = check_weight(W, self.n)
+        self.c_given = check_vector(c, self.n, "c").copy()
         self._L = self.kinematics.lengths
         t_f = self.desired.t_f
         self.h = t_f / self.n_steps
@@ -394,8 +409,9 @@ class Planner:
 
         The base translates freely, so every tip position is reachable; the
         outputs reachable are exactly ``|psi| <= 1`` and J (3.42) loses rank
-        exactly at ``|psi| = 1`` (sin th3 = 0).
+        exactly at ``|psi| = 1`` (sin th_L = 0).
         """
+        th = f"th{self.n - 2}"
         psi = self._Y[:, 2]
         stages = np.linspace(0.0, self.desired.t_f, psi.size)
         out = np.flatnonzero(np.abs(psi) > 1.0)
@@ -403,7 +419,7 @@ class Planner:
             i = out[0]
             return UNREACHABLE, (
                 f"{STATUS[UNREACHABLE]}: psi_d = {psi[i]:.6g} at t = "
-                f"{stages[i]:.4g} s, but psi = cos th3 lies in [-1, 1]"
+                f"{stages[i]:.4g} s, but psi = cos {th} lies in [-1, 1]"
             )
         margin = 1.0 - psi**2
         near = np.flatnonzero(margin <= 1e-10)
@@ -411,27 +427,27 @@ class Planner:
             i = near[0]
             return SINGULAR, (
                 f"{STATUS[SINGULAR]}: the desired output passes through a "
-                f"singularity of J (psi_d = {psi[i]:.6g}, sin th3 = 0) at "
+                f"singularity of J (psi_d = {psi[i]:.6g}, sin {th} = 0) at "
                 f"t = {stages[i]:.4g} s"
             )
         return None
 
     @property
     def n_unknowns(self) -> int:
-        """Number of shooting unknowns: 5 (v(0) or p(0)) or 2 (the arm rates)."""
-        return 2 if self.unknowns == "redundant" else N_COORDINATES
+        """Number of shooting unknowns: n (v(0) or p(0)) or n - 3 (the arm rates)."""
+        return self.n - 3 if self.unknowns == "redundant" else self.n
 
     def _initial_rate_map(self):
         """(w0, B) with ``v(0) = w0 + B z`` for the redundant unknowns z, else None."""
         if self.formulation != "euler" or self.unknowns != "redundant":
             return None
         J = self.kinematics.jacobian(self.c)
-        dep, red = list(DEPENDENT), list(REDUNDANT)
+        dep, red = list(dependent(self.n)), list(redundant(self.n))
         Jd = J[:, dep]
-        w0 = np.zeros(N_COORDINATES)
-        B = np.zeros((N_COORDINATES, 2))
+        w0 = np.zeros(self.n)
+        B = np.zeros((self.n, len(red)))
         w0[dep] = np.linalg.solve(Jd, self._Yd[0])
-        B[red, :] = np.eye(2)
+        B[red, :] = np.eye(len(red))
         B[dep, :] = -np.linalg.solve(Jd, J[:, red])
         return w0, B
 
@@ -451,16 +467,16 @@ class Planner:
     def unknowns_from_rate(self, w) -> np.ndarray:
         """The shooting unknowns for an initial rate w = qd(0) (inverse of :meth:`initial_rate`).
 
-        Euler form: w itself, or its arm rates ``w[2:4]``; Pontryagin form: the
+        Euler form: w itself, or its arm rates ``w[2:n-1]``; Pontryagin form: the
         p(0) whose qd(0) is the part of w that ``J(c) qd = y_d'(0)`` allows,
         ``p(0) = -2 W Z W w`` (then ``qd(0) = J_W^+ y_d'(0) + Z W w``).
         """
-        w = check_vector(w, N_COORDINATES, "w")
+        w = check_vector(w, self.n, "w")
         if self._form == PONTRYAGIN:
             J = self.kinematics.jacobian(self.c)
             Z = self.Winv - self.Winv @ J.T @ np.linalg.solve(J @ self.Winv @ J.T, J @ self.Winv)
             return -2.0 * self.W @ Z @ self.W @ w
-        return w[list(REDUNDANT)].copy() if self.unknowns == "redundant" else w.copy()
+        return w[list(redundant(self.n))].copy() if self.unknowns == "redundant" else w.copy()
 
     def guess(self, kind="transcription") -> np.ndarray:
         """A start for the solvers, in the shooting unknowns.
@@ -505,22 +521,22 @@ class Planner:
             self._cache_key == key or (not sensitivities and self._cache_key == (key[0], True))
         ):
             return self._cache
-        m = self.n_unknowns
-        x0 = np.empty(2 * N_COORDINATES)
-        x0[:5] = self.c
-        S = np.zeros((2 * N_COORDINATES, m))
+        m, n = self.n_unknowns, self.n
+        x0 = np.empty(2 * n)
+        x0[:n] = self.c
+        S = np.zeros((2 * n, m))
         if self._form == PONTRYAGIN:
-            x0[5:] = x
-            S[5:, :] = np.eye(N_COORDINATES)
+            x0[n:] = x
+            S[n:, :] = np.eye(n)
         elif self._affine is not None:
             w0, B = self._affine
-            x0[5:] = w0 + B @ x
-            S[5:, :] = B
+            x0[n:] = w0 + B @ x
+            S[n:, :] = B
         else:
-            x0[5:] = x
-            S[5:, :] = np.eye(N_COORDINATES)
-        X = np.empty((self.n_steps + 1, 10))
-        Xd = np.empty((self.n_steps + 1, 10))
+            x0[n:] = x
+            S[n:, :] = np.eye(n)
+        X = np.empty((self.n_steps + 1, 2 * n))
+        Xd = np.empty((self.n_steps + 1, 2 * n))
         info = np.zeros(3)
         status = shooting.integrate(
             self._form,
@@ -561,18 +577,19 @@ class Planner:
         if status != STEP_OK:
             self._failure = self._stop_message(x, status, info)
             raise _SingularIterate(self._failure, x)
+        n = self.n
         if self._form == PONTRYAGIN:
-            return X[-1, 5:].copy(), (S[5:, :].copy() if sensitivities else None)
-        r = np.empty(N_COORDINATES)
-        drdq = np.empty((N_COORDINATES, N_COORDINATES))
+            return X[-1, n:].copy(), (S[n:, :].copy() if sensitivities else None)
+        r = np.empty(n)
+        drdq = np.empty((n, n))
         if not shooting.end_condition(
-            X[-1, :5], X[-1, 5:], self._Yd[-1], self._L, self.Winv, r, drdq
+            X[-1, :n], X[-1, n:], self._Yd[-1], self._L, self.Winv, r, drdq
         ):
             self._failure = self._stop_message(x, STEP_SINGULAR, np.array([0.0, self.n_steps, 1.0]))
             raise _SingularIterate(self._failure, x)
-        DF = drdq @ S[:5, :] + S[5:, :] if sensitivities else None
+        DF = drdq @ S[:n, :] + S[n:, :] if sensitivities else None
         if self.unknowns == "redundant":
-            red = list(REDUNDANT)
+            red = list(redundant(n))
             return r[red], (DF[red, :] if sensitivities else None)
         return r, DF
 
@@ -606,16 +623,17 @@ class Planner:
         x = check_vector(x, self.n_unknowns, "x")
         self._require_problem()
         status, X, Xd, S, info = self._run(x, False)
+        n = self.n
         rows = self.n_steps + 1 if status == STEP_OK else int(info[1]) + 1
-        q = X[:rows, :5].copy()
-        qd = Xd[:rows, :5].copy() if status == STEP_OK else X[:rows, 5:].copy()
+        q = X[:rows, :n].copy()
+        qd = Xd[:rows, :n].copy() if status == STEP_OK else X[:rows, n:].copy()
         if status != STEP_OK and self._form == PONTRYAGIN:
-            qd = np.vstack([Xd[: rows - 1, :5], np.full((1, 5), np.nan)])
+            qd = np.vstack([Xd[: rows - 1, :n], np.full((1, n), np.nan)])
         qdd = np.empty_like(q)
         shooting.accelerations(
             q, np.ascontiguousarray(qd), self._Ydd[0 : 2 * rows - 1 : 2], self._L, self.Winv, qdd
         )
-        costate = X[:rows, 5:].copy() if self._form == PONTRYAGIN else None
+        costate = X[:rows, n:].copy() if self._form == PONTRYAGIN else None
         if status == STEP_OK:
             return Trajectory(
                 self.t.copy(), q, qd, qdd, costate, float(info[0]), CONVERGED, "integrated to t_f"
@@ -655,8 +673,8 @@ class Planner:
             :func:`spacerobot.planning.homotopy.homotopy_solve`) or Newton shooting
             (:func:`scipy.optimize.root` with the variational Jacobian).
         guess : array_like or str, optional
-            Start of the solver, in the shooting unknowns (v(0) (5,), the arm
-            rates (2,), or p(0) (5,); :meth:`unknowns_from_rate` converts an
+            Start of the solver, in the shooting unknowns (v(0) (n,), the arm
+            rates (n - 3,), or p(0) (n,); :meth:`unknowns_from_rate` converts an
             initial rate), or ``"transcription"`` (default) or ``"min-norm"``
             (see :meth:`guess`).
         tol : float
@@ -758,8 +776,8 @@ class Planner:
         if traj.complete:
             F = self.residual(x)
             residual = float(np.max(np.abs(F)))
-            r = np.empty(N_COORDINATES)
-            drdq = np.empty((N_COORDINATES, N_COORDINATES))
+            r = np.empty(self.n)
+            drdq = np.empty((self.n, self.n))
             shooting.end_condition(
                 traj.q[-1], traj.qd[-1], self._Yd[-1], self._L, self.Winv, r, drdq
             )
@@ -809,8 +827,8 @@ class Planner:
         )
 
     def _rejected(self, method, problem, start):
-        empty = np.zeros((0, N_COORDINATES))
-        nan = np.full(N_COORDINATES, np.nan)
+        empty = np.zeros((0, self.n))
+        nan = np.full(self.n, np.nan)
         return Plan(
             t=np.zeros(0),
             q=empty,
@@ -837,8 +855,8 @@ class Planner:
 def plan(case=1, method="homotopy", *, desired=None, **options) -> Plan:
     """Plan one of the cases of Sec. 3.4 (or a given c): ``Planner(...).solve(method)``.
 
-    `case` is 1, 2 or a configuration (5,); `options` go to :class:`Planner`
-    (W, formulation, unknowns, n_steps, ...) or to :meth:`Planner.solve`
+    `case` is 1, 2 or a configuration (n,); `options` go to :class:`Planner`
+    (W, formulation, unknowns, n_steps, kinematics, ...) or to :meth:`Planner.solve`
     (guess, tol, ...).
     """
     c = CASES[case] if isinstance(case, int) and case in CASES else case

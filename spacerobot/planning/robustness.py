@@ -15,7 +15,7 @@ import numpy as np
 
 from spacerobot.codes import HomotopyStatus, PlanStatus
 from spacerobot.errors import SolverError, check_choice, check_count
-from spacerobot.planning.kinematics import CASES, N_COORDINATES
+from spacerobot.planning.kinematics import CASES, PlanningKinematics
 from spacerobot.planning.planner import Planner
 
 __all__ = ["robustness_table", "format_robustness"]
@@ -33,15 +33,16 @@ def robustness_table(
     n_steps=500,
     max_steps=1000,
     desired=None,
+    kinematics=None,
 ):
     """Success rate and cost of the homotopy and of Newton shooting from random guesses.
 
-    The guesses are initial rates ``w = w_c + sigma * xi``, ``xi ~ N(0, I_5)``
+    The guesses are initial rates ``w = w_c + sigma * xi``, ``xi ~ N(0, I_n)``
     drawn once from ``numpy.random.default_rng(seed)`` (the same xi for every
     sigma, method and kind of unknowns), with ``w_c = 0`` (``center="zero"``)
     or the reference plan's initial rate (``center="reference"``); for
-    ``unknowns="redundant"`` the guess is the arm rates ``(w_3, w_4)`` of the
-    same w. A run succeeds when
+    ``unknowns="redundant"`` the guess is the arm rates of the same w (``(w_3,
+    w_4)`` for the dissertation's n = 5). A run succeeds when
     its plan has status CONVERGED (end conditions met, output realised to
     1e-6). The reference is the plan found from the transcription start
     (:meth:`Planner.guess`), the minimum of the cost as far as the
@@ -49,7 +50,7 @@ def robustness_table(
 
     Parameters
     ----------
-    case : int or array_like (5,)
+    case : int or array_like (n,)
         1 or 2 (Sec. 3.4), or an initial configuration.
     n_guesses, seed : int
     sigmas : sequence of float
@@ -61,6 +62,8 @@ def robustness_table(
     max_steps : int
         Homotopy step budget.
     desired : DesiredOutput, optional
+    kinematics : PlanningKinematics, optional
+        The chain (n planning coordinates); default the dissertation's (n = 5).
 
     Returns
     -------
@@ -78,10 +81,12 @@ def robustness_table(
     c = CASES[case] if isinstance(case, int) and case in CASES else case
     n_guesses = check_count(n_guesses, "n_guesses")
     check_choice(center, ("zero", "reference"), "center")
-    xi = np.random.default_rng(seed).standard_normal((n_guesses, N_COORDINATES))
+    kin = PlanningKinematics.from_parameters() if kinematics is None else kinematics
+    n = kin.n
+    xi = np.random.default_rng(seed).standard_normal((n_guesses, n))
     rows = []
     for kind in unknowns:
-        planner = Planner(c, desired, unknowns=kind, n_steps=n_steps)
+        planner = Planner(c, desired, unknowns=kind, n_steps=n_steps, kinematics=kin)
         reference = planner.solve("homotopy", max_steps=max_steps)
         if not reference.success:
             reference = planner.solve("newton")
@@ -90,7 +95,7 @@ def robustness_table(
                 f"robustness_table: no reference plan for case {case!r}: {reference.message}"
             )
         for sigma in sigmas:
-            w_c = reference.w if center == "reference" else np.zeros(N_COORDINATES)
+            w_c = reference.w if center == "reference" else np.zeros(n)
             guesses = [planner.unknowns_from_rate(w_c + sigma * x) for x in xi]
             defined = int(sum(np.all(np.isfinite(planner.residual(g))) for g in guesses))
             for method in methods:

@@ -7,6 +7,12 @@ times, and optionally the sensitivity ``S = dx/dx0`` (``Sd = A(t) S`` by the
 same stages, so that the Jacobian of F is the exact derivative of the discrete
 map); :func:`end_condition` is the residual of Eq. (3.29) and its derivative;
 :func:`accelerations` the planned accelerations from the integrated states.
+
+The chain has n = L + 2 planning coordinates ``q = [x0, y0, th1, ..., th_L]``
+and L + 1 lengths ``L = [L0, L1, ..., L_L]``; every function takes n from the
+shapes of its arrays (the state x = [q, v] or [q, p] has 2n entries). The
+dissertation's robot is the case n = 5, with the operations, and so the
+results, of the code written for it.
 """
 
 from __future__ import annotations
@@ -47,62 +53,61 @@ def geometry(q, L, y, J, D, T):
 
     ``D[:, k] = d J[:, k] / d q_k = f_k''(q_k)`` and ``T[:, k] = f_k'''(q_k)``
     (all other second and third derivatives vanish: f is separable).
-    ``L = [L0, L1, L2, L3]``.
+    ``L = [L0, L1, ..., L_L]``; q (n,) with n = L + 2 (its first n entries are
+    read), y (3,), J, D, T (3, n). The sums run from the base to the tip:
+    ``y[0] = ((q0 + L1 c1) + L2 c2) + ...``, ``y[1] = ((q1 + L0) + L1 s1) + ...``.
     """
-    c1 = math.cos(q[2])
-    s1 = math.sin(q[2])
-    c2 = math.cos(q[3])
-    s2 = math.sin(q[3])
-    c3 = math.cos(q[4])
-    s3 = math.sin(q[4])
-    L0, L1, L2, L3 = L[0], L[1], L[2], L[3]
-    y[0] = q[0] + L1 * c1 + L2 * c2 + L3 * c3
-    y[1] = q[1] + L0 + L1 * s1 + L2 * s2 + L3 * s3
-    y[2] = c3
+    n = L.shape[0] + 1
     for i in range(3):
-        for k in range(5):
+        for k in range(n):
             J[i, k] = 0.0
             D[i, k] = 0.0
             T[i, k] = 0.0
+    x_e = q[0]
+    y_e = q[1] + L[0]
+    c = 0.0
+    s = 0.0
+    for k in range(2, n):
+        La = L[k - 1]
+        c = math.cos(q[k])
+        s = math.sin(q[k])
+        x_e += La * c
+        y_e += La * s
+        J[0, k] = -La * s
+        J[1, k] = La * c
+        D[0, k] = -La * c
+        D[1, k] = -La * s
+    y[0] = x_e
+    y[1] = y_e
+    y[2] = c
     J[0, 0] = 1.0
     J[1, 1] = 1.0
-    J[0, 2] = -L1 * s1
-    J[1, 2] = L1 * c1
-    J[0, 3] = -L2 * s2
-    J[1, 3] = L2 * c2
-    J[0, 4] = -L3 * s3
-    J[1, 4] = L3 * c3
-    J[2, 4] = -s3
-    D[0, 2] = -L1 * c1
-    D[1, 2] = -L1 * s1
-    D[0, 3] = -L2 * c2
-    D[1, 3] = -L2 * s2
-    D[0, 4] = -L3 * c3
-    D[1, 4] = -L3 * s3
-    D[2, 4] = -c3
-    for k in range(2, 5):
+    J[2, n - 1] = -s
+    D[2, n - 1] = -c
+    for k in range(2, n):
         for i in range(3):
             T[i, k] = -J[i, k]
 
 
 @njit(cache=True)
 def pseudo_inverse(J, Winv, JW, G, Lc, Jp, rtol):
-    """J_W^+ = W^-1 J^T (J W^-1 J^T)^-1 into Jp (5, 3); JW = W^-1 J^T, G = J W^-1 J^T.
+    """J_W^+ = W^-1 J^T (J W^-1 J^T)^-1 into Jp (n, 3); JW = W^-1 J^T, G = J W^-1 J^T.
 
-    Returns False when a Cholesky pivot of G is at most ``rtol`` times its
-    trace (G singular to the tolerance).
+    J is (3, n). Returns False when a Cholesky pivot of G is at most ``rtol``
+    times its trace (G singular to the tolerance).
     """
-    for i in range(5):
+    n = J.shape[1]
+    for i in range(n):
         for j in range(3):
             acc = 0.0
-            for k in range(5):
+            for k in range(n):
                 acc += Winv[i, k] * J[j, k]
             JW[i, j] = acc
     trace = 0.0
     for i in range(3):
         for j in range(3):
             acc = 0.0
-            for k in range(5):
+            for k in range(n):
                 acc += J[i, k] * JW[k, j]
             G[i, j] = acc
         trace += G[i, i]
@@ -120,7 +125,7 @@ def pseudo_inverse(J, Winv, JW, G, Lc, Jp, rtol):
             for k in range(j):
                 s -= Lc[i, k] * Lc[j, k]
             Lc[i, j] = s / d
-    for r in range(5):  # Jp[r, :] = G^-1 JW[r, :]
+    for r in range(n):  # Jp[r, :] = G^-1 JW[r, :]
         for i in range(3):
             s = JW[r, i]
             for k in range(i):
@@ -151,9 +156,10 @@ def _g_solve(Lc, b, x):
 
 @njit(cache=True)
 def _null_projector(Winv, Jp, JW, Z):
-    """Z = W^-1 - J_W^+ J W^-1 (= W^-1 - W^-1 J^T G^-1 J W^-1, symmetric)."""
-    for i in range(5):
-        for j in range(5):
+    """Z = W^-1 - J_W^+ J W^-1 (= W^-1 - W^-1 J^T G^-1 J W^-1, symmetric), (n, n)."""
+    n = Winv.shape[0]
+    for i in range(n):
+        for j in range(n):
             acc = Winv[i, j]
             for k in range(3):
                 acc -= Jp[i, k] * JW[j, k]
@@ -167,72 +173,74 @@ def _stage(form, x, yd, ydd, L, Winv, want_A, dx, A, y, J, D, T, JW, G, Lc, Jp, 
     Euler: x = [q, v], ``dx = [v, J_W^+ (ydd - Jdot v)]``.
     Pontryagin: x = [q, p], ``dx = [qd, 2 Jdot(q, qd)^T nu]`` with ``nu = G^-1
     (yd + J W^-1 p / 2)``, ``qd = W^-1 J^T nu - W^-1 p / 2``.
-    Returns STEP_OK or STEP_SINGULAR.
+    x has 2n entries, A is (2n, 2n), dnu (3, 2n). Returns STEP_OK or STEP_SINGULAR.
     """
-    geometry(x[:5], L, y, J, D, T)
+    n = J.shape[1]
+    n2 = 2 * n
+    geometry(x[:n], L, y, J, D, T)
     if not pseudo_inverse(J, Winv, JW, G, Lc, Jp, SINGULAR_TOL):
         return STEP_SINGULAR
     if want_A:
         _null_projector(Winv, Jp, JW, Z)
-        for i in range(10):
-            for j in range(10):
+        for i in range(n2):
+            for j in range(n2):
                 A[i, j] = 0.0
     if form == EULER:
         for i in range(3):  # b3 = ydd - Jdot v
             acc = ydd[i]
-            for k in range(5):
-                acc -= D[i, k] * x[5 + k] * x[5 + k]
+            for k in range(n):
+                acc -= D[i, k] * x[n + k] * x[n + k]
             b3[i] = acc
-        for i in range(5):
-            dx[i] = x[5 + i]
+        for i in range(n):
+            dx[i] = x[n + i]
             acc = 0.0
             for j in range(3):
                 acc += Jp[i, j] * b3[j]
-            dx[5 + i] = acc
+            dx[n + i] = acc
         if want_A:
             _g_solve(Lc, b3, c3)  # c3 = mu = G^-1 (ydd - Jdot v)
-            for i in range(5):
-                A[i, 5 + i] = 1.0
-            for k in range(5):
-                vk = x[5 + k]
-                ak = dx[5 + k]
+            for i in range(n):
+                A[i, n + i] = 1.0
+            for k in range(n):
+                vk = x[n + k]
+                ak = dx[n + k]
                 dmu = D[0, k] * c3[0] + D[1, k] * c3[1] + D[2, k] * c3[2]
-                for i in range(5):
+                for i in range(n):
                     jd = 0.0  # J_W^+ (D_k a_k + T_k v_k^2) and J_W^+ D_k
                     jt = 0.0
                     for j in range(3):
                         jd += Jp[i, j] * D[j, k]
                         jt += Jp[i, j] * T[j, k]
                     # d a / d q_k = (D_k . mu) Z_k - J_W^+ (D_k a_k + T_k v_k^2)
-                    A[5 + i, k] = dmu * Z[i, k] - jd * ak - jt * vk * vk
+                    A[n + i, k] = dmu * Z[i, k] - jd * ak - jt * vk * vk
                     # d a / d v_k = -2 v_k J_W^+ D_k
-                    A[5 + i, 5 + k] = -2.0 * vk * jd
+                    A[n + i, n + k] = -2.0 * vk * jd
     else:
         for i in range(3):  # b3 = yd + J W^-1 p / 2 (= yd + JW^T p / 2)
             acc = yd[i]
-            for k in range(5):
-                acc += 0.5 * JW[k, i] * x[5 + k]
+            for k in range(n):
+                acc += 0.5 * JW[k, i] * x[n + k]
             b3[i] = acc
         _g_solve(Lc, b3, c3)  # c3 = nu
-        for i in range(5):
+        for i in range(n):
             acc = 0.0
             for j in range(3):
                 acc += JW[i, j] * c3[j]
-            for k in range(5):
-                acc -= 0.5 * Winv[i, k] * x[5 + k]
+            for k in range(n):
+                acc -= 0.5 * Winv[i, k] * x[n + k]
             dx[i] = acc
-        for k in range(5):
+        for k in range(n):
             dnuk = D[0, k] * c3[0] + D[1, k] * c3[1] + D[2, k] * c3[2]
-            dx[5 + k] = 2.0 * dx[k] * dnuk
+            dx[n + k] = 2.0 * dx[k] * dnuk
         if want_A:
-            for k in range(5):
+            for k in range(n):
                 qdk = dx[k]
                 dnuk = D[0, k] * c3[0] + D[1, k] * c3[1] + D[2, k] * c3[2]
                 # d qd / d q_k = (D_k . nu) Z_k - J_W^+ D_k qd_k ; d qd / d p_k = -Z_k / 2
-                for i in range(5):
+                for i in range(n):
                     jd = Jp[i, 0] * D[0, k] + Jp[i, 1] * D[1, k] + Jp[i, 2] * D[2, k]
                     A[i, k] = dnuk * Z[i, k] - jd * qdk
-                    A[i, 5 + k] = -0.5 * Z[i, k]
+                    A[i, n + k] = -0.5 * Z[i, k]
                 # d nu / d q_k = -(G^-1 D_k qd_k + Jp[k, :] (D_k . nu))
                 # d nu / d p_k = Jp[k, :] / 2
                 for j in range(3):
@@ -240,18 +248,18 @@ def _stage(form, x, yd, ydd, L, Winv, want_A, dx, A, y, J, D, T, JW, G, Lc, Jp, 
                 _g_solve(Lc, b3, b3)
                 for j in range(3):
                     dnu[j, k] = -(b3[j] * qdk + Jp[k, j] * dnuk)
-                    dnu[j, 5 + k] = 0.5 * Jp[k, j]
+                    dnu[j, n + k] = 0.5 * Jp[k, j]
             # pd_i = 2 qd_i (D_i . nu)
-            for i in range(5):
+            for i in range(n):
                 qdi = dx[i]
                 dnui = D[0, i] * c3[0] + D[1, i] * c3[1] + D[2, i] * c3[2]
                 tnui = T[0, i] * c3[0] + T[1, i] * c3[1] + T[2, i] * c3[2]
-                for m in range(10):
+                for m in range(n2):
                     acc = A[i, m] * dnui
                     acc += qdi * (D[0, i] * dnu[0, m] + D[1, i] * dnu[1, m] + D[2, i] * dnu[2, m])
                     if m == i:
                         acc += qdi * tnui
-                    A[5 + i, m] = 2.0 * acc
+                    A[n + i, m] = 2.0 * acc
     return STEP_OK
 
 
@@ -261,32 +269,35 @@ def integrate(form, x0, h, n_steps, Yd, Ydd, L, W, Winv, want_S, X, Xd, S, info)
 
     Yd, Ydd (2 n_steps + 1, 3): desired velocity and acceleration at t_0,
     t_0 + h/2, t_0 + h, ... (the stage times). Writes the states X and their
-    derivatives Xd (n_steps + 1, 10) at the grid points, the sensitivities S
-    (10, m) (given S(0) on entry, advanced by the same stages) when want_S,
+    derivatives Xd (n_steps + 1, 2n) at the grid points (x0 (2n,), n = L + 2
+    for ``L = [L0, ..., L_L]``), the sensitivities S (2n, m) (given S(0) on
+    entry, advanced by the same stages) when want_S,
     and ``info = [cost, step reached, status]``, the cost ``integral qd^T W qd
     dt`` by the RK4 quadrature. Returns the status (STEP_OK, STEP_SINGULAR, STEP_DIVERGED).
     """
     m = S.shape[1]
+    n = L.shape[0] + 1
+    n2 = 2 * n
     y = np.empty(3)
-    J = np.empty((3, 5))
-    D = np.empty((3, 5))
-    T = np.empty((3, 5))
-    JW = np.empty((5, 3))
+    J = np.empty((3, n))
+    D = np.empty((3, n))
+    T = np.empty((3, n))
+    JW = np.empty((n, 3))
     G = np.empty((3, 3))
     Lc = np.zeros((3, 3))
-    Jp = np.empty((5, 3))
-    Z = np.empty((5, 5))
+    Jp = np.empty((n, 3))
+    Z = np.empty((n, n))
     b3 = np.empty(3)
     c3 = np.empty(3)
-    dnu = np.empty((3, 10))
-    A = np.zeros((10, 10))
-    k = np.empty((4, 10))
-    K = np.empty((4, 10, m))
-    xs = np.empty(10)
-    Ss = np.empty((10, m))
+    dnu = np.empty((3, n2))
+    A = np.zeros((n2, n2))
+    k = np.empty((4, n2))
+    K = np.empty((4, n2, m))
+    xs = np.empty(n2)
+    Ss = np.empty((n2, m))
     cs = np.empty(4)
     x = x0.copy()
-    for i in range(10):
+    for i in range(n2):
         X[0, i] = x[i]
     info[0] = 0.0
     info[1] = 0.0
@@ -295,10 +306,10 @@ def integrate(form, x0, h, n_steps, Yd, Ydd, L, W, Winv, want_S, X, Xd, S, info)
     offsets = (0.0, 0.5, 0.5, 1.0)
     for step in range(n_steps):
         for s in range(4):
-            for i in range(10):
+            for i in range(n2):
                 xs[i] = x[i] if s == 0 else x[i] + offsets[s] * h * k[s - 1, i]
             if want_S:
-                for i in range(10):
+                for i in range(n2):
                     for j in range(m):
                         Ss[i, j] = S[i, j] if s == 0 else S[i, j] + offsets[s] * h * K[s - 1, i, j]
             index = 2 * step + (0 if s == 0 else (1 if s < 3 else 2))
@@ -330,23 +341,23 @@ def integrate(form, x0, h, n_steps, Yd, Ydd, L, W, Winv, want_S, X, Xd, S, info)
                 info[2] = status
                 return status
             acc = 0.0
-            for i in range(5):
-                for j in range(5):
+            for i in range(n):
+                for j in range(n):
                     acc += k[s, i] * W[i, j] * k[s, j]
             cs[s] = acc
             if want_S:
-                for i in range(10):
+                for i in range(n2):
                     for j in range(m):
                         acc = 0.0
-                        for l in range(10):
+                        for l in range(n2):
                             acc += A[i, l] * Ss[l, j]
                         K[s, i, j] = acc
-        for i in range(10):
+        for i in range(n2):
             Xd[step, i] = k[0, i]
-        for i in range(10):
+        for i in range(n2):
             x[i] += h / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
         if want_S:
-            for i in range(10):
+            for i in range(n2):
                 for j in range(m):
                     S[i, j] += (
                         h / 6.0 * (K[0, i, j] + 2.0 * K[1, i, j] + 2.0 * K[2, i, j] + K[3, i, j])
@@ -354,14 +365,14 @@ def integrate(form, x0, h, n_steps, Yd, Ydd, L, W, Winv, want_S, X, Xd, S, info)
         for s in range(4):
             info[0] += h / 6.0 * weights[s] * cs[s]
         bad = False
-        for i in range(10):
+        for i in range(n2):
             if not abs(x[i]) < BIG:
                 bad = True
         if bad:
             info[1] = step
             info[2] = STEP_DIVERGED
             return STEP_DIVERGED
-        for i in range(10):
+        for i in range(n2):
             X[step + 1, i] = x[i]
     status = _stage(
         form,
@@ -390,40 +401,41 @@ def integrate(form, x0, h, n_steps, Yd, Ydd, L, W, Winv, want_S, X, Xd, S, info)
     if status != STEP_OK:
         info[2] = status
         return status
-    for i in range(10):
+    for i in range(n2):
         Xd[n_steps, i] = k[0, i]
     return STEP_OK
 
 
 @njit(cache=True)
 def end_condition(q, v, yd, L, Winv, r, dr):
-    """r = v - J_W^+(q) yd (Eq. 3.29) and dr = dr/dq (5, 5); returns False if singular.
+    """r = v - J_W^+(q) yd (Eq. 3.29) and dr = dr/dq (n, n); returns False if singular.
 
     ``d (J_W^+ u) / d q_k = (D_k . mu) Z_k - J_W^+ D_k b_k`` with ``mu = G^-1 u``,
     ``b = J_W^+ u``.
     """
+    n = L.shape[0] + 1
     y = np.empty(3)
-    J = np.empty((3, 5))
-    D = np.empty((3, 5))
-    T = np.empty((3, 5))
-    JW = np.empty((5, 3))
+    J = np.empty((3, n))
+    D = np.empty((3, n))
+    T = np.empty((3, n))
+    JW = np.empty((n, 3))
     G = np.empty((3, 3))
     Lc = np.zeros((3, 3))
-    Jp = np.empty((5, 3))
-    Z = np.empty((5, 5))
+    Jp = np.empty((n, 3))
+    Z = np.empty((n, n))
     mu = np.empty(3)
-    b = np.empty(5)
+    b = np.empty(n)
     geometry(q, L, y, J, D, T)
     if not pseudo_inverse(J, Winv, JW, G, Lc, Jp, SINGULAR_TOL):
         return False
     _null_projector(Winv, Jp, JW, Z)
     _g_solve(Lc, yd, mu)
-    for i in range(5):
+    for i in range(n):
         b[i] = Jp[i, 0] * yd[0] + Jp[i, 1] * yd[1] + Jp[i, 2] * yd[2]
         r[i] = v[i] - b[i]
-    for k in range(5):
+    for k in range(n):
         dmu = D[0, k] * mu[0] + D[1, k] * mu[1] + D[2, k] * mu[2]
-        for i in range(5):
+        for i in range(n):
             jd = Jp[i, 0] * D[0, k] + Jp[i, 1] * D[1, k] + Jp[i, 2] * D[2, k]
             dr[i, k] = -(dmu * Z[i, k] - jd * b[k])
     return True
@@ -431,26 +443,30 @@ def end_condition(q, v, yd, L, Winv, r, dr):
 
 @njit(cache=True)
 def accelerations(Q, Qd, Ydd, L, Winv, out):
-    """qdd = J_W^+ (ydd - Jdot qd) at every row (the Euler equation, met by both forms)."""
+    """qdd = J_W^+ (ydd - Jdot qd) at every row (the Euler equation, met by both forms).
+
+    Q, Qd and out are (K, n), Ydd (K, 3).
+    """
+    n = L.shape[0] + 1
     y = np.empty(3)
-    J = np.empty((3, 5))
-    D = np.empty((3, 5))
-    T = np.empty((3, 5))
-    JW = np.empty((5, 3))
+    J = np.empty((3, n))
+    D = np.empty((3, n))
+    T = np.empty((3, n))
+    JW = np.empty((n, 3))
     G = np.empty((3, 3))
     Lc = np.zeros((3, 3))
-    Jp = np.empty((5, 3))
+    Jp = np.empty((n, 3))
     b = np.empty(3)
     for r in range(Q.shape[0]):
         geometry(Q[r], L, y, J, D, T)
         if not pseudo_inverse(J, Winv, JW, G, Lc, Jp, 0.0):
-            for i in range(5):
+            for i in range(n):
                 out[r, i] = np.nan
             continue
         for i in range(3):
             acc = Ydd[r, i]
-            for k in range(5):
+            for k in range(n):
                 acc -= D[i, k] * Qd[r, k] * Qd[r, k]
             b[i] = acc
-        for i in range(5):
+        for i in range(n):
             out[r, i] = Jp[i, 0] * b[0] + Jp[i, 1] * b[1] + Jp[i, 2] * b[2]

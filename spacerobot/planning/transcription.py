@@ -4,7 +4,9 @@ The cost of Sec. 3.1 is discretised on a uniform grid and minimised subject to
 the output constraints at the grid points, by eliminating them (least squares
 on the arm angles) or keeping them (SLSQP). Its solution agrees with the
 planner's within the discretisation error (tests/test_planning.py), and a
-coarse one is the planner's default start (:meth:`Planner.guess`).
+coarse one is the planner's default start (:meth:`Planner.guess`). Any chain
+of n = L + 2 planning coordinates (the dissertation's n = 5) is transcribed:
+the free angles of the least-squares form are th1 .. th_(L-1).
 """
 
 from __future__ import annotations
@@ -18,7 +20,6 @@ import scipy.optimize
 
 from spacerobot.errors import ParameterError, check_choice, check_count, check_matrix, check_vector
 from spacerobot.planning.kinematics import (
-    N_COORDINATES,
     N_OUTPUTS,
     PlanningKinematics,
     check_weight,
@@ -36,7 +37,7 @@ class Transcription:
     Attributes
     ----------
     t : (K+1,) grid [s]
-    q : (K+1, 5) configurations (q[0] = c)
+    q : (K+1, n) configurations (q[0] = c)
     cost : float, ``sum_k (q_k+1 - q_k)^T W (q_k+1 - q_k) / h``
     constraint_error : float, ``max_k ||f(q_k) - y_d(t_k)||_inf``
     success : bool; message : str; nit : int (iterations of the optimiser)
@@ -83,25 +84,27 @@ def transcribe(
     y_d(t_k)``) unless a guess is given:
 
     - ``"least_squares"`` (default): the constraints are eliminated. Given
-      the arm angles (th1, th2), ``f(q) = y_d`` fixes ``th3 = +-arccos psi_d``
-      (the sign of sin th3 at c; it cannot change without crossing a
-      singularity) and then x0, y0; the cost is a sum of squares of
-      ``W^(1/2) (q_k+1 - q_k) / sqrt(h)``, minimised over the 2K arm angles
-      by :func:`scipy.optimize.least_squares`.
-    - ``"slsqp"``: :func:`scipy.optimize.minimize` (SLSQP) on all 5K
+      the arm angles th1 .. th_(L-1) ((th1, th2) for the dissertation's
+      robot), ``f(q) = y_d`` fixes ``th_L = +-arccos psi_d`` (the sign of
+      sin th_L at c; it cannot change without crossing a singularity) and
+      then x0, y0; the cost is a sum of squares of ``W^(1/2) (q_k+1 - q_k) /
+      sqrt(h)``, minimised over the (n - 3) K arm angles by
+      :func:`scipy.optimize.least_squares`.
+    - ``"slsqp"``: :func:`scipy.optimize.minimize` (SLSQP) on all n K
       coordinates with the 3K output constraints (slow beyond K = 20).
 
     Parameters
     ----------
-    c : array_like, shape (5,)
+    c : array_like, shape (n,)
     desired : DesiredOutput, optional (default Eq. 3.41)
     n_intervals : int, optional
-    W : array_like (5, 5), optional (default I)
+    W : array_like (n, n), optional (default I)
     kinematics : PlanningKinematics, optional
+        The chain (it sets n); default the dissertation's (n = 5).
     project : bool, optional
         Project c onto ``f(q) = y_d(0)`` first, as the planner does.
     method : {"least_squares", "slsqp"}, optional
-    guess : array_like (K+1, 5), optional
+    guess : array_like (K+1, n), optional
         Start of the optimiser (each row projected onto its output first).
     tol, maxiter : optional
         The optimiser's tolerance (least_squares' ftol, xtol, gtol; SLSQP's
@@ -117,19 +120,20 @@ def transcribe(
     desired = example_output() if desired is None else desired
     K = check_count(n_intervals, "n_intervals")
     check_choice(method, ("least_squares", "slsqp"), "method")
-    W, _ = check_weight(W)
-    c = check_vector(c, N_COORDINATES, "c")
+    n = kin.n
+    W, _ = check_weight(W, n)
+    c = check_vector(c, n, "c")
     t = np.linspace(0.0, desired.t_f, K + 1)
     Y = desired.sample(t)[0]
     if np.any(np.abs(Y[:, 2]) >= 1.0):
         raise ParameterError(
-            "desired: psi_d = cos th3 must stay inside (-1, 1) for the transcription"
+            f"desired: psi_d = cos th{n - 2} must stay inside (-1, 1) for the transcription"
         )
     if project:
         c, _ = project_onto_output(c, Y[0], kin)
     h = desired.t_f / K
-    start_path = None if guess is None else check_matrix(guess, (K + 1, N_COORDINATES), "guess")
-    guess = np.empty((K, N_COORDINATES))
+    start_path = None if guess is None else check_matrix(guess, (K + 1, n), "guess")
+    guess = np.empty((K, n))
     prev = c
     for k in range(K):
         prev, _ = project_onto_output(
@@ -139,63 +143,68 @@ def transcribe(
 
     if method == "least_squares":
         root_W = np.linalg.cholesky(W).T  # W = R^T R
-        sign = 1.0 if math.sin(c[4]) > 0.0 else -1.0
-        th3 = sign * np.arccos(Y[1:, 2])
-        L0, L1, L2, L3 = kin.L0, kin.L1, kin.L2, kin.L3
+        sign = 1.0 if math.sin(c[n - 1]) > 0.0 else -1.0
+        th_L = sign * np.arccos(Y[1:, 2])
+        L0, links = kin.L0, kin.links
+        m = n - 3  # free angles th1 .. th_(L-1) per grid point
 
         def path(x):
-            a = x.reshape(K, 2)
-            q = np.empty((K + 1, N_COORDINATES))
+            a = x.reshape(K, m)
+            q = np.empty((K + 1, n))
             q[0] = c
-            q[1:, 2:4] = a
-            q[1:, 4] = th3
-            q[1:, 0] = Y[1:, 0] - L1 * np.cos(a[:, 0]) - L2 * np.cos(a[:, 1]) - L3 * np.cos(th3)
-            q[1:, 1] = (
-                Y[1:, 1] - L0 - L1 * np.sin(a[:, 0]) - L2 * np.sin(a[:, 1]) - L3 * np.sin(th3)
-            )
+            q[1:, 2 : n - 1] = a
+            q[1:, n - 1] = th_L
+            # x0 = ((x_d - L1 cos th1) - L2 cos th2) - ... - L_L cos th_L, and y0 alike
+            x0 = Y[1:, 0] - links[0] * np.cos(a[:, 0])
+            y0 = Y[1:, 1] - L0 - links[0] * np.sin(a[:, 0])
+            for j in range(1, m):
+                x0 = x0 - links[j] * np.cos(a[:, j])
+                y0 = y0 - links[j] * np.sin(a[:, j])
+            q[1:, 0] = x0 - links[-1] * np.cos(th_L)
+            q[1:, 1] = y0 - links[-1] * np.sin(th_L)
             return q
 
         def residuals(x):
             return (np.diff(path(x), axis=0) @ root_W.T).ravel() / math.sqrt(h)
 
         def jacobian(x):
-            a = x.reshape(K, 2)
-            dq = np.zeros((K, N_COORDINATES, 2))  # d q_k / d (th1_k, th2_k)
-            dq[:, 0, 0] = L1 * np.sin(a[:, 0])
-            dq[:, 0, 1] = L2 * np.sin(a[:, 1])
-            dq[:, 1, 0] = -L1 * np.cos(a[:, 0])
-            dq[:, 1, 1] = -L2 * np.cos(a[:, 1])
-            dq[:, 2, 0] = 1.0
-            dq[:, 3, 1] = 1.0
+            a = x.reshape(K, m)
+            dq = np.zeros((K, n, m))  # d q_k / d (th1_k, ..., th_(L-1)_k)
+            for j in range(m):
+                dq[:, 0, j] = links[j] * np.sin(a[:, j])
+            for j in range(m):
+                dq[:, 1, j] = -links[j] * np.cos(a[:, j])
+            for j in range(m):
+                dq[:, 2 + j, j] = 1.0
             Rdq = np.einsum("ij,kjl->kil", root_W, dq) / math.sqrt(h)
-            out = np.zeros((K * N_COORDINATES, 2 * K))
+            out = np.zeros((K * n, m * K))
             for k in range(K):  # residual k = R (q_k+1 - q_k)
-                out[5 * k : 5 * k + 5, 2 * k : 2 * k + 2] = Rdq[k]
+                out[n * k : n * k + n, m * k : m * k + m] = Rdq[k]
                 if k >= 1:
-                    out[5 * k : 5 * k + 5, 2 * k - 2 : 2 * k] = -Rdq[k - 1]
+                    out[n * k : n * k + n, m * k - m : m * k] = -Rdq[k - 1]
             return out
 
         res = scipy.optimize.least_squares(
             residuals,
-            guess[:, 2:4].ravel(),
+            guess[:, 2 : n - 1].ravel(),
             jac=jacobian,
             method="lm",
             ftol=tol,
             xtol=tol,
             gtol=tol,
-            max_nfev=maxiter * (2 * K + 1),
+            max_nfev=maxiter * (m * K + 1),
         )
         q = path(res.x)
         nit = int(res.nfev)
     else:
 
         def path(x):
-            return np.vstack([c, x.reshape(K, N_COORDINATES)])
+            return np.vstack([c, x.reshape(K, n)])
 
         def cost(x):
             dq = np.diff(path(x), axis=0)
             Wdq = dq @ W
-            grad = np.zeros((K + 1, N_COORDINATES))
+            grad = np.zeros((K + 1, n))
             grad[1:] += 2.0 * Wdq / h
             grad[:-1] -= 2.0 * Wdq / h
             return float(np.sum(Wdq * dq)) / h, grad[1:].ravel()
@@ -205,9 +214,9 @@ def transcribe(
 
         def constraint_jac(x):
             J = kin.jacobian(path(x)[1:])
-            out = np.zeros((K * N_OUTPUTS, K * N_COORDINATES))
+            out = np.zeros((K * N_OUTPUTS, K * n))
             for k in range(K):
-                out[3 * k : 3 * k + 3, 5 * k : 5 * k + 5] = J[k]
+                out[3 * k : 3 * k + 3, n * k : n * k + n] = J[k]
             return out
 
         res = scipy.optimize.minimize(

@@ -8,7 +8,11 @@ full nonlinear model, compared with the first-order prediction.
 
 Scenario files (``spacerobot/scenarios/known-case*.toml``) carry
 ``kind = "known-target"`` and the tables ``[robot]``, ``[plan]``,
-``[control]`` and ``[simulation]`` below.
+``[control]`` and ``[simulation]`` below. The robot is the dissertation's
+(the ``[robot]`` parameters of Sec. 3.4) or a robot description (``[robot]
+description = ...``, e.g. ``known-three-link.toml``): the plan is then made on
+its chain (n = L + 2 planning coordinates ``[x0, y0, th1, ..., th_L]``, th0 = 0)
+and the design on its n_r rigid and its elastic coordinates.
 """
 
 from __future__ import annotations
@@ -24,8 +28,8 @@ import numpy as np
 from spacerobot import planning
 from spacerobot.control.controller import measurement_layout
 from spacerobot.errors import ScenarioError
+from spacerobot.model.description import Description
 from spacerobot.model.parameters import Parameters
-from spacerobot.model.robot import Robot
 from spacerobot.planning.perturbation import (
     FirstOrderSystem,
     ZeroOrderMotion,
@@ -36,6 +40,7 @@ from spacerobot.planning.perturbation import (
     weights,
 )
 from spacerobot.simulation import simulate
+from spacerobot.simulation.metrics import robot_of
 from spacerobot.simulation.results import atomic_write, versions, write_text
 from spacerobot.simulation.scenario import (
     Document,
@@ -43,6 +48,7 @@ from spacerobot.simulation.scenario import (
     Scenario,
     Section,
     Simulation,
+    any_vector,
     boolean,
     choice,
     document_values,
@@ -51,7 +57,6 @@ from spacerobot.simulation.scenario import (
     nonnegative,
     positive,
     section_field,
-    vector,
 )
 
 __all__ = [
@@ -72,7 +77,9 @@ class PlanSection(Section):
     """The optimal plan of Sec. 3.1 (desired output Eq. 3.41)."""
 
     c: tuple = section_field(
-        tuple(planning.CASES[1]), vector(5), "q(0) = [x0, y0, th1, th2, th3] (Sec. 3.4; th0 = 0)"
+        tuple(planning.CASES[1]),
+        any_vector(),
+        "q(0) = [x0, y0, th1, th2, th3] (Sec. 3.4; th0 = 0); [x0, y0, th1, ..., th_L] on a chain",
     )
     method: str = section_field("homotopy", choice("homotopy", "newton"), "solver of Eq. (3.30)")
     formulation: str = section_field("euler", choice("euler", "pontryagin"), "Eq. (3.21) or (3.14)")
@@ -108,7 +115,7 @@ class NonlinearSection(Section):
 class KnownScenario(Document):
     name: str = "known"
     description: str = ""
-    robot: Parameters = field(default_factory=Parameters)
+    robot: Parameters | Description = field(default_factory=Parameters)
     plan: PlanSection = field(default_factory=PlanSection)
     control: ControlSection = field(default_factory=ControlSection)
     simulation: NonlinearSection = field(default_factory=NonlinearSection)
@@ -123,12 +130,54 @@ class KnownScenario(Document):
         values = document_values(document, source, cls.SECTIONS, extra=("kind",))
         robot = values.get("robot")
         if robot is not None and not isinstance(robot, Parameters):
-            raise ScenarioError(
-                f"{source}: robot.description = {robot.source!r}: the Chapter 3 planner and "
-                "its first-order system are written for the dissertation's robot: expected "
-                "the [robot] parameters of Sec. 3.4 (a description runs under Chapter 4)"
-            )
+            problem = chapter3_problem(robot)
+            if problem is not None:
+                raise ScenarioError(
+                    f"{source}: robot.description = {robot.source or robot.name!r}: the Chapter 3 "
+                    f"planner and its first-order system are not available for this robot: "
+                    f"{problem}"
+                )
+        n = planning_kinematics(Parameters() if robot is None else robot).n
+        plan = values.get("plan", PlanSection())
+        if len(plan.c) != n:
+            given = document["plan"]["c"] if "plan" in values and "c" in document["plan"] else None
+            c = list(plan.c) if given is None else given
+            of = ""
+            if robot is not None and not isinstance(robot, Parameters):
+                names = ", ".join(["x0", "y0"] + [f"th{i}" for i in range(1, n - 1)])
+                of = (
+                    f": the Chapter 3 planner and its first-order system run on the planning "
+                    f"coordinates [{names}] of robot.description = "
+                    f"{robot.source or robot.name!r} (chain {robot.chain.key})"
+                )
+            raise ScenarioError(f"{source}: plan.c = {c!r}: expected a list of {n} numbers{of}")
         return cls(**values)
+
+
+def planning_kinematics(robot) -> planning.PlanningKinematics:
+    """The planning kinematics (Eq. 3.40 with L0) of a scenario's robot (Parameters or a
+    Description)."""
+    if isinstance(robot, Description):
+        return planning.PlanningKinematics.from_description(robot)
+    return planning.PlanningKinematics.from_parameters(robot)
+
+
+def chapter3_problem(description):
+    """Why the known-target study cannot run on a description, or None if it can.
+
+    The plan needs at least two links (a redundant coordinate to resolve, Sec.
+    3.1) and the first-order design (Eqs. 3.32-3.39) a flexible link whose
+    vibration it controls. (The real forces ``F0 = G^-1 Q0``, Eq. 2.17, also
+    need a nonsingular G: the scenario's robot description is checked for it.)
+    """
+    if len(description.links) < 2:
+        return (
+            f"{len(description.links)} link: the planner resolves the redundancy of at least "
+            "two links (n = L + 2 > 3 planning coordinates)"
+        )
+    if not description.modes():
+        return "no flexible link: there is no vibration for the first-order design to control"
+    return None
 
 
 def _interpolate(t_grid, values, t):
@@ -137,36 +186,55 @@ def _interpolate(t_grid, values, t):
     return (1 - s) * values[k] + s * values[k + 1]
 
 
-def open_loop_law(motion: ZeroOrderMotion, Q0, system: FirstOrderSystem, K=None, R=None):
+def open_loop_law(
+    motion: ZeroOrderMotion, Q0, system: FirstOrderSystem, K=None, R=None, *, n_tips=2
+):
     """A control law (spacerobot.control.controller): Q = [Q0; 0] + u_p + u_c on the full model.
 
     u_p = -d (Eq. 3.35) and u_c = -R^-1 B^T K x1 (Eq. 3.38), with the first-order state
     x1 = [q - q0; qd - qd0] measured on the nonlinear plant (q0 has no elastic part).
-    Used to compare the first-order prediction with the nonlinear response.
+    Used to compare the first-order prediction with the nonlinear response. The robot
+    has the motion's n_r rigid coordinates and `n_tips` flexible links (the
+    dissertation's 6 and 2; ``len(Model.arms)`` on a chain).
     """
-    n = system.B.shape[2]
-    lay = measurement_layout((n - 6) // 2)
+    n, n_r = system.B.shape[2], motion.q.shape[1]
+    lay = measurement_layout(n_rigid=n_r, n_elastic=n - n_r, n_tips=n_tips)
     Rinv = None if R is None else np.linalg.inv(R)
     x1 = np.zeros(2 * n)
 
     def law(t, meas, params, Q):
         A, B, d = system.at(t)
-        x1[:6] = meas[lay["q_r"]] - _interpolate(motion.t, motion.q, t)
-        x1[6:n] = meas[lay["q_e"]]
-        x1[n : n + 6] = meas[lay["qd_r"]] - _interpolate(motion.t, motion.qd, t)
-        x1[n + 6 :] = meas[lay["qd_e"]]
+        x1[:n_r] = meas[lay["q_r"]] - _interpolate(motion.t, motion.q, t)
+        x1[n_r:n] = meas[lay["q_e"]]
+        x1[n : n + n_r] = meas[lay["qd_r"]] - _interpolate(motion.t, motion.qd, t)
+        x1[n + n_r :] = meas[lay["qd_e"]]
         Q[:] = -d
-        Q[:6] += _interpolate(motion.t, Q0, t)
+        Q[:n_r] += _interpolate(motion.t, Q0, t)
         if K is not None:
             Q -= Rinv @ (B.T @ (_interpolate(system.t, K, t) @ x1))
 
     return law
 
 
-def _rigid6(q5):
-    """[x0, y0, th1, th2, th3] -> [x0, y0, th0 = 0, th1, th2, th3]."""
-    q5 = np.atleast_2d(q5)
-    return np.hstack([q5[:, :2], np.zeros((len(q5), 1)), q5[:, 2:]])
+def _rigid(q):
+    """Planning coordinates [x0, y0, th1, ..., th_L] -> rigid ones [x0, y0, th0 = 0, th1, ...]."""
+    q = np.atleast_2d(q)
+    return np.hstack([q[:, :2], np.zeros((len(q), 1)), q[:, 2:]])
+
+
+def _chain_sections(sim_sc, description):
+    """The Chapter 4 sections of the nonlinear check sized for a chain.
+
+    The check runs its own law (:func:`open_loop_law`), so the tracking and
+    vibration laws are unused, but the scenario's checks want their sizes: the
+    prescribed coordinates th0 .. th_(L-1) (n_r - 3 of them, never the output
+    angle) and one pair of vibration weights per flexible link.
+    """
+    rigid = description.rigid_names()
+    tracking = dataclasses.replace(sim_sc.tracking, prescribed=tuple(rigid[2 : len(rigid) - 1]))
+    weights_ = (sim_sc.vibration.q_weight[0],) * (2 * len(description.modes()))
+    vibration = dataclasses.replace(sim_sc.vibration, q_weight=weights_)
+    return sim_sc.replace(tracking=tracking, vibration=vibration)
 
 
 @dataclass
@@ -202,9 +270,14 @@ class KnownTargetResult:
 def solve_known_target(sc: KnownScenario) -> KnownTargetResult:
     """Plan, design and simulate one known-target scenario (Secs. 3.1-3.4), writing nothing."""
     wall = time.perf_counter()
-    robot = Robot(params=sc.robot)
-    n, N = robot.n, robot.n_modes
-    planner = planning.Planner(sc.plan.c, formulation=sc.plan.formulation, n_steps=sc.plan.n_steps)
+    robot = robot_of(sc.robot)
+    n, N, n_r = robot.n, robot.n_modes, robot.n_rigid
+    planner = planning.Planner(
+        sc.plan.c,
+        formulation=sc.plan.formulation,
+        n_steps=sc.plan.n_steps,
+        kinematics=planning_kinematics(sc.robot),
+    )
     plan = planner.solve(method=sc.plan.method)
     arrays = {
         "t": plan.t,
@@ -233,7 +306,7 @@ def solve_known_target(sc: KnownScenario) -> KnownTargetResult:
     if plan.success:
         idx = np.linspace(0, len(plan.t) - 1, sc.control.grid).round().astype(int)
         motion = ZeroOrderMotion(
-            plan.t[idx], _rigid6(plan.q[idx]), _rigid6(plan.qd[idx]), _rigid6(plan.qdd[idx])
+            plan.t[idx], _rigid(plan.q[idx]), _rigid(plan.qd[idx]), _rigid(plan.qdd[idx])
         )
         Q0, F0 = inverse_dynamics(robot, motion)
         system = first_order_system(robot, motion)
@@ -242,7 +315,7 @@ def solve_known_target(sc: KnownScenario) -> KnownTargetResult:
         )
         K = riccati_differential(system, Qw, Rw, substeps=sc.control.riccati_substeps)
         x0 = np.zeros(2 * n)
-        x0[6:n] = sc.control.xi
+        x0[n_r:n] = sc.control.xi
         dt = 1e-3
         t1, xu, _, _ = simulate_first_order(system, x0, reject=False, dt=dt)
         _, xc, up, uc = simulate_first_order(system, x0, K=K, R=Rw, dt=dt)
@@ -261,10 +334,10 @@ def solve_known_target(sc: KnownScenario) -> KnownTargetResult:
             }
         )
         summary["first_order"] = {
-            "max_elastic_uncontrolled": float(np.abs(xu[:, 6:n]).max()),
-            "final_elastic_uncontrolled": float(np.abs(xu[-1, 6:n]).max()),
-            "max_elastic_controlled": float(np.abs(xc[:, 6:n]).max()),
-            "final_elastic_controlled": float(np.abs(xc[-1, 6:n]).max()),
+            "max_elastic_uncontrolled": float(np.abs(xu[:, n_r:n]).max()),
+            "final_elastic_uncontrolled": float(np.abs(xu[-1, n_r:n]).max()),
+            "max_elastic_controlled": float(np.abs(xc[:, n_r:n]).max()),
+            "final_elastic_controlled": float(np.abs(xc[-1, n_r:n]).max()),
             "max_rejection_force": float(np.abs(up @ Gi.T).max()),
             "max_lqr_force": float(np.abs(uc @ Gi.T).max()),
         }
@@ -282,10 +355,13 @@ def solve_known_target(sc: KnownScenario) -> KnownTargetResult:
                 ),
             )
             sim_sc = sim_sc.replace(vibration=dataclasses.replace(sim_sc.vibration, law="none"))
-            r = simulate(sim_sc, law=open_loop_law(motion, Q0, system, K, Rw))
-            q0 = np.array([np.interp(r.t, motion.t, motion.q[:, i]) for i in range(6)]).T
+            if isinstance(sc.robot, Description):
+                sim_sc = _chain_sections(sim_sc, sc.robot)
+            n_tips = len(robot.model.arms)
+            r = simulate(sim_sc, law=open_loop_law(motion, Q0, system, K, Rw, n_tips=n_tips))
+            q0 = np.array([np.interp(r.t, motion.t, motion.q[:, i]) for i in range(n_r)]).T
             q1 = np.array([np.interp(r.t, t1, xc[:, i]) for i in range(n)]).T
-            mis = r.q - np.hstack([q0, np.zeros((len(r.t), n - 6))]) - q1
+            mis = r.q - np.hstack([q0, np.zeros((len(r.t), n - n_r))]) - q1
             arrays.update(
                 {
                     "t_nonlinear": r.t,
@@ -298,17 +374,17 @@ def solve_known_target(sc: KnownScenario) -> KnownTargetResult:
             summary["nonlinear"] = {
                 "status": int(r.status),
                 "message": r.message,
-                "max_mismatch_rigid": float(np.abs(mis[:, :6]).max()),
-                "max_mismatch_elastic": float(np.abs(mis[:, 6:]).max()),
-                "max_first_order_rigid": float(np.abs(q1[:, :6]).max()),
-                "max_first_order_elastic": float(np.abs(q1[:, 6:]).max()),
+                "max_mismatch_rigid": float(np.abs(mis[:, :n_r]).max()),
+                "max_mismatch_elastic": float(np.abs(mis[:, n_r:]).max()),
+                "max_first_order_rigid": float(np.abs(q1[:, :n_r]).max()),
+                "max_first_order_elastic": float(np.abs(q1[:, n_r:]).max()),
             }
             if not r.success:
                 summary["success"] = False
                 summary["message"] += f"; nonlinear run: {r.message}"
         figures = {
             "t": arrays["t_design"],
-            "q": np.hstack([arrays["q0"], np.zeros((len(idx), n - 6))]),
+            "q": np.hstack([arrays["q0"], np.zeros((len(idx), n - n_r))]),
             "y_t": _desired_angles(planner, arrays["t_design"]),
             "F0": F0,
             "t1": t1,
@@ -338,10 +414,39 @@ def write_known_target(result: KnownTargetResult, out_dir, plots=True):
     write_text(out / "summary.json", json.dumps(result.summary, indent=2, default=list) + "\n")
     write_text(out / "scenario.toml", sc.to_toml())
     if plots and result.figures is not None:
+        if isinstance(sc.robot, Description):
+            _write_chain_figures(result.figures, sc.robot, out)
+            return
         from spacerobot import plots as P
 
         case = 2 if np.allclose(sc.plan.c, planning.CASES[2], atol=1e-3) else 1
         P.write_chapter3_figures(result.figures, sc.robot, out, case)
+
+
+def _write_chain_figures(figures, description, out):
+    """The figures of a known-target run on a chain (``spacerobot.plots.chain``).
+
+    ``timelapse.png`` (the planned motion and the desired output),
+    ``forces_F0.png`` (Eq. 2.22), ``forces_rejection.png`` (Eq. 3.35) and
+    ``forces_lqr.png`` (Eq. 3.38); the Figs. 3.1-3.5 are drawn for the
+    dissertation's robot.
+    """
+    from spacerobot.plots.chain import chain_forces, chain_time_lapse
+    from spacerobot.plots.common import write_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    y_t = np.array(figures["y_t"], dtype=float)
+    design = {"t": figures["t"], "q": figures["q"], "y_t": y_t, "F0": figures["F0"]}
+    first = {k: figures[k] for k in ("F_rejection", "F_lqr")}
+    first["t"] = figures["t1"]
+    drawn = [
+        ("timelapse.png", chain_time_lapse(design, description)),
+        ("forces_F0.png", chain_forces(design, description, "F0")),
+        ("forces_rejection.png", chain_forces(first, description, "F_rejection")),
+        ("forces_lqr.png", chain_forces(first, description, "F_lqr")),
+    ]
+    for name, fig in drawn:
+        write_figure(fig, out / name)
 
 
 def run_known_target(sc: KnownScenario, out_dir=None, plots=True) -> KnownTargetResult:
