@@ -380,7 +380,9 @@ class Planner:
         self.n = self.kinematics.n
         self.W, self.Winv = check_weight(W, self.n)
         self.c_given = check_vector(c, self.n, "c").copy()
-        self._L = self.kinematics.lengths
+        # a tuple: its length is part of its Numba type, so the compiled shooting map's loops
+        # over the n planning coordinates have constant bounds (about 10 ms of a plan)
+        self._L = tuple(float(v) for v in self.kinematics.lengths)
         t_f = self.desired.t_f
         self.h = t_f / self.n_steps
         self.t = np.linspace(0.0, t_f, self.n_steps + 1)

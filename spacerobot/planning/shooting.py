@@ -9,7 +9,8 @@ map); :func:`end_condition` is the residual of Eq. (3.29) and its derivative;
 :func:`accelerations` the planned accelerations from the integrated states.
 
 The chain has n = L + 2 planning coordinates ``q = [x0, y0, th1, ..., th_L]``
-and L + 1 lengths ``L = [L0, L1, ..., L_L]``; every function takes n from the
+and L + 1 lengths ``L = [L0, L1, ..., L_L]`` (an array, or a tuple: its length is then
+part of the Numba type and the loops have constant bounds); every function takes n from the
 shapes of its arrays (the state x = [q, v] or [q, p] has 2n entries). The
 dissertation's robot is the case n = 5, with the operations, and so the
 results, of the code written for it.
@@ -57,7 +58,7 @@ def geometry(q, L, y, J, D, T):
     read), y (3,), J, D, T (3, n). The sums run from the base to the tip:
     ``y[0] = ((q0 + L1 c1) + L2 c2) + ...``, ``y[1] = ((q1 + L0) + L1 s1) + ...``.
     """
-    n = L.shape[0] + 1
+    n = len(L) + 1
     for i in range(3):
         for k in range(n):
             J[i, k] = 0.0
@@ -276,7 +277,7 @@ def integrate(form, x0, h, n_steps, Yd, Ydd, L, W, Winv, want_S, X, Xd, S, info)
     dt`` by the RK4 quadrature. Returns the status (STEP_OK, STEP_SINGULAR, STEP_DIVERGED).
     """
     m = S.shape[1]
-    n = L.shape[0] + 1
+    n = len(L) + 1
     n2 = 2 * n
     y = np.empty(3)
     J = np.empty((3, n))
@@ -413,7 +414,7 @@ def end_condition(q, v, yd, L, Winv, r, dr):
     ``d (J_W^+ u) / d q_k = (D_k . mu) Z_k - J_W^+ D_k b_k`` with ``mu = G^-1 u``,
     ``b = J_W^+ u``.
     """
-    n = L.shape[0] + 1
+    n = len(L) + 1
     y = np.empty(3)
     J = np.empty((3, n))
     D = np.empty((3, n))
@@ -447,7 +448,7 @@ def accelerations(Q, Qd, Ydd, L, Winv, out):
 
     Q, Qd and out are (K, n), Ydd (K, 3).
     """
-    n = L.shape[0] + 1
+    n = len(L) + 1
     y = np.empty(3)
     J = np.empty((3, n))
     D = np.empty((3, n))
