@@ -13,7 +13,6 @@ both call. Layout::
 
 from __future__ import annotations
 
-import hashlib
 import os
 import shutil
 import sys
@@ -22,8 +21,10 @@ from pathlib import Path
 
 import sympy as sp
 
+from spacerobot.model.build import derivation_hash
+from spacerobot.model.chain import Chain
+
 from . import kinematics as kin
-from .chain import Chain
 from .emit import Kernel, Output, emit_module
 from .lagrange import Lagrange
 from .splits import Splits
@@ -40,7 +41,7 @@ class Model:
     Parameters
     ----------
     chain : Chain or int
-        The structure (`derive.chain`); an int N is the dissertation's robot
+        The structure (`spacerobot.model.chain`); an int N is the dissertation's robot
         with N modes per arm.
     """
 
@@ -243,17 +244,14 @@ class Model:
 
 
 def source_hash():
-    """A hash of the derivation's sources (derive/*.py) and the SymPy version.
+    """A hash of the derivation's sources (derive/*.py and the chain it reads) and the SymPy
+    version (``spacerobot.model.build.derivation_hash``).
 
     Every banner records it, so that a fast test can tell that generated/ was
     produced by the derivation as it is now, for every shipped N, without
     deriving again.
     """
-    digest = hashlib.sha256(sp.__version__.encode())
-    for f in sorted(Path(__file__).parent.glob("*.py")):
-        digest.update(f.name.encode())
-        digest.update(f.read_bytes())
-    return digest.hexdigest()[:16]
+    return derivation_hash()
 
 
 def banner(chain):
@@ -291,7 +289,7 @@ def _package_init(model: Model, kernels_by_module):
         f"N_MODES = {N}",
         f"N_COORDINATES = {s.n}",
         f"COORDINATES = {tuple(v.name for v in s.q)!r}",
-        "#: The structure (derive.chain.Chain.key): R rigid, F<N> flexible with N modes.",
+        "#: The structure (spacerobot.model.chain.Chain.key): R rigid, F<N> flexible with N modes.",
         f"CHAIN = {chain.key!r}",
         "#: Order of the constant vector p every kernel takes.",
         f"CONSTANTS = {tuple(v.name for v in model.p)!r}",

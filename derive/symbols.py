@@ -4,7 +4,7 @@ Coordinates follow docs/model.md §1: for the dissertation's robot
 
     q = [x0, y0, th0, th1, th2, th3, xi1 (N), xi2 (N)],   n = 6 + 2 N
 
-and for any chain (`derive.chain`) x0, y0, th0, one angle per link, then the
+and for any chain (`spacerobot.model.chain`) x0, y0, th0, one angle per link, then the
 modal coordinates of each flexible link in order.
 
 The constants are kept as symbols, the modal integrals too (Appendix A writes
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .chain import Chain
+from spacerobot.model.chain import Chain
 
 #: The dissertation's rigid coordinates.
 RIGID_NAMES = ("x0", "y0", "th0", "th1", "th2", "th3")
@@ -117,7 +117,7 @@ class Symbols:
     Parameters
     ----------
     chain : Chain or int
-        The chain's structure (`derive.chain`); an int N stands for the
+        The chain's structure (`spacerobot.model.chain`); an int N stands for the
         dissertation's robot with N modes per arm (1..8).
 
     Notes

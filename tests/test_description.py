@@ -1,5 +1,6 @@
-"""Robot descriptions (spacerobot.model.description), the kernels of any chain (derive.chain,
-spacerobot.model.build) and the shape-function families (spacerobot.model.modes)."""
+"""Robot descriptions (spacerobot.model.description), the kernels of any chain
+(spacerobot.model.chain, spacerobot.model.build) and the shape-function families
+(spacerobot.model.modes)."""
 
 import filecmp
 from pathlib import Path
@@ -8,10 +9,10 @@ import numpy as np
 import pytest
 
 import spacerobot
-from derive.chain import Chain, Link
 from derive.generate import main as derive_main
 from spacerobot.errors import ParameterError, ScenarioError
 from spacerobot.model import build
+from spacerobot.model.chain import Chain, Link
 from spacerobot.model.description import SHIPPED, Description, load_description
 from spacerobot.model.modes import modal_integrals, shape_functions
 

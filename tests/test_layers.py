@@ -20,6 +20,8 @@ LAYERS = {
     "spacerobot.version": 0,
     "spacerobot.generated": 0,
     "spacerobot.cache": 0,
+    "spacerobot.compiling": 0,
+    "spacerobot.lazy": 0,
     "spacerobot.robots": 0,
     "spacerobot.model": 1,
     "spacerobot.planning": 2,
@@ -113,6 +115,40 @@ def test_data_flows_one_way():
             there, tunit = _layer(target), _unit(target)
             if there > here or (there == here and tunit != unit and unit is not None):
                 bad.append(f"{module}:{line} imports {target} (layer {there} from layer {here})")
+    assert not bad, "\n".join(bad)
+
+
+def _any_imports(path):
+    """(line, module) of every import in a file's AST, whatever the package."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield node.lineno, alias.name
+        elif isinstance(node, ast.ImportFrom) and not node.level:
+            yield node.lineno, node.module or ""
+
+
+def test_the_runtime_does_not_import_the_derivation():
+    """derive/ imports the runtime (the chain it reads), never the reverse: the one way in is
+    the build of a new chain's kernels (spacerobot.model.build), which imports it when it
+    derives. So running a shipped or built robot never needs SymPy."""
+    bad = []
+    for module, path in _modules():
+        for line, target in _any_imports(path):
+            if target.split(".")[0] in ("derive", "sympy") and module != "spacerobot.model.build":
+                bad.append(f"{module}:{line} imports {target}")
+    assert not bad, "\n".join(bad)
+
+
+def test_derive_imports_only_the_model():
+    """derive/ sits above the model and below everything else: it reads the chain and the
+    description (spacerobot.model, layers 0-1) and nothing that compiles or runs."""
+    bad = []
+    for path in sorted((ROOT.parent / "derive").glob("*.py")):
+        for line, target in _any_imports(path):
+            if target.startswith("spacerobot") and _layer(target) > LAYERS["spacerobot.model"]:
+                bad.append(f"derive/{path.name}:{line} imports {target}")
     assert not bad, "\n".join(bad)
 
 

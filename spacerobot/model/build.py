@@ -1,7 +1,7 @@
 """Kernels of any chain: the shipped ones, or built on first use into the user's cache.
 
 The dissertation's robot ships its kernels for N = 1..8 (``spacerobot.generated``).
-Any other chain (`derive.chain.Chain`) is derived the first time it is used, by
+Any other chain (`spacerobot.model.chain.Chain`) is derived the first time it is used, by
 ``derive.generate.generate_chain`` (the code behind ``python -m derive --robot``),
 into
 
@@ -24,11 +24,11 @@ import sys
 import time
 from pathlib import Path
 
-from derive.chain import Chain
 from spacerobot.cache import cache_root
 from spacerobot.errors import ParameterError
+from spacerobot.model.chain import Chain
 
-__all__ = ["chain_module", "chain_folder"]
+__all__ = ["chain_module", "chain_folder", "derivation_hash"]
 
 _LOADED = {}
 
@@ -37,20 +37,39 @@ def _cache_root():
     return cache_root() / "chains"
 
 
-def _source_hash():
+def derivation_hash():
+    """A hash of the derivation's sources and the SymPy version, as every banner records it.
+
+    The sources are ``derive/*.py`` and the structure it reads
+    (``spacerobot/model/chain.py``). Neither SymPy nor ``derive`` is imported:
+    the files are read where the import system would find them, and SymPy's
+    version from its installed metadata, so a robot whose kernels are built
+    already loads without the derivation's dependencies.
+    """
+    import hashlib
+    from importlib import metadata
+
     try:
-        from derive.generate import source_hash
-    except ImportError as exc:  # SymPy missing
+        version = metadata.version("sympy")
+    except metadata.PackageNotFoundError:
+        version = "none"
+    spec = importlib.util.find_spec("derive")
+    if spec is None or not spec.submodule_search_locations:
         raise ParameterError(
-            f"building kernels needs the derivation's dependencies ({exc}): "
-            "expected SymPy installed (pip install 'spacerobot[derive]')"
-        ) from None
-    return source_hash()
+            "building kernels needs the derivation (the derive package): expected "
+            "spacerobot installed with it (pip install 'spacerobot[derive]')"
+        )
+    digest = hashlib.sha256(version.encode())
+    sources = sorted(Path(next(iter(spec.submodule_search_locations))).glob("*.py"))
+    for f in [*sources, Path(__file__).with_name("chain.py")]:
+        digest.update(f.name.encode())
+        digest.update(f.read_bytes())
+    return digest.hexdigest()[:16]
 
 
 def chain_folder(chain: Chain) -> Path:
     """Where the kernels of `chain` are (or will be) built."""
-    return _cache_root() / f"{chain.key}-{_source_hash()}"
+    return _cache_root() / f"{chain.key}-{derivation_hash()}"
 
 
 def _import(folder: Path, chain: Chain):
@@ -76,7 +95,13 @@ def _import(folder: Path, chain: Chain):
 
 
 def _build(folder: Path, chain: Chain, log):
-    from derive.generate import generate_chain
+    try:
+        from derive.generate import generate_chain
+    except ImportError as exc:  # SymPy missing
+        raise ParameterError(
+            f"building the kernels of the chain {chain.key} needs the derivation's "
+            f"dependencies ({exc}): expected SymPy installed (pip install 'spacerobot[derive]')"
+        ) from None
 
     folder.parent.mkdir(parents=True, exist_ok=True)
     with open(folder.parent / f".{folder.name}.lock", "w") as lock:

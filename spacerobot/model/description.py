@@ -52,8 +52,8 @@ from pathlib import Path
 
 import numpy as np
 
-from derive.chain import MAX_LINKS, Chain, Link
 from spacerobot.errors import ParameterError, ScenarioError
+from spacerobot.model.chain import MAX_LINKS, Chain, Link
 from spacerobot.model.modes import FAMILIES, ModalIntegrals, modal_integrals
 from spacerobot.model.parameters import MAX_MODES, Parameters
 
@@ -304,7 +304,7 @@ class Description:
     # ----------------------------------------------------------------- structure
     @property
     def chain(self) -> Chain:
-        """The structure the derivation reads (`derive.chain.Chain`)."""
+        """The structure the derivation reads (`spacerobot.model.chain.Chain`)."""
         return Chain(tuple(Link(lk.n_modes if lk.flexible else 0) for lk in self.links))
 
     @property

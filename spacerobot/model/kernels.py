@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from numba import types
 from numba.core.errors import NumbaExperimentalFeatureWarning
 
-from derive.chain import Chain
-from spacerobot import generated
+from spacerobot import cache, generated
 from spacerobot.model import build
+from spacerobot.model.chain import Chain
 
 __all__ = ["Kernels", "load", "load_chain", "VEC", "MAT"]
 
@@ -70,7 +70,7 @@ class Kernels:
     constants : tuple of str
         Order of the constant vector p.
     chain : Chain
-        The structure (``derive.chain``).
+        The structure (``spacerobot.model.chain``).
     """
 
     module: object
@@ -102,6 +102,7 @@ def load(n_modes: int) -> Kernels:
 def load_chain(chain: Chain) -> Kernels:
     """The kernels of any chain, building them into the user's cache on first use."""
     if chain not in _CACHE:
+        cache.configure_numba()  # before the kernels' modules decorate their functions
         m = build.chain_module(chain)
         _CACHE[chain] = Kernels(m, m.N_MODES, m.N_COORDINATES, m.CONSTANTS, Chain.from_key(m.CHAIN))
     return _CACHE[chain]
