@@ -10,12 +10,19 @@ over them. Start with :class:`Robot`::
     M = robot.mass_matrix(q)
 """
 
-from spacerobot import cache as _cache
-
-_cache.configure_numba()
-
-from spacerobot.model.parameters import Parameters  # noqa: E402
-from spacerobot.model.robot import Model, Robot, Workspace  # noqa: E402
-from spacerobot.version import __version__  # noqa: E402
+from spacerobot import lazy
+from spacerobot.version import __version__
 
 __all__ = ["Robot", "Model", "Workspace", "Parameters", "__version__"]
+
+# The model and its compiled kernels load on first use of these names: ``import spacerobot``
+# stays quick and changes nothing in the process (Numba's cache is set where code compiles).
+__getattr__ = lazy.exports(
+    __name__,
+    {
+        "Robot": "spacerobot.model.robot",
+        "Model": "spacerobot.model.robot",
+        "Workspace": "spacerobot.model.robot",
+        "Parameters": "spacerobot.model.parameters",
+    },
+)

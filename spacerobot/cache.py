@@ -3,6 +3,13 @@
 Both live under ``$XDG_CACHE_HOME/spacerobot`` (``~/.cache/spacerobot`` by default):
 ``numba-<hash>/`` (keyed by the package's sources) and ``chains/`` (see
 ``spacerobot.model.build``). ``make clean`` removes them.
+
+Numba's cache folder is set where compiled code is first defined, not when the
+package is imported: every compiled function of the package is decorated with
+:func:`njit` below, which points Numba at the folder the first time it is
+used (Numba reads the folder when a function is decorated), and the kernels'
+loader (``spacerobot.model.kernels``) does the same before it imports them.
+``import spacerobot`` alone changes nothing in the process.
 """
 
 import hashlib
@@ -18,28 +25,39 @@ def cache_root():
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "spacerobot"
 
 
+_DIGEST = []
+
+
+def source_digest():
+    """A hash of the source of the package and its kernels (16 hex digits), once a process."""
+    if not _DIGEST:
+        import importlib.util
+
+        roots = [Path(__file__).parent]
+        spec = importlib.util.find_spec("spacerobot.generated")
+        if spec is not None and spec.submodule_search_locations:
+            roots += [Path(p) for p in spec.submodule_search_locations]
+        digest = hashlib.sha256()
+        for root in dict.fromkeys(roots):
+            for f in sorted(root.rglob("*.py")):
+                digest.update(f.relative_to(root).as_posix().encode())
+                digest.update(f.read_bytes())
+        _DIGEST.append(digest.hexdigest()[:16])
+    return _DIGEST[0]
+
+
 def numba_cache_dir():
     """A Numba cache folder keyed by the source of the package and its kernels.
 
     Numba's on-disk cache checks only the file of the function it compiled:
     a cached caller keeps running a callee's old code after the callee's file
     changes. Keying the whole cache by a hash of every source file makes any
-    change start from a fresh cache. ``NUMBA_CACHE_DIR`` set by the user wins.
+    change start from a fresh cache. ``NUMBA_CACHE_DIR`` set by the user wins
+    (None is returned then).
     """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return None
-    import importlib.util
-
-    roots = [Path(__file__).parent]
-    spec = importlib.util.find_spec("spacerobot.generated")
-    if spec is not None and spec.submodule_search_locations:
-        roots += [Path(p) for p in spec.submodule_search_locations]
-    digest = hashlib.sha256()
-    for root in dict.fromkeys(roots):
-        for f in sorted(root.rglob("*.py")):
-            digest.update(f.relative_to(root).as_posix().encode())
-            digest.update(f.read_bytes())
-    return cache_root() / f"numba-{digest.hexdigest()[:16]}"
+    return cache_root() / f"numba-{source_digest()}"
 
 
 def prune_caches(current, keep=KEEP_CACHES):
@@ -55,18 +73,84 @@ def prune_caches(current, keep=KEEP_CACHES):
         shutil.rmtree(old, ignore_errors=True)
 
 
+_CONFIGURED = []
+
+
 def configure_numba():
-    """Point Numba's on-disk cache at the source-keyed folder (unless NUMBA_CACHE_DIR is set)."""
+    """Point Numba's on-disk cache at the source-keyed folder (unless NUMBA_CACHE_DIR is set).
+
+    Done once a process; returns the folder (None when NUMBA_CACHE_DIR is set or the
+    home is not writable: Numba's own choice then).
+    """
+    if _CONFIGURED:
+        return _CONFIGURED[0]
+    _CONFIGURED.append(None)
     folder = numba_cache_dir()
     if folder is None:
-        return
+        return None
     try:
         new = not folder.exists()
         folder.mkdir(parents=True, exist_ok=True)
         if new:
             prune_caches(folder)
     except OSError:
-        return  # unwritable home: Numba's default (__pycache__) then
+        return None  # unwritable home: Numba's default (__pycache__) then
     import numba
 
     numba.config.CACHE_DIR = str(folder)
+    _CONFIGURED[0] = folder
+    return folder
+
+
+def njit(*args, **options):
+    """``numba.njit``, with Numba's cache pointed at the package's folder first.
+
+    Used as ``@njit``, ``@njit(cache=True)`` or ``@njit(signature, cache=True)``.
+    """
+    configure_numba()
+    import numba
+
+    return numba.njit(*args, **options)
+
+
+class Entry:
+    """A Python entry point into compiled code, compiled with an explicit signature on first use.
+
+    An explicit signature (first-class function types for the kernels) makes one
+    cached compilation serve every N, but ``numba.njit(signature)`` compiles, or
+    loads from the cache, when the module is imported, whether or not the
+    process calls the function. An Entry does so on its first call. Compiled
+    code does not call an Entry; it calls the plain compiled function the entry
+    wraps.
+
+    Parameters
+    ----------
+    py_func : function
+    signature : numba signature, or a callable returning one
+        A callable is called at the first use (for types that take work to build).
+    """
+
+    def __init__(self, py_func, signature):
+        self.py_func = py_func
+        self._signature = signature
+        self._dispatcher = None
+        self.__doc__ = py_func.__doc__
+        self.__name__ = py_func.__name__
+        self.__qualname__ = py_func.__qualname__
+        self.__module__ = py_func.__module__
+
+    @property
+    def dispatcher(self):
+        """The compiled function (compiled or loaded from the cache now if it was not)."""
+        if self._dispatcher is None:
+            sig = self._signature() if callable(self._signature) else self._signature
+            self._dispatcher = njit(sig, cache=True)(self.py_func)
+        return self._dispatcher
+
+    def __call__(self, *args):
+        return self.dispatcher(*args)
+
+
+def entry(signature):
+    """Decorator: an :class:`Entry` of the function with `signature`."""
+    return lambda f: Entry(f, signature)

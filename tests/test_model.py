@@ -215,22 +215,29 @@ def test_the_held_forward_dynamics_is_the_runtime_one(n_modes):
     q, qd = _state(robot, np.random.default_rng(n_modes))
     F = np.random.default_rng(7).normal(size=n) * 100
     M, L, h, ref = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n), np.zeros(n)
-    assert dynamics.forward_dynamics(
-        k.mass_matrix, k.velocity_term, q, qd, m.G @ F, m.p, m.K, M, h, L, ref
+    # Q = G F summed in the order held.forward sums it (NumPy's matmul may round otherwise)
+    Q = np.zeros(n)
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += m.G[i, j] * F[j]
+        Q[i] = s
+    assert dynamics.forward_dynamics_entry(
+        k.mass_matrix, k.velocity_term, q, qd, Q, m.p, m.K, M, h, L, ref
     )
     qdd = np.zeros(n)
-    assert held.forward(robot._held, q, qd, F, qdd) == held.OK
+    assert held.forward(robot.held, q, qd, F, qdd) == held.OK
     np.testing.assert_array_equal(qdd, ref)
     np.testing.assert_array_equal(robot.forward_dynamics(q, qd, F), ref)
     np.testing.assert_array_equal(robot.forward_dynamics(list(q), qd, F.tolist()), ref)
     strided = np.zeros(2 * n)
     strided[::2] = q
     np.testing.assert_array_equal(robot.forward_dynamics(strided[::2], qd, F), ref)
-    assert held.forward(robot._held, q[:-1], qd, F, qdd) == held.BAD_LENGTH
+    assert held.forward(robot.held, q[:-1], qd, F, qdd) == held.BAD_LENGTH
     with pytest.raises(DimensionError, match=rf"F: expected shape \({n},\)"):
         robot.forward_dynamics(q, qd, F[:-1])
     bad = qd.copy()
     bad[3] = np.nan
-    assert held.forward(robot._held, q, bad, F, qdd) == held.NON_FINITE
+    assert held.forward(robot.held, q, bad, F, qdd) == held.NON_FINITE
     with pytest.raises(NonFiniteError, match="qd: entry 3 is nan"):
         robot.forward_dynamics(q, bad, F)

@@ -222,7 +222,7 @@ def test_the_known_three_link_scenario_end_to_end():
 def test_known_target_files_on_a_description():
     """A known-target file takes a description whose chain the study can run, sizes plan.c by
     its chain and refuses one it cannot (a single link: no redundancy to resolve)."""
-    from spacerobot.studies.known_target import KnownScenario, chapter3_problem
+    from spacerobot.studies.known_scenario import KnownScenario, chapter3_problem
 
     doc = {"kind": "known-target", "robot": {"description": "one-flexible-arm"}}
     with pytest.raises(ScenarioError, match="expected a list of 4 numbers"):

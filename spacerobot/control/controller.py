@@ -30,9 +30,10 @@ Example
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.core.registry import CPUDispatcher
 
+from spacerobot.cache import njit
 from spacerobot.model.kernels import VEC
 
 __all__ = [

@@ -48,8 +48,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from spacerobot.cache import njit
 from spacerobot.errors import ParameterError, SolverError, check_matrix
 from spacerobot.model.linalg import add_into, copy_into, lu_factor, lu_solve_many, norm1, symmetrize
 

@@ -20,8 +20,8 @@ the rigid generalized force is then ``Q_r = M_r u_r + C_r qd_r`` (Eqs. 4.4,
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from spacerobot.cache import njit
 from spacerobot.model.linalg import lu_factor, lu_solve
 
 __all__ = ["tracking_errors", "original_law", "signs", "modified_law", "prescribed_acceleration"]

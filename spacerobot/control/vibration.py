@@ -17,8 +17,7 @@ The elastic generalized force is ``Q_e = Q_er + Q_ec`` (Eq. 4.35):
 
 from __future__ import annotations
 
-from numba import njit
-
+from spacerobot.cache import njit
 from spacerobot.codes import VibrationLaw
 from spacerobot.model.linalg import cholesky, cholesky_solve
 

@@ -32,8 +32,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
+from spacerobot.cache import njit
 from spacerobot.model.linalg import copy_into, lu_factor, lu_solve_many, norm1
 
 __all__ = [

@@ -2,9 +2,8 @@
 the constants (Model) and the checked facade (Robot), forward dynamics and small linear algebra.
 
 Nothing here depends on the planner, the controllers or the simulator.
+
+The package imports none of its modules: those that need no compiled code (chain,
+description, parameters, modes) load without Numba. The facade is ``spacerobot.Robot``
+(``spacerobot.model.robot``).
 """
-
-from spacerobot.model.parameters import Parameters
-from spacerobot.model.robot import Model, Robot, Workspace
-
-__all__ = ["Parameters", "Model", "Robot", "Workspace"]

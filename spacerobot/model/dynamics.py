@@ -15,13 +15,15 @@ The classical RK4 tableau lives in two helpers, :func:`rk4_stage_state` and
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, types
+from numba import types
 
+from spacerobot.cache import Entry, entry, njit
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.linalg import cholesky, cholesky_solve
 
 __all__ = [
     "forward_dynamics",
+    "forward_dynamics_entry",
     "solve_accelerations",
     "rk4_stage_state",
     "rk4_combine",
@@ -58,7 +60,7 @@ def solve_accelerations(q, Q, K, M, h, L, qdd):
     return True
 
 
-@njit(types.boolean(_MASS, _VEL, VEC, VEC, VEC, VEC, MAT, MAT, VEC, MAT, VEC), cache=True)
+@njit(cache=True)
 def forward_dynamics(mass_matrix, velocity_term, q, qd, Q, p, K, M, h, L, qdd):
     """Accelerations of Eq. (2.19) for generalized forces Q.
 
@@ -80,6 +82,16 @@ def forward_dynamics(mass_matrix, velocity_term, q, qd, Q, p, K, M, h, L, qdd):
     mass_matrix(q, p, M)
     velocity_term(q, qd, p, h)
     return solve_accelerations(q, Q, K, M, h, L, qdd)
+
+
+#: :func:`forward_dynamics` as Python calls it, the kernels converted to first-class
+#: functions: the code the closed loop and ``model.held`` run, to the bit (a call with the
+#: dispatchers themselves would compile another specialisation, which LLVM may optimise
+#: differently). Entering it costs about 70 us (``Robot.forward_dynamics`` costs 3).
+forward_dynamics_entry = Entry(
+    forward_dynamics.py_func,
+    types.boolean(_MASS, _VEL, VEC, VEC, VEC, VEC, MAT, MAT, VEC, MAT, VEC),
+)
 
 
 @njit(cache=True)
@@ -111,10 +123,7 @@ class Stages:
         return self.k, self.xs, self.M, self.h, self.L, self.qdd
 
 
-@njit(
-    types.boolean(_MASS, _VEL, VEC, VEC, VEC, MAT, types.float64, MAT, VEC, MAT, VEC, MAT, VEC),
-    cache=True,
-)
+@njit(cache=True)
 def rk4_step(mass_matrix, velocity_term, x, Q, p, K, dt, k, xs, M, h, L, qdd):
     """Advance x = [q; qd] by one classical RK4 step of length dt, in place.
 
@@ -132,7 +141,7 @@ def rk4_step(mass_matrix, velocity_term, x, Q, p, K, dt, k, xs, M, h, L, qdd):
     return True
 
 
-@njit(
+@entry(
     types.int64(
         _MASS,
         _VEL,
@@ -149,8 +158,7 @@ def rk4_step(mass_matrix, velocity_term, x, Q, p, K, dt, k, xs, M, h, L, qdd):
         VEC,
         MAT,
         VEC,
-    ),
-    cache=True,
+    )
 )
 def rk4_run(mass_matrix, velocity_term, x, Q, p, K, dt, n_steps, out, k, xs, M, h, L, qdd):
     """Integrate n_steps of RK4 with constant Q, storing x after each step in out[j].
@@ -168,7 +176,7 @@ def rk4_run(mass_matrix, velocity_term, x, Q, p, K, dt, n_steps, out, k, xs, M, 
     return n_steps
 
 
-@njit(
+@entry(
     types.float64(
         SIGNATURES["mass_matrix"],
         SIGNATURES["velocity_term"],
@@ -182,8 +190,7 @@ def rk4_run(mass_matrix, velocity_term, x, Q, p, K, dt, n_steps, out, k, xs, M, 
         MAT,
         VEC,
         types.int64,
-    ),
-    cache=True,
+    )
 )
 def repeat_forward_dynamics(mass_matrix, velocity_term, q, qd, Q, p, K, M, h, L, qdd, count):
     """forward_dynamics `count` times inside compiled code (timing without Python's call cost)."""

@@ -13,9 +13,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.experimental import structref
 
+from spacerobot.cache import entry
 from spacerobot.model import dynamics
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 
@@ -57,11 +58,10 @@ ROBOT_DATA_TYPE = RobotDataType(
 )
 
 
-@njit(
+@entry(
     ROBOT_DATA_TYPE(
         SIGNATURES["mass_matrix"], SIGNATURES["velocity_term"], VEC, MAT, MAT, VEC, MAT, VEC, MAT
-    ),
-    cache=True,
+    )
 )
 def _new(mass_matrix, velocity_term, p, K, G, Q, M, h, L):
     rd = structref.new(ROBOT_DATA_TYPE)
@@ -93,7 +93,7 @@ def bind(model, work):
     )
 
 
-@njit(types.int64(ROBOT_DATA_TYPE, VEC, VEC, VEC, VEC), cache=True)
+@entry(types.int64(ROBOT_DATA_TYPE, VEC, VEC, VEC, VEC))
 def forward(rd, q, qd, F, qdd):
     """qdd of Eq. (2.19) under Q = G F, into qdd; a code (OK, BAD_LENGTH, NON_FINITE,
     NOT_POSITIVE_DEFINITE).

@@ -44,7 +44,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial.legendre import leggauss
-from scipy.optimize import brentq
 
 from spacerobot.errors import ParameterError, check_array, check_positive, check_vector
 
@@ -94,6 +93,8 @@ def _frequency_parameter(k):
     # The root lies within pi/2 of the centre, where cos changes sign once.
     # rtol = 4 eps is the smallest brentq accepts; xtol is negligible beside it.
     eps = np.finfo(float).eps
+    from scipy.optimize import brentq  # only the clamped-free family needs it
+
     lam = brentq(f, centre - math.pi / 2, centre + math.pi / 2, xtol=1e-300, rtol=4 * eps)
     # brentq stops within 2 eps lam; two Newton steps take the last ulp or two
     # (f is computed to about 1e-16 absolute and its slope is +-1).

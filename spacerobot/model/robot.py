@@ -10,6 +10,7 @@ closed loop has its own workspace (``spacerobot.simulation.workspace``).
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import numpy as np
@@ -164,7 +165,16 @@ class Robot:
                 params = params.replace(n_modes=n_modes)
             self.model = Model(params)
         self.data = Workspace(self.model)
-        self._held = _held.bind(self.model, self.data)
+
+    @functools.cached_property
+    def held(self):
+        """The kernels, constants and buffers bound for compiled code (``model.held``).
+
+        Bound on the first call of :meth:`forward_dynamics`: binding compiles the two
+        dynamics kernels for the first-class function type on a cold cache, which a
+        robot that only evaluates its matrices does not need.
+        """
+        return _held.bind(self.model, self.data)
 
     @classmethod
     def from_toml(cls, path: str | Path, n_modes: int | None = None):
@@ -194,7 +204,7 @@ class Robot:
 
     @property
     def chain(self):
-        """The structure (``derive.chain.Chain``); its ``key`` names it, e.g. ``F5-F5-R``."""
+        """The structure (``spacerobot.model.chain.Chain``); its ``key`` names it: ``F5-F5-R``."""
         return self.model.chain
 
     @property
@@ -323,12 +333,12 @@ class Robot:
         """
         qdd = np.empty(self.n)
         try:
-            code = _held.forward(self._held, q, qd, F, qdd)
+            code = _held.forward(self.held, q, qd, F, qdd)
         except TypeError:  # not C-contiguous float64 vectors: convert and check them
             code = _held.BAD_LENGTH
         if code in (_held.BAD_LENGTH, _held.NON_FINITE):
             q, qd, F = self._q(q), self._q(qd, "qd"), check_vector(F, self.n, "F")
-            code = _held.forward(self._held, q, qd, F, qdd)
+            code = _held.forward(self.held, q, qd, F, qdd)
         if code != _held.OK:
             raise SolverError(f"M(q) is not positive definite at q = {q!r}")
         return qdd

@@ -23,6 +23,7 @@ the case n = 5.
     rejection and the finite-horizon LQR (Eqs. 3.33-3.39).
 """
 
+from spacerobot import lazy
 from spacerobot.planning.kinematics import (
     CASES,
     DesiredOutput,
@@ -32,20 +33,6 @@ from spacerobot.planning.kinematics import (
     project_onto_output,
     redundant,
 )
-from spacerobot.planning.planner import (
-    CONVERGED,
-    NOT_CONVERGED,
-    OUTPUT_MISMATCH,
-    SINGULAR,
-    STATUS,
-    UNREACHABLE,
-    Plan,
-    Planner,
-    Trajectory,
-    plan,
-)
-from spacerobot.planning.robustness import format_robustness, robustness_table
-from spacerobot.planning.transcription import Transcription, transcribe
 
 __all__ = [
     "PlanningKinematics",
@@ -70,3 +57,30 @@ __all__ = [
     "UNREACHABLE",
     "OUTPUT_MISMATCH",
 ]
+
+# The planner and its compiled shooting map load on first use of these names: the planning
+# kinematics (scenario checks) need no compiled code.
+__getattr__ = lazy.exports(
+    __name__,
+    {
+        **{
+            name: "spacerobot.planning.planner"
+            for name in (
+                "Planner",
+                "Trajectory",
+                "Plan",
+                "plan",
+                "STATUS",
+                "CONVERGED",
+                "NOT_CONVERGED",
+                "SINGULAR",
+                "UNREACHABLE",
+                "OUTPUT_MISMATCH",
+            )
+        },
+        "Transcription": "spacerobot.planning.transcription",
+        "transcribe": "spacerobot.planning.transcription",
+        "robustness_table": "spacerobot.planning.robustness",
+        "format_robustness": "spacerobot.planning.robustness",
+    },
+)

@@ -21,8 +21,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from spacerobot.cache import njit
 from spacerobot.codes import Formulation, ShootingStep
 
 __all__ = [

@@ -31,11 +31,18 @@ errors e, ed those the controller saw.
     results.npz, summary.json, scenario.toml, written atomically.
 """
 
+from spacerobot import lazy
 from spacerobot.codes import Status
 from spacerobot.simulation.scenario import Scenario, list_scenarios, load_scenario
-from spacerobot.simulation.simulator import STATUS, SimulationResult, Simulator, simulate
 
-RUNNING, FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR, INTERRUPTED = Status
+RUNNING = Status.RUNNING
+FINISHED = Status.FINISHED
+DIVERGED = Status.DIVERGED
+RICCATI_FAILED = Status.RICCATI_FAILED
+SINGULAR = Status.SINGULAR
+INTERRUPTED = Status.INTERRUPTED
+
+_SIMULATOR = ("simulate", "Simulator", "SimulationResult", "STATUS")
 
 __all__ = [
     "simulate",
@@ -53,3 +60,9 @@ __all__ = [
     "SINGULAR",
     "INTERRUPTED",
 ]
+
+# The simulator and its compiled loop load on first use of these names: scenarios load,
+# check and list without Numba.
+__getattr__ = lazy.exports(
+    __name__, {name: "spacerobot.simulation.simulator" for name in _SIMULATOR}
+)

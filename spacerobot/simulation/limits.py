@@ -167,7 +167,11 @@ def _check_initial_energy(scenario):
     q[:nr], q[nr:], qd[:nr], qd[nr:] = ini.q_r, ini.xi, ini.qd_r, ini.xi_rate
     with np.errstate(all="ignore"):
         try:
-            energy = robot.energy(q, qd)
+            # M by the generated Python, not the compiled kernel: checking a scenario
+            # compiles nothing (the run compiles, or loads, the kernel)
+            M = np.empty((n, n))
+            robot.model.kernels.mass_matrix.py_func(q, robot.model.p, M)
+            energy = 0.5 * qd @ M @ qd + robot.strain_energy(q)
         except ValueError:
             energy = math.inf
     if not math.isfinite(energy):
