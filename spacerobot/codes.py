@@ -21,6 +21,7 @@ __all__ = [
     "HOMOTOPY_MESSAGES",
     "Formulation",
     "ShootingStep",
+    "SamplePart",
 ]
 
 
@@ -132,3 +133,11 @@ class ShootingStep(IntEnum):
     OK = 0
     SINGULAR = 1
     DIVERGED = 2
+
+
+class SamplePart(IntEnum):
+    """What one entry into the compiled loop runs of each sample (``simulation.loop``)."""
+
+    WHOLE = 0  # measure, control, log, plant: samples k0..k1-1
+    BEGIN = 1  # measure and control sample k0 (a Python law acts next)
+    END = 2  # apply the faults, log sample k0 and advance the plant

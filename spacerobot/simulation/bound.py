@@ -12,13 +12,18 @@ whose fields are the functions: entering the loop with it costs about 1 us.
 
 from __future__ import annotations
 
-from numba import njit, types
+from numba import types
 from numba.experimental import structref
 
+from spacerobot.cache import entry, njit
 from spacerobot.control.controller import LAW_SIGNATURE
 from spacerobot.model.kernels import SIGNATURES
 
 __all__ = [
+    "LoopControl",
+    "control_type",
+    "loop_control_type",
+    "bind_control",
     "LOOP_KERNELS",
     "LoopKernels",
     "LOOP_KERNELS_TYPE",
@@ -59,10 +64,7 @@ LOOP_KERNELS_TYPE = LoopKernelsType(
 )
 
 
-@njit(
-    LOOP_KERNELS_TYPE(*(SIGNATURES[name] for name in LOOP_KERNELS), LAW_SIGNATURE),
-    cache=True,
-)
+@entry(LOOP_KERNELS_TYPE(*(SIGNATURES[name] for name in LOOP_KERNELS), LAW_SIGNATURE))
 def _new(mass_matrix, velocity_term, tracking_kinematics, partition_rigid, coupling, elastic, law):
     k = structref.new(LOOP_KERNELS_TYPE)
     k.mass_matrix = mass_matrix
@@ -120,3 +122,60 @@ def held_type(workspace_type):
 def hold(w):
     """The HeldWorkspace of LoopWorkspace `w` (its arrays shared, not copied)."""
     return HeldWorkspace(w)
+
+
+# The controller of one sample, reached through a function pointer: the loop's entry and the
+# controller are then compiled (and their callees linked and optimised) as two libraries, not
+# one inside the other, and can be compiled in two processes (simulation.warmup).
+
+
+@structref.register
+class LoopControlType(types.StructRef):
+    """Numba type of :class:`LoopControl`."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(t)) for name, t in fields)
+
+
+class LoopControl(structref.StructRefProxy):
+    """The loop's controller as compiled code holds it (build it with :func:`bind_control`)."""
+
+
+structref.define_proxy(LoopControl, LoopControlType, ["control"])
+
+
+def control_type(held):
+    """``control(kern, h, t, x, update_gain, first) -> status`` as a first-class function type,
+    for the HeldWorkspace type `held`."""
+    sig = types.int64(
+        LOOP_KERNELS_TYPE, held, types.float64, types.float64[::1], types.boolean, types.boolean
+    )
+    return types.FunctionType(sig)
+
+
+def loop_control_type(held):
+    """The Numba type of a LoopControl for the HeldWorkspace type `held`."""
+    return LoopControlType([("control", control_type(held))])
+
+
+_CONTROL = {}  # the LoopControl type and its compiled constructor, made on first use
+
+
+def _new_control(f):
+    c = structref.new(_LOOP_CONTROL_TYPE)
+    c.control = f
+    return c
+
+
+def bind_control(control, held):
+    """The LoopControl of the compiled `control` (a dispatcher of :func:`control_type`'s
+    signature) for the HeldWorkspace type `held` (one type for every run)."""
+    global _LOOP_CONTROL_TYPE
+    if "new" not in _CONTROL:
+        _LOOP_CONTROL_TYPE = loop_control_type(held)  # the constructor's global
+        sig = _LOOP_CONTROL_TYPE(control_type(held))
+        _CONTROL["new"] = njit(sig, cache=True)(_new_control)
+    return _CONTROL["new"](control)
+
+
+_LOOP_CONTROL_TYPE = None

@@ -15,13 +15,15 @@ controller without logging).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numba
 import numpy as np
-from numba import njit, types
+from numba import types
 
-from spacerobot.codes import Redundancy, Status, TrackingLaw
+from spacerobot.cache import Entry, njit
+from spacerobot.codes import Redundancy, SamplePart, Status, TrackingLaw
 from spacerobot.control import controller, riccati, tracking, vibration, zoh
 from spacerobot.model.dynamics import RK4_NODES, forward_dynamics, rk4_combine, rk4_stage_state
 from spacerobot.model.linalg import copy_into
@@ -39,9 +41,21 @@ __all__ = [
 ]
 
 # the codes as plain integers for compiled code (spacerobot.codes names them)
-RUNNING, FINISHED, DIVERGED, RICCATI_FAILED, SINGULAR, INTERRUPTED = map(int, Status)
-ORIGINAL, MODIFIED, USER_COMPILED, USER_PYTHON = map(int, TrackingLaw)
-ZERO, BANG_BANG = map(int, Redundancy)
+RUNNING = int(Status.RUNNING)
+FINISHED = int(Status.FINISHED)
+DIVERGED = int(Status.DIVERGED)
+RICCATI_FAILED = int(Status.RICCATI_FAILED)
+SINGULAR = int(Status.SINGULAR)
+INTERRUPTED = int(Status.INTERRUPTED)
+ORIGINAL = int(TrackingLaw.ORIGINAL)
+MODIFIED = int(TrackingLaw.MODIFIED)
+USER_COMPILED = int(TrackingLaw.USER_COMPILED)
+USER_PYTHON = int(TrackingLaw.USER_PYTHON)
+ZERO = int(Redundancy.ZERO)
+BANG_BANG = int(Redundancy.BANG_BANG)
+WHOLE = int(SamplePart.WHOLE)
+BEGIN = int(SamplePart.BEGIN)
+END = int(SamplePart.END)
 # True and False as runtime values: a literal True or False argument makes Numba compile
 # one more specialisation of the function it is passed to (control: 8 s of a cold start)
 YES, NO = np.ones(1, np.bool_), np.zeros(1, np.bool_)
@@ -363,6 +377,7 @@ def solve_riccati(h):
             1,
             st.riccati_tol,
             st.riccati_max_iter,
+            0.0,  # every argument given, as in the other calls: one compiled specialisation
         )
         iterations[0] += stein
         ok = math.isfinite(change)
@@ -384,7 +399,17 @@ def gain_error(h):
         rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, st.riccati_tol, st.riccati_max_iter
     )
     riccati.newton_dare(
-        rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, 0.0, 2, st.riccati_tol, st.riccati_max_iter
+        rb.Ad,
+        rb.Bd,
+        md.Qw,
+        md.Rw,
+        rb.X_ref,
+        rb.ric,
+        0.0,
+        2,
+        st.riccati_tol,
+        st.riccati_max_iter,
+        0.0,
     )
     riccati.dare_gain(rb.Ad, rb.Bd, md.Rw, rb.X_ref, rb.Kd_ref, rb.ric)
     big, diff = 0.0, 0.0
@@ -395,11 +420,12 @@ def gain_error(h):
     return diff / big if ok and big > 0.0 else np.inf
 
 
-@njit(cache=True)
 def control(kern, h, t, x, update_gain, first):
     """Generalized forces Q (into state.Q) from the measurements at state x and time t.
 
-    Returns a status code (RUNNING when all went well).
+    Returns a status code (RUNNING when all went well). Compiled on its own
+    (:data:`CONTROL`) and called by the loop through the function pointer of a
+    ``bound.LoopControl`` (``ctl.control``).
     """
     w = h.w
     n = x.shape[0] // 2
@@ -591,7 +617,7 @@ def first_bad_entry(h, x):
 # level, they are not compiled (and their callees linked and optimised again) as libraries of
 # their own, which took 9 s off a cold start
 @njit(cache=True, inline="always")
-def plant_period(kern, h, sample):
+def plant_period(kern, h, ctl, sample):
     """Advance the plant over one period from sample `sample`: RK4 substeps with the input held
     (discrete) or recomputed at every stage (continuous). Returns a status code."""
     w = h.w
@@ -608,7 +634,7 @@ def plant_period(kern, h, sample):
                 # the controller at this stage, with the accelerations of the previous stage
                 sense_tips(h, xs)
                 stage_t = t + (j + RK4_NODES[s]) * dt
-                code = control(kern, h, stage_t, seen_state(h, xs, sample), NO[0], NO[0])
+                code = ctl.control(kern, h, stage_t, seen_state(h, xs, sample), NO[0], NO[0])
                 if code != RUNNING:
                     return code
                 apply_faults(h, sample, NO[0])
@@ -639,24 +665,24 @@ def plant_period(kern, h, sample):
 
 
 @njit(cache=True, inline="always")
-def sample_begin(kern, h, k):
+def sample_begin(kern, h, ctl, k):
     """Measure at sample k and compute the control (a Python law acts in between). Status code."""
     w = h.w
     x = w.state.x
     if not measure(kern, h, x, w.state.Q):
         return SINGULAR
-    return control(kern, h, k * w.settings.period, seen_state(h, x, k), YES[0], k == 0)
+    return ctl.control(kern, h, k * w.settings.period, seen_state(h, x, k), YES[0], k == 0)
 
 
 @njit(cache=True, inline="always")
-def sample_end(kern, h, k, n_samples):
+def sample_end(kern, h, ctl, k, n_samples):
     """Apply the faults, log sample k and advance the plant to k + 1. Status code."""
     w = h.w
     apply_faults(h, k, YES[0])
     log_sample(h, k, w.state.x)
     if k == n_samples:
         return FINISHED
-    code = plant_period(kern, h, k)
+    code = plant_period(kern, h, ctl, k)
     bad = first_bad_entry(h, w.state.x)
     w.report.state_index[0] = bad
     if code != RUNNING:
@@ -664,21 +690,34 @@ def sample_end(kern, h, k, n_samples):
     return DIVERGED if bad >= 0 else RUNNING
 
 
-def _run_samples(kern, h, k0, k1, n_samples):
-    """Samples k0..k1-1 of the loop: measure, control, log, plant.
+def _advance(kern, h, ctl, k0, k1, n_samples, part):
+    """Samples k0..k1-1 of the loop: measure, control, log, plant; or half of sample k0.
 
-    On a failure the rows up to the failing sample are complete and state.x
-    holds the state reached; the report holds the status, the last sample
-    logged and the offending state entry.
+    With ``part = WHOLE`` the samples run whole. A run whose law is a Python function
+    splits each sample at the law: ``BEGIN`` measures and controls sample k0 and
+    returns, the law writes Q, and ``END`` applies the faults, logs sample k0 and
+    advances the plant. One entry serves both kinds of run, so that the loop's code
+    is compiled once.
+
+    On a failure of whole samples the rows up to the failing sample are complete and
+    state.x holds the state reached; the report holds the status, the last sample
+    logged and the offending state entry. ``BEGIN`` and ``END`` return their status
+    and leave the report to the caller.
     """
     w = h.w
     rep = w.report
     for k in range(k0, k1):
-        code = sample_begin(kern, h, k)
-        if code != RUNNING:
-            log_sample(h, k, w.state.x)
-        else:
-            code = sample_end(kern, h, k, n_samples)
+        code = RUNNING
+        if part != END:
+            code = sample_begin(kern, h, ctl, k)
+            if part == BEGIN:
+                return code
+            if code != RUNNING:
+                log_sample(h, k, w.state.x)
+        if code == RUNNING:
+            code = sample_end(kern, h, ctl, k, n_samples)
+            if part == END:
+                return code
         if code != RUNNING:
             rep.status[0] = code
             rep.sample[0] = k
@@ -694,13 +733,13 @@ def _measure_only(kern, h):
     return RUNNING if measure(kern, h, w.state.x, w.state.Q) else SINGULAR
 
 
-def _control_only(kern, h, k, first):
+def _control_only(kern, h, ctl, k, first):
     """The controller alone at sample k on the measurements in w (the loop diagnosis' entry)."""
     w = h.w
-    return control(kern, h, k * w.settings.period, w.state.x, YES[0], first)
+    return ctl.control(kern, h, k * w.settings.period, w.state.x, YES[0], first)
 
 
-def _sample_map(kern, h, k, first):
+def _sample_map(kern, h, ctl, k, first):
     """One sample of the closed loop, (x_k, a_k) -> (x_k+1, a_k+1), in place (the loop
     diagnosis' entry). x is state.x; a the measured accelerations qdd[:n_r] and udd (under the
     input held before the sample). Control, the plant over the period, then the measurement at
@@ -712,49 +751,64 @@ def _sample_map(kern, h, k, first):
     nr = md.n_rigid[0]
     tip_values(md, x[nr:n], ms.u)
     tip_values(md, x[n + nr :], ms.ud)
-    code = control(kern, h, k * w.settings.period, x, YES[0], first)
+    code = ctl.control(kern, h, k * w.settings.period, x, YES[0], first)
     if code != RUNNING:
         return code
     apply_faults(h, k, YES[0])
-    code = plant_period(kern, h, k)
+    code = plant_period(kern, h, ctl, k)
     if code != RUNNING:
         return code
     return RUNNING if measure(kern, h, x, w.state.Q) else SINGULAR
 
 
-_COMPILED = {}
-
-
-def _example_type():
-    """The Numba type of every LoopWorkspace (one for every N and every run)."""
+@functools.cache
+def held_type():
+    """The Numba type of every HeldWorkspace (one for every N and every run)."""
     from spacerobot.model.parameters import Parameters
     from spacerobot.model.robot import Model
     from spacerobot.simulation.workspace import Settings, allocate
 
-    return numba.typeof(allocate(Settings.zero(), Model(Parameters(n_modes=1)), 1))
+    return bound.held_type(numba.typeof(allocate(Settings.zero(), Model(Parameters(n_modes=1)), 1)))
+
+
+def _signature(*extra, ctl=True):
+    """The signature of a loop entry: int64(LoopKernels, HeldWorkspace[, LoopControl], *extra)."""
+
+    def signature():
+        held = held_type()
+        control = (bound.loop_control_type(held),) if ctl else ()
+        return types.int64(LOOP_KERNELS_TYPE, held, *control, *extra)
+
+    return signature
+
+
+_I8, _B1 = types.int64, types.boolean
+#: The controller, compiled on its own with the signature of ``bound.control_type``.
+CONTROL = Entry(control, lambda: bound.control_type(held_type()).signature)
+#: The loop's entry points, compiled on first use with explicit signatures (cached for
+#: every N); see :func:`entry`.
+ENTRIES = {
+    "run": Entry(_advance, _signature(_I8, _I8, _I8, _I8)),
+    "measure": Entry(_measure_only, _signature(ctl=False)),
+    "control": Entry(_control_only, _signature(_I8, _B1)),
+    "map": Entry(_sample_map, _signature(_I8, _B1)),
+}
 
 
 def entry(name):
-    """A loop entry point compiled with an explicit signature (cached for every N).
+    """A loop entry point, compiled with an explicit signature (cached for every N).
 
-    ``run(kern, h, k0, k1, n_samples)``, ``begin(kern, h, k)``,
-    ``end(kern, h, k, n_samples)``, ``measure(kern, h)``,
-    ``control(kern, h, k, first)``, ``map(kern, h, k, first)``; each returns a
-    status code. ``kern`` is a LoopKernels (``bound.bind``), ``h`` the
-    HeldWorkspace of the run's LoopWorkspace (``bound.hold``): with both bound
-    once, entering costs about a microsecond.
+    ``run(kern, h, ctl, k0, k1, n_samples, part)`` is the loop of every simulation
+    (``part`` a ``codes.SamplePart``: whole samples, or the halves around a Python
+    law); the loop diagnosis adds ``measure(kern, h)``, ``control(kern, h, ctl, k,
+    first)`` and ``map(kern, h, ctl, k, first)``. Each returns a status code.
+    ``kern`` is a LoopKernels (``bound.bind``), ``h`` the HeldWorkspace of the run's
+    LoopWorkspace (``bound.hold``), ``ctl`` the controller (:func:`loop_control`):
+    with all bound once, entering costs about a microsecond.
     """
-    if name not in _COMPILED:
-        kern, held = LOOP_KERNELS_TYPE, bound.held_type(_example_type())
-        i8, b1 = types.int64, types.boolean
-        table = {
-            "run": (_run_samples, types.int64(kern, held, i8, i8, i8)),
-            "begin": (sample_begin.py_func, types.int64(kern, held, i8)),
-            "end": (sample_end.py_func, types.int64(kern, held, i8, i8)),
-            "measure": (_measure_only, types.int64(kern, held)),
-            "control": (_control_only, types.int64(kern, held, i8, b1)),
-            "map": (_sample_map, types.int64(kern, held, i8, b1)),
-        }
-        f, sig = table[name]
-        _COMPILED[name] = njit(sig, cache=True)(f)
-    return _COMPILED[name]
+    return ENTRIES[name].dispatcher
+
+
+def loop_control():
+    """The compiled controller bound for the loop (a ``bound.LoopControl``), once a process."""
+    return bound.bind_control(CONTROL.dispatcher, held_type())

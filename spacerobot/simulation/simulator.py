@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from spacerobot.codes import STATUS_MESSAGES, Redundancy, Status, TrackingLaw
+from spacerobot.codes import STATUS_MESSAGES, Redundancy, SamplePart, Status, TrackingLaw
 from spacerobot.control import controller, tracking, vibration
 from spacerobot.errors import ParameterError
 from spacerobot.model.description import Description
@@ -298,6 +298,7 @@ class Simulator:
         x[n + nr :] = ini.xi_rate
         self.kernels = bound.bind(model.kernels, compiled_law)
         self.held = bound.hold(w)
+        self.control = loop.loop_control()
         self.k = 0
         self.status = Status.RUNNING
         self.wall_time = 0.0
@@ -309,7 +310,15 @@ class Simulator:
         k1 = min(self.k + samples, self.n_samples + 1)
         t = time.perf_counter()
         if self.python_law is None:
-            code = loop.entry("run")(self.kernels, self.held, self.k, k1, self.n_samples)
+            code = loop.entry("run")(
+                self.kernels,
+                self.held,
+                self.control,
+                self.k,
+                k1,
+                self.n_samples,
+                int(SamplePart.WHOLE),
+            )
         else:
             code = self._advance_python(k1)
         self.wall_time += time.perf_counter() - t
@@ -319,18 +328,19 @@ class Simulator:
 
     def _advance_python(self, k1):
         """The loop with a Python law: compiled measurement and plant, the law in between."""
-        w, h, kern, law = self.w, self.held, self.kernels, self.python_law
-        begin, end = loop.entry("begin"), loop.entry("end")
+        w, h, kern, ctl, law = self.w, self.held, self.kernels, self.control, self.python_law
+        run, n_samples = loop.entry("run"), self.n_samples
+        BEGIN, END = int(SamplePart.BEGIN), int(SamplePart.END)
         T = self.scenario.simulation.period
         Q, rep = w.state.Q, w.report
         for k in range(self.k, k1):
-            code = begin(kern, h, k)
+            code = run(kern, h, ctl, k, k + 1, n_samples, BEGIN)
             if code == Status.RUNNING:
                 law(k * T, w.measurement.meas, w.tracking.law_params, Q)
                 nr = self.model.n_rigid
                 w.tracking.Q_r[:] = Q[:nr]  # its parts, for the logs
                 w.vibration.Q_ec[:] = Q[nr:]
-                code = end(kern, h, k, self.n_samples)
+                code = run(kern, h, ctl, k, k + 1, n_samples, END)
             if code != Status.RUNNING:
                 rep.status[0], rep.sample[0] = code, k
                 return code

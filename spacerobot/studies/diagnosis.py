@@ -291,7 +291,10 @@ class _Probe:
     def entry(self, name):
         """loop.entry(name) taking the LoopWorkspace itself (held at every call)."""
         f = loop.entry(name)
-        return lambda kern, w, *args: f(kern, bound.hold(w), *args)
+        if name == "measure":
+            return lambda kern, w: f(kern, bound.hold(w))
+        ctl = self.sim.control
+        return lambda kern, w, *args: f(kern, bound.hold(w), ctl, *args)
 
 
 def _fd_jacobian(f, z0, step):
