@@ -58,10 +58,14 @@ from numba import njit, types
 from spacerobot import simulation
 from spacerobot.control import controller, riccati, tracking, vibration, zoh
 from spacerobot.model import held
-from spacerobot.model.dynamics import forward_dynamics, repeat_forward_dynamics, rk4_step
+from spacerobot.model.dynamics import (
+    forward_dynamics_entry,
+    repeat_forward_dynamics,
+    rk4_step,
+)
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.robot import Robot
-from spacerobot.simulation import loop
+from spacerobot.simulation import bound, loop
 from spacerobot.simulation.bound import LOOP_KERNELS_TYPE
 from spacerobot.simulation.results import atomic_write, versions
 from spacerobot.simulation.scenario import load_scenario
@@ -478,7 +482,7 @@ def _loop_gain(Ad, Bd, R, X, Kd, ric, count):
     return s
 
 
-def _loop_control_impl(kern, h, x, Q_prev, warm, have_older, t, count):
+def _loop_control_impl(kern, h, lc, x, Q_prev, warm, have_older, t, count):
     """Measurement and controller of one sample (the loop's measure and control), `count`
     times, each from the loop's warm starts at that sample: warm = (4, nx, nx) stack of
     X, X_older and their Ad's (``Sample.warm``)."""
@@ -496,7 +500,7 @@ def _loop_control_impl(kern, h, x, Q_prev, warm, have_older, t, count):
         st.have_X[0] = 1
         st.have_X_older[0] = have_older
         loop.measure(kern, h, x, Q_prev)
-        code = loop.control(kern, h, t, x, True, False)
+        code = lc.control(kern, h, t, x, True, False)
         s += w.state.Q[0] + code
     return s
 
@@ -508,7 +512,8 @@ def _loop_control(h):
     """_loop_control_impl compiled with an explicit signature (cached on disk, every N)."""
     if "control" not in _LAZY:
         warm = numba.types.float64[:, :, ::1]
-        sig = f8(LOOP_KERNELS_TYPE, numba.typeof(h), VEC, VEC, warm, i8, f8, i8)
+        lc = bound.loop_control_type(numba.typeof(h))
+        sig = f8(LOOP_KERNELS_TYPE, numba.typeof(h), lc, VEC, VEC, warm, i8, f8, i8)
         d = njit(sig, cache=True)(_loop_control_impl)
         _refresh_if_stale(d)
         _LAZY["control"] = d
@@ -636,7 +641,10 @@ class Sample:
         self.sim, self.w, self.k = again, w, failed
         self.x, self.Q_prev = w.state.x.copy(), w.state.Q.copy()
         self._keep_warm_starts(w)
-        loop.entry("begin")(again.kernels, again.held, failed)  # fails in the Riccati solve
+        # fails in the Riccati solve
+        loop.entry("run")(
+            again.kernels, again.held, again.control, failed, failed + 1, failed + 1, loop.BEGIN
+        )
         X = scipy.linalg.solve_discrete_are(w.riccati.Ad, w.riccati.Bd, w.model.Qw, w.model.Rw)
         riccati.dare_gain(w.riccati.Ad, w.riccati.Bd, w.model.Rw, X, w.riccati.Kd, w.riccati.ric)
         w.state.X[:, :] = X
@@ -694,7 +702,7 @@ def bench_kernels(cfg, nm, sample, log=print):
             lambda c: repeat_forward_dynamics(
                 k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K, M, h, L, qdd, c
             ),
-            _py(lambda: held.forward(robot._held, q, qd, F, qdd)),
+            _py(lambda: held.forward(robot.held, q, qd, F, qdd)),
             _py(lambda: naive.forward_dynamics(nm, q, qd, Q)),
             None,
         ),
@@ -755,7 +763,7 @@ def bench_kernels(cfg, nm, sample, log=print):
     out["forward_dynamics_first_class"] = {
         "compiled_python_us": _median_us(
             _py(
-                lambda: forward_dynamics(
+                lambda: forward_dynamics_entry(
                     k.mass_matrix, k.velocity_term, q, qd, Q, p, model.K, M, h, L, qdd
                 )
             ),
@@ -1049,10 +1057,11 @@ def compiled_parts(cfg, sample, log=print):
     out["sum_of_parts"] = sum(out[p_] for p_ in PARTS)
     held = sample.sim.held
     ctl = _loop_control(held)
-    kern = sample.sim.kernels
+    kern, lc = sample.sim.kernels, sample.sim.control
     x_c = x0.copy()
     out["controller"] = _median_us(
-        lambda c: ctl(kern, held, x_c, Q_prev, sample.warm, sample.have_older, sample.t, c), cfg
+        lambda c: ctl(kern, held, lc, x_c, Q_prev, sample.warm, sample.have_older, sample.t, c),
+        cfg,
     )
     info["riccati_mode"] = "warm" if warm else "sda"
     log(

@@ -1,7 +1,12 @@
-"""``python -m spacerobot``: model summary."""
+"""``python -m spacerobot``: model summary; ``python -m spacerobot warmup``: compile ahead."""
 
 import sys
 
-from spacerobot.cli.summary import main
+if sys.argv[1:2] == ["warmup"]:
+    from spacerobot.cli.warmup import main
+
+    sys.exit(main(sys.argv[2:]))
+
+from spacerobot.cli.summary import main  # noqa: E402
 
 sys.exit(main())

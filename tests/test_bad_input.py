@@ -589,6 +589,7 @@ def no_runs(monkeypatch):
 
     monkeypatch.setattr(sim, "run_scenario", refuse)
     monkeypatch.setattr(sim, "run_known_target", refuse)
+    monkeypatch.setattr(sim, "warm_up", lambda runs, compiling: None)  # compiles nothing
 
 
 def _run(argv, capsys):

@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 import time
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "Compiling"]
 
 
 class Progress:
@@ -77,3 +77,43 @@ class Progress:
             self.bar = None
         elif self.lines:
             self._line(self.done, self.total, time.perf_counter())
+
+    def write(self, line):
+        """A line of text that does not break the bar."""
+        if self.bar is not None:
+            self.bar.write(line, file=self.stream)
+        else:
+            self.stream.write(line + "\n")
+            self.stream.flush()
+
+
+class Compiling:
+    """What compiles, said as it happens: the warmup's parts and Numba's own compilations.
+
+    ``with Compiling() as c:`` renders the reports of ``spacerobot.simulation.warmup.ensure``
+    (``c.report``, ``c.progress``) and, while the block runs, of a
+    ``spacerobot.compiling.CompileLog`` (a compilation the warmup did not cover), one
+    line each, so that no cold compile is silent for more than its heartbeat (10 s).
+    """
+
+    def __init__(self, stream=None, heartbeat=10.0):
+        self.bar = Progress("compiling", unit="parts", stream=stream, every=heartbeat)
+        self.heartbeat = heartbeat
+        self.log = None
+
+    def report(self, line):
+        self.bar.write(f"  {line}")
+
+    def progress(self, done, total):
+        self.bar(done, total)
+
+    def __enter__(self):
+        from spacerobot.compiling import CompileLog
+
+        self.log = CompileLog(report=self.report, heartbeat=self.heartbeat).__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        self.log.__exit__(*exc)
+        self.bar.close()
+        return False

@@ -25,13 +25,13 @@ from spacerobot.cli.common import (
     positive_number,
     run_reporting_errors,
 )
-from spacerobot.cli.progress import Progress
+from spacerobot.cli.progress import Compiling, Progress
 from spacerobot.errors import ParameterError, ScenarioError, SolverError
 from spacerobot.model.description import Description
 from spacerobot.studies import reproduction
-from spacerobot.studies.known_target import KnownScenario, load_any, run_known_target
+from spacerobot.studies.known_scenario import KnownScenario, load_any
 
-__all__ = ["main", "run_scenario", "EXIT_STATUS"]
+__all__ = ["main", "run_scenario", "run_known_target", "warm_up", "EXIT_STATUS"]
 
 #: The exit status, as ``--help`` states it.
 EXIT_STATUS = """exit status: for one scenario, 0 when the run reached its end and 1 when it
@@ -235,6 +235,11 @@ def _build_parser():
         metavar="H",
         help="estimated run time a run may take [h] (default 24)",
     )
+    ap.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="check the scenario and list the runs and what they would compile, run nothing",
+    )
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     return ap
 
@@ -381,6 +386,7 @@ def _main(args):
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     runs = []  # (label, scenario, output folder, variant)
     reproducing = source in ("case1", "case2")
+    out_root = None  # case1 / case2: the folder of every variant's outputs
     if reproducing:
         out_root = Path(args.out or f"runs/{source}-{stamp}")
         if not args.diagnose:
@@ -470,6 +476,53 @@ def _main(args):
                     f"--diagnose {late[0]!r}: expected times within the duration "
                     f"{sc.simulation.duration!r} s of {sc.name}"
                 )
+    if args.dry_run:
+        return _dry_run(runs)
+    with Compiling() as compiling:
+        warm_up(runs, compiling)
+        return _run_all(args, runs, reproducing, case, limits, out_root)
+
+
+def run_known_target(sc, out_dir, plots=True):
+    """``spacerobot.studies.known_target.run_known_target`` (imported when a run needs it)."""
+    from spacerobot.studies.known_target import run_known_target as run
+
+    return run(sc, out_dir, plots=plots)
+
+
+def warm_up(runs, compiling):
+    """Compile ahead, in parallel, what the runs need and the cache does not hold yet."""
+    from spacerobot.simulation import warmup
+    from spacerobot.studies.known_scenario import compile_parts_of as parts_of
+
+    parts = [part for _, sc, _, _ in runs for part in parts_of(sc)]
+    warmup.ensure(parts, report=compiling.report, progress=compiling.progress)
+
+
+def _dry_run(runs):
+    """``--dry-run``: each run checked and listed, with what it would compile; nothing run."""
+    from spacerobot.simulation import warmup
+    from spacerobot.studies.known_scenario import compile_parts_of as parts_of
+
+    parts = []
+    for label, sc, out, _ in runs:
+        print(f"{label}: {sc.name}, outputs into {out}")
+        parts += parts_of(sc)
+    todo = warmup.pending(parts)
+    if todo:
+        seconds, source = warmup.estimate(todo, warmup.workers_for(todo))
+        print(
+            f"would compile first: {', '.join(p.key for p in todo)} (about {seconds:.0f} s on "
+            f"{source})"
+        )
+    else:
+        print("compiled code: all in the cache")
+    return 0
+
+
+def _run_all(args, runs, reproducing, case, limits, out_root):
+    """Run every run of the command (or diagnose it) and print the closing table."""
+    if args.diagnose:
         return _diagnose(runs, args.diagnose)
     rows, results, judged, extra = [], {}, [], {}
     for label, sc, out, variant in runs:

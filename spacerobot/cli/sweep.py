@@ -101,6 +101,7 @@ def _main(args):
         resume=args.resume,
         progress=bar,
         save_runs=args.save_runs,
+        log=bar.write,
     )
     bar.close()
     if not args.no_plots and result.rows:

@@ -27,9 +27,8 @@ import numpy as np
 
 from spacerobot import planning
 from spacerobot.control.controller import measurement_layout
-from spacerobot.errors import ScenarioError
 from spacerobot.model.description import Description
-from spacerobot.model.parameters import Parameters
+from spacerobot.model.kernels import SIGNATURES
 from spacerobot.planning.perturbation import (
     FirstOrderSystem,
     ZeroOrderMotion,
@@ -39,25 +38,11 @@ from spacerobot.planning.perturbation import (
     simulate_first_order,
     weights,
 )
-from spacerobot.simulation import simulate
+from spacerobot.simulation import simulate, warmup
 from spacerobot.simulation.metrics import robot_of
 from spacerobot.simulation.results import atomic_write, versions, write_text
-from spacerobot.simulation.scenario import (
-    Document,
-    Initial,
-    Scenario,
-    Section,
-    Simulation,
-    any_vector,
-    boolean,
-    choice,
-    document_values,
-    finite,
-    integer,
-    nonnegative,
-    positive,
-    section_field,
-)
+from spacerobot.simulation.scenario import Initial, Scenario, Simulation
+from spacerobot.studies.known_scenario import KnownScenario, load_any, planning_kinematics
 
 __all__ = [
     "KnownScenario",
@@ -68,116 +53,6 @@ __all__ = [
     "open_loop_law",
     "load_any",
 ]
-
-KIND = "known-target"
-
-
-@dataclass(frozen=True)
-class PlanSection(Section):
-    """The optimal plan of Sec. 3.1 (desired output Eq. 3.41)."""
-
-    c: tuple = section_field(
-        tuple(planning.CASES[1]),
-        any_vector(),
-        "q(0) = [x0, y0, th1, th2, th3] (Sec. 3.4; th0 = 0); [x0, y0, th1, ..., th_L] on a chain",
-    )
-    method: str = section_field("homotopy", choice("homotopy", "newton"), "solver of Eq. (3.30)")
-    formulation: str = section_field("euler", choice("euler", "pontryagin"), "Eq. (3.21) or (3.14)")
-    n_steps: int = section_field(1000, integer(10), "RK4 steps of the plan on [0, t_f]")
-
-
-@dataclass(frozen=True)
-class ControlSection(Section):
-    """Vibration and perturbation control of Secs. 3.3 and 3.4 (ii)."""
-
-    position_weight: float = section_field(1.0e4, nonnegative, "Q on q1 (Sec. 3.4)")
-    velocity_weight: float = section_field(0.0, nonnegative, "Q on qd1 (Sec. 3.4)")
-    r_weight: float = section_field(1.0, positive, "R = r I")
-    xi: float = section_field(
-        0.01, finite, "initial xi of the first-order state (docs/model.md §7)"
-    )
-    grid: int = section_field(501, integer(3), "design grid points on [0, t_f]")
-    riccati_substeps: int = section_field(
-        2, integer(1), "exact Hamiltonian steps per grid interval"
-    )
-
-
-@dataclass(frozen=True)
-class NonlinearSection(Section):
-    """F0 + F1 applied to the full nonlinear model (the Chapter 4 simulator)."""
-
-    enabled: bool = section_field(True, boolean, "run the nonlinear comparison")
-    period: float = section_field(0.001, positive, "sampling period of F1's feedback [s]")
-    substeps: int = section_field(4, integer(1), "RK4 steps per period")
-
-
-@dataclass(frozen=True)
-class KnownScenario(Document):
-    name: str = "known"
-    description: str = ""
-    robot: Parameters | Description = field(default_factory=Parameters)
-    plan: PlanSection = field(default_factory=PlanSection)
-    control: ControlSection = field(default_factory=ControlSection)
-    simulation: NonlinearSection = field(default_factory=NonlinearSection)
-
-    SECTIONS = {"plan": PlanSection, "control": ControlSection, "simulation": NonlinearSection}
-    KIND = KIND
-
-    @classmethod
-    def from_dict(cls, document, source="<dict>"):
-        if document.get("kind", KIND) != KIND:
-            raise ScenarioError(f"{source}: kind = {document['kind']!r}: expected {KIND!r}")
-        values = document_values(document, source, cls.SECTIONS, extra=("kind",))
-        robot = values.get("robot")
-        if robot is not None and not isinstance(robot, Parameters):
-            problem = chapter3_problem(robot)
-            if problem is not None:
-                raise ScenarioError(
-                    f"{source}: robot.description = {robot.source or robot.name!r}: the Chapter 3 "
-                    f"planner and its first-order system are not available for this robot: "
-                    f"{problem}"
-                )
-        n = planning_kinematics(Parameters() if robot is None else robot).n
-        plan = values.get("plan", PlanSection())
-        if len(plan.c) != n:
-            given = document["plan"]["c"] if "plan" in values and "c" in document["plan"] else None
-            c = list(plan.c) if given is None else given
-            of = ""
-            if robot is not None and not isinstance(robot, Parameters):
-                names = ", ".join(["x0", "y0"] + [f"th{i}" for i in range(1, n - 1)])
-                of = (
-                    f": the Chapter 3 planner and its first-order system run on the planning "
-                    f"coordinates [{names}] of robot.description = "
-                    f"{robot.source or robot.name!r} (chain {robot.chain.key})"
-                )
-            raise ScenarioError(f"{source}: plan.c = {c!r}: expected a list of {n} numbers{of}")
-        return cls(**values)
-
-
-def planning_kinematics(robot) -> planning.PlanningKinematics:
-    """The planning kinematics (Eq. 3.40 with L0) of a scenario's robot (Parameters or a
-    Description)."""
-    if isinstance(robot, Description):
-        return planning.PlanningKinematics.from_description(robot)
-    return planning.PlanningKinematics.from_parameters(robot)
-
-
-def chapter3_problem(description):
-    """Why the known-target study cannot run on a description, or None if it can.
-
-    The plan needs at least two links (a redundant coordinate to resolve, Sec.
-    3.1) and the first-order design (Eqs. 3.32-3.39) a flexible link whose
-    vibration it controls. (The real forces ``F0 = G^-1 Q0``, Eq. 2.17, also
-    need a nonsingular G: the scenario's robot description is checked for it.)
-    """
-    if len(description.links) < 2:
-        return (
-            f"{len(description.links)} link: the planner resolves the redundancy of at least "
-            "two links (n = L + 2 > 3 planning coordinates)"
-        )
-    if not description.modes():
-        return "no flexible link: there is no vibration for the first-order design to control"
-    return None
 
 
 def _interpolate(t_grid, values, t):
@@ -461,19 +336,66 @@ def run_known_target(sc: KnownScenario, out_dir=None, plots=True) -> KnownTarget
     return result
 
 
+def compile_parts(sc: KnownScenario):
+    """The independently compiled parts a known-target run needs (``simulation.warmup``).
+
+    The planner (its shooting map, for this scenario's method, formulation and
+    chain), the perturbation kernels of the chain and, when the nonlinear check
+    runs, the parts of the closed loop.
+    """
+    here = "spacerobot.studies.known_target"
+    chain = planning_kinematics(sc.robot).n
+    parts = [
+        warmup.Part(
+            f"planner n={chain} {sc.plan.method} {sc.plan.formulation}",
+            "planner",
+            "the planner",
+            f"{here}:compile_planner",
+            (sc,),
+        ),
+        warmup.Part(
+            f"perturbation {warmup.chain_key(sc.robot)}",
+            "perturbation",
+            "the perturbation kernels",
+            f"{here}:compile_perturbation",
+            (sc.robot,),
+        ),
+    ]
+    if sc.simulation.enabled:
+        parts += warmup.loop_parts(sc.robot)
+    return parts
+
+
+def compile_planner(sc: KnownScenario):
+    """Plan `sc` once (the shooting map compiles for its method, formulation and chain)."""
+    planning.Planner(
+        sc.plan.c,
+        formulation=sc.plan.formulation,
+        n_steps=sc.plan.n_steps,
+        kinematics=planning_kinematics(sc.robot),
+    ).solve(method=sc.plan.method)
+
+
+def compile_perturbation(robot):
+    """The perturbation kernels of `robot`'s chain, for the arrays the design passes."""
+    kernels = robot_of(robot).model.kernels
+    for name in PERTURBATION_KERNELS:
+        # the argument types alone: the key under which a call from Python finds it cached
+        getattr(kernels, name).compile(SIGNATURES[name].signature.args)
+
+
+#: The kernels of the first-order system (Eqs. B.1-B.5), called from Python.
+PERTURBATION_KERNELS = (
+    "perturbation_mass",
+    "perturbation_damping",
+    "perturbation_stiffness",
+    "disturbance",
+)
+
+
 def _desired_angles(planner, t):
     """Desired [x, y, th3] (th3 = arccos psi) for drawing the target."""
     y, _, _ = planner.desired.sample(np.asarray(t))
     y = np.array(y, dtype=float)
     y[:, 2] = np.arccos(np.clip(y[:, 2], -1, 1))
     return y
-
-
-def load_any(name_or_path):
-    """A Chapter 4 Scenario or a Chapter 3 KnownScenario, by the file's ``kind``."""
-    from spacerobot.simulation.scenario import load_scenario, read_document
-
-    document = read_document(name_or_path)
-    if document.get("kind") == "known-target":
-        return KnownScenario.from_dict(document, source=str(name_or_path))
-    return load_scenario(name_or_path)

@@ -677,16 +677,10 @@ def _client(scheduler, workers):
             yield client
 
 
-def _warm_cache(run):
-    """Compile (or load) the loop and the first run's kernels in this process.
+def _parts(run):
+    from spacerobot.studies.known_scenario import compile_parts_of
 
-    The local workers then load them from the shared Numba cache instead of
-    each compiling them (about two minutes each on a cold cache).
-    """
-    sc = run.scenario
-    with contextlib.suppress(ScenarioError, ParameterError):  # the run itself will report it
-        sc = sc.override("simulation.duration", sc.simulation.period)
-    run_one(Run(run.index, run.values, sc), Docking())  # one sample, never raises
+    return compile_parts_of(run.scenario)
 
 
 def run_sweep(
@@ -698,6 +692,7 @@ def run_sweep(
     progress=None,
     save_runs=False,
     runner=run_one,
+    log=None,
 ):
     """Run every pending run of `spec` and fill `out`/results.csv as they finish.
 
@@ -717,6 +712,8 @@ def run_sweep(
         the workers must see `out`).
     runner : callable(run, success, save_dir) -> row
         The function that computes a row (default :func:`run_one`).
+    log : callable(str), optional
+        Told what compiles before the first runs, as it happens.
 
     Returns
     -------
@@ -746,11 +743,24 @@ def run_sweep(
                 state.add(row)
                 report()
         elif pending:
-            from distributed import as_completed
+            try:
+                from distributed import as_completed
+            except ImportError:
+                raise ParameterError(
+                    "a sweep on Dask workers needs Dask: expected spacerobot installed with "
+                    "its sweep extra (pip install 'spacerobot[sweep]'), or --workers 0 to run "
+                    "the sweep in this process"
+                ) from None
 
-            if not scheduler:
-                _warm_cache(pending[0])
+            parts = _parts(pending[0])
+            if not scheduler:  # both cores compile into the cache the local workers share
+                from spacerobot.simulation import warmup
+
+                warmup.ensure(parts, report=log)
             with _client(scheduler, workers) as client:
+                from spacerobot.studies.warm_workers import WarmupPlugin
+
+                client.register_plugin(WarmupPlugin(parts))
                 futures = {}
                 for run in pending:
                     save = out / "runs" / run.id if save_runs else None

@@ -1,0 +1,383 @@
+"""Compile what a run needs before it runs: independent parts in parallel processes.
+
+A run's compiled code falls into parts that Numba compiles independently of
+each other, because they meet only through first-class function types and
+the held workspace's type: the closed loop (``loop.entry("run")``, which
+takes the kernels and the controller as arguments), the controller
+(``loop.CONTROL``), the kernels of one chain as the loop calls
+them (``bound.bind``), the held workspace (``bound.hold``) and, for Chapter 3,
+the planner and the perturbation kernels (``spacerobot.studies.known_target``).
+On a cold cache :func:`ensure` compiles the parts a run needs in worker
+processes, as many at once as the machine has cores, into Numba's shared
+on-disk cache; the run then loads them. Each part leaves a stamp in the cache
+folder (keyed by the package's sources, like the folder itself), so a warm
+cache costs a few file checks. A part that fails to compile here is left to
+the run, which compiles it (and reports any error) itself.
+
+``python -m spacerobot warmup`` runs it for chosen scenarios; ``python -m
+spacerobot.sim`` does it by itself before its first run; the sweeps do it on
+each Dask worker (``spacerobot.studies.sweep``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import time
+from dataclasses import dataclass
+
+from spacerobot import cache
+
+__all__ = [
+    "Part",
+    "WarmupResult",
+    "loop_parts",
+    "chain_key",
+    "ensure",
+    "pending",
+    "compile_part",
+    "estimate",
+]
+
+#: Seconds each kind of part takes to compile on the project's 2-core machine, one
+#: process per core (``python -m spacerobot warmup case1`` prints them; the figures
+#: measured on this machine replace them once it has compiled a part).
+ESTIMATES = {
+    "loop": 30.0,
+    "control": 40.0,
+    "hold": 12.0,
+    "kernels": 25.0,
+    "perturbation": 25.0,
+    "planner": 15.0,
+}
+
+
+@dataclass(frozen=True)
+class Part:
+    """One independently compiled part of what a run needs.
+
+    Attributes
+    ----------
+    key : str
+        Names the part and what it is compiled for (``"kernels F5-F5-R"``).
+    kind : str
+        A key of :data:`ESTIMATES`.
+    what : str
+        For people: ``"the closed loop"``.
+    target : str
+        ``"module:function"`` that compiles it, called with `args` (in a worker process:
+        both must be importable and picklable).
+    args : tuple
+    """
+
+    key: str
+    kind: str
+    what: str
+    target: str
+    args: tuple = ()
+
+
+@dataclass
+class WarmupResult:
+    """What :func:`ensure` did.
+
+    Attributes
+    ----------
+    compiled : dict of str to float
+        Part key -> seconds it took (in its worker).
+    failed : dict of str to str
+        Part key -> why it could not be compiled ahead (the run compiles it).
+    wall : float
+        Seconds from start to end.
+    """
+
+    compiled: dict
+    failed: dict
+    wall: float
+
+    @property
+    def success(self):
+        return not self.failed
+
+
+def loop_parts(robot):
+    """The parts of a Chapter 4 run on `robot` (Parameters or a Description)."""
+    chain = chain_key(robot)
+    here = "spacerobot.simulation.warmup"
+    return [
+        Part("loop", "loop", "the closed loop", f"{here}:compile_loop"),
+        Part("control", "control", "the controller", f"{here}:compile_control"),
+        Part("hold", "hold", "the held workspace", f"{here}:compile_hold"),
+        Part(
+            f"kernels {chain}",
+            "kernels",
+            f"the kernels of the chain {chain}",
+            f"{here}:compile_loop_kernels",
+            (robot,),
+        ),
+    ]
+
+
+def chain_key(robot):
+    """The chain key of a scenario's robot (Parameters or a Description): ``F5-F5-R``."""
+    from spacerobot.model.description import Description
+
+    if isinstance(robot, Description):
+        return robot.chain.key
+    from spacerobot.model.chain import Chain
+
+    return Chain.dissertation(robot.n_modes).key
+
+
+def compile_loop():
+    """The loop's entry point (``loop.entry("run")``): measurement, plant, logs and faults."""
+    from spacerobot.simulation import loop
+
+    loop.entry("run")
+
+
+def compile_control():
+    """The controller the loop calls through a pointer (``loop.CONTROL``), bound."""
+    from spacerobot.simulation import loop
+
+    loop.loop_control()
+
+
+def compile_hold():
+    """Holding a LoopWorkspace (``bound.hold``): one type for every run."""
+    from spacerobot.model.parameters import Parameters
+    from spacerobot.model.robot import Model
+    from spacerobot.simulation import bound
+    from spacerobot.simulation.workspace import Settings, allocate
+
+    bound.hold(allocate(Settings.zero(), Model(Parameters(n_modes=1)), 1))
+
+
+def compile_loop_kernels(robot):
+    """The kernels the loop calls, compiled as the loop takes them (``bound.bind``), and the
+    output map."""
+    from spacerobot.control.controller import no_law
+    from spacerobot.model.kernels import SIGNATURES
+    from spacerobot.simulation import bound
+    from spacerobot.simulation.simulator import model_of
+
+    kernels = model_of(robot).kernels
+    bound.bind(kernels, no_law)
+    # and the output map the run's measures call from Python (the argument types alone:
+    # the key under which such a call finds it cached)
+    for name in ("end_effector", "jacobian"):
+        getattr(kernels, name).compile(SIGNATURES[name].signature.args)
+
+
+# -- stamps and estimates --
+
+
+def _stamp_folder():
+    """``warm/`` in the Numba cache folder (NUMBA_CACHE_DIR if set, else the package's)."""
+    folder = os.environ.get("NUMBA_CACHE_DIR") or cache.configure_numba()
+    if folder is None:
+        return None
+    from pathlib import Path
+
+    return Path(folder) / "warm"
+
+
+def _stamp(part):
+    folder = _stamp_folder()
+    if folder is None:
+        return None
+    name = "".join(c if c.isalnum() or c in "-." else "_" for c in part.key)
+    return folder / f"{name}-{cache.source_digest()}.json"
+
+
+def pending(parts):
+    """The parts whose stamp is missing (all of them where there is no cache folder)."""
+    out = []
+    for p in _unique(parts):
+        stamp = _stamp(p)
+        if stamp is None or not stamp.is_file():
+            out.append(p)
+    return out
+
+
+def _times_file():
+    return cache.cache_root() / "compile-times.json"
+
+
+def _measured():
+    try:
+        return json.loads(_times_file().read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _record(times):
+    """Keep the measured seconds per kind (the largest of this warmup) for later estimates."""
+    with contextlib.suppress(OSError, ValueError):
+        known = _measured()
+        known.update(times)
+        path = _times_file()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(known, indent=1, sort_keys=True) + "\n")
+        os.replace(tmp, path)
+
+
+def estimate(parts, workers):
+    """(seconds, source): the wall time to compile `parts` on `workers` processes.
+
+    Each part's time is the one last measured on this machine for its kind, else
+    :data:`ESTIMATES`; the parts go longest first to the least loaded process.
+    """
+    measured = _measured()
+    times = sorted((measured.get(p.kind, ESTIMATES.get(p.kind, 20.0)) for p in parts), reverse=True)
+    loads = [0.0] * max(1, workers)
+    for t in times:
+        loads[loads.index(min(loads))] += t
+    source = "this machine" if all(p.kind in measured for p in parts) else "a 2-core machine"
+    return max(loads), source
+
+
+def compile_part(part):
+    """Compile one part in this process and leave its stamp; returns the seconds it took."""
+    import importlib
+    import warnings
+
+    warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
+    start = time.perf_counter()
+    module, _, name = part.target.partition(":")
+    getattr(importlib.import_module(module), name)(*part.args)
+    seconds = time.perf_counter() - start
+    stamp = _stamp(part)
+    if stamp is not None:
+        with contextlib.suppress(OSError):
+            stamp.parent.mkdir(parents=True, exist_ok=True)
+            stamp.write_text(json.dumps({"key": part.key, "seconds": seconds}) + "\n")
+    return seconds
+
+
+def workers_for(parts):
+    """Processes to compile `parts` with: one per core, at most one per part."""
+    return max(1, min(len(parts), os.cpu_count() or 1))
+
+
+def ensure(parts, report=None, progress=None, heartbeat=10.0, parallel=True):
+    """Compile the parts of `parts` that are not in the cache yet.
+
+    Parameters
+    ----------
+    parts : list of Part
+    report : callable, optional
+        Called with a line of text: what compiles, about how long it takes and
+        where it is cached before it starts, each part as it is done, and every
+        `heartbeat` seconds while nothing else was said.
+    progress : callable(done, total), optional
+    parallel : bool
+        One worker process per core (spawned); False compiles in this process.
+
+    Returns
+    -------
+    WarmupResult
+    """
+    start = time.perf_counter()
+    todo = pending(parts)
+    result = WarmupResult({}, {}, 0.0)
+    if not todo:
+        return result
+    say = report or (lambda line: None)
+    workers = workers_for(todo) if parallel else 1
+    seconds, source = estimate(todo, workers)
+    folder = _stamp_folder()
+    where = f"; cached in {folder.parent}" if folder is not None else ""
+    how = f"{workers} processes" if workers > 1 else "1 process"
+    say(
+        f"compiling {_listing(todo)} (first use; about {_duration(seconds)} on {source}, "
+        f"{how}){where}"
+    )
+    if progress:
+        progress(0, len(todo))
+    if workers == 1:
+        for part in todo:
+            _run_here(part, result, say)
+            if progress:
+                progress(len(result.compiled) + len(result.failed), len(todo))
+    else:
+        _run_parallel(todo, workers, result, say, progress, heartbeat, start)
+    result.wall = time.perf_counter() - start
+    kinds = {}
+    for part in todo:
+        if part.key in result.compiled:
+            kinds[part.kind] = max(kinds.get(part.kind, 0.0), result.compiled[part.key])
+    _record(kinds)
+    return result
+
+
+def _unique(parts):
+    seen, out = set(), []
+    for p in parts:
+        if p.key not in seen:
+            seen.add(p.key)
+            out.append(p)
+    return out
+
+
+def _listing(parts):
+    names = [p.what for p in parts]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+
+def _duration(seconds):
+    if seconds < 90:
+        return f"{10 * max(1, round(seconds / 10))} s"
+    return f"{max(2, round(seconds / 60))} min"
+
+
+def _run_here(part, result, say):
+    from spacerobot.compiling import CompileLog
+
+    try:
+        with CompileLog(report=say):
+            result.compiled[part.key] = compile_part(part)
+    except Exception as exc:  # the run compiles it and reports the error
+        result.failed[part.key] = f"{type(exc).__name__}: {exc}"
+        say(f"could not compile {part.what} ahead ({result.failed[part.key]}); the run will")
+
+
+def _run_parallel(todo, workers, result, say, progress, heartbeat, start):
+    import concurrent.futures as cf
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    order = sorted(todo, key=lambda p: -ESTIMATES.get(p.kind, 20.0))  # longest first
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        futures = {pool.submit(compile_part, p): p for p in order}
+        waiting = set(futures)
+        last = time.perf_counter()
+        while waiting:
+            done, waiting = cf.wait(waiting, timeout=1.0, return_when=cf.FIRST_COMPLETED)
+            now = time.perf_counter()
+            for f in done:
+                part = futures[f]
+                try:
+                    result.compiled[part.key] = f.result()
+                    say(
+                        f"compiled {part.what} in {result.compiled[part.key]:.0f} s "
+                        f"({len(result.compiled) + len(result.failed)}/{len(todo)})"
+                    )
+                except Exception as exc:
+                    result.failed[part.key] = f"{type(exc).__name__}: {exc}"
+                    say(
+                        f"could not compile {part.what} ahead ({result.failed[part.key]}); "
+                        "the run will"
+                    )
+                last = now
+                if progress:
+                    progress(len(result.compiled) + len(result.failed), len(todo))
+            if waiting and now - last >= heartbeat:
+                running = [futures[f] for f in waiting if f.running()] or [
+                    futures[f] for f in waiting
+                ]
+                names = _listing(running)
+                say(f"still compiling {names} ({now - start:.0f} s so far)")
+                last = now

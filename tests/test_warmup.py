@@ -1,0 +1,129 @@
+"""Compiling ahead (spacerobot.simulation.warmup) and saying what compiles (spacerobot.compiling).
+
+The parts here are tiny compiled functions of this file, so that the checks of the
+machinery (parallel worker processes, stamps, failures, the heartbeat) take seconds.
+The real parts are compiled by every run of the suite through the commands.
+"""
+
+import time
+
+import pytest
+from numba import njit
+
+from spacerobot.compiling import CompileLog, profile_table
+from spacerobot.simulation import warmup
+
+
+@njit
+def _tiny(x):
+    return 2.0 * x + 1.0
+
+
+def compile_tiny(seed):
+    """A part's target: compile a fresh function (a new one per seed, so it always compiles)."""
+    f = njit(lambda x: _tiny(x) + seed)
+    assert f(1.0) == 3.0 + seed
+
+
+def slow_part(seconds):
+    time.sleep(seconds)
+
+
+def failing_part():
+    raise RuntimeError("this part cannot be compiled")
+
+
+def _part(key, target, *args):
+    return warmup.Part(key, "test", f"the part {key}", f"{__name__}:{target}", args)
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    """An empty cache folder of our own for the stamps and the measured times."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    return tmp_path
+
+
+def test_parts_compile_in_worker_processes_once(cache):
+    parts = [_part("a", "compile_tiny", 1.0), _part("b", "compile_tiny", 2.0)]
+    lines = []
+    result = warmup.ensure(parts, report=lines.append, parallel=True)
+    assert result.success and set(result.compiled) == {"a", "b"}
+    assert lines[0].startswith("compiling the part a and the part b (first use; about ")
+    assert "2 processes" in lines[0] and str(cache / "numba") in lines[0]
+    assert any(line.startswith("compiled the part a in") for line in lines)
+    # stamped: a second call compiles nothing and says nothing
+    assert warmup.pending(parts) == []
+    again = []
+    assert warmup.ensure(parts, report=again.append).compiled == {} and again == []
+    # the measured time replaces the shipped estimate of the kind
+    seconds, source = warmup.estimate([_part("c", "compile_tiny", 3.0)], 1)
+    assert source == "this machine" and seconds < warmup.ESTIMATES.get("test", 20.0)
+
+
+def test_a_part_that_fails_is_reported_and_left_to_the_run(cache):
+    parts = [_part("bad", "failing_part"), _part("good", "compile_tiny", 4.0)]
+    lines = []
+    result = warmup.ensure(parts, report=lines.append)
+    assert not result.success
+    assert "RuntimeError: this part cannot be compiled" in result.failed["bad"]
+    assert "good" in result.compiled
+    assert any("could not compile the part bad ahead" in line for line in lines)
+    assert warmup.pending(parts) == [parts[0]]  # not stamped: tried again next time
+
+
+def test_nothing_is_silent_for_longer_than_the_heartbeat(cache):
+    lines = []
+    warmup.ensure(
+        [_part("slow", "slow_part", 2.5), _part("quick", "compile_tiny", 5.0)],
+        report=lines.append,
+        heartbeat=0.5,
+    )
+    assert any(line.startswith("still compiling the part slow (") for line in lines), lines
+
+
+def test_in_this_process_too(cache):
+    lines = []
+    result = warmup.ensure(
+        [_part("here", "compile_tiny", 6.0)], report=lines.append, parallel=False
+    )
+    assert result.success and "1 process" in lines[0]
+    # the compilation itself is said by the CompileLog that ensure runs it under
+    assert any(
+        line.startswith("compiled test_warmup.compile_tiny.<locals>.<lambda>") for line in lines
+    )
+
+
+def test_the_compile_log_records_and_reports_compilations():
+    lines = []
+    with CompileLog(report=lines.append, heartbeat=0.0) as log:
+        f = njit(lambda x: _tiny(x) * 3.0)
+        assert f(1.0) == 9.0
+    names = [c.name for c in log.compilations]
+    assert any(name.endswith("<lambda>") for name in names)
+    top = [c for c in log.compilations if c.depth == 0]
+    assert len(top) == 1 and log.total == pytest.approx(top[0].inclusive)
+    assert all(c.exclusive <= c.inclusive + 1e-12 for c in log.compilations)
+    assert lines[0].startswith("compiling ") and lines[-1].startswith("compiled ")
+    rows = profile_table(log)
+    assert abs(sum(share for *_, share in rows) - 1.0) < 1e-9
+    # a function that is compiled already compiles nothing
+    with CompileLog() as again:
+        f(2.0)
+    assert again.compilations == []
+
+
+def test_every_run_lists_its_parts():
+    """A Chapter 4 run needs the loop, the controller, the held workspace and its chain's
+    kernels; a known-target run the planner and the perturbation kernels too."""
+    from spacerobot.studies.known_scenario import compile_parts_of, load_any
+
+    ch4 = {p.key for p in compile_parts_of(load_any("unknown-case1"))}
+    assert ch4 == {"loop", "control", "hold", "kernels F5-F5-R"}
+    known = {p.key for p in compile_parts_of(load_any("known-case1"))}
+    assert ch4 < known and {"perturbation F5-F5-R", "planner n=5 homotopy euler"} < known
+    chain = {
+        p.key for p in compile_parts_of(load_any("dock-three-link").override("robot.n_modes", 3))
+    }
+    assert "kernels R-F3-R" in chain
