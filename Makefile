@@ -2,12 +2,14 @@
 PYTHON ?= python3
 N_MODES ?= 1 2 3 4 5 6 7 8
 
-.PHONY: help install derive test test-fast lint summary bench sweeps convergence clean
+.PHONY: help install test-deps derive test test-fast lint summary bench sweeps convergence warmup clean
 
 help:
-	@echo "make install   install the package with its test dependencies (editable)"
+	@echo "make install   install the package to run it (editable; sweeps on Dask: pip install -e '.[sweep]')"
+	@echo "make test-deps install the test and lint tools (make test and make lint do it when missing)"
 	@echo "make derive    regenerate generated/ from derive/ (N_MODES='1 2 3 4 5 6 7 8')"
-	@echo "make test      run the whole test suite"
+	@echo "make test      run the whole test suite (2 processes)"
+	@echo "make warmup    compile what case1 runs, ahead, on every core"
 	@echo "make test-fast the test suite without the tests marked slow"
 	@echo "make summary   print the model summary (sizes, frequencies, kernel timings)"
 	@echo "make bench     run the benchmark: prints a table, writes bench.json and bench_modes.png"
@@ -18,15 +20,20 @@ help:
 	@echo "               XDG_CACHE_HOME/spacerobot, ~/.cache/spacerobot by default)"
 
 install:
-	$(PYTHON) -m pip install -e ".[test]"
+	$(PYTHON) -m pip install -e .
+
+# the tools of make test and make lint, installed only when one is missing
+test-deps:
+	@$(PYTHON) -c "import pytest, xdist, hypothesis, distributed, ruff" 2>/dev/null || \
+		$(PYTHON) -m pip install -e ".[test]"
 
 derive:
 	$(PYTHON) -m derive --modes $(N_MODES) --out generated
 
-test:
+test: test-deps
 	$(PYTHON) -m pytest -q
 
-test-fast:
+test-fast: test-deps
 	$(PYTHON) -m pytest -q -m "not slow"
 
 summary:
@@ -36,15 +43,19 @@ bench:
 	$(PYTHON) -m benchmarks.bench --out bench.json
 
 sweeps:
+	@$(PYTHON) -c "import distributed" 2>/dev/null || $(PYTHON) -m pip install -e ".[sweep]"
 	$(PYTHON) -m spacerobot.sweep mismatch --out sweeps/mismatch
 	$(PYTHON) -m spacerobot.sweep docking --out sweeps/docking
 	$(PYTHON) -m spacerobot.sweep saturation --out sweeps/saturation
 	$(PYTHON) -m spacerobot.sweep delay --out sweeps/delay
 
+warmup:
+	$(PYTHON) -m spacerobot warmup case1
+
 convergence:
 	$(PYTHON) -m spacerobot.studies.convergence --out docs/figures
 
-lint:
+lint: test-deps
 	$(PYTHON) -m ruff check .
 	$(PYTHON) -m ruff format --check .
 

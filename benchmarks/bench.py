@@ -1419,6 +1419,17 @@ def one_off(cfg, log=print):
             )
             out["cold_compile_cpu_s"] = _timed.cpu
             log(f"  cold start (empty Numba cache): {out['cold_compile_s']:.1f} s")
+            # the first case1 of a new user: every cache empty, then the same again, cached
+            case1 = [sys.executable, "-m", "spacerobot.sim", "case1", "--no-plots"]
+            fresh = {k: v for k, v in env.items() if k != "NUMBA_CACHE_DIR"}
+            fresh["XDG_CACHE_HOME"] = str(tmp / "xdg")
+            out["cold_case1_s"] = _timed(case1 + ["--out", str(tmp / "c1")], env=fresh)
+            out["cold_case1_cpu_s"] = _timed.cpu
+            out["cached_case1_s"] = _timed(case1 + ["--out", str(tmp / "c2")], env=fresh)
+            log(
+                f"  case1 --no-plots, empty caches: {out['cold_case1_s']:.1f} s "
+                f"(CPU {out['cold_case1_cpu_s']:.0f} s); cached {out['cached_case1_s']:.1f} s"
+            )
         else:
             out["derive_n5_s"] = out["cold_compile_s"] = None
             out["note"] = "derive and cold compile skipped with --quick"
@@ -1434,6 +1445,17 @@ def one_off(cfg, log=print):
         if out.get("cold_compile_s"):
             out["compile_s"] = out["cold_compile_s"] - out["cached_start_s"]
         log(f"  cached start: {out['cached_start_s']:.2f} s")
+    quick = {
+        "import_s": [sys.executable, "-c", "import spacerobot"],
+        "help_s": [sys.executable, "-m", "spacerobot.sim", "--help"],
+        "list_s": [sys.executable, "-m", "spacerobot.sim", "--list"],
+    }
+    for key, cmd in quick.items():
+        out[key] = statistics.median(_timed(cmd, env=env) for _ in range(5))
+    log(
+        f"  import spacerobot {out['import_s']:.2f} s, --help {out['help_s']:.2f} s, "
+        f"--list {out['list_s']:.2f} s (median of 5)"
+    )
     out["command"] = " ".join(["python"] + sim_cmd[1:])
     return out
 
@@ -1794,6 +1816,8 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
         doc["one_off"] = one_off(cfg, log)
         doc["cached_start_s"] = doc["one_off"]["cached_start_s"]
         doc["cold_start_s"] = doc["one_off"].get("cold_compile_s")
+        doc["cold_case1_s"] = doc["one_off"].get("cold_case1_s")
+        doc["import_s"] = doc["one_off"].get("import_s")
     if with_modes:
         log("N = 1..8:")
         doc["modes"] = sweep_modes(cfg, log=log)

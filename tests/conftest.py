@@ -7,12 +7,31 @@
 """
 
 import functools
+import sys
 import warnings
 
 import pytest
 from models import ASYMMETRIC, symbolic_model
 
 warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
+
+
+def pytest_sessionstart(session):
+    """Compile what most tests run, once, on every core, before the first test (the suite's
+    processes then load it from the shared cache instead of each compiling it): the parts of
+    the Chapter 4 loop and of the Chapter 3 study for the dissertation's robot at N = 5 and the
+    kernels at N = 3 (``spacerobot.simulation.warmup``). In a pytest-xdist worker, nothing: the
+    controlling process has done it."""
+    if hasattr(session.config, "workerinput"):
+        return
+    from spacerobot.model.parameters import Parameters
+    from spacerobot.simulation import warmup
+    from spacerobot.studies.known_scenario import compile_parts_of, load_any
+
+    parts = compile_parts_of(load_any("known-case1")) + warmup.loop_parts(Parameters(n_modes=3))
+    result = warmup.ensure(parts, report=lambda line: print(f"warmup: {line}", file=sys.stderr))
+    if result.compiled:
+        print(f"warmup: {len(result.compiled)} parts in {result.wall:.0f} s", file=sys.stderr)
 
 
 @functools.cache

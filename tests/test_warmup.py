@@ -45,7 +45,8 @@ def cache(tmp_path, monkeypatch):
     return tmp_path
 
 
-def test_parts_compile_in_worker_processes_once(cache):
+def test_parts_compile_in_worker_processes_once(cache, monkeypatch):
+    monkeypatch.setattr(warmup, "RECORD_ABOVE", 0.0)  # keep the tiny parts' times too
     parts = [_part("a", "compile_tiny", 1.0), _part("b", "compile_tiny", 2.0)]
     lines = []
     result = warmup.ensure(parts, report=lines.append, parallel=True)

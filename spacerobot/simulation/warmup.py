@@ -25,7 +25,7 @@ import contextlib
 import json
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from spacerobot import cache
 
@@ -40,17 +40,21 @@ __all__ = [
     "estimate",
 ]
 
-#: Seconds each kind of part takes to compile on the project's 2-core machine, one
-#: process per core (``python -m spacerobot warmup case1`` prints them; the figures
-#: measured on this machine replace them once it has compiled a part).
+#: Seconds each kind of part takes to compile on the project's 2-core machine, two parts at a
+#: time (the lines of ``python -m spacerobot warmup case1``, with an empty cache); once this
+#: machine has compiled a part of a kind, its own time replaces the figure.
 ESTIMATES = {
-    "loop": 30.0,
-    "control": 40.0,
-    "hold": 12.0,
-    "kernels": 25.0,
-    "perturbation": 25.0,
-    "planner": 15.0,
+    "loop": 25.0,
+    "control": 60.0,
+    "kernels": 20.0,
+    "perturbation": 22.0,
+    "planner": 16.0,
+    "hold": 11.0,
 }
+
+
+#: Seconds of compiling below which a part's time is not kept as an estimate (it loaded).
+RECORD_ABOVE = 1.0
 
 
 @dataclass(frozen=True)
@@ -86,6 +90,8 @@ class WarmupResult:
     ----------
     compiled : dict of str to float
         Part key -> seconds it took (in its worker).
+    compiling : dict of str to float
+        Part key -> seconds of those Numba spent compiling (0: it loaded from the cache).
     failed : dict of str to str
         Part key -> why it could not be compiled ahead (the run compiles it).
     wall : float
@@ -95,6 +101,7 @@ class WarmupResult:
     compiled: dict
     failed: dict
     wall: float
+    compiling: dict = field(default_factory=dict)
 
     @property
     def success(self):
@@ -240,21 +247,28 @@ def estimate(parts, workers):
 
 
 def compile_part(part):
-    """Compile one part in this process and leave its stamp; returns the seconds it took."""
+    """Compile one part in this process and leave its stamp.
+
+    Returns (seconds, compiling): the part's wall time, and the seconds of it Numba spent
+    compiling (0 when everything loaded from the cache).
+    """
     import importlib
     import warnings
+
+    from spacerobot.compiling import CompileLog
 
     warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
     start = time.perf_counter()
     module, _, name = part.target.partition(":")
-    getattr(importlib.import_module(module), name)(*part.args)
+    with CompileLog() as log:
+        getattr(importlib.import_module(module), name)(*part.args)
     seconds = time.perf_counter() - start
     stamp = _stamp(part)
     if stamp is not None:
         with contextlib.suppress(OSError):
             stamp.parent.mkdir(parents=True, exist_ok=True)
             stamp.write_text(json.dumps({"key": part.key, "seconds": seconds}) + "\n")
-    return seconds
+    return seconds, log.total
 
 
 def workers_for(parts):
@@ -305,9 +319,9 @@ def ensure(parts, report=None, progress=None, heartbeat=10.0, parallel=True):
     else:
         _run_parallel(todo, workers, result, say, progress, heartbeat, start)
     result.wall = time.perf_counter() - start
-    kinds = {}
+    kinds = {}  # the parts that compiled (not those that loaded) estimate the next ones
     for part in todo:
-        if part.key in result.compiled:
+        if result.compiling.get(part.key, 0.0) >= RECORD_ABOVE:
             kinds[part.kind] = max(kinds.get(part.kind, 0.0), result.compiled[part.key])
     _record(kinds)
     return result
@@ -338,7 +352,7 @@ def _run_here(part, result, say):
 
     try:
         with CompileLog(report=say):
-            result.compiled[part.key] = compile_part(part)
+            result.compiled[part.key], result.compiling[part.key] = compile_part(part)
     except Exception as exc:  # the run compiles it and reports the error
         result.failed[part.key] = f"{type(exc).__name__}: {exc}"
         say(f"could not compile {part.what} ahead ({result.failed[part.key]}); the run will")
@@ -360,7 +374,7 @@ def _run_parallel(todo, workers, result, say, progress, heartbeat, start):
             for f in done:
                 part = futures[f]
                 try:
-                    result.compiled[part.key] = f.result()
+                    result.compiled[part.key], result.compiling[part.key] = f.result()
                     say(
                         f"compiled {part.what} in {result.compiled[part.key]:.0f} s "
                         f"({len(result.compiled) + len(result.failed)}/{len(todo)})"
