@@ -113,6 +113,7 @@ FULL = dict(
     reference_digits=40,
     whole_duration=None,
     python_samples=300,
+    modes=tuple(range(1, 9)),
 )
 QUICK = dict(
     repeats=3,
@@ -128,6 +129,7 @@ QUICK = dict(
     reference_digits=0,
     whole_duration=0.05,
     python_samples=20,
+    modes=(1, 3, 5),  # a smoke test: every kernel of N = 2, 4, 6..8 compiles as these do
 )
 
 
@@ -1820,7 +1822,7 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
         doc["import_s"] = doc["one_off"].get("import_s")
     if with_modes:
         log("N = 1..8:")
-        doc["modes"] = sweep_modes(cfg, log=log)
+        doc["modes"] = sweep_modes(cfg, modes=cfg["modes"], log=log)
     doc["machine"]["load_average_end"] = _load()
     doc["bench_wall_s"] = time.perf_counter() - t_start
     return doc

@@ -4,7 +4,9 @@ Runs ``python -m spacerobot.sim SIM ARGS`` in this process with an empty
 Numba cache (a new temporary folder, or ``NUMBA_CACHE_DIR`` if set) and
 prints every function Numba compiled, by exclusive compile time (its callees
 compiled for it left out), with the wall time of the whole command and the
-time spent compiling. For example::
+time spent compiling. The command's warmup in worker processes is turned
+off, so that every compilation happens here, one after the other, and is
+seen. For example::
 
     python -m benchmarks.compile_profile -- unknown-case2 --no-plots --duration 0.01
     python -m benchmarks.compile_profile -- case1 --no-plots
@@ -41,7 +43,10 @@ def main(argv=None):
     from spacerobot.compiling import CompileLog, profile_table
 
     with CompileLog() as log:
+        from spacerobot.cli import sim
         from spacerobot.cli.sim import main as sim_main
+
+        sim.warm_up = lambda runs, compiling: None  # every compilation in this process
 
         try:
             code = sim_main(sim_args)

@@ -189,4 +189,4 @@ def test_bench_quick(tmp_path):
         for v in _leaves(doc[key]):
             assert isinstance(v, (int, float)) and math.isfinite(v) and v > 0, (key, v)
     assert (tmp_path / "bench_modes.png").stat().st_size > 0
-    assert sorted(doc["modes"]) == [str(n) for n in range(1, 9)]
+    assert sorted(doc["modes"]) == [str(n) for n in bench.QUICK["modes"]]

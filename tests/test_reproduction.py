@@ -77,7 +77,7 @@ def test_naive_vibration_control_is_unstable(sec43):
 def test_original_law_bursts_in_discrete_time_only(sec43):
     """Sec. 4.1.1 and Fig. 4.1: the original law (Eqs. 4.4, 4.9, 4.10) bursts in discrete
     time. At N = 5 with the full modification both time bases dock; in discrete time about
-    15 % of the 20-ms windows oscillate at the sampling rate, in 4 separate bursts, against
+    14 % of the 20-ms windows oscillate at the sampling rate, in 4 separate bursts, against
     0.4 % in continuous time (metrics.bursting). The decoupled law chatters instead (its
     held sgn(z) delta term switches in more than 90 % of the windows): no bursts, as the
     dissertation says, but no smooth force either."""

@@ -124,17 +124,15 @@ EPS = np.finfo(float).eps
 UNDEFINED = "F not defined"
 
 # status codes of a solve (spacerobot.codes.HomotopyStatus; messages in STATUS)
-(
-    CONVERGED,
-    STEP_BUDGET,
-    ARC_BUDGET,
-    STEP_TOO_SMALL,
-    RANK_DEFICIENT,
-    NON_FINITE,
-    JACOBIAN_BUDGET,
-    CURVE_LOST,
-    END_GAME_FAILED,
-) = HomotopyStatus
+CONVERGED = HomotopyStatus.CONVERGED
+STEP_BUDGET = HomotopyStatus.STEP_BUDGET
+ARC_BUDGET = HomotopyStatus.ARC_BUDGET
+STEP_TOO_SMALL = HomotopyStatus.STEP_TOO_SMALL
+RANK_DEFICIENT = HomotopyStatus.RANK_DEFICIENT
+NON_FINITE = HomotopyStatus.NON_FINITE
+JACOBIAN_BUDGET = HomotopyStatus.JACOBIAN_BUDGET
+CURVE_LOST = HomotopyStatus.CURVE_LOST
+END_GAME_FAILED = HomotopyStatus.END_GAME_FAILED
 STATUS = HOMOTOPY_MESSAGES
 
 

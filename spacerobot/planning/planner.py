@@ -187,7 +187,11 @@ __all__ = [
 ]
 
 # status codes of a plan (spacerobot.codes.PlanStatus; messages in STATUS)
-CONVERGED, NOT_CONVERGED, SINGULAR, UNREACHABLE, OUTPUT_MISMATCH = PlanStatus
+CONVERGED = PlanStatus.CONVERGED
+NOT_CONVERGED = PlanStatus.NOT_CONVERGED
+SINGULAR = PlanStatus.SINGULAR
+UNREACHABLE = PlanStatus.UNREACHABLE
+OUTPUT_MISMATCH = PlanStatus.OUTPUT_MISMATCH
 STATUS = PLAN_MESSAGES
 
 FORMULATIONS = ("euler", "pontryagin")

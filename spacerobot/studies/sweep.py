@@ -79,6 +79,7 @@ from pathlib import Path
 
 import numpy as np
 
+from spacerobot.codes import Status
 from spacerobot.errors import ParameterError, ScenarioError
 from spacerobot.simulation.metrics import Docking, docking_lost_at, true_outcome
 from spacerobot.simulation.results import atomic_write, versions
@@ -128,7 +129,9 @@ COLUMNS = (
 VOLATILE = ("wall_time",)
 #: Row statuses beyond the simulator's (spacerobot.simulation.STATUS).
 ERROR, LOST, INTERRUPTED = "error", "lost", "interrupted"
-STATUS_NAMES = {0: "finished", 1: "diverged", 2: "riccati-failed", 3: "singular", 4: "interrupted"}
+#: The simulator's statuses as the table writes them (codes.Status: RICCATI_FAILED ->
+#: "riccati-failed").
+STATUS_NAMES = {int(s): s.name.lower().replace("_", "-") for s in Status if s != Status.RUNNING}
 
 DISTRIBUTIONS = ("uniform", "loguniform", "normal", "integers")
 
