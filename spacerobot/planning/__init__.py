@@ -34,6 +34,20 @@ from spacerobot.planning.kinematics import (
     redundant,
 )
 
+#: What spacerobot.planning.planner exports through this package.
+_PLANNER = (
+    "Planner",
+    "Trajectory",
+    "Plan",
+    "plan",
+    "STATUS",
+    "CONVERGED",
+    "NOT_CONVERGED",
+    "SINGULAR",
+    "UNREACHABLE",
+    "OUTPUT_MISMATCH",
+)
+
 __all__ = [
     "PlanningKinematics",
     "DesiredOutput",
@@ -42,20 +56,11 @@ __all__ = [
     "project_onto_output",
     "redundant",
     "dependent",
-    "Planner",
-    "Trajectory",
-    "Plan",
-    "plan",
+    *_PLANNER,
     "Transcription",
     "transcribe",
     "robustness_table",
     "format_robustness",
-    "STATUS",
-    "CONVERGED",
-    "NOT_CONVERGED",
-    "SINGULAR",
-    "UNREACHABLE",
-    "OUTPUT_MISMATCH",
 ]
 
 # The planner and its compiled shooting map load on first use of these names: the planning
@@ -63,21 +68,7 @@ __all__ = [
 __getattr__ = lazy.exports(
     __name__,
     {
-        **{
-            name: "spacerobot.planning.planner"
-            for name in (
-                "Planner",
-                "Trajectory",
-                "Plan",
-                "plan",
-                "STATUS",
-                "CONVERGED",
-                "NOT_CONVERGED",
-                "SINGULAR",
-                "UNREACHABLE",
-                "OUTPUT_MISMATCH",
-            )
-        },
+        **{name: "spacerobot.planning.planner" for name in _PLANNER},
         "Transcription": "spacerobot.planning.transcription",
         "transcribe": "spacerobot.planning.transcription",
         "robustness_table": "spacerobot.planning.robustness",
