@@ -128,3 +128,19 @@ def test_every_run_lists_its_parts():
         p.key for p in compile_parts_of(load_any("dock-three-link").override("robot.n_modes", 3))
     }
     assert "kernels R-F3-R" in chain
+
+
+def test_without_worker_processes_it_compiles_here(cache, monkeypatch):
+    """Where no worker process can start (no semaphores, a process limit), the parts compile
+    in this process instead, and the command says so."""
+    import concurrent.futures
+
+    def refuse(*args, **kwargs):
+        raise OSError("no semaphores here")
+
+    monkeypatch.setattr(concurrent.futures, "ProcessPoolExecutor", refuse)
+    lines = []
+    parts = [_part("x", "compile_tiny", 7.0), _part("y", "compile_tiny", 8.0)]
+    result = warmup.ensure(parts, report=lines.append, parallel=True)
+    assert result.success and set(result.compiled) == {"x", "y"}
+    assert any("cannot start worker processes (no semaphores here)" in line for line in lines)

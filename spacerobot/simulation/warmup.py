@@ -317,7 +317,13 @@ def ensure(parts, report=None, progress=None, heartbeat=10.0, parallel=True):
             if progress:
                 progress(len(result.compiled) + len(result.failed), len(todo))
     else:
-        _run_parallel(todo, workers, result, say, progress, heartbeat, start)
+        try:
+            _run_parallel(todo, workers, result, say, progress, heartbeat, start)
+        except OSError as exc:  # no worker processes here (no semaphores, a process limit)
+            say(f"cannot start worker processes ({exc}): compiling in this process")
+            for part in todo:
+                if part.key not in result.compiled and part.key not in result.failed:
+                    _run_here(part, result, say)
     result.wall = time.perf_counter() - start
     kinds = {}  # the parts that compiled (not those that loaded) estimate the next ones
     for part in todo:
