@@ -148,7 +148,8 @@ class Entry:
         return self._dispatcher
 
     def __call__(self, *args):
-        return self.dispatcher(*args)
+        d = self._dispatcher  # compiled already: no property lookup on the per-call path
+        return (d if d is not None else self.dispatcher)(*args)
 
 
 def entry(signature):

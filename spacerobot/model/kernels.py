@@ -83,6 +83,16 @@ class Kernels:
     def n_rigid(self):
         return self.chain.n_rigid
 
+    def compile_for_python(self, *names):
+        """Compile (or load) the kernels `names` for the calls Python makes of them.
+
+        Their argument types alone are the signature: the key under which a call from
+        Python finds a kernel in the cache (a signature with its return type, as the
+        loop's first-class functions have, is another key).
+        """
+        for name in names:
+            getattr(self.module, name).compile(SIGNATURES[name].signature.args)
+
     def __getattr__(self, name):
         if name in SIGNATURES:
             return getattr(self.module, name)

@@ -165,16 +165,12 @@ def compile_loop_kernels(robot):
     """The kernels the loop calls, compiled as the loop takes them (``bound.bind``), and the
     output map."""
     from spacerobot.control.controller import no_law
-    from spacerobot.model.kernels import SIGNATURES
     from spacerobot.simulation import bound
     from spacerobot.simulation.simulator import model_of
 
     kernels = model_of(robot).kernels
     bound.bind(kernels, no_law)
-    # and the output map the run's measures call from Python (the argument types alone:
-    # the key under which such a call finds it cached)
-    for name in ("end_effector", "jacobian"):
-        getattr(kernels, name).compile(SIGNATURES[name].signature.args)
+    kernels.compile_for_python("end_effector", "jacobian")  # the run's measures call these
 
 
 # -- stamps and estimates --

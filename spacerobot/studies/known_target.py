@@ -28,7 +28,6 @@ import numpy as np
 from spacerobot import planning
 from spacerobot.control.controller import measurement_layout
 from spacerobot.model.description import Description
-from spacerobot.model.kernels import SIGNATURES
 from spacerobot.planning.perturbation import (
     FirstOrderSystem,
     ZeroOrderMotion,
@@ -378,10 +377,7 @@ def compile_planner(sc: KnownScenario):
 
 def compile_perturbation(robot):
     """The perturbation kernels of `robot`'s chain, for the arrays the design passes."""
-    kernels = robot_of(robot).model.kernels
-    for name in PERTURBATION_KERNELS:
-        # the argument types alone: the key under which a call from Python finds it cached
-        getattr(kernels, name).compile(SIGNATURES[name].signature.args)
+    robot_of(robot).model.kernels.compile_for_python(*PERTURBATION_KERNELS)
 
 
 #: The kernels of the first-order system (Eqs. B.1-B.5), called from Python.
