@@ -199,27 +199,45 @@ def test_a_killed_sweep_resumes_with_only_the_missing_runs(serial, tmp_path):
     assert _stable(after) == _stable(reference.rows)
 
 
-def test_ctrl_c_that_a_run_turns_into_an_error_still_stops_the_sweep(serial, tmp_path):
+def _foreign_handler(signum, frame):
+    """A SIGINT handler a library might leave installed: it raises an error of its own."""
+    raise RuntimeError("a library's own SIGINT handler")
+
+
+@pytest.mark.parametrize(
+    "before", [signal.default_int_handler, _foreign_handler], ids=["default", "foreign"]
+)
+def test_ctrl_c_that_a_run_turns_into_an_error_still_stops_the_sweep(serial, tmp_path, before):
     """A library inside a run may catch Ctrl-C's KeyboardInterrupt and raise an error of its
-    own: the sweep stops after that run all the same and leaves it missing for --resume."""
+    own: the sweep stops after that run all the same and leaves it missing for --resume,
+    whatever SIGINT handler was installed before the sweep (the test owns it: another test or
+    library may have left one in this process). The previous handler is chained to, and
+    restored after."""
     _, spec, reference = serial
     rows = {r["run"]: r for r in reference.rows}
+    previous = signal.signal(signal.SIGINT, before)
+    chained = []
 
     def runner(run, success, save_dir):
         if run.index == 2:
             try:
                 os.kill(os.getpid(), signal.SIGINT)
                 time.sleep(5)  # the handler raises here
-            except KeyboardInterrupt as exc:
+            except (KeyboardInterrupt, RuntimeError) as exc:
+                chained.append(type(exc))
                 return {**rows[run.id], "status": "error", "message": f"ValueError: {exc!r}"}
         return rows[run.id]
 
-    result = run_sweep(spec, tmp_path / "swallowed", workers=0, runner=runner)
+    try:
+        result = run_sweep(spec, tmp_path / "swallowed", workers=0, runner=runner)
+        assert signal.getsignal(signal.SIGINT) is before
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert chained == [KeyboardInterrupt if before is signal.default_int_handler else RuntimeError]
     assert not result.complete and result.message.startswith(
         f"interrupted after 2 of {N_RUNS} runs"
     )
     assert [r["run"] for r in result.rows] == [r.id for r in spec.runs()[:2]]
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
 def test_resume_refuses_a_changed_spec_and_a_fresh_sweep_an_used_folder(serial, tmp_path):

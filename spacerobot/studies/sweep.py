@@ -696,26 +696,28 @@ def _parts(run):
 class _CtrlC:
     """Notices Ctrl-C during a sweep even where a library swallows its KeyboardInterrupt.
 
-    Within ``with _CtrlC() as ctrl_c:``, SIGINT still raises KeyboardInterrupt and
-    also sets ``ctrl_c.seen``, so the sweep stops after a run that turned the
-    interrupt into an error row (or dropped it) and leaves that run missing. A
-    handler other than Python's default, or a sweep off the main thread, is left
-    as it is (``seen`` then stays False).
+    Within ``with _CtrlC() as ctrl_c:``, SIGINT sets ``ctrl_c.seen`` and then does
+    what the handler installed before it does (Python's default raises
+    KeyboardInterrupt, and so does a handler that is not a function), so the sweep
+    stops after a run that turned the interrupt into an error row (or dropped it)
+    and leaves that run missing. An ignored SIGINT stays ignored, and a sweep off
+    the main thread cannot install a handler (``seen`` then stays False).
     """
 
     def __enter__(self):
         self.seen = False
         self._previous = None
-        if (
-            threading.current_thread() is threading.main_thread()
-            and signal.getsignal(signal.SIGINT) is signal.default_int_handler
-        ):
-            self._previous = signal.signal(signal.SIGINT, self._handle)
+        if threading.current_thread() is threading.main_thread():
+            previous = signal.getsignal(signal.SIGINT)
+            if previous is not signal.SIG_IGN:
+                self._previous = signal.signal(signal.SIGINT, self._handle)
         return self
 
     def _handle(self, signum, frame):
         self.seen = True
-        raise KeyboardInterrupt
+        if callable(self._previous):  # chain: Python's default_int_handler raises
+            return self._previous(signum, frame)
+        raise KeyboardInterrupt  # SIG_DFL, or a handler installed outside Python
 
     def __exit__(self, *exc):
         if self._previous is not None:
