@@ -6,7 +6,7 @@ For each shipped example (``spacerobot.studies.spatial``):
 
 - ``forward_us``: `spacerobot.model.spatial.dynamics.forward` called in a compiled loop (no
   Python in between), and ``forward_python_us``: called from Python
-  (`SpatialRobot.forward_dynamics`, with its checks);
+  (`Robot.forward_dynamics`, with its checks);
 - ``rigid_forward_us``: our forward dynamics of the rigid limit (every flexible link rigid,
   ``SpatialDescription.rigid_limit``), in the compiled loop;
 - ``pinocchio_aba_us``: ``pinocchio.aba`` on Pinocchio's model of that rigid limit, called
@@ -73,17 +73,17 @@ def bench_spatial(quick=False):
     """{example: figures} (module docstring)."""
     import pinocchio as pin
 
+    from spacerobot.model.robot import Robot
     from spacerobot.model.spatial.pinocchio import rigid_model, to_pinocchio
-    from spacerobot.model.spatial.robot import SpatialRobot
     from spacerobot.studies.spatial import EXAMPLES, run_example
 
     rng = np.random.default_rng(0)
     out = {}
     for name, ex in EXAMPLES.items():
-        robot = SpatialRobot(ex.robot)
+        robot = Robot(description=ex.robot)
         q, nu = ex.initial_state(robot)
         nu = nu + rng.normal(size=robot.nv) * 0.05
-        u = np.zeros(robot.n_inputs)
+        u = np.zeros(robot.nu)
         count = 200 if quick else 3000
         row = {"key": robot.description.key, "nq": robot.nq, "nv": robot.nv}
         row["forward_us"] = _compiled_forward_us(robot, q, nu, u, count)
@@ -91,9 +91,9 @@ def bench_spatial(quick=False):
             lambda r=robot, q=q, nu=nu, u=u: r.forward_dynamics(q, nu, u),
             target=0.02 if quick else 0.2,
         )
-        rigid = SpatialRobot(robot.description.rigid_limit())
+        rigid = Robot(description=robot.description.rigid_limit())
         qr, nur = q[: rigid.nq].copy(), nu[: rigid.nv].copy()
-        ur = np.zeros(rigid.n_inputs)
+        ur = np.zeros(rigid.nu)
         row["rigid_nv"] = rigid.nv
         row["rigid_forward_us"] = _compiled_forward_us(rigid, qr, nur, ur, count)
         model = rigid_model(rigid.description)

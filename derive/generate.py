@@ -401,10 +401,10 @@ def main(argv=None):
         if args.out is None:
             ap.error("--robot needs --out DIR, the folder of the kernel package")
         from spacerobot.errors import ParameterError, ScenarioError
-        from spacerobot.model.description import load_description
+        from spacerobot.model.description import load_planar
 
         try:
-            chain = load_description(args.robot).chain
+            chain = load_planar(args.robot).chain
         except (ParameterError, ScenarioError, OSError) as exc:
             print(f"python -m derive: {exc}", file=sys.stderr)
             return 2

@@ -13,7 +13,15 @@ over them. Start with :class:`Robot`::
 from spacerobot import lazy
 from spacerobot.version import __version__
 
-__all__ = ["Robot", "Model", "Workspace", "Parameters", "__version__"]
+__all__ = [
+    "Robot",
+    "Model",
+    "Workspace",
+    "Parameters",
+    "load_description",
+    "build_model",
+    "__version__",
+]
 
 # The model and its compiled kernels load on first use of these names: ``import spacerobot``
 # stays quick and changes nothing in the process (Numba's cache is set where code compiles).
@@ -24,5 +32,7 @@ __getattr__ = lazy.exports(
         "Model": "spacerobot.model.robot",
         "Workspace": "spacerobot.model.robot",
         "Parameters": "spacerobot.model.parameters",
+        "load_description": "spacerobot.model.kinds",
+        "build_model": "spacerobot.model.kinds",
     },
 )

@@ -11,7 +11,7 @@ import pytest
 from spacerobot.cli.sim import main
 from spacerobot.control import station_keeping, station_keeping_gains
 from spacerobot.errors import ScenarioError
-from spacerobot.model.description import load_description
+from spacerobot.model.description import load_planar
 from spacerobot.simulation import simulate
 from spacerobot.simulation.results import summarize
 from spacerobot.simulation.scenario import Scenario, load_scenario
@@ -108,7 +108,7 @@ def test_a_description_file_relative_to_the_scenario(tmp_path):
     (tmp_path / "robots").mkdir()
     text = load_scenario("dock-one-flexible-arm").to_toml()
     robot = tmp_path / "robots" / "mine.toml"
-    src = load_description("one-flexible-arm")
+    src = load_planar("one-flexible-arm")
     robot.write_text(
         "[base]\nmass = 40.0\ninertia = 83.333\nmount = 2.5\n"
         '[[link]]\ntype = "flexible"\nmass = 150.0\nlength = 15.0\nEI = 2.0e4\nmodes = 3\n'

@@ -19,7 +19,7 @@ import pytest
 import scipy.integrate
 
 from spacerobot.errors import ParameterError
-from spacerobot.model.description import SHIPPED, load_description
+from spacerobot.model.description import SHIPPED, load_planar
 from spacerobot.model.robot import Robot
 from spacerobot.plots.convergence import FIGURES
 from spacerobot.studies import convergence as cv
@@ -59,7 +59,7 @@ def test_assembly_reproduces_the_kernels(name, family):
     differ, linear_modes' SVD against Robot's eigh, and the free problem
     carries cond M ~ 1e5).
     """
-    d = load_description(name).with_modes(N_MODES).with_shapes(family)
+    d = load_planar(name).with_modes(N_MODES).with_shapes(family)
     robot = Robot(description=d)
     rng = np.random.default_rng(11)
     L = robot.chain.n_links
@@ -85,7 +85,7 @@ def test_assembly_sees_a_wrong_mass():
     """The comparison above can fail: a payload 1 % heavier shows in M far above 1e-12."""
     import dataclasses
 
-    d = load_description("heavy-payload").with_modes(2)
+    d = load_planar("heavy-payload").with_modes(2)
     heavier = dataclasses.replace(d, payload=dataclasses.replace(d.payload, mass=20.2))
     mine = cv.assemble_rest(heavier, own_bases(heavier))
     M = cv.robot_rest_model(Robot(description=d)).M
@@ -106,7 +106,7 @@ def test_hermite_elements_converge_at_order_four(name):
     Measured ratios 14.6-16.0 (the h^6 term lowers the coarse ones); asserted
     in (14, 17): order 3 would give 8, order 5 would give 32.
     """
-    d = load_description(name)
+    d = load_planar(name)
     w = {}
     for E in (10, 20, 40):
         rest = cv.reference_model(d, E)
@@ -127,7 +127,7 @@ def test_hermite_basis_is_clamped_and_exact_on_cubics():
     points, its curvature 6 (L - x) / L^3, and the tip value and slope read
     by `tip` and `tip_slope`, to rounding.
     """
-    link = load_description("one-flexible-arm").links[0]
+    link = load_planar("one-flexible-arm").links[0]
     L = link.length
     basis = cv.hermite_basis(link, 7)
     nodes = L * np.arange(1, 8) / 7
@@ -155,7 +155,7 @@ def test_reference_against_the_exact_clamped_beam_with_tip_mass(name):
     elements) within 1.1e-11 (measured 1.5e-12, 4e-13, 1.5e-12, 1.0e-11):
     asserted 5e-11. A tip mass off by 1 % would move omega_1 by ~1e-4.
     """
-    d = load_description(name)
+    d = load_planar(name)
     i, tip_mass = cv.single_flexible_tip_mass(d)
     assert tip_mass == 2.0
     exact = cv.clamped_tip_mass_frequencies(d.links[i - 1], tip_mass, 4)
@@ -173,7 +173,7 @@ def test_exact_roots_of_the_tip_mass_equation():
     to 1e-12 relative (they are refined to a few ulp). With a tip mass the
     frequencies fall.
     """
-    link = load_description("one-flexible-arm").links[0]
+    link = load_planar("one-flexible-arm").links[0]
     rho, L = link.mass / link.length, link.length
     lam = np.array([1.8751040687, 4.6940911330, 7.8547574382, 10.9955407349])
     bare = cv.clamped_tip_mass_frequencies(link, 0.0, 4)
@@ -195,7 +195,7 @@ def test_orthonormal_and_quasi_comparison_give_the_same_frequencies(name):
     functions at N = 3 span something else: their frequencies differ by more
     than 1e-5 (measured 0.3-0.5: this check can fail).
     """
-    d = load_description(name).with_modes(N_MODES)
+    d = load_planar(name).with_modes(N_MODES)
     r = {f: Robot(description=d.with_shapes(f)) for f in cv.FAMILIES}
     for locked in (True, False):
         w = {f: robot.natural_frequencies(locked=locked) for f, robot in r.items()}
@@ -351,7 +351,7 @@ def test_command_line(tmp_path, capsys):
 )
 def test_bad_input(call, message):
     """Each bad input raises one clear error naming the value and what was expected."""
-    d = load_description("one-flexible-arm")
+    d = load_planar("one-flexible-arm")
     with pytest.raises((ParameterError, ValueError), match=None) as exc:
         call(d)
     assert message in str(exc.value)

@@ -13,7 +13,7 @@ from derive.generate import main as derive_main
 from spacerobot.errors import ParameterError, ScenarioError, SingularInputWarning
 from spacerobot.model import build
 from spacerobot.model.chain import Chain, Link
-from spacerobot.model.description import SHIPPED, Description, load_description
+from spacerobot.model.description import SHIPPED, Description, load_planar
 from spacerobot.model.modes import modal_integrals, shape_functions
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -25,7 +25,7 @@ ROBOTS = ROOT / "spacerobot" / "robots"
 
 
 def test_the_dissertation_description_is_the_default_parameters():
-    d = load_description("dissertation")
+    d = load_planar("dissertation")
     assert d.chain == Chain.dissertation(5)
     assert d.to_parameters() == spacerobot.Parameters()
     a = spacerobot.Robot()
@@ -43,7 +43,7 @@ def test_parameters_map_onto_a_description_and_back(asymmetric):
 
 def test_a_payload_is_merged_into_the_last_link():
     """heavy-payload: 20 kg and 2 kg m^2 at x = L3 of the end-effector (parallel axes)."""
-    d = load_description("heavy-payload")
+    d = load_planar("heavy-payload")
     P = d.to_parameters()
     base = spacerobot.Parameters()
     assert P.m3 == base.m3 + 20.0
@@ -59,7 +59,7 @@ def test_a_payload_is_merged_into_the_last_link():
                   ("one-flexible-arm", "F5-R"), ("three-link", "R-F5-R")]
 )  # fmt: skip
 def test_shipped_descriptions(name, key):
-    d = load_description(name)
+    d = load_planar(name)
     assert d.chain.key == key
     assert d.name == name
     assert d.with_modes(2).chain.key == key.replace("5", "2")
@@ -228,17 +228,17 @@ def test_ten_links_are_refused():
 
 def test_unknown_robot_names_and_files(tmp_path):
     with pytest.raises(ScenarioError, match="one of the shipped dissertation"):
-        load_description("no-such-robot")
+        load_planar("no-such-robot")
     broken = tmp_path / "broken.toml"
     broken.write_text("[[link]\n")
     with pytest.raises(ScenarioError, match="invalid TOML"):
-        load_description(broken)
+        load_planar(broken)
 
 
 def test_the_chapter_runtime_refuses_another_chain():
     with pytest.raises(ParameterError, match="expects the dissertation's F<N>-F<N>-R"):
-        load_description("one-flexible-arm").to_parameters()
-    d = load_description("dissertation").with_shapes("orthonormal")
+        load_planar("one-flexible-arm").to_parameters()
+    d = load_planar("dissertation").with_shapes("orthonormal")
     with pytest.raises(ParameterError, match="uses the quasi-comparison functions"):
         d.to_parameters()
 
@@ -271,7 +271,7 @@ def test_orthonormal_family_spans_the_quasi_comparison_set():
     """Same span, same physics: every natural frequency (rigid coordinates locked and
     free) of the orthonormalised set equals the quasi-comparison set's. At N = 5 the
     Gram matrix's condition (3e5) leaves about 1e-10; asserted 1e-8 relative."""
-    d = load_description("dissertation").with_modes(5)
+    d = load_planar("dissertation").with_modes(5)
     qc = spacerobot.Robot(description=d)
     on = spacerobot.Robot(description=d.with_shapes("orthonormal"))
     for locked in (True, False):
@@ -297,11 +297,11 @@ def test_a_robot_of_another_chain(name):
     q = np.zeros(r.n)
     q[nr:] = [0.1, -0.02]
     assert r.tip_deflections(q).shape == (1,)
-    P = r.joint_positions(q)
+    P = r.frames(q)[1:, :2, 3]
     assert P.shape == (r.chain.n_links + 1, 2)
-    np.testing.assert_allclose(P[-1], r.end_effector(q)[:2])
+    np.testing.assert_allclose(P[-1], r.output(q)[:2])
     assert r.natural_frequencies().shape == (2,)
-    assert repr(r) == f"Robot(chain={r.chain.key!r})"
+    assert repr(r) == f"Robot(key={r.chain.key!r})"
 
 
 def test_robot_from_toml_reads_a_description_or_parameters(tmp_path):
@@ -350,7 +350,7 @@ def test_a_description_whose_G_is_singular_warns_when_loaded(tmp_path):
     path = tmp_path / "f2.toml"
     path.write_text(F2_ORTHONORMAL)
     with pytest.warns(SingularInputWarning, match=r"link 'arm': actuators = \[5.0, 10.0\]"):
-        d = load_description(path)
+        d = load_planar(path)
     ((link, condition),) = d.singular_actuators()
     assert link == 1 and condition > 1e12
-    assert load_description("one-flexible-arm").singular_actuators() == []
+    assert load_planar("one-flexible-arm").singular_actuators() == []

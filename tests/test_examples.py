@@ -63,5 +63,5 @@ def test_the_readme_python_runs():
     assert namespace["result"].success, namespace["result"].message
     assert namespace["result"].q.shape[1] == 6 + 2 * 3  # N = 3: [x0 .. th3, xi1, xi2]
     assert namespace["robot"].chain.key == "R-F3-R"
-    assert type(namespace["arm"]).__name__ == "SpatialRobot"
+    assert type(namespace["arm"]) is namespace["spacerobot"].Robot and namespace["arm"].spatial
     assert np.allclose(namespace["hz"], [0.437, 0.438], atol=5e-4)

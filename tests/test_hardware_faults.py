@@ -98,7 +98,7 @@ def test_a_sensor_bias_shifts_what_the_controller_sees(clean):
     seen = q0.copy()
     seen[:6] += b
     y_t = r.y_t[0]
-    np.testing.assert_allclose(r.e[0], y_t - robot.end_effector(seen), atol=1e-9)
+    np.testing.assert_allclose(r.e[0], y_t - robot.output(seen), atol=1e-9)
     assert np.abs(r.e[0] - clean.e[0]).max() > 1e-3
 
 

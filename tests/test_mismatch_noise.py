@@ -65,9 +65,9 @@ def test_the_controller_sees_the_state_plus_the_drawn_noise(base):
     robot = Robot(params=sc.robot)
     for k in (0, 40, 100):
         y_t, _, _ = sc.target.evaluate(noisy.t[k])
-        seen = y_t - robot.end_effector(noisy.q[k] + draw[k, :n])
+        seen = y_t - robot.output(noisy.q[k] + draw[k, :n])
         np.testing.assert_allclose(noisy.e[k], seen, rtol=0, atol=1e-12)
-        assert np.abs(noisy.e[k] - (y_t - robot.end_effector(noisy.q[k]))).max() > 1e-5
+        assert np.abs(noisy.e[k] - (y_t - robot.output(noisy.q[k]))).max() > 1e-5
     # the same seed gives the same run, another seed another
     np.testing.assert_array_equal(simulate(sc).q, noisy.q)
     assert np.abs(simulate(sc.override("noise.seed", 12)).q - noisy.q).max() > 1e-9

@@ -31,8 +31,8 @@ def test_default_robot_sizes():
     assert robot.coriolis_matrix(q, q).shape == (16, 16)
     assert robot.stiffness_matrix().shape == (16, 16)
     assert robot.input_matrix(q).shape == (16, 16)
-    assert robot.end_effector(q).shape == (3,)
-    assert robot.jacobian(q).shape == (3, 16)
+    assert robot.output(q).shape == (3,)
+    assert robot.output_jacobian(q).shape == (3, 16)
     assert robot.forward_dynamics(q, q, q).shape == (16,)
 
 
@@ -74,19 +74,19 @@ def test_end_effector_matches_eq_4_12(robot3):
         + u23 * np.cos(th2),
         th3,
     ]
-    np.testing.assert_allclose(robot3.end_effector(q), want, rtol=1e-14, atol=1e-13)
-    np.testing.assert_allclose(robot3.joint_positions(q)[3], want[:2], rtol=1e-14, atol=1e-13)
+    np.testing.assert_allclose(robot3.output(q), want, rtol=1e-14, atol=1e-13)
+    np.testing.assert_allclose(robot3.frames(q)[1:, :2, 3][3], want[:2], rtol=1e-14, atol=1e-13)
 
 
 def test_jacobian_matches_finite_differences(robot3):
     rng = np.random.default_rng(2)
     q, _ = _state(robot3, rng)
-    J = robot3.jacobian(q)
+    J = robot3.output_jacobian(q)
     h = 1e-6
     for j in range(robot3.n):
         e = np.zeros(robot3.n)
         e[j] = h
-        fd = (robot3.end_effector(q + e) - robot3.end_effector(q - e)) / (2 * h)
+        fd = (robot3.output(q + e) - robot3.output(q - e)) / (2 * h)
         np.testing.assert_allclose(J[:, j], fd, atol=1e-7)
 
 
@@ -98,7 +98,7 @@ def test_dissertation_initial_tip():
         (-3.4853, -10.9853, 0, np.pi / 4, np.pi / 4),
     ]:
         q = np.array([x0, y0, 0.0, th1, th2, th3, 0.0, 0.0])
-        np.testing.assert_allclose(robot.end_effector(q), [15.0, 0.0, np.pi / 4], atol=1e-4)
+        np.testing.assert_allclose(robot.output(q), [15.0, 0.0, np.pi / 4], atol=1e-4)
 
 
 def test_forces_round_trip(robot3):
@@ -136,7 +136,7 @@ def test_bad_state_is_named(bad, exc, words):
 
 def test_bad_rate_is_named():
     robot = Robot()
-    with pytest.raises(DimensionError, match="qd"):
+    with pytest.raises(DimensionError, match="v"):
         robot.coriolis_matrix(np.zeros(16), np.zeros(3))
 
 
@@ -238,7 +238,7 @@ def test_the_held_forward_dynamics_is_the_runtime_one(n_modes):
     strided[::2] = q
     np.testing.assert_array_equal(robot.forward_dynamics(strided[::2], qd, F), ref)
     assert held.forward(robot.held, q[:-1], qd, F, qdd) == ForwardStatus.BAD_LENGTH
-    with pytest.raises(DimensionError, match=rf"F: expected shape \({n},\)"):
+    with pytest.raises(DimensionError, match=rf"u: expected shape \({n},\)"):
         robot.forward_dynamics(q, qd, F[:-1])
     bad = qd.copy()
     bad[3] = np.nan

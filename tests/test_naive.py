@@ -160,7 +160,7 @@ def test_naive_model_matches_the_kernels():
         (nm.velocity_term(q, qd), robot.velocity_term(q, qd)),
         (nm.K, robot.stiffness_matrix()),
         (nm.G, robot.input_matrix()),
-        (nm.jacobian(q, nm.p)[0], robot.jacobian(q)),
+        (nm.jacobian(q, nm.p)[0], robot.output_jacobian(q)),
     ):
         assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
 

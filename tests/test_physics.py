@@ -29,7 +29,7 @@ from numpy.polynomial.legendre import leggauss
 from scipy.optimize import brentq
 
 import spacerobot
-from spacerobot.model.description import SHIPPED, load_description
+from spacerobot.model.description import SHIPPED, load_planar
 from spacerobot.model.dynamics import Stages, rk4_run
 from spacerobot.model.modes import shape_functions
 
@@ -485,7 +485,7 @@ SAMPLE = 1e-3  # the rigid reference's step and the times compared
 @pytest.fixture(scope="module", params=SHIPPED)
 def stiff_robots(request):
     """{factor: robot} of one shipped description with every EI times the factor, N = 3."""
-    d = load_description(request.param).with_modes(N_MODES)
+    d = load_planar(request.param).with_modes(N_MODES)
 
     def stiffer(f):
         links = tuple(

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from spacerobot.errors import DimensionError, ParameterError, ScenarioError
-from spacerobot.model.description import load_description
+from spacerobot.model.description import load_planar
 from spacerobot.planning import (
     CASES,
     Planner,
@@ -229,7 +229,7 @@ def test_known_target_files_on_a_description():
         KnownScenario.from_dict(doc, source="k.toml")
     doc["plan"] = {"c": list(C_ONE)}
     assert KnownScenario.from_dict(doc, source="k.toml").robot.chain.key == "F5-R"
-    d = load_description("one-flexible-arm")
+    d = load_planar("one-flexible-arm")
     assert chapter3_problem(d) is None
     one_link = d.__class__(base=d.base, links=d.links[:1], name="one link")
     assert "at least two links" in chapter3_problem(one_link)

@@ -245,8 +245,8 @@ def test_outline_matches_the_compiled_kinematics():
     q = state(0.0)
     q[6:] = [0.02, -0.01, 0.015, 0.004]
     o = robot_outline(PARAMS, q)
-    np.testing.assert_allclose(o["joints"], robot.joint_positions(q), atol=1e-10)
-    np.testing.assert_allclose(o["joints"][3], robot.end_effector(q)[:2], atol=1e-10)
+    np.testing.assert_allclose(o["joints"], robot.frames(q)[1:, :2, 3], atol=1e-10)
+    np.testing.assert_allclose(o["joints"][3], robot.output(q)[:2], atol=1e-10)
 
 
 def test_outline_checks_its_inputs():

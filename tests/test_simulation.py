@@ -69,7 +69,7 @@ def test_output_is_eq_4_12_of_the_logged_state(short_run):
     r = short_run
     robot = Robot(n_modes=3)
     for k in (0, 25, 50):
-        np.testing.assert_allclose(r.y_e[k], robot.end_effector(r.q[k]), atol=1e-12)
+        np.testing.assert_allclose(r.y_e[k], robot.output(r.q[k]), atol=1e-12)
         np.testing.assert_allclose(r.e[k], r.y_t[k] - r.y_e[k], atol=1e-12)
         np.testing.assert_allclose([r.u12[k], r.u23[k]], robot.tip_deflections(r.q[k]), atol=1e-14)
 

@@ -27,8 +27,9 @@ from spatial_refs import (
 )
 
 from spacerobot.errors import ParameterError, ScenarioError
-from spacerobot.model.description import load_description
+from spacerobot.model.description import load_planar
 from spacerobot.model.modes import shape_functions
+from spacerobot.model.robot import Robot
 from spacerobot.model.spatial.description import (
     SHIPPED_SPATIAL,
     Bending,
@@ -40,8 +41,8 @@ from spacerobot.model.spatial.description import (
     Torsion,
     load_spatial,
 )
+from spacerobot.model.spatial.embedding import PlanarEmbedding
 from spacerobot.model.spatial.model import torsion_shapes
-from spacerobot.model.spatial.robot import SpatialRobot
 
 pin = pytest.importorskip("pinocchio")
 
@@ -75,7 +76,7 @@ def test_rigid_limit_equals_pinocchio(n_links, payload):
     d = random_rigid_chain(rng, n_links)
     if payload:
         d = SpatialDescription(d.base, d.links, SpatialPayload(7.0, random_inertia(rng, 1.0)))
-    robot = SpatialRobot(d)
+    robot = Robot(description=d)
     model = pinocchio_model(d)
     data = model.createData()
     worst = np.zeros(3)
@@ -87,7 +88,7 @@ def test_rigid_limit_equals_pinocchio(n_links, payload):
         Mp = np.triu(Mp) + np.triu(Mp, 1).T
         h = robot.velocity_term(q, nu)
         hp = pin.nonLinearEffects(model, data, qp, vp)
-        u = rng.normal(size=robot.n_inputs) * 5.0
+        u = rng.normal(size=robot.nu) * 5.0
         nudot = robot.forward_dynamics(q, nu, u)
         tau_p = T.T @ u  # the base's force in its axes, torques as they are
         ap = pin.aba(model, data, qp, vp, tau_p)
@@ -106,7 +107,7 @@ def test_end_effector_and_jacobian_equal_pinocchio():
     to Pinocchio's model at the last link's far end."""
     rng = np.random.default_rng(3)
     d = random_rigid_chain(rng, 4)
-    robot = SpatialRobot(d)
+    robot = Robot(description=d)
     model = pinocchio_model(d)
     fid = model.addFrame(
         pin.Frame(
@@ -121,63 +122,13 @@ def test_end_effector_and_jacobian_equal_pinocchio():
         pin.forwardKinematics(model, data, qp)
         pin.updateFramePlacements(model, data)
         Tref = data.oMf[fid].homogeneous
-        assert np.abs(robot.end_effector(q) - Tref).max() < 1e-12 * max(1, np.abs(Tref).max())
+        assert np.abs(robot.output_frame(q) - Tref).max() < 1e-12 * max(1, np.abs(Tref).max())
         Jp = pin.computeFrameJacobian(model, data, qp, fid, pin.LOCAL_WORLD_ALIGNED)
-        J = robot.jacobian(q)
+        J = robot.frame_jacobian(q)
         assert rel(J @ T, Jp) < 1e-12
 
 
 # ------------------------------------------------------------------ 2. the plane
-
-
-def planar_map(planar_robot, spatial):
-    """A with nu = A pdot for a planar robot's speeds, and q of the spatial robot from p.
-
-    The planar angles are absolute; the spatial joint angle i is th_i - th_{i-1} minus the
-    tip slope of a flexible link i - 1 (docs/spatial.md §5); the elastic coordinates are
-    the in-plane bending_y's."""
-    pd = planar_robot.description
-    L = len(pd.links)
-    n = planar_robot.n
-    A = np.zeros((spatial.nv, n))
-    A[0, 0] = A[1, 1] = A[5, 2] = 1.0
-    slices = planar_robot.chain.elastic_slices()
-    ints = planar_robot.model.integrals
-    k = 6 + L
-    for i, lk in enumerate(spatial.description.links, start=1):
-        A[6 + i - 1, 3 + i - 1] = 1.0
-        A[6 + i - 1, 3 + i - 2] = -1.0
-        if i > 1 and pd.links[i - 2].flexible:
-            A[6 + i - 1, slices[i - 1]] -= ints[i - 1].tip_slope
-        if lk.flexible:
-            ny = lk.bending_y.modes
-            A[k : k + ny, slices[i]] = np.eye(ny)
-            k += lk.n_modes
-    return A
-
-
-def planar_to_spatial_q(A, p, spatial):
-    q = spatial.zero_configuration()
-    q[:2] = p[:2]
-    q[3], q[6] = math.cos(p[2] / 2), math.sin(p[2] / 2)
-    mapped = A @ p  # linear in the angles and deflections
-    q[7:] = mapped[6:]
-    return q
-
-
-def planar_inputs(planar_robot, spatial, F):
-    """u of the spatial robot for the planar real forces F (the out-of-plane ones zero)."""
-    L = len(planar_robot.description.links)
-    u = np.zeros(spatial.n_inputs)
-    u[0:2], u[5], u[6 : 6 + L] = F[0:2], F[2], F[3 : 3 + L]
-    k, ku = 3 + L, 6 + L
-    for lk in spatial.description.links:
-        if lk.flexible:
-            ny = lk.bending_y.modes
-            u[ku : ku + ny] = F[k : k + ny]
-            k += ny
-            ku += ny + (lk.bending_z.modes if lk.bending_z else 0)
-    return u
 
 
 PLANAR_CASES = [("three-link", 3, 2), ("dissertation", 2, 2), ("one-flexible-arm", 3, None)]
@@ -189,20 +140,21 @@ def test_planar_description_equals_the_planar_model(name, n_modes, out_of_plane)
     relative after the constant map of coordinates."""
     from spacerobot import Robot
 
-    planar = Robot(description=load_description(name).with_modes(n_modes))
-    spatial = SpatialRobot(
-        SpatialDescription.from_planar(planar.description, out_of_plane=out_of_plane)
+    planar = Robot(description=load_planar(name).with_modes(n_modes))
+    spatial = Robot(
+        description=SpatialDescription.from_planar(planar.description, out_of_plane=out_of_plane)
     )
-    A = planar_map(planar, spatial)
+    embed = PlanarEmbedding(planar.description, spatial.description)
+    A = embed.A
     rng = np.random.default_rng(5)
     worst = np.zeros(4)
     for _ in range(3):
         p = rng.normal(size=planar.n) * 0.3
         pdot = rng.normal(size=planar.n) * 0.5
-        q, nu = planar_to_spatial_q(A, p, spatial), A @ pdot
+        q, nu = embed.configuration(p), embed.speeds(pdot)
         F = rng.normal(size=planar.model.G.shape[1])
         pdd = planar.forward_dynamics(p, pdot, F)
-        nudot = spatial.forward_dynamics(q, nu, planar_inputs(planar, spatial, F))
+        nudot = spatial.forward_dynamics(q, nu, embed.inputs(F))
         errors = (
             rel(A.T @ spatial.mass_matrix(q) @ A, planar.mass_matrix(p)),
             rel(A.T @ spatial.velocity_term(q, nu), planar.velocity_term(p, pdot)),
@@ -223,17 +175,18 @@ def test_a_planar_motion_stays_in_the_plane():
     from spacerobot import Robot
     from spacerobot.simulation.spatial import integrate_free
 
-    planar = Robot(description=load_description("three-link").with_modes(3))
-    spatial = SpatialRobot(SpatialDescription.from_planar(planar.description, out_of_plane=2))
-    A = planar_map(planar, spatial)
+    planar = Robot(description=load_planar("three-link").with_modes(3))
+    spatial = Robot(description=SpatialDescription.from_planar(planar.description, out_of_plane=2))
+    embed = PlanarEmbedding(planar.description, spatial.description)
+    A = embed.A
     rng = np.random.default_rng(8)
     p = rng.normal(size=planar.n) * 0.2
     pdot = rng.normal(size=planar.n) * 0.3
     F = rng.normal(size=planar.model.G.shape[1])
     dt, t_end = 1e-3, 0.3
     ref = integrate(planar, p, pdot, F, dt, t_end)
-    q, nu = planar_to_spatial_q(A, p, spatial), A @ pdot
-    out = integrate_free(spatial, q, nu, planar_inputs(planar, spatial, F), dt, t_end)
+    q, nu = embed.configuration(p), embed.speeds(pdot)
+    out = integrate_free(spatial, q, nu, embed.inputs(F), dt, t_end)
     nq = spatial.nq
     in_plane = np.abs(A).sum(axis=1) > 0
     assert np.all(out[:, nq:][:, ~in_plane] == 0.0)
@@ -335,7 +288,7 @@ def test_energy_and_momenta_equal_sums_over_mass_points():
     the sections' twist by its rotary inertia), velocities by central differences (h = 1e-5,
     an error of order h^2 = 1e-10 relative): 1e-8 relative."""
     rng = np.random.default_rng(21)
-    robot = SpatialRobot(random_flexible_chain(rng))
+    robot = Robot(description=random_flexible_chain(rng))
     for _ in range(3):
         q, nu = random_state(rng, robot, rate=0.7, deflection=0.1)
         T, P, H = point_energy_momentum(robot, q, nu)
@@ -354,15 +307,15 @@ def test_jacobian_equals_the_rate_of_the_output_frame():
     rng = np.random.default_rng(4)
     d = random_flexible_chain(rng)
     d = SpatialDescription(d.base, d.links[:3], name="flexible last")
-    robot = SpatialRobot(d)
+    robot = Robot(description=d)
     q, nu = random_state(rng, robot, deflection=0.1)
     qdot, h = robot.configuration_rate(q, nu), 1e-6
-    T1, T2 = robot.end_effector(q + h * qdot), robot.end_effector(q - h * qdot)
-    R = robot.end_effector(q)[:3, :3]
+    T1, T2 = robot.output_frame(q + h * qdot), robot.output_frame(q - h * qdot)
+    R = robot.output_frame(q)[:3, :3]
     v = (T1[:3, 3] - T2[:3, 3]) / (2 * h)
     W = (T1[:3, :3] - T2[:3, :3]) / (2 * h) @ R.T
     w = np.array([W[2, 1], W[0, 2], W[1, 0]])
-    Jnu = robot.jacobian(q) @ nu
+    Jnu = robot.frame_jacobian(q) @ nu
     assert np.abs(Jnu - np.concatenate([v, w])).max() < 1e-8 * np.abs(Jnu).max()
 
 
@@ -370,11 +323,11 @@ def test_jacobian_bias_is_the_rate_of_the_jacobian_along_the_motion():
     """Jdot nu against central differences of J(q) nu along qdot (nu held), and the whole
     quaternion's rate and all)."""
     rng = np.random.default_rng(9)
-    robot = SpatialRobot(random_flexible_chain(rng))
+    robot = Robot(description=random_flexible_chain(rng))
     q, nu = random_state(rng, robot, deflection=0.1)
     qdot, h = robot.configuration_rate(q, nu), 1e-6
-    ref = (robot.jacobian(q + h * qdot) - robot.jacobian(q - h * qdot)) @ nu / (2 * h)
-    bias = robot.jacobian_bias(q, nu)
+    ref = (robot.frame_jacobian(q + h * qdot) - robot.frame_jacobian(q - h * qdot)) @ nu / (2 * h)
+    bias = robot.frame_jacobian_bias(q, nu)
     assert np.abs(bias - ref).max() < 1e-7 * np.abs(ref).max()
 
 
@@ -389,7 +342,7 @@ def test_free_motion_conserves_energy_and_momenta_at_rk4_order():
     from spacerobot.simulation.spatial import integrate_free
 
     rng = np.random.default_rng(7)
-    robot = SpatialRobot(random_flexible_chain(rng))
+    robot = Robot(description=random_flexible_chain(rng))
     q0, nu0 = random_state(rng, robot, rate=0.3, deflection=0.02)
     nq = robot.nq
     w_max = math.sqrt(
@@ -400,7 +353,7 @@ def test_free_motion_conserves_energy_and_momenta_at_rk4_order():
     P0, H0 = robot.momentum(q0, nu0)
     drifts = []
     for dt in dts:
-        out = integrate_free(robot, q0, nu0, np.zeros(robot.n_inputs), dt, 0.4)
+        out = integrate_free(robot, q0, nu0, np.zeros(robot.nu), dt, 0.4)
         assert np.abs(np.linalg.norm(out[:, 3:7], axis=1) - 1).max() < 1e-14
         E = [robot.energy(x[:nq], x[nq:]) for x in out]
         PH = [np.concatenate(robot.momentum(x[:nq], x[nq:])) for x in out]
@@ -419,8 +372,8 @@ def test_free_motion_conserves_energy_and_momenta_at_rk4_order():
     for j in (1, 2):
         d = drifts[:, j]
         assert np.all((d[:-1] / d[1:] > 10) | (d[1:] < 1e-12)), d
-    u = np.zeros(robot.n_inputs)
-    u[6:] = rng.normal(size=robot.n_inputs - 6) * 5.0  # joint torques and piezo moments
+    u = np.zeros(robot.nu)
+    u[6:] = rng.normal(size=robot.nu - 6) * 5.0  # joint torques and piezo moments
     out = integrate_free(robot, q0, nu0, u, dts[-1], 0.4)
     PH = np.array([np.concatenate(robot.momentum(x[:nq], x[nq:])) for x in out])
     print("momenta drift with internal inputs", np.abs(PH - np.concatenate([P0, H0])).max(0))
@@ -447,7 +400,7 @@ def test_clamped_link_frequencies_in_each_plane_and_in_torsion():
         torsion=Torsion(GJ, j, 3), name="link",
     )  # fmt: skip
     d = SpatialDescription(SpatialBase(mass=50.0, inertia=(10, 10, 10)), (link,))
-    w = np.sort(SpatialRobot(d).natural_frequencies(locked=True))
+    w = np.sort(Robot(description=d).natural_frequencies(locked=True))
     rho = m / L
     exact = [b * b * math.sqrt(E / (rho * L**4)) for b in CLAMPED_FREE for E in (EIz, EIy)]
     exact += [(2 * k - 1) * math.pi / (2 * L) * math.sqrt(GJ / j) for k in (1, 2, 3)]
@@ -464,7 +417,7 @@ def test_quasi_comparison_shapes_give_the_exact_first_two_frequencies_per_plane(
         link = SpatialLink(True, m, L, Joint(position=(0, 0, 0)), bending_y=Bending(EI, n),
                            bending_z=Bending(EI, n), name="arm")  # fmt: skip
         d = SpatialDescription(SpatialBase(), (link,))
-        w = np.sort(SpatialRobot(d).natural_frequencies())
+        w = np.sort(Robot(description=d).natural_frequencies())
         assert abs(w[0] - w[1]) < 1e-12 * w[0]  # the two planes alike
         assert abs(w[0] - exact[0]) < 1e-10 * exact[0]
         if n >= 3:
@@ -479,22 +432,24 @@ def test_quasi_comparison_shapes_give_the_exact_first_two_frequencies_per_plane(
 def test_every_shipped_spatial_description_loads_and_has_a_positive_mass_matrix():
     assert "spatial-dissertation" in SHIPPED_SPATIAL
     for name in SHIPPED_SPATIAL:
-        robot = SpatialRobot(name)
+        robot = Robot(description=name)
         M = robot.mass_matrix(robot.zero_configuration())
         assert np.linalg.eigvalsh(M).min() > 0
         assert robot.description.source == name
 
 
-def test_robot_on_a_spatial_description_is_the_spatial_facade(tmp_path):
-    from spacerobot import Robot
+def test_robot_on_a_spatial_description_is_one_robot_whatever_the_file_name(tmp_path):
+    import spacerobot
 
-    robot = Robot(description="spatial-dissertation")
-    assert isinstance(robot, SpatialRobot)
+    robot = spacerobot.Robot(description="spatial-dissertation")
+    assert type(robot) is spacerobot.Robot and robot.spatial
     assert robot.description.key == "S-F3.3-F3.3-R"
     text = (ROOT / "spacerobot/robots/spatial/spatial-dissertation.toml").read_text()
-    (tmp_path / "mine.toml").write_text(text)
-    assert isinstance(Robot.from_toml(tmp_path / "mine.toml"), SpatialRobot)
-    assert isinstance(Robot(description=load_spatial(tmp_path / "mine.toml")), SpatialRobot)
+    for name in ("mine.toml", "mine.robot"):  # the kind is read from the content
+        (tmp_path / name).write_text(text)
+        assert Robot.from_toml(tmp_path / name).spatial
+        assert Robot(description=tmp_path / name).key == "S-F3.3-F3.3-R"
+    assert Robot(description=load_spatial(tmp_path / "mine.toml")).spatial
     with pytest.raises(ParameterError, match="n_modes"):
         Robot(description="spatial-dissertation", n_modes=3)
 
@@ -533,7 +488,7 @@ def test_bad_spatial_descriptions_are_refused_naming_the_value(document, message
 
 
 def test_bad_states_are_refused_naming_the_value():
-    robot = SpatialRobot("spatial-dissertation")
+    robot = Robot(description="spatial-dissertation")
     q = robot.zero_configuration()
     with pytest.raises(ParameterError, match="unit quaternion"):
         robot.mass_matrix(np.concatenate([q[:3], [2.0, 0, 0, 0], q[7:]]))
@@ -580,8 +535,8 @@ def test_the_rigid_limit_is_the_flexible_robot_undeformed():
     """A flexible robot at eta = 0, etad = 0 has, in its rigid rows and columns, the M, h and
     forward dynamics of its `rigid_limit` (whose Pinocchio model the benchmark times)."""
     rng = np.random.default_rng(12)
-    flexible = SpatialRobot(random_flexible_chain(rng))
-    rigid = SpatialRobot(flexible.description.rigid_limit())
+    flexible = Robot(description=random_flexible_chain(rng))
+    rigid = Robot(description=flexible.description.rigid_limit())
     nr = rigid.nv
     for _ in range(2):
         q, nu = random_state(rng, flexible)
@@ -599,7 +554,7 @@ def test_a_compiled_and_a_python_law_give_the_same_run():
     from spacerobot.studies.spatial import EXAMPLES
 
     ex = EXAMPLES["spatial-dissertation"]
-    robot = SpatialRobot(ex.robot)
+    robot = Robot(description=ex.robot)
     q0, nu0 = ex.initial_state(robot)
     params = ex.params(robot)
 
@@ -610,7 +565,7 @@ def test_a_compiled_and_a_python_law_give_the_same_run():
     b = simulate(robot, python_law, 0.2, params, q0, nu0, substeps=2)
     assert a.success and b.success, (a.message, b.message)
     assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
-    assert a.x.shape == (201, robot.nq + robot.nv) and a.u.shape == (200, robot.n_inputs)
+    assert a.x.shape == (201, robot.nq + robot.nv) and a.u.shape == (200, robot.nu)
 
 
 def test_joint_pd_holds_the_pose_and_the_piezo_damps_the_arms():
@@ -618,7 +573,7 @@ def test_joint_pd_holds_the_pose_and_the_piezo_damps_the_arms():
     deflections fall faster with the piezo feedback than without it."""
     from spacerobot.studies.spatial import EXAMPLES, run_example
 
-    robot = SpatialRobot("spatial-dissertation")
+    robot = Robot(description="spatial-dissertation")
     pose = np.array(EXAMPLES["spatial-dissertation"].pose)
     on = run_example("spatial-dissertation", duration=5.0, robot=robot)[1]
     off = run_example("spatial-dissertation", duration=5.0, piezo=0.0, robot=robot)[1]
@@ -636,7 +591,7 @@ def test_a_failing_run_says_when_and_keeps_its_samples(tmp_path):
     from spacerobot.codes import Status
     from spacerobot.simulation.spatial import simulate
 
-    robot = SpatialRobot("spatial-dissertation")
+    robot = Robot(description="spatial-dissertation")
 
     def law(t, meas, params, u):
         if t > 0.0495:

@@ -18,6 +18,7 @@ import pytest
 from spatial_refs import random_inertia, random_joint
 
 from derive.spatial.full import euler_matrix, full_chain
+from spacerobot.model.robot import Robot
 from spacerobot.model.spatial.description import (
     Bending,
     SpatialBase,
@@ -26,7 +27,6 @@ from spacerobot.model.spatial.description import (
     Torsion,
 )
 from spacerobot.model.spatial.dynamics import quaternion_matrix
-from spacerobot.model.spatial.robot import SpatialRobot
 
 #: Largest relative disagreement: max |difference| / max |entry|.
 TOL = 1e-12
@@ -59,7 +59,7 @@ def case(request):
     rng = np.random.default_rng(20 + shoulder)
     d = boom_chain(rng, shoulder)
     chain = full_chain(d)
-    robot = SpatialRobot(d)
+    robot = Robot(description=d)
     assert chain.n == robot.nv and d.key == request.param
     states = []
     L = d.n_links
@@ -130,7 +130,7 @@ def test_check_sees_the_tip(case):
     A = robot.model.arrays
     tip = A.tip_rotation * (1 + 1e-6)
     tip.flags.writeable = False  # as the model's: the compiled recursion's types, no compiling
-    wrong = SpatialRobot(robot.description)
+    wrong = Robot(description=robot.description)
     wrong.model.arrays = A._replace(tip_rotation=tip)
     p, pdot = states[0]
     q, B = chain.configuration(p), chain.rate_map(p)

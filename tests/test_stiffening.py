@@ -18,7 +18,7 @@ from test_physics import assert_energy_drift_order_4, rigid_points, robot_state
 import spacerobot
 from spacerobot.errors import ParameterError, ScenarioError
 from spacerobot.model.chain import Chain, Link
-from spacerobot.model.description import SHIPPED, Description, load_description
+from spacerobot.model.description import SHIPPED, Description, load_planar
 from spacerobot.model.modes import shape_functions
 from spacerobot.simulation.scenario import Scenario, load_scenario
 from spacerobot.studies import spinup
@@ -33,7 +33,7 @@ def pair(request, asymmetric):
     if request.param == "dissertation":
         d = Description.dissertation(n_modes=N_MODES, **asymmetric)
     else:
-        d = load_description(request.param).with_modes(N_MODES)
+        d = load_planar(request.param).with_modes(N_MODES)
     return (
         spacerobot.Robot(description=d.with_stiffening()),
         spacerobot.Robot(description=d),
@@ -220,7 +220,7 @@ def test_description_helpers_keep_the_option():
 def test_every_shipped_description_with_the_option(name):
     """Every shipped description, N = 1 (small kernels): T to rounding against the
     foreshortened kinematics, at deflections of 10 % of the links, and M SPD."""
-    robot = spacerobot.Robot(description=load_description(name).with_modes(1).with_stiffening())
+    robot = spacerobot.Robot(description=load_planar(name).with_modes(1).with_stiffening())
     assert robot.chain.key.endswith("-GS")
     rng = np.random.default_rng(14)
     for _ in range(3):

@@ -493,8 +493,8 @@ def main(argv=None):
     the time, the size and the agreement with the recursion (docs/spatial.md §4)."""
     import argparse
 
+    from spacerobot.model.robot import Robot
     from spacerobot.model.spatial.description import load_spatial
-    from spacerobot.model.spatial.robot import SpatialRobot
 
     ap = argparse.ArgumentParser(prog="python -m derive.spatial.full", description=main.__doc__)
     ap.add_argument("keys", nargs="*", default=list(GROWTH), help=f"of {', '.join(GROWTH)}")
@@ -505,7 +505,7 @@ def main(argv=None):
     todo += [(name, load_spatial(name)) for name in args.robot]
     for label, d in todo:
         fc = full_chain(d)
-        robot = SpatialRobot(d)
+        robot = Robot(description=d)
         eM = eh = 0.0
         for _ in range(3):
             p = np.concatenate([rng.normal(size=3), rng.uniform(-1.2, 1.2, 3),

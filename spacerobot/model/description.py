@@ -48,6 +48,7 @@ Shipped descriptions live in ``spacerobot/robots/``; `SHIPPED` lists them.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import numbers
 import warnings
@@ -76,7 +77,7 @@ __all__ = [
     "Payload",
     "Description",
     "as_description",
-    "load_description",
+    "load_planar",
     "SHIPPED",
 ]
 
@@ -294,23 +295,45 @@ class Description:
             )
 
     # ----------------------------------------------------------------- structure
-    @property
+    # The protocol every description and model answers, planar or spatial (docs/robots.md):
+    # nq, nv, nu, n_rigid, key and the names of q, v, u and the tip deflections.
+    @functools.cached_property
     def chain(self) -> Chain:
-        """The structure the derivation reads (`spacerobot.model.chain.Chain`)."""
+        """The structure the derivation reads (`spacerobot.model.chain.Chain`), built once."""
         links = tuple(Link(lk.n_modes if lk.flexible else 0) for lk in self.links)
         return Chain(links, stiffening=self.stiffening)
 
     @property
     def n(self):
+        """Coordinates, speeds and inputs alike: a planar robot has nq = nv = nu = n."""
         return self.chain.n
+
+    nq = nv = nu = n
 
     @property
     def n_rigid(self):
         return self.chain.n_rigid
 
+    @property
+    def key(self):
+        """The structure's name, e.g. ``F5-F5-R`` (`Chain.key`)."""
+        return self.chain.key
+
     def rigid_names(self):
         """Names of the rigid coordinates: x0, y0, th0, th1, ..., th_L."""
         return ("x0", "y0", "th0") + tuple(f"th{i}" for i in range(1, len(self.links) + 1))
+
+    def coordinate_names(self):
+        """Names of q: the rigid coordinates, then xi{i}_j of each flexible link i."""
+        names = self.rigid_names()
+        for i, lk in enumerate(self.links, start=1):
+            if lk.flexible:
+                names += tuple(f"xi{i}_{j}" for j in range(1, lk.n_modes + 1))
+        return names
+
+    def speed_names(self):
+        """Names of v = qd: each coordinate's name with a ``d`` (``x0d``, ``xi1_1d``)."""
+        return tuple(f"{name}d" for name in self.coordinate_names())
 
     def channel_names(self):
         """Names of the real forces F (Eq. 2.17): Fx, Fy, M0..M_L, then tau{i}_j of each
@@ -320,6 +343,8 @@ class Description:
             if lk.flexible:
                 names += tuple(f"tau{i}_{j}" for j in range(1, lk.n_modes + 1))
         return names
+
+    input_names = channel_names
 
     def tip_names(self):
         """Names of the flexible links' tip deflections: u12, u23, ... (u{i}{i+1}, Eq. 2.9)."""
@@ -587,8 +612,12 @@ class Description:
     @classmethod
     def from_toml(cls, path):
         """Read a description file (see the module docstring)."""
-        source = str(path)
-        document = read_toml(path)
+        return cls.from_document(read_toml(path), str(path))
+
+    @classmethod
+    def from_document(cls, document, source):
+        """The description of a TOML document read from `source` (a file's path), warning
+        when its actuators make G singular."""
         description = dataclasses.replace(cls.from_dict(document, source), source=source)
         for i, cond in description.singular_actuators():
             lk = description.links[i - 1]
@@ -600,7 +629,7 @@ class Description:
                 "or a Chapter 3 design fails: expected abscissae where the shape functions' "
                 "slopes are independent",
                 SingularInputWarning,
-                stacklevel=2,
+                stacklevel=3,
             )
         return description
 
@@ -609,8 +638,9 @@ class Description:
 SHIPPED = shipped_names(_ROBOTS)
 
 
-def load_description(name_or_path) -> Description:
-    """A shipped description by name (`SHIPPED`) or a description file by path.
+def load_planar(name_or_path) -> Description:
+    """A shipped planar description by name (`SHIPPED`) or a planar description file by path
+    (``spacerobot.model.kinds.load_description`` reads either kind).
 
     Raises
     ------

@@ -25,6 +25,7 @@ __all__ = [
     "copy_into",
     "symmetrize",
     "add_into",
+    "natural_frequencies",
 ]
 
 
@@ -225,3 +226,16 @@ def add_into(X, D):
 # ---------------------------------------------------------------------------
 # matrix exponential and discretisation (Eq. 4.45)
 # ---------------------------------------------------------------------------
+
+
+def natural_frequencies(M, K, n_rigid, locked=True):
+    """Ascending natural frequencies [rad/s] of ``K x = w^2 M x``: of the elastic block with
+    the first `n_rigid` coordinates locked, or of the whole without its `n_rigid` zeros."""
+    import scipy.linalg
+
+    nr = n_rigid
+    if locked:
+        w2 = scipy.linalg.eigh(K[nr:, nr:], M[nr:, nr:], eigvals_only=True)
+    else:
+        w2 = scipy.linalg.eigh(K, M, eigvals_only=True)[nr:]
+    return np.sqrt(np.abs(w2))

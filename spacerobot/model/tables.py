@@ -98,8 +98,10 @@ def read_toml(path):
     try:
         with open(path, "rb") as f:
             document = tomllib.load(f)
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{path}: invalid TOML: {exc}") from None
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot be read: {exc.strerror or exc}") from None
     if not document.get("name"):
         document["name"] = Path(path).stem
     return document

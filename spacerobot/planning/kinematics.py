@@ -154,12 +154,12 @@ class PlanningKinematics:
 
         ``L0 = description.base.mount`` and ``L_i = description.links[i].length``
         (a flexible link is planned as its undeformed beam); a name or path is
-        loaded by ``load_description``.
+        loaded by ``load_planar``.
         """
-        from spacerobot.model.description import Description, load_description
+        from spacerobot.model.description import Description, load_planar
 
         if not isinstance(description, Description):
-            description = load_description(description)
+            description = load_planar(description)
         return cls(description.base.mount, links=[lk.length for lk in description.links])
 
     @property

@@ -17,7 +17,7 @@ def _frames(result, count):
 
 
 def _draw(ax, robot, q, colour, alpha=1.0, label=None):
-    pts = robot.joint_positions(q)
+    pts = robot.frames(q)[:, :3, 3]
     ax.plot(*pts[:1].T, marker="s", markersize=7, color=colour, alpha=alpha, linestyle="none",
             label=label)  # fmt: skip
     ax.plot(*pts[:2].T, color=colour, alpha=alpha, linewidth=1, linestyle=":")  # the mount
@@ -37,7 +37,7 @@ def _equal(ax, points):
 
 def _all_points(robot, result, idx):
     return np.vstack(
-        [np.vstack([robot.joint_positions(result.q[k])] + robot.link_points(result.q[k]))
+        [np.vstack([robot.frames(result.q[k])[:, :3, 3]] + robot.link_points(result.q[k]))
          for k in idx]
     )  # fmt: skip
 
@@ -69,7 +69,7 @@ def write_response(robot, result, pose, path, title=""):
         ax.plot(t, q[:, 7 + i] - pose[i], label=f"th{i + 1}")
     finish_axes(ax, "joint error [rad]", outside=True)
     ax = axes[1, 0]
-    tips = np.array([robot.tip_deflections(x) for x in q])
+    tips = np.array([robot.tip_deflections(x).reshape(-1, 2) for x in q])
     names = [lk.name for lk in robot.description.links if lk.flexible]
     for j, name in enumerate(names):
         ax.plot(t, tips[:, j, 0], label=f"{name}: along y")

@@ -735,11 +735,10 @@ def _sample_map(kern, h, ctl, k, first):
 def smallest_workspace():
     """A LoopWorkspace of one sample on the dissertation's robot with N = 1: its type is
     every run's."""
-    from spacerobot.model.description import Description
-    from spacerobot.model.robot import Model
+    from spacerobot.model.kinds import build_model
     from spacerobot.simulation.workspace import Settings, allocate
 
-    return allocate(Settings.zero(), Model(Description.dissertation(n_modes=1)), 1)
+    return allocate(Settings.zero(), build_model(1), 1)
 
 
 def held_type():

@@ -93,8 +93,8 @@ def true_outcome(result):
     robot = plant_robot(sc)
     q, qd, t = result.q[-1], result.qd[-1], result.t[-1]
     y_t, yd_t, _ = sc.target.evaluate(t)
-    e = y_t - robot.end_effector(q)
-    ed = yd_t - robot.jacobian(q) @ qd
+    e = y_t - robot.output(q)
+    ed = yd_t - robot.output_jacobian(q) @ qd
     slices = robot.chain.elastic_slices()
     tips = np.concatenate(
         [np.abs(result.q[:, slices[i]] @ arm.tip) for i, arm in robot.model.integrals.items()]
@@ -115,7 +115,7 @@ def true_errors(result):
     sc = result.scenario
     robot = plant_robot(sc)
     y_t = np.array([sc.target.evaluate(t)[0] for t in result.t])
-    y_e = np.array([robot.end_effector(q) for q in result.q])
+    y_e = np.array([robot.output(q) for q in result.q])
     return y_t - y_e
 
 

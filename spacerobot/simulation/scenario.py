@@ -33,7 +33,7 @@ from spacerobot.model.description import (
     Description,
     Payload,
     as_description,
-    load_description,
+    load_planar,
 )
 from spacerobot.model.parameters import Parameters
 
@@ -743,7 +743,7 @@ def _described_robot(table, source):
         if (folder / path).is_file():
             name = str((folder / path).resolve())
     try:
-        d = load_description(name)
+        d = load_planar(name)
         if "n_modes" in table:
             d = d.with_modes(table["n_modes"])
     except (ParameterError, ScenarioError) as exc:

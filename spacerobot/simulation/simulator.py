@@ -18,7 +18,8 @@ from spacerobot.codes import STATUS_MESSAGES, Redundancy, SamplePart, Status, Tr
 from spacerobot.control import controller, tracking, vibration
 from spacerobot.errors import ParameterError
 from spacerobot.model.description import Description
-from spacerobot.model.robot import Model
+from spacerobot.model.kinds import build_model
+from spacerobot.model.planar import Model
 from spacerobot.simulation import bound, loop
 from spacerobot.simulation.limits import RunLimits, check_run
 from spacerobot.simulation.scenario import Scenario, channel_names
@@ -130,8 +131,8 @@ class SimulationResult:
 
 
 def model_of(robot: Description) -> Model:
-    """The controller's Model of a scenario's robot."""
-    return Model(robot)
+    """The controller's Model of a scenario's robot (built once per description)."""
+    return build_model(robot)
 
 
 def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
@@ -257,7 +258,7 @@ class Simulator:
         else:
             raise TypeError(f"law = {law!r}: expected a function law(t, meas, params, Q)")
         # model mismatch ([plant]) and sensor noise ([noise])
-        self.plant = model if sc.plant.matches else Model(sc.plant.plant_of(sc.robot))
+        self.plant = model if sc.plant.matches else build_model(sc.plant.plant_of(sc.robot))
         noise = sc.noise.draw(sc.robot, self.n_samples + 1) if sc.noise.active else None
         self.w = w = allocate(
             settings_of(sc, code, check_gain),

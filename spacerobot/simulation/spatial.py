@@ -1,7 +1,7 @@
 """The closed loop of a spatial robot with a law of one's own (docs/spatial.md §6).
 
 As in the planar loop (``spacerobot.control.controller``), a law is a function
-``law(t, meas, params, u)`` that writes the inputs u (``SpatialRobot.n_inputs``: base
+``law(t, meas, params, u)`` that writes the inputs u (``Robot.nu``: base
 force and torque, joint torques, piezo moments) from
 
 - ``t``: the sample time [s];
@@ -54,8 +54,8 @@ def integrate_free(robot, q0, nu0, u, dt, t_end):
     SolverError
         If M lost positive definiteness (naming the time).
     """
-    x = np.concatenate([robot._q(q0), robot._nu(nu0)])
-    u = check_vector(u, robot.n_inputs, "u")
+    x = robot.state(q0, nu0)
+    u = check_vector(u, robot.nu, "u")
     steps = int(round(t_end / dt))
     out = np.empty((steps + 1, x.size))
     out[0] = x
@@ -183,11 +183,11 @@ def _is_compiled(law):
 
 
 def simulate(robot, law, duration, params=(), q0=None, nu0=None, dt=1e-3, substeps=1):
-    """Run the closed loop of `robot` (a `SpatialRobot`) with `law` for `duration` seconds.
+    """Run the closed loop of a spatial `robot` (a `spacerobot.Robot`) with `law` for `duration` s.
 
     Parameters
     ----------
-    robot : SpatialRobot
+    robot : Robot
     law : callable
         ``law(t, meas, params, u)`` (module docstring); compiled or plain Python.
     duration : float
@@ -214,14 +214,14 @@ def simulate(robot, law, duration, params=(), q0=None, nu0=None, dt=1e-3, subste
         raise ParameterError(f"substeps = {substeps!r}: expected an int >= 1")
     q0 = robot.zero_configuration() if q0 is None else q0
     nu0 = np.zeros(robot.nv) if nu0 is None else nu0
-    x = np.concatenate([robot._q(q0), robot._nu(nu0)])
+    x = robot.state(q0, nu0)
     params = np.ascontiguousarray(params, dtype=np.float64).reshape(-1)
     n = int(round(duration / dt))
     states = np.full((n + 1, x.size), np.nan)
     states[0] = x
-    inputs = np.full((n, robot.n_inputs), np.nan)
+    inputs = np.full((n, robot.nu), np.nan)
     meas = np.empty(x.size)
-    u = np.zeros(robot.n_inputs)
+    u = np.zeros(robot.nu)
     A, W = robot.model.arrays, robot.data
     t0 = time.perf_counter()
     done, code = 0, 0

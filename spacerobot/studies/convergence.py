@@ -95,7 +95,7 @@ from spacerobot.errors import (
     check_vector,
 )
 from spacerobot.model.chain import MAX_MODES
-from spacerobot.model.description import Description, load_description
+from spacerobot.model.description import Description, load_planar
 from spacerobot.model.modes import FAMILIES, check_family, shape_functions
 from spacerobot.model.robot import Robot
 from spacerobot.simulation.results import versions, write_text
@@ -479,7 +479,7 @@ def robot_rest_model(robot, angles=None):
         n_rigid=nr,
         slices=slices,
         tips=tips,
-        output=robot.jacobian(q)[:2],
+        output=robot.output_jacobian(q)[:2],
         strain=scipy.linalg.cholesky(K[nr:, nr:], lower=False),
     )
 
@@ -1033,7 +1033,7 @@ def study_robot(
     robot, modes, families, elements=None, manoeuvres=None, angles=None, count=FREQUENCIES
 ):
     """The convergence of one robot (see `convergence_study`); a JSON-ready dict."""
-    d = robot if isinstance(robot, Description) else load_description(robot)
+    d = robot if isinstance(robot, Description) else load_planar(robot)
     manoeuvres = _check_manoeuvres(manoeuvres)
     t0 = time.perf_counter()
     ref = finite_element_reference(d, elements, count, manoeuvres, angles)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from spacerobot.errors import ParameterError
-from spacerobot.model.spatial.robot import SpatialRobot
+from spacerobot.model.robot import Robot
 from spacerobot.simulation.spatial import joint_pd, joint_pd_params, simulate
 
 __all__ = ["SpatialExample", "EXAMPLES", "run_example", "substeps_for", "OMEGA_H"]
@@ -109,7 +109,7 @@ def run_example(name, duration=None, piezo=None, robot=None):
     ex = EXAMPLES[name]
     if duration is not None:
         ex = dataclasses.replace(ex, duration=float(duration))
-    robot = robot or SpatialRobot(ex.robot)
+    robot = robot or Robot(description=ex.robot)
     q0, nu0 = ex.initial_state(robot)
     steps = substeps_for(robot, q0)
     result = simulate(

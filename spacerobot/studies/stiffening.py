@@ -101,7 +101,7 @@ def free_transient(description, rate, duration=2.0, dt=1e-4, every=100):
         )
     states = np.vstack([np.concatenate([q, qd]), out])[::every]
     t = dt * every * np.arange(len(states))
-    ee = np.array([robot.end_effector(s[:n]) for s in states])
+    ee = np.array([robot.output(s[:n]) for s in states])
     tips = np.array([robot.tip_deflections(s[:n]) for s in states])
     return Transient(t, ee, states[:, 2], tips)
 

@@ -363,6 +363,19 @@ class SpatialDescription:
         return 6 + self.n_links + self.n_elastic
 
     @property
+    def n_rigid(self):
+        """Generalized speeds of the rigid motion: 6 of the base and one per joint."""
+        return 6 + self.n_links
+
+    @property
+    def nu(self):
+        """Length of the inputs u: base force and moment 6, joint torques, piezo moments (one
+        per bending mode)."""
+        return self.n_rigid + sum(
+            plane.modes for lk in self.links for plane in (lk.bending_y, lk.bending_z) if plane
+        )
+
+    @property
     def key(self):
         """The structure, e.g. ``S-F3.3-R``: F<y>.<z>[.<t>] for a flexible link's modes."""
         parts = []
@@ -400,6 +413,16 @@ class SpatialDescription:
                 if plane:
                     names += [f"tau{i}{tag}_{k}" for k in range(1, plane.modes + 1)]
         return tuple(names)
+
+    def tip_names(self):
+        """Names of the tip deflections, link by link: u{i}{i+1}y and u{i}{i+1}z of each
+        flexible link i (along its y and z axes; the planar u12 is u12y)."""
+        return tuple(
+            f"u{i}{i + 1}{tag}"
+            for i, lk in enumerate(self.links, start=1)
+            if lk.flexible
+            for tag in "yz"
+        )
 
     def digest(self):
         """A short hash of every number of the description."""
@@ -493,8 +516,12 @@ class SpatialDescription:
     @classmethod
     def from_toml(cls, path):
         """Read a spatial description file (module docstring)."""
-        source = str(path)
-        return dataclasses.replace(cls.from_dict(read_toml(path), source), source=source)
+        return cls.from_document(read_toml(path), str(path))
+
+    @classmethod
+    def from_document(cls, document, source):
+        """The spatial description of a TOML document read from `source` (a file's path)."""
+        return dataclasses.replace(cls.from_dict(document, source), source=source)
 
     def rigid_limit(self):
         """The same robot with every flexible link rigid: its beam undeformed, mass centre

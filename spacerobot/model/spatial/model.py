@@ -257,6 +257,29 @@ class SpatialModel:
         """Generalized speeds of the rigid motion: 6 of the base and one per joint."""
         return 6 + self.n_links
 
+    # the protocol of both kinds (spacerobot.model.kinds): read from the description
+    @property
+    def key(self):
+        return self.description.key
+
+    def coordinate_names(self):
+        return self.description.coordinate_names()
+
+    def speed_names(self):
+        return self.description.speed_names()
+
+    def input_names(self):
+        return self.description.input_names()
+
+    def tip_names(self):
+        return self.description.tip_names()
+
+    def create_data(self):
+        """New buffers for the recursion (``spacerobot.model.spatial.dynamics.workspace``)."""
+        from spacerobot.model.spatial import dynamics
+
+        return dynamics.workspace(self)
+
     def zero_configuration(self):
         """q at the origin, base axes inertial, every angle and deflection zero."""
         q = np.zeros(self.nq)

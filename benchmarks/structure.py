@@ -1,0 +1,99 @@
+"""``python -m benchmarks.structure``: counts of the package's shape above the compiled loop.
+
+Prints, each beside the command that measures it:
+
+1. how often one run of a shipped Chapter 4 scenario builds a robot model (the planar
+   ``Model``, the spatial ``SpatialModel``) and turns its robot into a description
+   (``as_description``): ``python -m spacerobot.sim unknown-case1 --duration D --no-plots``,
+   with and without a ``[plant]`` mismatch, run in this process and counted by a profile
+   hook (a fresh model cache each time);
+2. the facade: whether ``spacerobot.Robot`` on a spatial description is a ``Robot``, and the
+   public methods whose positional arguments fall outside the one vocabulary.
+
+The import circles are counted by the test suite (``tests/test_layers.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import sys
+import tempfile
+
+
+def _counting(targets):
+    """A profile hook counting calls of the code objects of `targets` ({name: function})."""
+    codes = {f.__code__: name for name, f in targets.items()}
+    counts = dict.fromkeys(targets, 0)
+
+    def hook(frame, event, arg):
+        if event == "call":
+            name = codes.get(frame.f_code)
+            if name is not None:
+                counts[name] += 1
+
+    return hook, counts
+
+
+def run_counts(duration=0.05, plant=None):
+    """{name: calls} over one ``spacerobot.sim unknown-case1`` run in this process."""
+    from spacerobot.cli import sim
+    from spacerobot.model import kinds
+    from spacerobot.model.description import as_description
+    from spacerobot.model.planar import Model
+    from spacerobot.model.spatial.model import SpatialModel
+
+    kinds.forget_models()  # a run's own builds, not an earlier run's
+    hook, counts = _counting(
+        {
+            "Model": Model.__init__,
+            "SpatialModel": SpatialModel.__init__,
+            "as_description": as_description,
+        }
+    )
+    argv = ["unknown-case1", "--duration", str(duration), "--no-plots"]
+    if plant:
+        argv += ["--set", plant]
+    with tempfile.TemporaryDirectory() as out:
+        sys.setprofile(hook)
+        try:
+            code = sim.main(argv + ["--out", out])
+        finally:
+            sys.setprofile(None)
+    return code, counts
+
+
+def facade():
+    """(type check, [(method, arguments outside the vocabulary)])."""
+    import spacerobot
+    from spacerobot.model.robot import Robot
+
+    same = type(spacerobot.Robot(description="seven-joint-booms")) is spacerobot.Robot
+    vocabulary = {"self", "q", "v", "u", "Q", "points", "locked"}
+    deprecated = {"end_effector", "jacobian", "jacobian_bias", "joint_positions", "from_toml"}
+    odd = []
+    for name, member in inspect.getmembers(Robot, inspect.isfunction):
+        if name.startswith("_") or name in deprecated:
+            continue
+        params = inspect.signature(member).parameters.values()
+        positional = {p.name for p in params if p.kind is p.POSITIONAL_OR_KEYWORD}
+        if positional - vocabulary:
+            odd.append((name, sorted(positional - vocabulary)))
+    return same, odd
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.structure")
+    parser.add_argument("--duration", type=float, default=0.05, help="simulated seconds")
+    args = parser.parse_args(argv)
+    for label, plant in (("unknown-case1", None), ("unknown-case1 [plant]", "plant.EI=1.1")):
+        code, counts = run_counts(args.duration, plant)
+        shown = ", ".join(f"{k} {v}" for k, v in counts.items())
+        print(f"{label}: exit {code}; built: {shown}")
+    same, odd = facade()
+    print(f"type(Robot(description='seven-joint-booms')) is Robot: {same}")
+    print(f"public methods with arguments outside q, v, u: {odd or 'none'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,138 @@
+"""The constants of a planar robot (Model) and the buffers its algorithms compute in (Workspace).
+
+As in Pinocchio's Model/Data split, a :class:`Model` holds what never changes
+during a run (the description, modal integrals, the constant vector ``p`` of the
+generated kernels, K, G and G^-1), shared by every algorithm and run; build it with
+``spacerobot.model.kinds.build_model``, which builds one per description.
+``model.create_data()`` allocates a :class:`Workspace`. The facade over either kind is
+``spacerobot.Robot`` (``spacerobot.model.robot``); the closed loop has its own
+workspace (``spacerobot.simulation.workspace``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from spacerobot.model import kernels as _kernels
+from spacerobot.model.description import SINGULAR_G, as_description
+
+__all__ = ["Model", "Workspace"]
+
+
+class Model:
+    """Constants of one robot, shared by every run and never changed.
+
+    Parameters
+    ----------
+    description : Description, optional
+        Any planar chain (`spacerobot.model.description`); its kernels are
+        built into the user's cache on first use (`spacerobot.model.build`).
+        The dissertation's robot (``Description.dissertation()``) by default;
+        its `Parameters` or its N are taken as that preset with those values.
+
+    Attributes
+    ----------
+    description : Description
+    chain : Chain
+        The structure; ``chain.n_rigid`` rigid coordinates come first in q.
+    modes : tuple of int
+        N of each flexible link, in order.
+    n_modes : int or None
+        N when every flexible link has N modes (5 for the dissertation's robot),
+        None for a chain whose flexible links differ.
+    n, n_rigid : int
+        Coordinates and rigid coordinates (6 + 2N and 6 for the dissertation's).
+    integrals : dict
+        ``{i: ModalIntegrals}`` of the flexible links; ``arms`` is their tuple.
+    kernels : Kernels
+        The generated kernels of the chain.
+    p : (len(CONSTANTS),) ndarray
+        Constant vector every kernel takes.
+    K, G, G_inv : (n, n) ndarray
+        Stiffness (2.14), input matrix (2.17) and its inverse (docs/model.md
+        sec. 4); G_inv is None when G is singular (G_condition >= 1e12).
+    """
+
+    def __init__(self, description=None):
+        self.description = description = as_description(description)
+        self.chain = description.chain
+        self.kernels = k = _kernels.load_chain(self.chain)
+        self.n, self.n_rigid = k.n, self.chain.n_rigid
+        self.integrals = description.integrals()
+        self.arms = tuple(self.integrals.values())
+        self.p = description.constant_vector(k.constants, self.integrals)
+        # K and G are constant: evaluated once, by the generated Python (compiling them would
+        # add about 4 s to a cold start for one call each)
+        self.K = np.zeros((self.n, self.n))
+        k.stiffness_matrix.py_func(self.p, self.K)
+        self.G = np.zeros((self.n, self.n))
+        k.input_matrix.py_func(self.p, self.G)
+        # With the default actuators and N = 2, G is singular: phi_2 (clamped-
+        # clamped) has zero slope at L/2 and at L. Then F = G^-1 Q is undefined.
+        cond = np.linalg.cond(self.G)
+        self.G_inv = np.linalg.inv(self.G) if cond < SINGULAR_G else None
+        self.G_condition = cond
+
+    @property
+    def modes(self):
+        """N of each flexible link, in order (the description's)."""
+        return self.description.modes()
+
+    @property
+    def n_modes(self):
+        """N when every flexible link has N modes, else None (the description's)."""
+        return self.description.n_modes
+
+    @property
+    def coordinates(self):
+        """Names of q in order (docs/model.md §1)."""
+        return self.kernels.module.COORDINATES
+
+    # the protocol of both kinds (spacerobot.model.kinds): read from the description
+    @property
+    def nq(self):
+        return self.n
+
+    nv = nu = nq
+
+    @property
+    def key(self):
+        return self.chain.key
+
+    def coordinate_names(self):
+        return self.description.coordinate_names()
+
+    def speed_names(self):
+        return self.description.speed_names()
+
+    def input_names(self):
+        return self.description.input_names()
+
+    def tip_names(self):
+        return self.description.tip_names()
+
+    def zero_configuration(self):
+        """q at rest: every coordinate 0."""
+        return np.zeros(self.n)
+
+    def create_data(self):
+        """New buffers for this model's algorithms (`Workspace`)."""
+        return Workspace(self)
+
+    def __repr__(self):
+        return f"Model(chain={self.chain.key!r}, n={self.n})"
+
+
+class Workspace:
+    """Per-step buffers for one :class:`Model` (allocated once)."""
+
+    def __init__(self, model: Model):
+        n = model.n
+        self.M = np.zeros((n, n))
+        self.C = np.zeros((n, n))
+        self.L = np.zeros((n, n))
+        self.h = np.zeros(n)
+        self.qdd = np.zeros(n)
+        self.Q = np.zeros(n)
+        self.y = np.zeros(3)
+        self.J = np.zeros((3, n))
