@@ -2,7 +2,9 @@
 
 At the sizes of this robot (n = 8..22) a call into LAPACK from Python costs
 more than the arithmetic; these routines work in place on buffers the
-caller owns and are called from inside compiled loops.
+caller owns and are called from inside compiled loops. Beside them, from Python,
+:func:`natural_frequencies` of the linearised robot (SciPy's ``eigh``), shared by the
+planar and the spatial facades.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ __all__ = [
     "copy_into",
     "symmetrize",
     "add_into",
+    "natural_frequencies",
 ]
 
 
@@ -225,3 +228,16 @@ def add_into(X, D):
 # ---------------------------------------------------------------------------
 # matrix exponential and discretisation (Eq. 4.45)
 # ---------------------------------------------------------------------------
+
+
+def natural_frequencies(M, K, n_rigid, locked=True):
+    """Ascending natural frequencies [rad/s] of ``K x = w^2 M x``: of the elastic block with
+    the first `n_rigid` coordinates locked, or of the whole without its `n_rigid` zeros."""
+    import scipy.linalg  # from Python only: the compiled routines above need no SciPy
+
+    nr = n_rigid
+    if locked:
+        w2 = scipy.linalg.eigh(K[nr:, nr:], M[nr:, nr:], eigvals_only=True)
+    else:
+        w2 = scipy.linalg.eigh(K, M, eigvals_only=True)[nr:]
+    return np.sqrt(np.abs(w2))

@@ -14,7 +14,6 @@ import functools
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg
 
 from spacerobot.codes import ForwardStatus
 from spacerobot.errors import ParameterError, SolverError, check_vector
@@ -26,6 +25,7 @@ from spacerobot.model.description import (
     as_description,
     load_description,
 )
+from spacerobot.model.linalg import natural_frequencies
 from spacerobot.model.parameters import Parameters
 from spacerobot.model.spatial.description import (
     SHIPPED_SPATIAL,
@@ -123,17 +123,6 @@ class Workspace:
         self.Q = np.zeros(n)
         self.y = np.zeros(3)
         self.J = np.zeros((3, n))
-
-
-def natural_frequencies(M, K, n_rigid, locked=True):
-    """Ascending natural frequencies [rad/s] of ``K x = w^2 M x``: of the elastic block with
-    the first `n_rigid` coordinates locked, or of the whole without its `n_rigid` zeros."""
-    nr = n_rigid
-    if locked:
-        w2 = scipy.linalg.eigh(K[nr:, nr:], M[nr:, nr:], eigvals_only=True)
-    else:
-        w2 = scipy.linalg.eigh(K, M, eigvals_only=True)[nr:]
-    return np.sqrt(np.abs(w2))
 
 
 def _is_spatial(description):

@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from spacerobot.errors import ParameterError, SolverError, check_vector
+from spacerobot.model.linalg import natural_frequencies
 from spacerobot.model.spatial import dynamics as _dyn
 from spacerobot.model.spatial.model import SpatialModel
 
@@ -230,7 +231,5 @@ class SpatialRobot:
         locked True: base and joints held, ``K_e x = w^2 M_e x``; False: all free, without
         the ``n_rigid`` zero frequencies.
         """
-        from spacerobot.model.robot import natural_frequencies
-
         q = self.zero_configuration() if q is None else self._q(q)
         return natural_frequencies(self.mass_matrix(q), self.model.K, self.n_rigid, locked)
