@@ -37,6 +37,7 @@ __all__ = [
     "chapter3_problem",
     "load_any",
     "compile_parts_of",
+    "compile_parts",
 ]
 
 KIND = "known-target"
@@ -161,9 +162,41 @@ def compile_parts_of(scenario):
     """The compiled parts a run of `scenario` needs (``spacerobot.simulation.warmup``):
     Chapter 4's closed loop, or the known-target study's planner, design and check."""
     if isinstance(scenario, KnownScenario):
-        from spacerobot.studies.known_target import compile_parts
-
         return compile_parts(scenario)
     from spacerobot.simulation.warmup import loop_parts
 
     return loop_parts(scenario.robot)
+
+
+def compile_parts(sc: KnownScenario):
+    """The independently compiled parts a known-target run needs (``simulation.warmup``).
+
+    The planner (its shooting map, for this scenario's method, formulation and
+    chain), the perturbation kernels of the chain and, when the nonlinear check
+    runs, the parts of the closed loop. Listing them compiles nothing: the planner's and
+    the perturbation kernels' parts compile in ``spacerobot.studies.known_target``, named by
+    string.
+    """
+    from spacerobot.simulation import warmup
+
+    here = "spacerobot.studies.known_target"  # where the planner and perturbation compile
+    chain = planning_kinematics(sc.robot).n
+    parts = [
+        warmup.Part(
+            f"planner n={chain} {sc.plan.method} {sc.plan.formulation}",
+            "planner",
+            "the planner",
+            f"{here}:compile_planner",
+            (sc,),
+        ),
+        warmup.Part(
+            f"perturbation {warmup.chain_key(sc.robot)}",
+            "perturbation",
+            "the perturbation kernels",
+            f"{here}:compile_perturbation",
+            (sc.robot,),
+        ),
+    ]
+    if sc.simulation.enabled:
+        parts += warmup.loop_parts(sc.robot)
+    return parts

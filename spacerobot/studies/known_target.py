@@ -36,7 +36,7 @@ from spacerobot.planning.perturbation import (
     simulate_first_order,
     weights,
 )
-from spacerobot.simulation import simulate, warmup
+from spacerobot.simulation import simulate
 from spacerobot.simulation.metrics import robot_of
 from spacerobot.simulation.results import atomic_write, versions, write_text
 from spacerobot.simulation.scenario import Initial, Scenario, Simulation
@@ -331,36 +331,6 @@ def run_known_target(sc: KnownScenario, out_dir=None, plots=True) -> KnownTarget
     if out_dir is not None:
         write_known_target(result, out_dir, plots)
     return result
-
-
-def compile_parts(sc: KnownScenario):
-    """The independently compiled parts a known-target run needs (``simulation.warmup``).
-
-    The planner (its shooting map, for this scenario's method, formulation and
-    chain), the perturbation kernels of the chain and, when the nonlinear check
-    runs, the parts of the closed loop.
-    """
-    here = "spacerobot.studies.known_target"
-    chain = planning_kinematics(sc.robot).n
-    parts = [
-        warmup.Part(
-            f"planner n={chain} {sc.plan.method} {sc.plan.formulation}",
-            "planner",
-            "the planner",
-            f"{here}:compile_planner",
-            (sc,),
-        ),
-        warmup.Part(
-            f"perturbation {warmup.chain_key(sc.robot)}",
-            "perturbation",
-            "the perturbation kernels",
-            f"{here}:compile_perturbation",
-            (sc.robot,),
-        ),
-    ]
-    if sc.simulation.enabled:
-        parts += warmup.loop_parts(sc.robot)
-    return parts
 
 
 def compile_planner(sc: KnownScenario):
