@@ -21,8 +21,8 @@ from pathlib import Path
 
 import sympy as sp
 
-from spacerobot.model.build import derivation_hash
 from spacerobot.model.chain import Chain
+from spacerobot.model.derivation import derivation_hash
 
 from . import kinematics as kin
 from .emit import Kernel, Output, emit_module
@@ -245,7 +245,7 @@ class Model:
 
 def source_hash():
     """A hash of the derivation's sources (derive/*.py and the chain it reads) and the SymPy
-    version (``spacerobot.model.build.derivation_hash``).
+    version (``spacerobot.model.derivation.derivation_hash``).
 
     Every banner records it, so that a fast test can tell that generated/ was
     produced by the derivation as it is now, for every shipped N, without

@@ -28,6 +28,7 @@ from pathlib import Path
 from spacerobot.cache import cache_root
 from spacerobot.errors import ParameterError
 from spacerobot.model.chain import Chain
+from spacerobot.model.derivation import derivation_hash
 
 __all__ = ["chain_module", "chain_folder", "derivation_hash"]
 
@@ -36,36 +37,6 @@ _LOADED = {}
 
 def _cache_root():
     return cache_root() / "chains"
-
-
-def derivation_hash():
-    """A hash of the derivation's sources and the SymPy version, as every banner records it.
-
-    The sources are ``derive/*.py`` and the structure it reads
-    (``spacerobot/model/chain.py``). Neither SymPy nor ``derive`` is imported:
-    the files are read where the import system would find them, and SymPy's
-    version from its installed metadata, so a robot whose kernels are built
-    already loads without the derivation's dependencies.
-    """
-    import hashlib
-    from importlib import metadata
-
-    try:
-        version = metadata.version("sympy")
-    except metadata.PackageNotFoundError:
-        version = "none"
-    spec = importlib.util.find_spec("derive")
-    if spec is None or not spec.submodule_search_locations:
-        raise ParameterError(
-            "building kernels needs the derivation (the derive package): expected "
-            "spacerobot installed with it (pip install 'spacerobot[derive]')"
-        )
-    digest = hashlib.sha256(version.encode())
-    sources = sorted(Path(next(iter(spec.submodule_search_locations))).glob("*.py"))
-    for f in [*sources, Path(__file__).with_name("chain.py")]:
-        digest.update(f.name.encode())
-        digest.update(f.read_bytes())
-    return digest.hexdigest()[:16]
 
 
 def chain_folder(chain: Chain) -> Path:
