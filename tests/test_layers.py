@@ -2,16 +2,20 @@
 
 From the bottom: errors and codes; model; planning and control (neither imports the other);
 simulation; plots; studies; cli; the entry modules at the package's top. A module imports only
-from its own package or a lower layer. Read from the AST of every module, so a new import that
-breaks the order fails here.
+from its own package or a lower layer, and no module of spacerobot/ or derive/ imports one that
+imports it, however indirectly, inside a function or not (test_no_import_circles). Read from
+the AST of every module, so a new import that breaks the order or closes a circle fails here.
 """
 
 import ast
+import importlib
+import inspect
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1] / "spacerobot"
+DERIVE = ROOT.parent / "derive"
 
 #: Package -> layer (higher may import lower; equal layers only within one package).
 LAYERS = {
@@ -34,13 +38,19 @@ LAYERS = {
 TOP = 7  # spacerobot/__init__, __main__ and the entry modules (sim, sweep)
 
 
-def _modules():
-    for path in sorted(ROOT.rglob("*.py")):
+def _modules(root=ROOT):
+    """(name, path) of every module of a package folder, its subpackages included."""
+    for path in sorted(root.rglob("*.py")):
         rel = path.relative_to(ROOT.parent).with_suffix("")
         parts = list(rel.parts)
         if parts[-1] == "__init__":
             parts = parts[:-1]
         yield ".".join(parts), path
+
+
+def _derive_modules():
+    """(name, path) of every module of derive/, derive/spatial/ included."""
+    return _modules(DERIVE)
 
 
 def _unit(name):
@@ -59,19 +69,14 @@ def _layer(name):
 def _imports(module, path):
     """(line, imported module, names) of every spacerobot import in the module's AST."""
     tree = ast.parse(path.read_text(), filename=str(path))
-    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    package = _package_of(module, path)
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             for alias in node.names:
                 if alias.name.startswith("spacerobot"):
                     yield node.lineno, alias.name, ()
         elif isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                base = ".".join(
-                    package.split(".")[: len(package.split(".")) - node.level + 1]
-                    + ([base] if base else [])
-                )
+            base = _absolute(node, package)
             if base.startswith("spacerobot"):
                 names = tuple(a.name for a in node.names)
                 modules = [n for n in names if _is_module(f"{base}.{n}")]
@@ -79,6 +84,22 @@ def _imports(module, path):
                     yield node.lineno, f"{base}.{n}", ()
                 if len(modules) < len(names):  # from module import names
                     yield node.lineno, base, tuple(n for n in names if n not in modules)
+
+
+def _package_of(module, path):
+    """The package a module's relative imports start from."""
+    return module if path.name == "__init__.py" else module.rpartition(".")[0]
+
+
+def _absolute(node, package):
+    """The absolute name of the module an ``ast.ImportFrom`` in `package` imports from."""
+    base = node.module or ""
+    if node.level:
+        base = ".".join(
+            package.split(".")[: len(package.split(".")) - node.level + 1]
+            + ([base] if base else [])
+        )
+    return base
 
 
 def _is_module(name):
@@ -141,11 +162,215 @@ def test_derive_imports_only_the_model():
     """derive/ sits above the model and below everything else: it reads the chain and the
     description (spacerobot.model, layers 0-1) and nothing that compiles or runs."""
     bad = []
-    for path in sorted((ROOT.parent / "derive").glob("*.py")):
+    for module, path in _derive_modules():
         for line, target in _any_imports(path):
             if target.startswith("spacerobot") and _layer(target) > LAYERS["spacerobot.model"]:
-                bad.append(f"derive/{path.name}:{line} imports {target}")
+                bad.append(f"{module}:{line} imports {target}")
     assert not bad, "\n".join(bad)
+
+
+def _lazy_exports(package, path):
+    """Name -> the module that defines it, of the names a package exports on first use
+    (``spacerobot.lazy.exports`` in its ``__init__``); {} for a package without them.
+
+    The table is the one the package uses: imported (such a package imports cheaply, that
+    is what the table is for) and read from its ``__getattr__``.
+    """
+    tree = ast.parse(path.read_text(), filename=str(path))
+    calls = [
+        n
+        for n in ast.walk(tree)
+        if isinstance(n, ast.Call) and ast.unparse(n.func) in ("lazy.exports", "exports")
+    ]
+    if not calls:
+        return {}
+    getter = vars(importlib.import_module(package))["__getattr__"]
+    return dict(inspect.getclosurevars(getter).nonlocals["table"])
+
+
+def _import_edges(module, path, lazy):
+    """(line, module) of every import in a file, resolved to the modules it runs (the rule in
+    test_no_import_circles): module-level and function-level, ``TYPE_CHECKING`` blocks
+    included (every ``ast.Import`` and ``ast.ImportFrom`` of the tree)."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    package = _package_of(module, path)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield node.lineno, alias.name
+        elif isinstance(node, ast.ImportFrom):
+            base = _absolute(node, package)
+            for alias in node.names:
+                if _is_module(f"{base}.{alias.name}"):  # from package import module
+                    yield node.lineno, f"{base}.{alias.name}"
+                    continue
+                yield node.lineno, base  # from module import name; from package import name
+                if alias.name in lazy.get(base, {}):  # ... that the package exports lazily
+                    yield node.lineno, lazy[base][alias.name]
+
+
+def _import_graph():
+    """The imports of every module of spacerobot/ and derive/ (recursively), between them:
+    (module -> set of modules it imports, (module, imported) -> first line)."""
+    files = dict([*_modules(), *_derive_modules()])
+    lazy = {m: _lazy_exports(m, p) for m, p in files.items() if p.name == "__init__.py"}
+    for table in lazy.values():
+        assert set(table.values()) <= set(files), table  # a lazy name's module exists
+    graph, lines = {m: set() for m in files}, {}
+    for module, path in files.items():
+        for line, target in _import_edges(module, path, lazy):
+            if target in files and target != module:
+                graph[module].add(target)
+                lines.setdefault((module, target), line)
+    return graph, lines
+
+
+def import_circles(graph):
+    """The import circles of `graph` (module -> the modules it imports): one per strongly
+    connected component of more than one module (Tarjan's algorithm, iterative), each the
+    shortest circle from the component's first module back to it, as a list of modules
+    ``[a, b, ..., a]``; with the component's modules when the circle leaves some out."""
+    index, low, stack, on_stack, components = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        work.append((v, iter(sorted(graph.get(v, ())))))
+
+    for root in sorted(graph):
+        if root in index:
+            continue
+        work = []
+        visit(root)
+        while work:
+            v, targets = work[-1]
+            w = next(targets, None)
+            if w is not None:
+                if w not in index:
+                    visit(w)
+                elif w in on_stack:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[v])
+            if low[v] == index[v]:
+                component = set()
+                while True:
+                    w = stack.pop()
+                    on_stack.discard(w)
+                    component.add(w)
+                    if w == v:
+                        break
+                if len(component) > 1:
+                    components.append(component)
+    return sorted((_circle(graph, c), sorted(c)) for c in components)
+
+
+def _circle(graph, component):
+    """The shortest circle from the first module of a component back to it (breadth first)."""
+    start = min(component)
+    came_from, queue = {start: None}, [start]
+    for v in queue:
+        for w in sorted(set(graph[v]) & component):
+            if w == start:
+                path = [v]
+                while path[-1] != start:
+                    path.append(came_from[path[-1]])
+                return [*reversed(path), start]
+            if w not in came_from:
+                came_from[w] = v
+                queue.append(w)
+    raise AssertionError(f"{sorted(component)} is no strongly connected component")
+
+
+def _describe(circle, component, lines):
+    steps = [f"{a}:{lines[a, b]}" for a, b in zip(circle, circle[1:])] if lines else circle
+    text = " -> ".join([*steps, circle[-1]] if lines else steps)
+    if len(component) > len(circle) - 1:
+        text += f" (one circle of the component {', '.join(component)})"
+    return text
+
+
+def test_no_import_circles():
+    """No module of spacerobot/ or derive/ imports, however indirectly, a module that
+    imports it: no strongly connected component of more than one module in the import graph.
+
+    Every import counts, at module level and inside functions (a function-level import
+    that closes a circle is a circle too; the derivation's one entry from the runtime,
+    ``model.build`` importing ``derive.generate`` when it builds a chain, stays lazy
+    but goes one way), ``TYPE_CHECKING`` blocks included. An import is an edge to the
+    module it runs:
+
+    - ``import a.b`` and ``from a.b import name`` where a.b is a module: to a.b;
+    - ``from package import module``: to the submodule (not to the package, whose
+      ``__init__`` runs before any of its modules whoever imports them);
+    - ``from package import name``: to the package, whose ``__init__`` defines the name,
+      and, when the ``__init__`` exports it on first use (``spacerobot.lazy``), also to
+      the module its table names (``from spacerobot.simulation import simulate`` imports
+      ``spacerobot.simulation.simulator``). The table's modules are not imports of the
+      package itself: ``import spacerobot`` does not import ``spacerobot.model.robot``.
+
+    Relative imports are resolved from the importing module's package. Imports of
+    modules outside spacerobot/ and derive/ are not edges, nor are names looked up by
+    string (``importlib.import_module``, the warm-up parts' ``"module:function"``).
+    The message names each circle, module by module, with the line of each import.
+    """
+    graph, lines = _import_graph()
+    circles = import_circles(graph)
+    assert not circles, "import circles:\n" + "\n".join(
+        _describe(circle, component, lines) for circle, component in circles
+    )
+
+
+def test_the_circle_finder_names_each_circle_in_order():
+    graph = {
+        "a": {"b"},
+        "b": {"c", "d"},
+        "c": {"a"},
+        "d": set(),
+        "e": {"f", "a"},
+        "f": {"e"},
+        "g": {"g", "h"},  # an import of itself is no circle of modules
+        "h": {"i"},
+        "i": {"h", "j"},
+        "j": {"h"},
+    }
+    assert import_circles(graph) == [
+        (["a", "b", "c", "a"], ["a", "b", "c"]),
+        (["e", "f", "e"], ["e", "f"]),
+        (["h", "i", "h"], ["h", "i", "j"]),
+    ]
+    assert import_circles({"a": {"b"}, "b": set()}) == []
+    circle, component = import_circles(graph)[2]
+    assert _describe(circle, component, {}) == "h -> i -> h (one circle of the component h, i, j)"
+
+
+def test_a_planted_circle_in_the_package_is_found():
+    """An import from the bottom layer to the top closes a circle the test names."""
+    graph, lines = _import_graph()
+    graph["spacerobot.errors"].add("spacerobot.cli.sim")
+    lines["spacerobot.errors", "spacerobot.cli.sim"] = 1
+    ends = {"spacerobot.errors", "spacerobot.cli.sim"}
+    planted = [(c, m) for c, m in import_circles(graph) if ends <= set(m)]
+    assert len(planted) == 1, planted
+    circle, component = planted[0]
+    assert circle[0] == circle[-1] and set(circle) <= set(component)
+    assert "spacerobot.cli.sim:" in _describe(circle, component, lines)
+
+
+def test_the_import_graph_resolves_names_through_the_lazy_tables():
+    """``from spacerobot.simulation import simulate`` imports the simulator; the package
+    ``spacerobot`` does not import the modules of its lazy names."""
+    graph, _ = _import_graph()
+    known = graph["spacerobot.studies.known_target"]
+    assert {"spacerobot.simulation", "spacerobot.simulation.simulator"} <= known
+    # from spacerobot.simulation import warmup, in a function: a module of the package
+    assert "spacerobot.simulation.warmup" in graph["spacerobot.studies.known_scenario"]
+    assert "spacerobot.model.robot" not in graph["spacerobot"]
+    assert "derive.generate" in graph["spacerobot.model.build"]  # the lazy entry counts
+    assert "derive.emit" in graph["derive.spatial"]  # from ..emit import
 
 
 def _benchmark_modules():
@@ -156,9 +381,7 @@ def _benchmark_modules():
 def test_nothing_imports_the_benchmarks():
     """benchmarks/ sits above everything: it measures the package, which never imports it."""
     bad = []
-    folders = [(m, p) for m, p in _modules()]
-    folders += [(f"derive.{p.stem}", p) for p in sorted((ROOT.parent / "derive").glob("*.py"))]
-    for module, path in folders:
+    for module, path in [*_modules(), *_derive_modules()]:
         for line, target in _any_imports(path):
             if target.split(".")[0] == "benchmarks":
                 bad.append(f"{module}:{line} imports {target}")
