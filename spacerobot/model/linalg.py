@@ -2,7 +2,9 @@
 
 At the sizes of this robot (n = 8..22) a call into LAPACK from Python costs
 more than the arithmetic; these routines work in place on buffers the
-caller owns and are called from inside compiled loops.
+caller owns and are called from inside compiled loops. Beside them, from Python,
+:func:`natural_frequencies` of the linearised robot (SciPy's ``eigh``), shared by the
+planar and the spatial facades.
 """
 
 from __future__ import annotations
@@ -231,7 +233,7 @@ def add_into(X, D):
 def natural_frequencies(M, K, n_rigid, locked=True):
     """Ascending natural frequencies [rad/s] of ``K x = w^2 M x``: of the elastic block with
     the first `n_rigid` coordinates locked, or of the whole without its `n_rigid` zeros."""
-    import scipy.linalg
+    import scipy.linalg  # from Python only: the compiled routines above need no SciPy
 
     nr = n_rigid
     if locked:
