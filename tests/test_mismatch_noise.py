@@ -61,7 +61,7 @@ def test_the_controller_sees_the_state_plus_the_drawn_noise(base):
     sc = base.override("noise.q_r", 1e-3).override("noise.xi", 1e-4).override("noise.seed", 11)
     noisy = simulate(sc)
     n = noisy.q.shape[1]
-    draw = sc.noise.draw(3, noisy.t.size)
+    draw = sc.noise.draw(sc.robot, noisy.t.size)
     robot = Robot(params=sc.robot)
     for k in (0, 40, 100):
         y_t, _, _ = sc.target.evaluate(noisy.t[k])

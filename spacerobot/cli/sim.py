@@ -52,10 +52,11 @@ def _apply_overrides(scenario, overrides, origins=None):
 def run_scenario(
     scenario, out_dir, plots=True, animate=False, case=None, progress=True, limits=None
 ):
-    """Simulate one scenario and write its outputs; returns (result, summary).
+    """Simulate one scenario (or a run prepared from one) and write its outputs; returns
+    (result, summary).
 
     `limits` (a :class:`~spacerobot.simulation.limits.RunLimits`) bounds the
-    memory and the estimated time the run may need.
+    memory and the estimated time the run may need (a prepared run was checked already).
     """
     from spacerobot.simulation import simulate
     from spacerobot.simulation.results import write_results
@@ -71,7 +72,7 @@ def run_scenario(
         from spacerobot import plots as P
 
         arrays = result.arrays()
-        robot = scenario.robot
+        robot = result.scenario.robot
         if robot.fits_parameters():  # the dissertation's structure: its figures
             params = robot.to_parameters()
             P.write_chapter4_figures(arrays, params, out_dir, case or 1)
@@ -443,14 +444,14 @@ def _main(args):
             or getattr(getattr(sc, "tracking", None), "redundancy", "") == "bang-bang"
             else 1
         )
-    from spacerobot.simulation.limits import check_run
+    from spacerobot.simulation.run import prepare
 
-    models, limits = {}, _limits(args)
-    for _, sc, _, _ in runs:
+    models, limits, prepared = {}, _limits(args), {}
+    for label, sc, _, _ in runs:
         _check_actuators(sc, source if len(runs) == 1 else sc.name, models)
         if not isinstance(sc, KnownScenario) and not args.diagnose:
             try:
-                check_run(sc, limits)
+                prepared[label] = prepare(sc, limits)  # checked and built once, run later
             except ParameterError as exc:
                 raise ParameterError(f"{source if len(runs) == 1 else sc.name}: {exc}") from None
     if args.animate:
@@ -480,7 +481,7 @@ def _main(args):
         return _dry_run(runs)
     with Compiling() as compiling:
         warm_up(runs, compiling)
-        return _run_all(args, runs, reproducing, case, limits, out_root)
+        return _run_all(args, runs, reproducing, case, limits, out_root, prepared)
 
 
 def run_known_target(sc, out_dir, plots=True):
@@ -520,8 +521,9 @@ def _dry_run(runs):
     return 0
 
 
-def _run_all(args, runs, reproducing, case, limits, out_root):
-    """Run every run of the command (or diagnose it) and print the closing table."""
+def _run_all(args, runs, reproducing, case, limits, out_root, prepared):
+    """Run every run of the command (or diagnose it) and print the closing table; `prepared`
+    holds the runs already prepared (``spacerobot.simulation.run.prepare``) by label."""
     if args.diagnose:
         return _diagnose(runs, args.diagnose)
     rows, results, judged, extra = [], {}, [], {}
@@ -536,7 +538,12 @@ def _run_all(args, runs, reproducing, case, limits, out_root):
             continue
         try:
             result, summary = run_scenario(
-                sc, out, plots=not args.no_plots, animate=args.animate, case=case, limits=limits
+                prepared.get(label, sc),
+                out,
+                plots=not args.no_plots,
+                animate=args.animate,
+                case=case,
+                limits=limits,
             )
         except SolverError as exc:
             if not reproducing:

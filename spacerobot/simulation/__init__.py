@@ -23,6 +23,8 @@ errors e, ed those the controller saw.
     The loop's data by role (settings, constants, state, buffers, logs).
 ``loop``
     The compiled sample: measure, control, log, plant.
+``run``
+    :func:`prepare`: a scenario checked and its models built once (a :class:`Run`).
 ``simulator``
     :class:`Simulator`, :func:`simulate`, :class:`SimulationResult`.
 ``metrics``
@@ -45,6 +47,8 @@ INTERRUPTED = Status.INTERRUPTED
 _SIMULATOR = ("simulate", "Simulator", "SimulationResult", "STATUS")
 
 __all__ = [
+    "prepare",
+    "Run",
     "simulate",
     "Simulator",
     "SimulationResult",
@@ -64,5 +68,10 @@ __all__ = [
 # The simulator and its compiled loop load on first use of these names: scenarios load,
 # check and list without Numba.
 __getattr__ = lazy.exports(
-    __name__, {name: "spacerobot.simulation.simulator" for name in _SIMULATOR}
+    __name__,
+    {
+        **{name: "spacerobot.simulation.simulator" for name in _SIMULATOR},
+        "prepare": "spacerobot.simulation.run",
+        "Run": "spacerobot.simulation.run",
+    },
 )

@@ -97,8 +97,11 @@ def _duration(s):
     return f"{s:.3g} s"
 
 
-def check_run(scenario, limits: RunLimits | None = None):
+def check_run(scenario, limits: RunLimits | None = None, model=None):
     """Refuse a scenario that cannot fit in memory, would run too long, or overflows.
+
+    `model` is the controller's model of ``scenario.robot`` (``build_model``, which builds
+    it when not given); the memory and time checks come first and need none.
 
     Raises
     ------
@@ -122,31 +125,35 @@ def check_run(scenario, limits: RunLimits | None = None):
             f"{_duration(seconds)}, more than the limit {_duration(limits.run_time)} "
             "(raise it with --max-hours H)"
         )
-    _check_step(scenario)
+    if model is None:
+        from spacerobot.model.kinds import build_model
+
+        model = build_model(scenario.robot)
+    _check_step(scenario, model)
     _check_target(scenario)
-    _check_initial_energy(scenario)
+    _check_initial_energy(scenario, model)
 
 
-def fastest_frequency(scenario):
-    """(w [rad/s], what it is) of the fastest motion a run resolves: the highest clamped
-    frequency of the flexible links' modes (``K_i x = w^2 E_i x``), or the sampling
-    frequency 2 pi / T where that is higher (a rigid chain)."""
+def fastest_frequency(scenario, model):
+    """(w [rad/s], what it is) of the fastest motion a run of `scenario` on `model`
+    resolves: the highest clamped frequency of the flexible links' modes (``K_i x = w^2
+    E_i x``), or the sampling frequency 2 pi / T where that is higher (a rigid chain)."""
     import scipy.linalg
 
     sim = scenario.simulation
     w, what = 2.0 * np.pi / sim.period, "the sampling frequency 2 pi / T"
-    for i, arm in scenario.robot.integrals().items():
+    for i, arm in model.integrals.items():
         w_i = float(np.sqrt(scipy.linalg.eigh(arm.stiffness, arm.mass_matrix)[0].max()))
         if w_i > w:
             w, what = w_i, f"the fastest mode of link {i} (clamped)"
     return w, what
 
 
-def _check_step(scenario):
+def _check_step(scenario, model):
     """The RK4 step T / substeps is not finer than anything the run can resolve."""
     sim = scenario.simulation
     h = sim.period / sim.substeps
-    w, what = fastest_frequency(scenario)
+    w, what = fastest_frequency(scenario, model)
     if w * h < FINEST_STEP_ANGLE:
         most = max(1, int(sim.period * w / FINEST_STEP_ANGLE))
         raise ParameterError(
@@ -190,12 +197,9 @@ def _check_target(scenario):
         )
 
 
-def _check_initial_energy(scenario):
+def _check_initial_energy(scenario, model):
     """The initial state's kinetic and strain energy are finite."""
-    from spacerobot.simulation.metrics import robot_of
-
-    robot = robot_of(scenario.robot)
-    n, nr, ini = robot.n, robot.n_rigid, scenario.initial
+    n, nr, ini = model.n, model.n_rigid, scenario.initial
     q, qd = np.zeros(n), np.zeros(n)
     q[:nr], q[nr:], qd[:nr], qd[nr:] = ini.q_r, ini.xi, ini.qd_r, ini.xi_rate
     with np.errstate(all="ignore"):
@@ -203,8 +207,8 @@ def _check_initial_energy(scenario):
             # M by the generated Python, not the compiled kernel: checking a scenario
             # compiles nothing (the run compiles, or loads, the kernel)
             M = np.empty((n, n))
-            robot.model.kernels.mass_matrix.py_func(q, robot.model.p, M)
-            energy = 0.5 * qd @ M @ qd + robot.strain_energy(q)
+            model.kernels.mass_matrix.py_func(q, model.p, M)
+            energy = 0.5 * qd @ M @ qd + 0.5 * q @ model.K @ q
         except ValueError:
             energy = math.inf
     if not math.isfinite(energy):

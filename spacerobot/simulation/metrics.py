@@ -71,9 +71,10 @@ def robot_of(robot):
     return Robot(description=robot)
 
 
-def plant_robot(scenario):
-    """The simulated plant of a scenario as a Robot (its [robot] with the [plant] factors)."""
-    return robot_of(scenario.plant.plant_of(scenario.robot))
+def plant_robot(result):
+    """The simulated plant of a run's result as a Robot (its [robot] with the [plant]
+    factors), on the models its run prepared."""
+    return result.run.plant_robot
 
 
 def true_outcome(result):
@@ -90,7 +91,7 @@ def true_outcome(result):
         whole duration (not only the part that ran) [m/s^2].
     """
     sc = result.scenario
-    robot = plant_robot(sc)
+    robot = plant_robot(result)
     q, qd, t = result.q[-1], result.qd[-1], result.t[-1]
     y_t, yd_t, _ = sc.target.evaluate(t)
     e = y_t - robot.output(q)
@@ -113,7 +114,7 @@ def true_errors(result):
     under ``[noise]`` and ``[faults]``); these use the states and the target.
     """
     sc = result.scenario
-    robot = plant_robot(sc)
+    robot = plant_robot(result)
     y_t = np.array([sc.target.evaluate(t)[0] for t in result.t])
     y_e = np.array([robot.output(q) for q in result.q])
     return y_t - y_e

@@ -497,9 +497,9 @@ class Noise(Section):
 
     def draw(self, robot, rows):
         """(rows, 2n + f) noise: on q, on qd (n = n_r + m each; 6 + 2N for the dissertation's
-        robot), then on the f tip accelerations."""
-        d = as_description(robot)
-        nr, m, f = len(d.rigid_names()), sum(d.modes()), len(d.modes())
+        robot), then on the f tip accelerations; `robot` is a description or a model (their
+        sizes: ``spacerobot.model.kinds``)."""
+        nr, m, f = robot.n_rigid, robot.nv - robot.n_rigid, len(robot.tip_names())
         std = np.concatenate(
             [
                 np.full(nr, self.q_r),
@@ -570,9 +570,8 @@ class Faults(Section):
 
     @staticmethod
     def _sizes(robot):
-        """(torques M0..M_L, piezo moments m, tips f) of a robot."""
-        d = as_description(robot)
-        return len(d.links) + 1, sum(d.modes()), len(d.modes())
+        """(torques M0..M_L, piezo moments m, tips f) of a robot (a description or a model)."""
+        return robot.n_rigid - 2, robot.nv - robot.n_rigid, len(robot.tip_names())
 
     def limit_vector(self, robot):
         """The (n,) limits of the real forces, inf where there is none."""
@@ -644,7 +643,7 @@ class Faults(Section):
                 raise ScenarioError(
                     f"{at}faults.{name} = {list(value)!r}: expected one limit or a list of {size}"
                 )
-        names = channel_names(robot)
+        names = robot.input_names()
         if self.failed_actuator != "none" and self.failed_actuator not in names:
             raise ScenarioError(
                 f"{at}faults.failed_actuator = {self.failed_actuator!r}: expected none or one "

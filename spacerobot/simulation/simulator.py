@@ -21,7 +21,8 @@ from spacerobot.model.description import Description
 from spacerobot.model.kinds import build_model
 from spacerobot.model.planar import Model
 from spacerobot.simulation import bound, loop
-from spacerobot.simulation.limits import RunLimits, check_run
+from spacerobot.simulation.limits import RunLimits
+from spacerobot.simulation.run import Run, prepare
 from spacerobot.simulation.scenario import Scenario, channel_names
 from spacerobot.simulation.workspace import Settings, TargetRow, allocate
 
@@ -81,6 +82,8 @@ class SimulationResult:
     final_state: np.ndarray
     scenario: Scenario = field(repr=False)
     tip_names: tuple = ()
+    #: the prepared run (``spacerobot.simulation.run``): its models, for the metrics
+    run: object = field(default=None, repr=False)
 
     #: The arrays of results.npz; ``u`` is saved as one array per flexible link, named by
     #: ``tip_names`` (u12, u23 for the dissertation's arms).
@@ -191,7 +194,8 @@ class Simulator:
 
     Parameters
     ----------
-    scenario : Scenario
+    scenario : Scenario or Run
+        A scenario, or a run already prepared from one (``spacerobot.simulation.run``).
     law : callable, optional
         A control law of one's own, ``law(t, meas, params, Q)`` writing the
         generalized forces Q (see ``spacerobot.control.controller``); it replaces the
@@ -226,20 +230,11 @@ class Simulator:
         check_gain=False,
         limits: RunLimits | None = None,
     ):
-        self.scenario = sc = scenario
-        check_run(sc, limits)
-        self.model = model = model_of(sc.robot)
-        if sc.vibration.law != "none" and model.G_inv is None:
-            where = (
-                "[robot] actuators1, actuators2"
-                if sc.robot.preset
-                else "the actuators of the flexible links"
-            )
-            raise ParameterError(
-                f"G is singular (condition {model.G_condition:.1e}) with the actuators of "
-                f"chain {model.chain.key}: the real forces F = G^-1 Q are undefined; choose "
-                f"other actuator abscissae ({where})"
-            )
+        self.run = run = scenario if isinstance(scenario, Run) else prepare(scenario, limits)
+        self.scenario = sc = run.scenario
+        self.model = model = run.model
+        if sc.vibration.law != "none":
+            model.inverse_input_matrix()  # F = G^-1 Q: refused here when G is singular
         sim = sc.simulation
         self.n_samples = int(round(sim.duration / sim.period))
         law_params = None if law_params is None else np.ascontiguousarray(law_params, dtype=float)
@@ -257,9 +252,9 @@ class Simulator:
             compiled_law, code, self.python_law = controller.no_law, TrackingLaw.USER_PYTHON, law
         else:
             raise TypeError(f"law = {law!r}: expected a function law(t, meas, params, Q)")
-        # model mismatch ([plant]) and sensor noise ([noise])
-        self.plant = model if sc.plant.matches else build_model(sc.plant.plant_of(sc.robot))
-        noise = sc.noise.draw(sc.robot, self.n_samples + 1) if sc.noise.active else None
+        # model mismatch ([plant], prepared in the run) and sensor noise ([noise])
+        self.plant = run.plant
+        noise = sc.noise.draw(model, self.n_samples + 1) if sc.noise.active else None
         self.w = w = allocate(
             settings_of(sc, code, check_gain),
             model,
@@ -291,8 +286,8 @@ class Simulator:
             )
         )
         md.Rw[:] = vb.r_weight * np.eye(n - nr)
-        w.faults.limits[:] = sc.faults.limit_vector(sc.robot)
-        w.faults.bias[:] = sc.faults.bias_vector(sc.robot)
+        w.faults.limits[:] = sc.faults.limit_vector(model)
+        w.faults.bias[:] = sc.faults.bias_vector(model)
         ini, x = sc.initial, w.state.x
         x[:nr] = ini.q_r
         x[nr:n] = ini.xi
@@ -398,12 +393,13 @@ class Simulator:
             wall_time=self.wall_time,
             final_state=w.state.x.copy(),
             scenario=self.scenario,
-            tip_names=self.model.description.tip_names(),
+            tip_names=self.model.tip_names(),
+            run=self.run,
         )
 
 
 def simulate(
-    scenario: Scenario,
+    scenario,
     chunk=250,
     progress=None,
     law=None,
@@ -415,7 +411,8 @@ def simulate(
 
     Parameters
     ----------
-    scenario : Scenario
+    scenario : Scenario or Run
+        A scenario, or a run prepared from one (``spacerobot.simulation.prepare``).
     chunk : int
         Samples per compiled call between progress reports.
     progress : callable(done_samples, total_samples) or None
