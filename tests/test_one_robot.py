@@ -211,3 +211,34 @@ def test_planar_momentum_equals_its_spatial_form(name, out_of_plane):
         assert np.allclose(
             planar.tip_deflections(p), spatial.tip_deflections(q).reshape(-1, 2)[:, 0]
         )
+
+
+def test_the_spatial_output_point_is_set_in_the_description(tmp_path):
+    """[output] position places the output point in the last link's axes: the output frame
+    sits there, its Jacobian follows it (central differences along a motion), and a flexible
+    last link or a bad value is refused naming the key."""
+    import dataclasses
+
+    base = kinds.load_description("seven-joint-booms")
+    offset = (0.3, -0.2, 0.1)
+    moved = Robot(description=dataclasses.replace(base, output=offset))
+    plain = Robot(description=base)
+    rng = np.random.default_rng(2)
+    q, v = _random_state(moved, rng)
+    T, T0 = moved.frames(q), plain.frames(q)
+    assert np.allclose(T[:-1], T0[:-1], rtol=0, atol=1e-14)  # only the output frame moves
+    last = T0[-2]
+    assert np.allclose(T[-1, :3, 3], last[:3, 3] + last[:3, :3] @ offset, atol=1e-12)
+    h = 1e-6
+    qdot = moved.configuration_rate(q, v)
+    rate = moved.output_frame(q + h * qdot)[:3, 3] - moved.output_frame(q - h * qdot)[:3, 3]
+    assert np.abs(rate / (2 * h) - (moved.frame_jacobian(q) @ v)[:3]).max() < 1e-6
+    text = kinds.Path(spacerobot.__file__).parent / "robots/spatial/seven-joint-booms.toml"
+    (tmp_path / "arm.toml").write_text(text.read_text() + "\n[output]\nposition = [0, 0, 1]\n")
+    assert kinds.load_description(tmp_path / "arm.toml").output == (0.0, 0.0, 1.0)
+    (tmp_path / "bad.toml").write_text(text.read_text() + "\n[output]\nposition = [0, 1]\n")
+    with pytest.raises(ParameterError, match=r"output.position = \[0, 1\]: expected three"):
+        kinds.load_description(tmp_path / "bad.toml")
+    arms = kinds.load_description(SPATIAL)  # flexible, flexible, rigid
+    with pytest.raises(ParameterError, match=r"output.position = .* is flexible"):
+        dataclasses.replace(arms, links=arms.links[:-1], output=offset)

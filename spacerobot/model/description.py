@@ -58,7 +58,7 @@ import numpy as np
 
 from spacerobot.errors import ParameterError, SingularInputWarning
 from spacerobot.model.chain import MAX_LINKS, Chain, Link
-from spacerobot.model.modes import FAMILIES, ModalIntegrals, modal_integrals
+from spacerobot.model.modes import FAMILIES, ModalIntegrals, default_actuators, modal_integrals
 from spacerobot.model.parameters import Parameters, check_n_modes
 from spacerobot.model.tables import (
     abscissae,
@@ -220,10 +220,7 @@ class LinkBody:
         """The actuator abscissae (Eq. 2.16), ``j L / N`` by default (docs/model.md §4)."""
         if self.actuators is not None:
             return np.array(self.actuators)
-        N = self.n_modes
-        x = self.length * np.arange(1, N + 1, dtype=np.float64) / N
-        x[-1] = self.length
-        return x
+        return default_actuators(self.n_modes, self.length)
 
     def integrals(self, stiffening=False) -> ModalIntegrals:
         """The modal integrals of a flexible link (`spacerobot.model.modes`); with

@@ -57,6 +57,7 @@ __all__ = [
     "shape_functions",
     "FAMILIES",
     "check_family",
+    "default_actuators",
     "ModalIntegrals",
     "modal_integrals",
     "arm_integrals",
@@ -328,6 +329,14 @@ def gauss_legendre(nodes):
     t.flags.writeable = False
     w.flags.writeable = False
     return t, w
+
+
+def default_actuators(n_modes, length):
+    """The default actuator abscissae ``j L / N``, j = 1..N (Eq. 2.16, docs/model.md §4),
+    the last exactly at the tip whatever the rounding of ``N L / N``."""
+    x = length * np.arange(1, n_modes + 1, dtype=np.float64) / n_modes
+    x[-1] = length
+    return x
 
 
 @dataclass(frozen=True, eq=False)

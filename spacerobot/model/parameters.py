@@ -27,6 +27,7 @@ import numpy as np
 
 from spacerobot.errors import ParameterError, ScenarioError, check_finite, check_positive
 from spacerobot.model.chain import MAX_MODES
+from spacerobot.model.modes import default_actuators
 
 __all__ = ["Parameters", "MAX_MODES", "check_n_modes"]
 
@@ -168,11 +169,7 @@ class Parameters:
         given = self.actuators1 if arm == 1 else self.actuators2
         if given is not None:
             return np.array(given, dtype=np.float64)
-        length = self.L1 if arm == 1 else self.L2
-        m = self.n_modes
-        x = length * np.arange(1, m + 1, dtype=np.float64) / m
-        x[-1] = length  # exactly at the tip, whatever the rounding of j L / m
-        return x
+        return default_actuators(self.n_modes, self.L1 if arm == 1 else self.L2)
 
     # ---------------------------------------------------------------- changes
 

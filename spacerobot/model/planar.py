@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from spacerobot.errors import ParameterError
 from spacerobot.model import kernels as _kernels
 from spacerobot.model.description import SINGULAR_G, as_description
 
@@ -114,6 +115,29 @@ class Model:
     def zero_configuration(self):
         """q at rest: every coordinate 0."""
         return np.zeros(self.n)
+
+    def inverse_input_matrix(self):
+        """G^-1, for the real forces F = G^-1 Q (docs/model.md §4).
+
+        Raises
+        ------
+        ParameterError
+            When G is singular, naming its condition, the chain and the actuators.
+        """
+        if self.G_inv is None:
+            d = self.description
+            acts = " and ".join(
+                str([float(x) for x in lk.actuator_positions()]) for lk in d.links if lk.flexible
+            )
+            where = (
+                "[robot] actuators1, actuators2" if d.preset else "the flexible links' actuators"
+            )
+            raise ParameterError(
+                f"G is singular (condition number {self.G_condition:.1e}) with actuators {acts} "
+                f"on chain {self.chain.key}: the real forces F = G^-1 Q are undefined; expected "
+                f"abscissae where every shape function has a nonzero slope combination ({where})"
+            )
+        return self.G_inv
 
     def create_data(self):
         """New buffers for this model's algorithms (`Workspace`)."""

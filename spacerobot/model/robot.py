@@ -117,18 +117,7 @@ class _Planar:
 
     def real_forces(self, Q):
         Q = check_vector(Q, self.n, "Q")
-        if self.model.G_inv is None:
-            acts = " and ".join(
-                str([float(x) for x in lk.actuator_positions()])
-                for lk in self.model.description.links
-                if lk.flexible
-            )
-            raise ParameterError(
-                f"G is singular (condition number {self.model.G_condition:.1e}) with actuators "
-                f"{acts}: "
-                "expected abscissae where every shape function has a nonzero slope combination"
-            )
-        return self.model.G_inv @ Q
+        return self.model.inverse_input_matrix() @ Q
 
     def output(self, q):
         out = np.empty(3)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-from spacerobot.errors import DimensionError, ParameterError, SolverError, check_matrix
+from spacerobot.errors import DimensionError, SolverError, check_matrix
 
 __all__ = [
     "ZeroOrderMotion",
@@ -70,8 +70,7 @@ def inverse_dynamics(robot, motion: ZeroOrderMotion):
     F0 : (K, n) real forces F0 = G^-1 [Q0; 0]
     """
     m = robot.model
-    if m.G_inv is None:
-        raise ParameterError("G is singular with these actuators: F0 = G^-1 Q0 is undefined")
+    m.inverse_input_matrix()  # F0 = G^-1 Q0 needs it: refused here when G is singular
     n, n_r = robot.n, _rigid_count(robot, motion)
     M0, M1 = np.zeros((n_r, n_r)), np.zeros((n, n))
     C0, C1 = np.zeros((n_r, n_r)), np.zeros((n, n))

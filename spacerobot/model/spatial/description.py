@@ -32,6 +32,9 @@ A spatial description is a TOML file with ``spatial = true``, a ``[base]`` table
     inertia = [0.1, 0.7, 0.7]   # about the mass centre
     joint = { axis = [0, 0, 1] }  # a flexible parent's joint sits at its tip
 
+    [output]                    # optional: the output point in the last (rigid) link's axes
+    position = [2, 0.1, 0]      # default its far end [length, 0, 0]
+
 Joints are revolute. A joint's ``position`` is in the parent's axes (default: the far end
 ``[length, 0, 0]`` of a rigid parent, the origin of the base); ``rpy`` (default zero) turns
 the joint frame in the parent's axes (roll about x, then pitch about y, then yaw about z,
@@ -321,6 +324,8 @@ class SpatialDescription:
     payload: SpatialPayload | None = None
     name: str = ""
     source: str = dataclasses.field(default="", compare=False)
+    #: the output point in the last (rigid) link's axes; None: its far end [length, 0, 0]
+    output: tuple | None = None
 
     def __post_init__(self):
         links = tuple(self.links)
@@ -342,6 +347,15 @@ class SpatialDescription:
                 f"payload on the flexible link {links[-1].name or len(links)!r}: a payload is "
                 "fixed to a rigid last link; add a rigid [[link]] after it"
             )
+        if self.output is not None:
+            output = _vector3(self.output, "output.position")
+            if links[-1].flexible:
+                raise ParameterError(
+                    f"output.position = {list(output)!r}: the last link "
+                    f"{links[-1].name or len(links)!r} is flexible and its tip is the output "
+                    "point; leave [output] out or add a rigid [[link]] after it"
+                )
+            object.__setattr__(self, "output", output)
 
     # structure
     @property
@@ -449,7 +463,11 @@ class SpatialDescription:
     def _from_dict(cls, d, source):
         if not isinstance(d, dict):
             raise ParameterError(f"expected a table, got {type(d).__name__}")
-        only(d, ("name", "description", "spatial", "base", "link", "payload"), "the top level")
+        only(
+            d,
+            ("name", "description", "spatial", "base", "link", "payload", "output"),
+            "the top level",
+        )
         if d.get("spatial") is not True:
             raise ParameterError(
                 f"spatial = {d.get('spatial')!r}: a spatial description says spatial = true"
@@ -511,7 +529,14 @@ class SpatialDescription:
         payload = table(d, "payload", ("mass", "inertia"), required=("mass",))
         if payload is not None:
             payload = SpatialPayload(**payload)
-        return cls(base=base, links=tuple(bodies), payload=payload, name=str(d.get("name", "")))
+        output = table(d, "output", ("position",), required=("position",))
+        return cls(
+            base=base,
+            links=tuple(bodies),
+            payload=payload,
+            name=str(d.get("name", "")),
+            output=None if output is None else output["position"],
+        )
 
     @classmethod
     def from_toml(cls, path):

@@ -21,7 +21,12 @@ from collections import namedtuple
 
 import numpy as np
 
-from spacerobot.model.modes import QUADRATURE_NODES, gauss_legendre, shape_functions
+from spacerobot.model.modes import (
+    QUADRATURE_NODES,
+    default_actuators,
+    gauss_legendre,
+    shape_functions,
+)
 from spacerobot.model.spatial.description import SpatialDescription, load_spatial
 
 __all__ = ["Arrays", "SpatialModel", "beam_integrals", "torsion_shapes"]
@@ -112,7 +117,7 @@ def beam_integrals(link, nodes=QUADRATURE_NODES):
         xa = (
             np.array(plane.actuators, dtype=np.float64)
             if plane.actuators is not None
-            else _default_actuators(N, L)
+            else default_actuators(N, L)
         )
         cols = np.zeros((n, N))
         cols[sl] = shape_functions(N, xa, L, 1, fam)
@@ -147,12 +152,6 @@ def beam_integrals(link, nodes=QUADRATURE_NODES):
         "K": K,
         "actuators": actuators,
     }
-
-
-def _default_actuators(N, L):
-    x = L * np.arange(1, N + 1, dtype=np.float64) / N
-    x[-1] = L
-    return x
 
 
 def _rigid_about_origin(mass, centre, inertia):
@@ -234,7 +233,7 @@ class SpatialModel:
                     rigid[i] += _rigid_about_origin(p.mass, (lk.length, 0.0, 0.0), p.inertia)
         last = d.links[-1]
         parent_flexible[L + 1] = int(last.flexible)
-        position[L + 1] = (last.length, 0.0, 0.0)
+        position[L + 1] = (last.length, 0.0, 0.0) if d.output is None else d.output
         rotation[L + 1] = np.eye(3)
         nr = 6 + L
         piezo = np.hstack(piezo) if piezo else np.zeros((ne, 0))
