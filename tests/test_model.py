@@ -243,5 +243,5 @@ def test_the_held_forward_dynamics_is_the_runtime_one(n_modes):
     bad = qd.copy()
     bad[3] = np.nan
     assert held.forward(robot.held, q, bad, F, qdd) == ForwardStatus.NON_FINITE
-    with pytest.raises(NonFiniteError, match="qd: entry 3 is nan"):
+    with pytest.raises(NonFiniteError, match="v: entry 3 is nan"):
         robot.forward_dynamics(q, bad, F)
