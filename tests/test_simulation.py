@@ -75,13 +75,58 @@ def test_output_is_eq_4_12_of_the_logged_state(short_run):
 
 
 def test_rigid_forces_are_the_tracking_law(short_run):
-    """Q_r = M_r u_r + C_r qd_r: the rigid part of G F_rigid is zero in no elastic row."""
+    """The logged rigid real forces are the decoupled law of Eqs. (4.17), (4.22)-(4.34),
+    recomputed here in numpy from the logged state and the model's matrices at a few samples.
+
+    With e = y_t - y_e and ed = yd_t - J qd of Eq. (4.12) at the logged state, z = ed + beta e
+    and alpha_i = ln(V_i0 / eps) / t_s from the first sample (Eqs. 4.3, 4.22): u_r takes the
+    bang-bang values of Eq. (4.59) in the prescribed coordinates and solves J_r u_r = s (Eqs.
+    4.30-4.32) in the others, s_i = ydd_t,i - [Jdot qd]_i + beta ed_i + 1/2 alpha_i z_i +
+    sgn(z_i) delta_i (no [J_u qdd_u] term: this run's tip_acceleration is "none"); then
+    Q_r = M_r u_r + C_r qd_r (Eq. 4.17), M_r and C_r qd_r the rigid rows of M and of the
+    velocity term at zero elastic motion (Eqs. 2.26, C.1, C.2), and F_rigid = G^-1 [Q_r; 0].
+    The LQR part reaches no rigid row.
+    """
     r = short_run
+    sc, tr = r.scenario, r.scenario.tracking
+    assert (tr.law, tr.redundancy, tr.tip_acceleration) == ("modified", "bang-bang", "none")
     robot = Robot(n_modes=3)
-    Q_rigid = r.F_rigid @ robot.input_matrix().T
-    assert np.abs(Q_rigid[:, 6:]).max() < 1e-8 * np.abs(Q_rigid).max()
-    Q_lqr = r.F_lqr @ robot.input_matrix().T
-    assert np.abs(Q_lqr[:, :6]).max() < 1e-8 * max(np.abs(Q_lqr).max(), 1e-300)
+    n, nr = robot.n, robot.n_rigid
+    rigid = robot.description.rigid_names()
+    pre = [rigid.index(c) for c in tr.prescribed]
+    free = [k for k in range(nr) if k not in pre]
+    G = robot.input_matrix()
+    t_f, D = tr.bang_bang_time, np.array(tr.bang_bang_change)
+
+    def errors(k):
+        y_t, yd_t, ydd_t = (np.asarray(v) for v in sc.target.evaluate(r.t[k]))
+        e = y_t - robot.end_effector(r.q[k])
+        ed = yd_t - robot.jacobian(r.q[k]) @ r.qd[k]
+        return e, ed, ed + tr.beta * e, ydd_t
+
+    z0 = errors(0)[2]
+    alpha = np.log(0.5 * z0**2 / tr.eps) / tr.t_s
+    for k in (0, 1, 17, 30, 50):
+        t, q, qd = r.t[k], r.q[k], r.qd[k]
+        e, ed, z, ydd_t = errors(k)
+        np.testing.assert_allclose(r.e[k], e, atol=1e-12)
+        h = 1e-6  # Jdot qd: the second derivative of y_e along qd, by central differences
+        Jdot_qd = (robot.jacobian(q + h * qd) - robot.jacobian(q - h * qd)) @ qd / (2 * h)
+        s = ydd_t - Jdot_qd + tr.beta * ed + 0.5 * alpha * z + np.sign(z) * np.array(tr.delta)
+        bang = 4.0 * D / t_f**2
+        u_pre = np.zeros(len(pre)) if t <= 0 else (bang if t < t_f / 2 else -bang)
+        J_r = robot.jacobian(q)[:, :nr]
+        u_r = np.zeros(nr)
+        u_r[pre] = u_pre
+        u_r[free] = np.linalg.solve(J_r[:, free], s - J_r[:, pre] @ u_pre)
+        q0, qd0 = np.r_[q[:nr], np.zeros(n - nr)], np.r_[qd[:nr], np.zeros(n - nr)]
+        Q_r = robot.mass_matrix(q0)[:nr, :nr] @ u_r + robot.velocity_term(q0, qd0)[:nr]
+        F_rigid = np.linalg.solve(G, np.r_[Q_r, np.zeros(n - nr)])
+        np.testing.assert_allclose(
+            r.F_rigid[k], F_rigid, rtol=0, atol=1e-7 * np.abs(F_rigid).max(), err_msg=f"k={k}"
+        )
+    Q_lqr = r.F_lqr @ G.T
+    assert np.abs(Q_lqr[:, :nr]).max() < 1e-8 * max(np.abs(Q_lqr).max(), 1e-300)
 
 
 def test_continuous_mode_differs_but_stays_close(short_run):
