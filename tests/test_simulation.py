@@ -1,5 +1,6 @@
 """The closed-loop simulator: plant, zero-order hold, statuses, outputs and CLI."""
 
+import dataclasses
 import json
 import warnings
 
@@ -10,8 +11,10 @@ from spacerobot import Robot
 from spacerobot.cli.sim import main
 from spacerobot.errors import ScenarioError
 from spacerobot.simulation import DIVERGED, FINISHED, INTERRUPTED, Simulator, simulate
-from spacerobot.simulation.results import write_results
+from spacerobot.simulation.metrics import rigid_forces
+from spacerobot.simulation.results import summarize, write_results
 from spacerobot.simulation.scenario import Scenario, load_scenario
+from spacerobot.studies import reproduction
 
 warnings.filterwarnings("ignore", message="First-class function type feature is experimental")
 
@@ -127,6 +130,31 @@ def test_rigid_forces_are_the_tracking_law(short_run):
         )
     Q_lqr = r.F_lqr @ G.T
     assert np.abs(Q_lqr[:, :nr]).max() < 1e-8 * max(np.abs(Q_lqr).max(), 1e-300)
+
+
+def test_rigid_channels_are_read_from_the_description():
+    """n_rigid comes from the run's robot description, for any chain. one-flexible-arm (F5-R)
+    has five rigid coordinates [x0, y0, th0, th1, th2], forces Fx, Fy, M0, M1, M2, then its
+    actuators tau1_1..tau1_5. summary.json and the reproduction's judgement measure the
+    bursting of those five channels and no other: with smooth rigid forces and an actuator
+    channel oscillating at the sampling rate (column 5, which a count of six rigid channels
+    takes), both call the force smooth."""
+    sc = load_scenario("dock-one-flexible-arm").override("simulation.duration", 0.1)
+    r = simulate(sc)
+    assert r.success, r.message
+    F_rigid, names = rigid_forces(r)
+    assert names == ("Fx", "Fy", "M0", "M1", "M2") and F_rigid.shape == (101, 5)
+    s = summarize(r)
+    assert s["n_rigid"] == 5 and len(s["max_torque_Nm"]) == 3
+    F = np.zeros_like(r.F_rigid)
+    F[:, :5] = np.linspace(1.0, 2.0, len(r.t))[:, None]
+    F[:, 5] = (-1.0) ** np.arange(len(r.t))
+    smooth_rigid = dataclasses.replace(r, F_rigid=F)
+    assert summarize(smooth_rigid)["bursting"]["verdict"] == "smooth"
+    assert reproduction._observed(smooth_rigid)[2].verdict == "smooth"
+    F[:, 4] = 10.0 * F[:, 5]  # the same oscillation in M2 is seen
+    b = reproduction._observed(dataclasses.replace(r, F_rigid=F))[2]
+    assert (b.verdict, b.peak_channel) == ("chatters", "M2")
 
 
 def test_continuous_mode_differs_but_stays_close(short_run):

@@ -23,6 +23,7 @@ __all__ = [
     "true_errors",
     "docking_lost_at",
     "RIGID_FORCES",
+    "rigid_forces",
     "BURST_WINDOW",
     "OSCILLATION_RATIO",
     "BURST_SHARE",
@@ -132,8 +133,19 @@ def docking_lost_at(result, docking=None, errors=None):
     return float(result.t[np.argmax(out)]) if out.any() else None
 
 
-#: Names of the rigid real forces and torques F[:, :6] (Eq. 2.17).
+#: Names of the rigid real forces and torques F[:, :6] of the dissertation's robot (Eq. 2.17);
+#: any chain's: :func:`rigid_forces`.
 RIGID_FORCES = ("Fx", "Fy", "M0", "M1", "M2", "M3")
+
+
+def rigid_forces(result):
+    """(F_rigid[:, :n_rigid], names) of a Chapter 4 run: the rigid real forces and torques the
+    tracking law commands, Fx, Fy, M0..M_L (Eq. 2.17), with n_rigid read from the run's robot
+    description (6 for the dissertation's robot, 5 for ``one-flexible-arm``)."""
+    robot = result.scenario.robot
+    nr = robot.n_rigid
+    return result.F_rigid[:, :nr], robot.channel_names()[:nr]
+
 
 #: Samples per window of the bursting measure.
 BURST_WINDOW = 20

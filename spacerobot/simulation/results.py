@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spacerobot.simulation.metrics import Docking, bursting, docking_lost_at
+from spacerobot.simulation.metrics import Docking, bursting, docking_lost_at, rigid_forces
 from spacerobot.simulation.scenario import channel_names
 
 __all__ = ["atomic_write", "write_text", "write_results", "summarize", "versions", "peak_forces"]
@@ -115,8 +115,15 @@ def peak_forces(result, start=START):
 
 
 def _n_rigid(result):
-    """The rigid coordinates of a result's robot (6 for the dissertation's)."""
-    return sum(not c.startswith("tau") for c in channel_names(result.scenario.robot))
+    """The rigid coordinates of a result's robot, read from its description (x0, y0, th0 and
+    an angle per link: 6 for the dissertation's robot, 5 for ``one-flexible-arm``)."""
+    return result.scenario.robot.n_rigid
+
+
+def _rigid_bursting(result):
+    """The bursting measure of a run's rigid forces and torques (metrics.rigid_forces)."""
+    F_rigid, names = rigid_forces(result)
+    return bursting(F_rigid, names=names)
 
 
 def summarize(result, settle_time=None):
@@ -138,6 +145,7 @@ def summarize(result, settle_time=None):
         "success": bool(result.success),
         "t_final": float(result.t[-1]),
         "samples": int(len(result.t)),
+        "n_rigid": int(nr),
         "final_error": [float(v) for v in result.e[-1]],
         "final_error_rate": [float(v) for v in result.ed[-1]],
         "settle_time": float(t_s),
@@ -162,7 +170,7 @@ def summarize(result, settle_time=None):
         "docking_lost_at_s": docking_lost_at(result),
         "failed_at_s": None if result.success else float(result.t[-1]),
         "docking_criterion": Docking().__dict__,
-        "bursting": bursting(result.F_rigid[:, :nr], names=channel_names(sc.robot)[:nr]).__dict__,
+        "bursting": _rigid_bursting(result).__dict__,
         "wall_time_s": float(result.wall_time),
         "realtime_factor": float(result.realtime_factor),
         "versions": versions(),

@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from spacerobot.simulation import DIVERGED, FINISHED, RICCATI_FAILED, SINGULAR
-from spacerobot.simulation.metrics import RIGID_FORCES, Docking, bursting, true_outcome
+from spacerobot.simulation.metrics import Docking, bursting, rigid_forces, true_outcome
 
 __all__ = [
     "Variant",
@@ -148,7 +148,8 @@ class Judgement:
 
 def _observed(result):
     """(kind, words, bursting) of a Chapter 4 run; kind is "docks", "finished" or "fails"."""
-    b = bursting(result.F_rigid[:, :6], names=RIGID_FORCES)
+    F_rigid, names = rigid_forces(result)
+    b = bursting(F_rigid, names=names)
     if result.status in (DIVERGED, RICCATI_FAILED, SINGULAR):
         return "fails", f"fails: {result.message}", b
     if result.status != FINISHED:
