@@ -103,8 +103,8 @@ def test_rigid_forces_are_the_tracking_law(short_run):
 
     def errors(k):
         y_t, yd_t, ydd_t = (np.asarray(v) for v in sc.target.evaluate(r.t[k]))
-        e = y_t - robot.end_effector(r.q[k])
-        ed = yd_t - robot.jacobian(r.q[k]) @ r.qd[k]
+        e = y_t - robot.output(r.q[k])
+        ed = yd_t - robot.output_jacobian(r.q[k]) @ r.qd[k]
         return e, ed, ed + tr.beta * e, ydd_t
 
     z0 = errors(0)[2]
@@ -114,11 +114,13 @@ def test_rigid_forces_are_the_tracking_law(short_run):
         e, ed, z, ydd_t = errors(k)
         np.testing.assert_allclose(r.e[k], e, atol=1e-12)
         h = 1e-6  # Jdot qd: the second derivative of y_e along qd, by central differences
-        Jdot_qd = (robot.jacobian(q + h * qd) - robot.jacobian(q - h * qd)) @ qd / (2 * h)
+        Jdot_qd = (
+            (robot.output_jacobian(q + h * qd) - robot.output_jacobian(q - h * qd)) @ qd / (2 * h)
+        )
         s = ydd_t - Jdot_qd + tr.beta * ed + 0.5 * alpha * z + np.sign(z) * np.array(tr.delta)
         bang = 4.0 * D / t_f**2
         u_pre = np.zeros(len(pre)) if t <= 0 else (bang if t < t_f / 2 else -bang)
-        J_r = robot.jacobian(q)[:, :nr]
+        J_r = robot.output_jacobian(q)[:, :nr]
         u_r = np.zeros(nr)
         u_r[pre] = u_pre
         u_r[free] = np.linalg.solve(J_r[:, free], s - J_r[:, pre] @ u_pre)

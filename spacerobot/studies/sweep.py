@@ -507,7 +507,7 @@ def run_one(run: Run, success: Docking, save_dir=None):
             ed_max=float(np.abs(ed).max()),
             max_error_after_settle=max(summary["max_error_after_settle"]),
             max_force_N=float(np.abs(F[:, :2]).max()),
-            max_torque_Nm=float(np.abs(F[:, 2:6]).max()),
+            max_torque_Nm=max(summary["max_torque_Nm"]),  # M0..M_L, whatever the chain
             max_tip_deflection_m=tip,
             target_acceleration=acc,
             faults=";".join(f"{k}={format_value(v)}" for k, v in summary["faults"].items()),
