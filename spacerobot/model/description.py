@@ -292,7 +292,8 @@ class Description:
             )
 
     # ----------------------------------------------------------------- structure
-    # The protocol every description and model answers, planar or spatial (docs/robots.md):
+    # The protocol every description and model answers, planar or spatial
+    # (spacerobot.model.kinds):
     # nq, nv, nu, n_rigid, key and the names of q, v, u and the tip deflections.
     @functools.cached_property
     def chain(self) -> Chain:

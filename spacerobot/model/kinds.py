@@ -1,9 +1,9 @@
 """The two kinds of robot, planar and spatial, told apart in one place.
 
-Descriptions and models of both kinds answer one protocol (docs/robots.md, "One
-protocol"): ``nq``, ``nv``, ``nu``, ``n_rigid``, ``key`` and the names of q, v, u and the
-tip deflections (``coordinate_names()``, ``speed_names()``, ``input_names()``,
-``tip_names()``); a planar robot has nq = nv = nu = n. Everything downstream of this
+Descriptions and models of both kinds answer one protocol (docs/architecture.md,
+"One robot, built once"): ``nq``, ``nv``, ``nu``, ``n_rigid``, ``key`` and the names of q,
+v, u and the tip deflections (``coordinate_names()``, ``speed_names()``,
+``input_names()``, ``tip_names()``); a planar robot has nq = nv = nu = n. Everything downstream of this
 module reads that protocol and never asks which kind it holds, but for the algorithms
 themselves (the facade's two implementations, ``spacerobot.model.robot``).
 

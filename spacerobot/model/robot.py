@@ -4,7 +4,7 @@
 its two representations: it checks its inputs and returns new arrays, computing in the
 buffers of its model's data (``model.create_data()``). The model is built once per
 description (``spacerobot.model.kinds.build_model``) and shared. One vocabulary serves
-both kinds (docs/robots.md, "One protocol"):
+both kinds (docs/architecture.md, "One robot, built once"):
 
 - ``q`` the coordinates (nq), ``v`` the generalized speeds (nv), ``u`` the inputs (nu),
   with ``Q = G u`` the generalized forces. A planar robot has nq = nv = nu = n and
