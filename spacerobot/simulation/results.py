@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 from spacerobot.simulation.metrics import Docking, bursting, docking_lost_at, rigid_forces
-from spacerobot.simulation.scenario import channel_names
 
 __all__ = ["atomic_write", "write_text", "write_results", "summarize", "versions", "peak_forces"]
 
@@ -94,7 +93,7 @@ def peak_forces(result, start=START):
         that maximum, and ``max_after_start`` (NaN if the run stopped earlier).
     """
     F, t = result.F, result.t
-    names = channel_names(result.scenario.robot)
+    names = result.scenario.robot.input_names()
     nr = _n_rigid(result)
     groups = {"force": range(0, 2), "torque": range(2, nr), "actuator": range(nr, F.shape[1])}
     late = t > start

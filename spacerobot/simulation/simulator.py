@@ -23,7 +23,7 @@ from spacerobot.model.planar import Model
 from spacerobot.simulation import bound, loop
 from spacerobot.simulation.limits import RunLimits
 from spacerobot.simulation.run import Run, prepare
-from spacerobot.simulation.scenario import Scenario, channel_names
+from spacerobot.simulation.scenario import Scenario
 from spacerobot.simulation.workspace import Settings, TargetRow, allocate
 
 __all__ = ["simulate", "SimulationResult", "Simulator", "STATUS"]
@@ -174,7 +174,7 @@ def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
 def _fault_settings(scenario):
     """The Settings fields of the scenario's ``[faults]``."""
     fl, T = scenario.faults, scenario.simulation.period
-    names = channel_names(scenario.robot)
+    names = scenario.robot.input_names()
     failed = names.index(fl.failed_actuator) if fl.failed_actuator != "none" else -1
     return dict(
         faults=fl.saturates or failed >= 0 or fl.delay > 0 or fl.skip_every > 0,
