@@ -3,9 +3,9 @@
 Descriptions and models of both kinds answer one protocol (docs/architecture.md,
 "One robot, built once"): ``nq``, ``nv``, ``nu``, ``n_rigid``, ``key`` and the names of q,
 v, u and the tip deflections (``coordinate_names()``, ``speed_names()``,
-``input_names()``, ``tip_names()``); a planar robot has nq = nv = nu = n. Everything downstream of this
-module reads that protocol and never asks which kind it holds, but for the algorithms
-themselves (the facade's two implementations, ``spacerobot.model.robot``).
+``input_names()``, ``tip_names()``); a planar robot has nq = nv = nu = n. Everything
+downstream of this module reads that protocol and never asks which kind it holds, but for
+the algorithms themselves (the facade's two implementations, ``spacerobot.model.robot``).
 
 - :func:`load_description` reads a shipped name or a file, of either kind, the kind
   read from the file's content (``spatial = true``), whatever its name;
