@@ -16,11 +16,12 @@ import numpy as np
 from spacerobot.errors import ParameterError
 from spacerobot.model import kernels as _kernels
 from spacerobot.model.description import SINGULAR_G, as_description
+from spacerobot.model.protocol import Described
 
 __all__ = ["Model", "Workspace"]
 
 
-class Model:
+class Model(Described):
     """Constants of one robot, shared by every run and never changed.
 
     Parameters
@@ -89,28 +90,12 @@ class Model:
         """Names of q in order (docs/model.md §1)."""
         return self.kernels.module.COORDINATES
 
-    # the protocol of both kinds (spacerobot.model.kinds): read from the description
+    # the sizes of the protocol of both kinds (spacerobot.model.kinds; the names: Described)
     @property
     def nq(self):
         return self.n
 
     nv = nu = nq
-
-    @property
-    def key(self):
-        return self.chain.key
-
-    def coordinate_names(self):
-        return self.description.coordinate_names()
-
-    def speed_names(self):
-        return self.description.speed_names()
-
-    def input_names(self):
-        return self.description.input_names()
-
-    def tip_names(self):
-        return self.description.tip_names()
 
     def zero_configuration(self):
         """q at rest: every coordinate 0."""

@@ -35,6 +35,7 @@ from spacerobot.model.kinds import build_model, load_description
 from spacerobot.model.linalg import natural_frequencies
 from spacerobot.model.parameters import Parameters
 from spacerobot.model.planar import Model, Workspace
+from spacerobot.model.protocol import Described
 from spacerobot.model.spatial.description import SpatialDescription, is_spatial_document
 
 __all__ = ["Model", "Workspace", "Robot", "SINGULAR_G", "natural_frequencies"]
@@ -344,7 +345,7 @@ class _Spatial:
         return first / mass
 
 
-class Robot:
+class Robot(Described):
     """A flexible space robot, planar or spatial: a checked facade over its model.
 
     Parameters
@@ -450,23 +451,6 @@ class Robot:
     def n_rigid(self) -> int:
         """Rigid speeds, first in v: the base's (3 planar, 6 spatial) and one per joint."""
         return self.model.n_rigid
-
-    @property
-    def key(self) -> str:
-        """The structure's name: ``F5-F5-R``, ``S-R-F3.3-R``."""
-        return self.model.key
-
-    def coordinate_names(self):
-        return self.model.coordinate_names()
-
-    def speed_names(self):
-        return self.model.speed_names()
-
-    def input_names(self):
-        return self.model.input_names()
-
-    def tip_names(self):
-        return self.model.tip_names()
 
     @property
     def chain(self):

@@ -27,6 +27,7 @@ from spacerobot.model.modes import (
     gauss_legendre,
     shape_functions,
 )
+from spacerobot.model.protocol import Described
 from spacerobot.model.spatial.description import SpatialDescription, load_spatial
 
 __all__ = ["Arrays", "SpatialModel", "beam_integrals", "torsion_shapes"]
@@ -161,7 +162,7 @@ def _rigid_about_origin(mass, centre, inertia):
     return np.array([mass, *(mass * c), J[0, 0], J[1, 1], J[2, 2], J[0, 1], J[0, 2], J[1, 2]])
 
 
-class SpatialModel:
+class SpatialModel(Described):
     """Constants of one spatial robot, shared by every run and never changed.
 
     Parameters
@@ -255,23 +256,6 @@ class SpatialModel:
     def n_rigid(self):
         """Generalized speeds of the rigid motion: 6 of the base and one per joint."""
         return 6 + self.n_links
-
-    # the protocol of both kinds (spacerobot.model.kinds): read from the description
-    @property
-    def key(self):
-        return self.description.key
-
-    def coordinate_names(self):
-        return self.description.coordinate_names()
-
-    def speed_names(self):
-        return self.description.speed_names()
-
-    def input_names(self):
-        return self.description.input_names()
-
-    def tip_names(self):
-        return self.description.tip_names()
 
     def create_data(self):
         """New buffers for the recursion (``spacerobot.model.spatial.dynamics.workspace``)."""
