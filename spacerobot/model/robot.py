@@ -548,10 +548,11 @@ class Robot(Described):
         straight in and are checked there; anything else goes through the full checks
         first. A spatial robot runs the recursion (``spacerobot.model.spatial.dynamics``).
         """
-        v = _renamed(
-            v, qd if nu is None else nu, "qd" if nu is None else "nu", "v", "forward_dynamics"
-        )
-        u = _renamed(u, F, "F", "u", "forward_dynamics")
+        if qd is not None or nu is not None or F is not None or v is None or u is None:
+            v = _renamed(
+                v, qd if nu is None else nu, "qd" if nu is None else "nu", "v", "forward_dynamics"
+            )
+            u = _renamed(u, F, "F", "u", "forward_dynamics")
         return self._kind.forward_dynamics(q, v, u)
 
     def configuration_rate(self, q, v):
