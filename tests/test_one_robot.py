@@ -242,3 +242,15 @@ def test_the_spatial_output_point_is_set_in_the_description(tmp_path):
     arms = kinds.load_description(SPATIAL)  # flexible, flexible, rigid
     with pytest.raises(ParameterError, match=r"output.position = .* is flexible"):
         dataclasses.replace(arms, links=arms.links[:-1], output=offset)
+
+
+def test_the_model_summary_answers_for_a_spatial_robot(capsys):
+    """python -m spacerobot --robot on a spatial description prints its summary (it raised
+    AttributeError: a spatial model has no generated kernels)."""
+    from spacerobot.cli import summary
+
+    assert summary.main(["--robot", SPATIAL]) == 0
+    out = capsys.readouterr().out
+    assert "spatial chain S-F3.3-F3.3-R, nq = 22, nv = 21" in out
+    assert "natural frequencies, free [rad/s]" in out
+    assert summary.main(["--robot", SPATIAL, "--modes", "2"]) == 2  # a spatial robot's own

@@ -74,6 +74,8 @@ def _main(args):
         robot = Robot(n_modes=args.modes, description=args.robot)
     else:
         robot = Robot(n_modes=5 if args.modes is None else args.modes)
+    if robot.spatial:
+        return _spatial_summary(robot, t)
     timing = time_kernels(robot)
     start = time.perf_counter() - t
     if args.robot is None:
@@ -114,4 +116,49 @@ def _main(args):
         f"(Python calls); forward dynamics {timing['forward_dynamics_us']:.2f} us (compiled loop)"
     )
     print(f"  start-up incl. loading/compiling kernels and timing: {start:.1f} s")
+    return 0
+
+
+def _spatial_summary(robot: Robot, t0, count=2000):
+    """The summary of a spatial robot: its sizes and names (the protocol), links, frequencies
+    and the facade's per-call times from Python."""
+    d, q = robot.description, robot.zero_configuration()
+    v, u = np.full(robot.nv, 0.1), np.zeros(robot.nu)
+    timing = {
+        "M": _per_call(lambda: robot.mass_matrix(q), count),
+        "h": _per_call(lambda: robot.velocity_term(q, v), count),
+        "forward dynamics": _per_call(lambda: robot.forward_dynamics(q, v, u), count),
+    }
+    start = time.perf_counter() - t0
+    print(
+        f"spacerobot model: {d.name}, spatial chain {robot.key}, nq = {robot.nq}, "
+        f"nv = {robot.nv}, nu = {robot.nu}"
+    )
+    print("  q = [" + ", ".join(robot.coordinate_names()) + "]")
+    print("  u = [" + ", ".join(robot.input_names()) + "]")
+    for lk in d.links:
+        if lk.flexible:
+            planes = [
+                f"{tag} {plane.modes}"
+                for tag, plane in (
+                    ("bending_y", lk.bending_y),
+                    ("bending_z", lk.bending_z),
+                    ("torsion", lk.torsion),
+                )  # fmt: skip
+                if plane
+            ]
+            kind = "flexible, modes " + ", ".join(planes)
+        else:
+            kind = "rigid"
+        print(f"  {lk.name}: {lk.mass} kg, {lk.length} m, {kind}")
+    print(f"  cond M at the zero configuration = {np.linalg.cond(robot.mass_matrix(q)):.2e}")
+    for locked, words in ((True, "base and joints held"), (False, "free")):
+        w = robot.natural_frequencies(q, locked=locked)
+        print(f"  natural frequencies, {words} [rad/s]: " + ", ".join(f"{x:.3f}" for x in w))
+    print(
+        "  from Python: "
+        + ", ".join(f"{k} {us:.2f} us" for k, us in timing.items())
+        + " (the recursion)"
+    )
+    print(f"  start-up incl. loading/compiling and timing: {start:.1f} s")
     return 0
