@@ -59,6 +59,13 @@ def _renamed(value, old_value, old, new, method):
     return value
 
 
+def _speeds(v, qd, nu, method):
+    """v passed as v, or (warning) under the old planar name qd or the old spatial name nu."""
+    if nu is not None:
+        return _renamed(v, nu, "nu", "v", method)
+    return _renamed(v, qd, "qd", "v", method)
+
+
 def _pose(R, p):
     T = np.zeros(R.shape[:-2] + (4, 4))
     T[..., :3, :3] = R
@@ -506,9 +513,7 @@ class Robot(Described):
 
     def velocity_term(self, q, v=None, *, qd=None, nu=None):
         """h(q, v) = C(q, v) v, (nv,): Coriolis, centrifugal and gyroscopic forces (2.19)."""
-        v = _renamed(
-            v, qd if nu is None else nu, "qd" if nu is None else "nu", "v", "velocity_term"
-        )
+        v = _speeds(v, qd, nu, "velocity_term")
         return self._kind.velocity_term(q, v)
 
     def coriolis_matrix(self, q, v=None, *, qd=None):
@@ -549,9 +554,7 @@ class Robot(Described):
         first. A spatial robot runs the recursion (``spacerobot.model.spatial.dynamics``).
         """
         if qd is not None or nu is not None or F is not None or v is None or u is None:
-            v = _renamed(
-                v, qd if nu is None else nu, "qd" if nu is None else "nu", "v", "forward_dynamics"
-            )
+            v = _speeds(v, qd, nu, "forward_dynamics")
             u = _renamed(u, F, "F", "u", "forward_dynamics")
         return self._kind.forward_dynamics(q, v, u)
 
@@ -603,9 +606,7 @@ class Robot(Described):
     # ------------------------------------------------------------ energy and momentum
     def kinetic_energy(self, q, v=None, *, qd=None, nu=None):
         """T = 1/2 v^T M(q) v (Eq. 2.12)."""
-        v = _renamed(
-            v, qd if nu is None else nu, "qd" if nu is None else "nu", "v", "kinetic_energy"
-        )
+        v = _speeds(v, qd, nu, "kinetic_energy")
         v = self._kind.v(v, "v")
         return 0.5 * v @ self.mass_matrix(q) @ v
 
@@ -615,7 +616,7 @@ class Robot(Described):
 
     def energy(self, q, v=None, *, qd=None, nu=None):
         """Kinetic plus strain energy."""
-        v = _renamed(v, qd if nu is None else nu, "qd" if nu is None else "nu", "v", "energy")
+        v = _speeds(v, qd, nu, "energy")
         return self.kinetic_energy(q, v) + self.strain_energy(q)
 
     def momentum(self, q, v):
