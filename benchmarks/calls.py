@@ -13,6 +13,7 @@ from benchmarks.timing import clock
 from spacerobot import simulation
 from spacerobot.cache import njit
 from spacerobot.control import controller
+from spacerobot.control.law import Law
 
 # ---------------------------------------------------------------------------
 # 4b. calls from Python: advance(1), a Python law, one plan
@@ -40,7 +41,7 @@ def python_calls(cfg, log=print, n_modes=3):
     def per_sample(step, law):
         best = math.inf
         for _ in range(cfg["whole_repeats"]):
-            s = simulation.Simulator(sc, law=law)
+            s = simulation.Simulator(sc, law=None if law is None else Law(law, writes="Q"))
             s.advance(200)
             k0, t0 = s.k, clock()
             while s.k < k0 + count and s.advance(step) == simulation.RUNNING:

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from spacerobot.cli.sim import main
-from spacerobot.control import station_keeping, station_keeping_gains
+from spacerobot.control import Law, station_keeping, station_keeping_gains
 from spacerobot.errors import ScenarioError
 from spacerobot.model.description import load_planar
 from spacerobot.simulation import simulate
@@ -44,7 +44,7 @@ def test_each_example_robot_docks(docked, name):
     assert r.scenario.robot.chain.key == key
     assert r.success, r.message
     assert s["docked"] is True
-    assert r.tip_names == tips and r.u.shape == (r.t.size, len(tips))
+    assert r.tip_names == tips and r.tips.shape == (r.t.size, len(tips))
     assert max(s["max_tip_deflection_after_settle_m"]) < 0.01
     assert s["inside_eps_after_settle"] or max(s["max_error_after_settle"]) < 1e-2
 
@@ -56,8 +56,8 @@ def test_tip_deflections_are_the_flexible_links_tips(docked):
 
     robot = Robot(description=d)
     for k in (0, 1000, 4000):
-        np.testing.assert_allclose(r.u[k], robot.tip_deflections(r.q[k]), atol=1e-14)
-    assert r.u23 is not None and np.array_equal(r.u23, r.u[:, 0])
+        np.testing.assert_allclose(r.tips[k], robot.tip_deflections(r.q[k]), atol=1e-14)
+    assert r.u23 is not None and np.array_equal(r.u23, r.tips[:, 0])
     with pytest.raises(AttributeError):
         r.u12  # noqa: B018  (link 1 of this robot is rigid)
 
@@ -91,10 +91,10 @@ def test_the_plant_factors_act_on_a_description():
     assert (
         ee.mass == 1.5 * sc.robot.links[-1].mass and ee.inertia == 1.5 * sc.robot.links[-1].inertia
     )
-    a = simulate(mismatched, law=_zero_law)
-    b = simulate(sc.replace(robot=plant), law=_zero_law)
+    a = simulate(mismatched, law=Law(_zero_law))
+    b = simulate(sc.replace(robot=plant), law=Law(_zero_law))
     assert a.success and np.array_equal(a.q, b.q)
-    assert not np.array_equal(a.q, simulate(sc, law=_zero_law).q)
+    assert not np.array_equal(a.q, simulate(sc, law=Law(_zero_law)).q)
 
 
 def test_scenario_with_a_description_round_trips(tmp_path):
@@ -143,7 +143,7 @@ def test_a_law_of_ones_own_on_another_chain():
     """station_keeping reads the layout of any chain (n_r rigid coordinates, f tips)."""
     sc = load_scenario("dock-one-flexible-arm").override("robot.n_modes", 3)
     sc = sc.override("simulation.duration", 0.3)
-    r = simulate(sc, law=station_keeping, law_params=station_keeping_gains(sc))
+    r = simulate(sc, law=Law(station_keeping, station_keeping_gains(sc), writes="Q"))
     assert r.success, r.message
     # held near its start: the rigid coordinates move by less than 5 cm / 0.05 rad
     assert np.abs(r.q[:, :5] - r.q[0, :5]).max() < 0.05

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from spacerobot import Robot
+from spacerobot.control import Law
 from spacerobot.errors import ScenarioError
 from spacerobot.simulation import simulate
 from spacerobot.simulation.scenario import load_scenario
@@ -42,11 +43,11 @@ def test_neutral_mismatch_and_silent_noise_change_nothing(base):
 )
 def test_the_plant_integrates_its_own_constants(base, factor, changes):
     """Under zero forces, a plant with factor 2 moves as the model with the doubled constants."""
-    mismatched = simulate(base.override(f"plant.{factor}", 2.0), law=zero_law)
+    mismatched = simulate(base.override(f"plant.{factor}", 2.0), law=Law(zero_law))
     robot = base.robot.to_parameters().replace(**changes)  # the preset with them
-    direct = simulate(base.replace(robot=robot), law=zero_law)
+    direct = simulate(base.replace(robot=robot), law=Law(zero_law))
     np.testing.assert_array_equal(mismatched.q, direct.q)
-    assert np.abs(mismatched.q - simulate(base, law=zero_law).q).max() > 1e-9
+    assert np.abs(mismatched.q - simulate(base, law=Law(zero_law)).q).max() > 1e-9
 
 
 def test_the_controller_keeps_the_model(base):

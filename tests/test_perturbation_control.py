@@ -113,6 +113,7 @@ def test_first_order_prediction_matches_the_nonlinear_model_to_second_order():
     second order in xi(0). The part common to every xi(0) (the zero-order motion under a
     sampled, held Q0: about 7e-4 here) is removed by differencing against xi(0) = 0; the
     remainder falls about four times when xi(0) halves."""
+    from spacerobot.control.law import Law
     from spacerobot.simulation import simulate
     from spacerobot.simulation.scenario import load_scenario
     from spacerobot.studies.known_target import open_loop_law
@@ -137,7 +138,7 @@ def test_first_order_prediction_matches_the_nonlinear_model_to_second_order():
             .override("initial.q_r", list(motion.q[0]))
             .override("initial.xi", xi)
         )
-        r = simulate(sc, law=law)
+        r = simulate(sc, law=Law(law, writes="Q"))
         assert r.success, r.message
         q1 = np.array([np.interp(r.t, tc, xc[:, i]) for i in range(n)]).T
         runs[xi] = (r.q, q1)

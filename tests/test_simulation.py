@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from spacerobot import Robot
+from spacerobot.cache import njit
 from spacerobot.cli.sim import main
-from spacerobot.errors import ScenarioError
+from spacerobot.control.law import LAW_SIGNATURE, Law
+from spacerobot.errors import ParameterError, ScenarioError
 from spacerobot.simulation import DIVERGED, FINISHED, INTERRUPTED, Simulator, simulate
 from spacerobot.simulation.metrics import rigid_forces
 from spacerobot.simulation.results import summarize, write_results
@@ -340,8 +342,8 @@ def test_user_law_compiled_and_python_agree():
 
     sc = _short("unknown-case1", duration=0.2)
     params = station_keeping_gains(sc)
-    a = simulate(sc, law=station_keeping, law_params=params)
-    b = simulate(sc, law=station_keeping.py_func, law_params=params)
+    a = simulate(sc, law=Law(station_keeping, params, writes="Q"))
+    b = simulate(sc, law=Law(station_keeping.py_func, params, writes="Q"))
     assert a.success and b.success, (a.message, b.message)
     np.testing.assert_array_equal(a.q, b.q)
     assert np.abs(a.q[:, :6] - a.q[0, :6]).max() < 1e-2
@@ -357,7 +359,49 @@ def test_user_law_compiled_and_python_agree():
 def test_python_law_rejected_in_continuous_time():
     sc = _short(simulation__continuous=True)
     with pytest.raises(ValueError, match="discrete time only"):
-        simulate(sc, law=lambda t, meas, params, Q: None)
+        simulate(sc, law=Law(lambda t, meas, params, Q: None))
+
+
+@njit(LAW_SIGNATURE.signature, cache=True)
+def _constant(t, meas, params, out):
+    for i in range(out.shape[0]):
+        out[i] = params[i]
+
+
+def test_a_law_writing_the_inputs_is_the_law_writing_their_generalized_forces():
+    """Law(writes="u"): the loop applies Q = G u (Eq. 2.80) and logs F = u; the same run as
+    a law writing that Q, compiled or from Python; a bare function still writes Q, and warns."""
+    sc = _short("unknown-case1", duration=0.05)
+    robot = Robot(n_modes=3)
+    F0 = np.linspace(-3.0, 3.0, robot.nu)  # thrusts, torques and piezo moments
+    Q0 = robot.model.G @ F0
+    by_u = simulate(sc, law=Law(_constant, F0))
+    by_Q = simulate(sc, law=Law(_constant, Q0, writes="Q"))
+    from_python = simulate(sc, law=Law(_constant.py_func, F0))
+    assert by_u.success and by_Q.success and from_python.success
+    np.testing.assert_allclose(by_u.F, np.broadcast_to(F0, by_u.F.shape), rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(by_u.q, by_Q.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(by_u.q, from_python.q, rtol=0, atol=1e-12)  # G u summed apart
+    with pytest.warns(FutureWarning, match="writes='Q'"):
+        bare = simulate(sc, law=_constant, law_params=Q0)
+    np.testing.assert_array_equal(bare.q, by_Q.q)
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: Law(3.0), "law = 3.0: expected a function"),
+        (lambda: Law(_constant, writes="F"), "writes = 'F'"),
+        (lambda: Law(_constant, [1.0, np.nan]), "expected finite numbers"),
+        (lambda: Law(_constant, ["a"]), "expected a vector of numbers"),
+        (lambda: simulate(_short(), law=Law(_constant), law_params=[1.0]), "beside a Law"),
+        (lambda: simulate(_short(), law_params=[1.0]), "without a law"),
+        (lambda: simulate(_short(), law="station_keeping"), "expected a Law or a function"),
+    ],
+)
+def test_a_malformed_law_is_refused_in_one_line(make, match):
+    with pytest.raises(ParameterError, match=match):
+        make()
 
 
 def test_warm_started_riccati_gain_matches_a_converged_solution():

@@ -561,8 +561,8 @@ def test_a_compiled_and_a_python_law_give_the_same_run():
     def python_law(t, meas, params, u):
         joint_pd.py_func(t, meas, params, u)
 
-    a = simulate(robot, joint_pd, 0.2, params, q0, nu0, substeps=2)
-    b = simulate(robot, python_law, 0.2, params, q0, nu0, substeps=2)
+    a = simulate(robot, joint_pd, 0.2, params, q0, v0=nu0, substeps=2)
+    b = simulate(robot, python_law, 0.2, params, q0, v0=nu0, substeps=2)
     assert a.success and b.success, (a.message, b.message)
     assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u)
     assert a.x.shape == (201, robot.nq + robot.nv) and a.u.shape == (200, robot.nu)
@@ -583,7 +583,7 @@ def test_joint_pd_holds_the_pose_and_the_piezo_damps_the_arms():
     tip_on = np.abs([robot.tip_deflections(q) for q in on.q[-500:]]).max()
     tip_off = np.abs([robot.tip_deflections(q) for q in off.q[-500:]]).max()
     assert tip_on < 0.5 * tip_off, (tip_on, tip_off)
-    P, H = robot.momentum(on.q[-1], on.nu[-1])  # started at rest: internal forces only
+    P, H = robot.momentum(on.q[-1], on.v[-1])  # started at rest: internal forces only
     assert np.abs(np.concatenate([P, H])).max() < 1e-6
 
 

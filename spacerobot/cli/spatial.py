@@ -50,14 +50,14 @@ def _run(args):
             ).max()
         ),
         "final_base_drift_m": float(np.linalg.norm(final[:3] - result.q[0, :3])),
-        "seconds_per_simulated_second": result.wall / max(result.t[-1], 1e-12),
+        "seconds_per_simulated_second": result.wall_time / max(result.t[-1], 1e-12),
         "substeps": result.substeps,
     }
     result.save(out, extra)
     err, tip = extra["final_joint_error_rad"], extra["final_tip_deflection_m"]
     print(
         f"{args.example}: {result.message}; {result.t[-1]:.1f} s simulated in "
-        f"{result.wall:.1f} s ({result.substeps} RK4 steps a sample); final joint error "
+        f"{result.wall_time:.1f} s ({result.substeps} RK4 steps a sample); final joint error "
         f"{err:.2e} rad, tip deflection {tip:.2e} m"
     )
     print(f"wrote {out / 'results.npz'}")

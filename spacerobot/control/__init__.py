@@ -9,12 +9,16 @@
     discretisation.
 ``riccati``
     The discrete algebraic Riccati equation (4.47) and the gain (4.48).
+``law``
+    A law of one's own, for a planar or a spatial robot: :class:`Law`, a function
+    ``law(t, meas, params, out)`` writing the inputs u (or Q).
 ``controller``
-    The plug-in interface ``law(t, meas, params, Q)``.
+    What a planar law of one's own measures (Sec. 4.1.2), and an example.
 
 Every compiled function here works on buffers its caller owns.
 """
 
 from spacerobot.control.controller import measurement_layout, station_keeping, station_keeping_gains
+from spacerobot.control.law import Law
 
-__all__ = ["measurement_layout", "station_keeping", "station_keeping_gains"]
+__all__ = ["Law", "measurement_layout", "station_keeping", "station_keeping_gains"]

@@ -1,40 +1,35 @@
-"""Plugging in a control law of one's own.
+"""The measurements a planar law of one's own sees, and an example law.
 
-A law is a function ``law(t, meas, params, Q)`` that writes the generalized
-forces Q (n = 6 + 2N entries, n_r + m for any chain; the real forces are
-F = G^-1 Q) from
+A law of one's own is a :class:`spacerobot.control.law.Law`: a function
+``law(t, meas, params, out)`` writing the inputs u (the real forces F) or the
+generalized forces Q (``writes="Q"``; n = 6 + 2N entries, n_r + m for any chain,
+F = G^-1 Q), with ``meas`` what Sec. 4.1.2 says can be measured, in the layout of
+:func:`measurement_layout` (q_r, qd_r, the tip deflections u12, u23 with their rates
+and accelerations, the elastic state q_e, qd_e, and the target's y_t, yd_t, ydd_t).
 
-- ``t``: the sample time [s];
-- ``meas``: what Sec. 4.1.2 says can be measured, in the layout of
-  :func:`measurement_layout` (q_r, qd_r, the tip deflections u12, u23 with
-  their rates and accelerations, the elastic state q_e, qd_e, and the
-  target's y_t, yd_t, ydd_t);
-- ``params``: a float vector the user hands to ``simulate(..., law_params=...)``.
-
-It is called once per sample (held over the period), or at every RK4 stage
-with ``simulation.continuous = true``. Compile it with ``numba.njit`` to run
-it inside the compiled loop at full speed; a plain Python function is
-accepted too and is called from Python at each sample (slower, discrete
-time only). :func:`station_keeping` is an example.
+It is called once per sample (held over the period), or at every RK4 stage with
+``simulation.continuous = true``. Compile it with ``numba.njit`` to run it inside
+the compiled loop at full speed; a plain Python function is accepted too and is
+called from Python at each sample (slower, discrete time only).
+:func:`station_keeping` is an example; it writes Q.
 
 Example
 -------
 >>> from spacerobot.control.controller import station_keeping
+>>> from spacerobot.control.law import Law
 >>> from spacerobot.simulation.scenario import load_scenario
 >>> from spacerobot.simulation import simulate
 >>> sc = load_scenario("unknown-case1").override("robot.n_modes", 3)
->>> gains = station_keeping_gains(sc)
->>> result = simulate(sc, law=station_keeping, law_params=gains)  # doctest: +SKIP
+>>> law = Law(station_keeping, station_keeping_gains(sc), writes="Q")
+>>> result = simulate(sc, law=law)  # doctest: +SKIP
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import types
-from numba.core.registry import CPUDispatcher
 
 from spacerobot.cache import njit
-from spacerobot.model.kernels import VEC
+from spacerobot.control.law import LAW_SIGNATURE, is_compiled, no_law
 
 __all__ = [
     "LAW_SIGNATURE",
@@ -46,9 +41,6 @@ __all__ = [
     "is_compiled",
     "no_law",
 ]
-
-#: Numba type of a compiled law: law(t, meas, params, Q) -> None.
-LAW_SIGNATURE = types.FunctionType(types.void(types.float64, VEC, VEC, VEC))
 
 
 def measurement_layout(n_modes=None, *, n_rigid=6, n_elastic=None, n_tips=2):
@@ -116,13 +108,6 @@ def fill_measurements(x, nr, u, ud, udd, y_t, yd_t, ydd_t, meas):
 
 
 @njit(cache=True)
-def no_law(t, meas, params, Q):
-    """Placeholder when the scenario's own laws are used (never called)."""
-    for i in range(Q.shape[0]):
-        Q[i] = 0.0
-
-
-@njit(cache=True)
 def station_keeping(t, meas, params, Q):
     """Example law: hold the initial configuration and damp the arms.
 
@@ -143,8 +128,3 @@ def station_keeping(t, meas, params, Q):
 def station_keeping_gains(scenario, k_p=2.0e3, k_d=4.0e3, c=50.0):
     """params for :func:`station_keeping` holding the scenario's initial configuration."""
     return np.r_[k_p, k_d, c, np.asarray(scenario.initial.q_r, dtype=float)]
-
-
-def is_compiled(law):
-    """True for a Numba-compiled function (runs inside the compiled loop)."""
-    return isinstance(law, CPUDispatcher)

@@ -21,7 +21,14 @@ import numpy as np
 
 from spacerobot.errors import ParameterError
 
-__all__ = ["RunLimits", "estimate", "check_run", "physical_memory"]
+__all__ = [
+    "RunLimits",
+    "estimate",
+    "check_run",
+    "physical_memory",
+    "size_text",
+    "duration_text",
+]
 
 #: Bytes of the logs per sample and coordinate (6 (n,) arrays of float64), per sample
 #: (five (3,) arrays and five scalars), and of the noise per sample and state entry.
@@ -79,14 +86,14 @@ def estimate(scenario):
     return memory, rows * per_sample * 1e-6
 
 
-def _size(b):
+def size_text(b):
     for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
         if b >= scale:
             return f"{b / scale:.3g} {unit}"
     return f"{b / 2**10:.3g} KiB"
 
 
-def _duration(s):
+def duration_text(s):
     for unit, scale, above in (
         ("years", 365.25 * 86400, 1.0),
         ("days", 86400, 2.0),
@@ -115,14 +122,14 @@ def check_run(scenario, limits: RunLimits | None = None, model=None):
     if memory > limits.memory:
         raise ParameterError(
             f"simulation.duration = {sim.duration!r} at simulation.period = {sim.period!r}: "
-            f"the logs of {sim.duration / sim.period:.3g} samples need {_size(memory)}, more than "
-            f"the limit {_size(limits.memory)} (raise it with --max-memory GB)"
+            f"the logs of {sim.duration / sim.period:.3g} samples need {size_text(memory)}, more "
+            f"than the limit {size_text(limits.memory)} (raise it with --max-memory GB)"
         )
     if seconds > limits.run_time:
         raise ParameterError(
             f"simulation.substeps = {sim.substeps!r} over {sim.duration / sim.period:.3g} samples "
             f"(simulation.duration = {sim.duration!r}): the run would take about "
-            f"{_duration(seconds)}, more than the limit {_duration(limits.run_time)} "
+            f"{duration_text(seconds)}, more than the limit {duration_text(limits.run_time)} "
             "(raise it with --max-hours H)"
         )
     if model is None:

@@ -462,7 +462,16 @@ def control(kern, h, t, x, update_gain, first):
     if st.tracking >= USER_COMPILED:
         controller.fill_measurements(x, nr, ms.u, ms.ud, ms.udd, tr.y_t, tr.yd_t, tr.ydd_t, ms.meas)
         if st.tracking == USER_COMPILED:
-            kern.law(t, ms.meas, tr.law_params, Q)
+            if st.law_writes_inputs:  # u = F, so Q = G F (Eq. 2.80)
+                kern.law(t, ms.meas, tr.law_params, tr.law_u)
+                G = w.faults.G
+                for i in range(n):
+                    s = 0.0
+                    for j in range(n):
+                        s += G[i, j] * tr.law_u[j]
+                    Q[i] = s
+            else:
+                kern.law(t, ms.meas, tr.law_params, Q)
         # (a Python law has written Q already, see Simulator._advance_python)
         for i in range(nr):
             tr.Q_r[i] = Q[i]
@@ -563,7 +572,7 @@ def log_sample(h, k, x):
         lg.y_e[k, i] = tr.y_e[i]
         lg.V[k, i] = tr.V[i]
     for f in range(ms.u.shape[0]):
-        lg.u[k, f] = ms.u[f]
+        lg.tips[k, f] = ms.u[f]
     lg.riccati_iterations[k] = w.report.riccati_iterations[0]
     lg.gain_error[k] = w.state.gain_error[0]
     lg.riccati_fallback[k] = w.state.fallback[0]

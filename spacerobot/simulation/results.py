@@ -158,9 +158,9 @@ def summarize(result, settle_time=None):
         "max_torque_Nm": [float(np.abs(F[:, i]).max()) for i in range(2, nr)],
         "max_actuator_moment_Nm": float(np.abs(F[:, nr:]).max()) if n > nr else 0.0,
         "max_tip_deflection_after_settle_m": [
-            _max_after(result.u[:, j], after) for j in range(result.u.shape[1])
+            _max_after(result.tips[:, j], after) for j in range(result.tips.shape[1])
         ],
-        "final_tip_deflection_m": [float(v) for v in result.u[-1]],
+        "final_tip_deflection_m": [float(v) for v in result.tips[-1]],
         "peak_forces": peak_forces(result),
         "docked": Docking().docked(result),
         "riccati_fallbacks": int(result.riccati_fallback.sum()),

@@ -10,18 +10,21 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from spacerobot.codes import STATUS_MESSAGES, Redundancy, SamplePart, Status, TrackingLaw
-from spacerobot.control import controller, tracking, vibration
+from spacerobot.control import tracking, vibration
+from spacerobot.control.law import as_law, no_law
 from spacerobot.errors import ParameterError
 from spacerobot.model.description import Description
 from spacerobot.model.kinds import build_model
 from spacerobot.model.planar import Model
 from spacerobot.simulation import bound, loop
 from spacerobot.simulation.limits import RunLimits
+from spacerobot.simulation.result import Result, run_to_end
 from spacerobot.simulation.run import Run, prepare
 from spacerobot.simulation.scenario import Scenario
 from spacerobot.simulation.workspace import Settings, TargetRow, allocate
@@ -33,18 +36,22 @@ STATUS = STATUS_MESSAGES
 
 
 @dataclass
-class SimulationResult:
-    """Outcome of a run, as ``scipy.integrate.solve_ivp`` reports one.
+class SimulationResult(Result):
+    """Outcome of a planar run, as ``scipy.integrate.solve_ivp`` reports one
+    (``spacerobot.simulation.result.Result``: what a spatial run's result has too).
 
     Attributes
     ----------
     t : (K+1,) sample times [s]
-    q, qd : (K+1, n) states at the samples
+    q, qd : (K+1, n) states at the samples (``v`` is ``qd``: the speeds of either kind)
     F, F_rigid, F_disturbance, F_lqr : (K+1, n) real forces applied to the plant, and the
-        parts the controller computed (they add up to F unless ``[faults]`` alter the input)
+        parts the controller computed (they add up to F unless ``[faults]`` alter the input);
+        ``inputs`` is F (the inputs u of either kind)
     e, ed, y_t, y_e, V : (K+1, 3)
-    u : (K+1, f) tip deflections of the f flexible links [m], named by ``tip_names``
-        (u12, u23 for the dissertation's arms: ``result.u12``, ``result.u23``)
+    tips : (K+1, f) tip deflections of the f flexible links [m], named by ``tip_names``
+        (u12, u23 for the dissertation's arms: ``result.u12``, ``result.u23``). ``u`` is
+        deprecated: it is the tip deflections and will become the inputs (F), as in a
+        spatial result.
     riccati_iterations : (K+1,) doublings of the Riccati solver per sample
     gain_error : (K+1,) relative gain error per sample (zero unless check_gain)
     riccati_fallback : (K+1,) 1 where scipy solved the sample's DARE after the compiled solvers
@@ -71,7 +78,7 @@ class SimulationResult:
     y_t: np.ndarray
     y_e: np.ndarray
     V: np.ndarray
-    u: np.ndarray
+    tips: np.ndarray
     riccati_iterations: np.ndarray
     gain_error: np.ndarray
     riccati_fallback: np.ndarray
@@ -85,7 +92,7 @@ class SimulationResult:
     #: the prepared run (``spacerobot.simulation.run``): its models, for the metrics
     run: object = field(default=None, repr=False)
 
-    #: The arrays of results.npz; ``u`` is saved as one array per flexible link, named by
+    #: The arrays of results.npz; ``tips`` is saved as one array per flexible link, named by
     #: ``tip_names`` (u12, u23 for the dissertation's arms).
     ARRAYS = (
         "t",
@@ -100,7 +107,7 @@ class SimulationResult:
         "y_t",
         "y_e",
         "V",
-        "u",
+        "tips",
         "riccati_iterations",
         "riccati_fallback",
         "riccati_cold_start",
@@ -108,26 +115,50 @@ class SimulationResult:
     )
 
     @property
-    def success(self):
-        return self.status == Status.FINISHED
+    def v(self):
+        """The speeds (K+1, n): ``qd``."""
+        return self.qd
 
     @property
-    def realtime_factor(self):
-        return (self.t[-1] - self.t[0]) / self.wall_time if self.wall_time > 0 else math.inf
+    def inputs(self):
+        """The inputs u (K+1, n): the real forces F applied to the plant."""
+        return self.F
+
+    @property
+    def u(self):
+        """Deprecated: the tip deflections (``tips``); will become the inputs (``inputs``)."""
+        warnings.warn(
+            "result.u of a planar run is the tip deflections and will become the inputs (the "
+            "real forces F), as in a spatial run: use result.tips, or result.inputs for F",
+            FutureWarning,
+            stacklevel=2,
+        )
+        return self.tips
+
+    @property
+    def names(self):
+        """The names of the coordinates, speeds, inputs and tips."""
+        d = self.run.description if self.run is not None else self.scenario.robot
+        return {
+            "coordinates": d.coordinate_names(),
+            "speeds": d.speed_names(),
+            "inputs": d.input_names(),
+            "tips": tuple(self.tip_names),
+        }
 
     def __getattr__(self, name):
         # the tip deflections by name: result.u12, result.u23 (dataclass fields come first)
         tips = self.__dict__.get("tip_names", ())
         if name in tips:
-            return self.__dict__["u"][:, tips.index(name)]
+            return self.__dict__["tips"][:, tips.index(name)]
         raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     def arrays(self):
         """The arrays saved in results.npz (the tip deflections under their names)."""
         out = {}
         for k in self.ARRAYS:
-            if k == "u":
-                out.update({name: self.u[:, j] for j, name in enumerate(self.tip_names)})
+            if k == "tips":
+                out.update({name: self.tips[:, j] for j, name in enumerate(self.tip_names)})
             else:
                 out[k] = getattr(self, k)
         return out
@@ -196,14 +227,16 @@ class Simulator:
     ----------
     scenario : Scenario or Run
         A scenario, or a run already prepared from one (``spacerobot.simulation.run``).
-    law : callable, optional
-        A control law of one's own, ``law(t, meas, params, Q)`` writing the
-        generalized forces Q (see ``spacerobot.control.controller``); it replaces the
-        scenario's tracking and vibration control. A Numba-compiled law runs
-        inside the compiled loop at full speed; a plain Python function is
-        called once per sample from Python (discrete time only).
+    law : Law, optional
+        A control law of one's own (``spacerobot.control.law.Law``: a function
+        ``law(t, meas, params, out)`` writing the inputs u, the real forces F, or the
+        generalized forces Q); it replaces the scenario's tracking and vibration
+        control. A Numba-compiled law runs inside the compiled loop at full speed; a
+        plain Python function is called once per sample from Python (discrete time
+        only). A bare function still writes Q, with a FutureWarning (``as_law``).
     law_params : array_like, optional
-        The ``params`` vector handed to the law.
+        Deprecated with a bare function: the ``params`` vector handed to it (a Law
+        holds its own).
     check_gain : bool
         Also solve every sample's Riccati equation to full convergence and log
         the relative gain error of the solution the loop uses (``gain_error``).
@@ -237,34 +270,29 @@ class Simulator:
             model.inverse_input_matrix()  # F = G^-1 Q: refused here when G is singular
         sim = sc.simulation
         self.n_samples = int(round(sim.duration / sim.period))
-        law_params = None if law_params is None else np.ascontiguousarray(law_params, dtype=float)
+        self.law = law = as_law(law, law_params, spatial=False)
         self.python_law = None
         if law is None:
-            compiled_law, code = controller.no_law, None
-        elif controller.is_compiled(law):
-            compiled_law, code = law, TrackingLaw.USER_COMPILED
-        elif callable(law):
+            compiled_law, code = no_law, None
+        elif law.compiled:
+            compiled_law, code = law.function, TrackingLaw.USER_COMPILED
+        else:
             if sim.continuous:
                 raise ParameterError(
                     "a Python control law runs in discrete time only: "
                     "compile it with numba.njit for --continuous"
                 )
-            compiled_law, code, self.python_law = controller.no_law, TrackingLaw.USER_PYTHON, law
-        else:
-            raise TypeError(f"law = {law!r}: expected a function law(t, meas, params, Q)")
+            compiled_law, code, self.python_law = no_law, TrackingLaw.USER_PYTHON, law.function
         # model mismatch ([plant], prepared in the run) and sensor noise ([noise])
         self.plant = run.plant
         noise = sc.noise.draw(model, self.n_samples + 1) if sc.noise.active else None
-        self.w = w = allocate(
-            settings_of(sc, code, check_gain),
-            model,
-            self.n_samples,
-            self.plant,
-            noise,
-            1 if law_params is None else len(law_params),
-        )
-        if law_params is not None:
-            w.tracking.law_params[: len(law_params)] = law_params
+        settings = settings_of(sc, code, check_gain)
+        if law is not None:
+            settings = settings._replace(law_writes_inputs=law.writes == "u")
+        n_params = 1 if law is None else law.params.size
+        self.w = w = allocate(settings, model, self.n_samples, self.plant, noise, n_params)
+        if law is not None:
+            w.tracking.law_params[:n_params] = law.params
         n, nr = model.n, model.n_rigid
         tr, vb, md = sc.tracking, sc.vibration, w.model
         tg = sc.target
@@ -333,7 +361,11 @@ class Simulator:
         for k in range(self.k, k1):
             code = run(kern, h, ctl, k, k + 1, n_samples, BEGIN)
             if code == Status.RUNNING:
-                law(k * T, w.measurement.meas, w.tracking.law_params, Q)
+                if self.law.writes == "u":  # u = F, so Q = G F (Eq. 2.80)
+                    law(k * T, w.measurement.meas, w.tracking.law_params, w.tracking.law_u)
+                    Q[:] = w.faults.G @ w.tracking.law_u
+                else:
+                    law(k * T, w.measurement.meas, w.tracking.law_params, Q)
                 nr = self.model.n_rigid
                 w.tracking.Q_r[:] = Q[:nr]  # its parts, for the logs
                 w.vibration.Q_ec[:] = Q[nr:]
@@ -417,8 +449,7 @@ def simulate(
         Samples per compiled call between progress reports.
     progress : callable(done_samples, total_samples) or None
     law, law_params : optional
-        A control law of one's own and its parameters (see ``Simulator`` and
-        ``spacerobot.control.controller``).
+        A control law of one's own (a ``spacerobot.control.law.Law``; see ``Simulator``).
     check_gain, limits : optional
         See ``Simulator``.
 
@@ -428,13 +459,4 @@ def simulate(
     (interrupted) and holds every sample computed so far.
     """
     sim = Simulator(scenario, law=law, law_params=law_params, check_gain=check_gain, limits=limits)
-    total = sim.n_samples + 1
-    try:
-        while sim.advance(chunk) == Status.RUNNING:
-            if progress is not None:
-                progress(sim.k, total)
-    except KeyboardInterrupt:
-        sim.interrupt()
-    if progress is not None:
-        progress(sim.k, total)
-    return sim.result()
+    return run_to_end(sim, chunk, progress)

@@ -1,40 +1,50 @@
 """The closed loop of a spatial robot with a law of one's own (docs/spatial.md §6).
 
-As in the planar loop (``spacerobot.control.controller``), a law is a function
-``law(t, meas, params, u)`` that writes the inputs u (``Robot.nu``: base
-force and torque, joint torques, piezo moments) from
+A law is a :class:`spacerobot.control.law.Law`, the type a planar run takes too (or a bare
+function ``law(t, meas, params, u)``): it writes the inputs u (``Robot.nu``: base force and
+torque, joint torques, piezo moments) from
 
 - ``t``: the sample time [s];
-- ``meas``: the measured state ``[q; nu]`` (nq + nv);
-- ``params``: a float vector handed to :func:`simulate`.
+- ``meas``: the measured state ``[q; v]`` (nq + nv);
+- ``params``: the law's float vector.
 
 It is called once per sample of period ``dt`` and held over it (zero-order hold); the
 plant moves by ``substeps`` RK4 steps per sample, the quaternion renormalised after each.
-A law compiled with ``numba.njit`` runs inside the compiled loop (one call from Python
-for the whole run); a plain Python function is called from Python once a sample.
-:func:`joint_pd` is the shipped example: a joint-space PD that holds a pose, with the
-piezo actuators damping the vibrations by rate feedback.
+:class:`SpatialSimulator` runs the loop in chunks of samples, as the planar ``Simulator``
+does (the same ``advance``/``result`` API): a law compiled with ``numba.njit`` runs inside
+the compiled loop (one call from Python a chunk), a plain Python function is called from
+Python once a sample, and Ctrl-C stops the run between two chunks, keeping the samples
+done. :func:`joint_pd` is the shipped example: a joint-space PD that holds a pose, with
+the piezo actuators damping the vibrations by rate feedback.
 """
 
 from __future__ import annotations
 
+import functools
 import json
+import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 from numba import types
-from numba.core.registry import CPUDispatcher
 
 from spacerobot.cache import Entry, njit
 from spacerobot.codes import STATUS_MESSAGES, Status
+from spacerobot.control.law import LAW_SIGNATURE, as_law
 from spacerobot.errors import ParameterError, SolverError, check_vector
 from spacerobot.model.spatial import dynamics as _dyn
+from spacerobot.simulation.limits import RunLimits, duration_text, size_text
+from spacerobot.simulation.result import Result, renamed, run_to_end
 
 __all__ = [
     "SpatialResult",
+    "SpatialSimulator",
     "simulate",
+    "check_run",
+    "estimate",
     "integrate_free",
     "joint_pd",
     "joint_pd_params",
@@ -42,8 +52,6 @@ __all__ = [
 ]
 
 _VEC = types.float64[::1]
-#: Numba type of a compiled law: law(t, meas, params, u) -> None.
-LAW_SIGNATURE = types.FunctionType(types.void(types.float64, _VEC, _VEC, _VEC))
 
 
 def integrate_free(robot, q0, nu0, u, dt, t_end):
@@ -66,29 +74,32 @@ def integrate_free(robot, q0, nu0, u, dt, t_end):
 
 
 @dataclass
-class SpatialResult:
-    """A closed-loop run of a spatial robot.
+class SpatialResult(Result):
+    """A closed-loop run of a spatial robot (``spacerobot.simulation.result.Result``: what a
+    planar run's result has too).
 
     Attributes
     ----------
     t : ndarray (k + 1,)
         Sample times [s] (k samples done).
     x : ndarray (k + 1, nq + nv)
-        The state ``[q; nu]`` at each sample.
-    u : ndarray (k, n_inputs)
-        The inputs held over each sample.
+        The state ``[q; v]`` at each sample (``q`` and ``v`` are its parts).
+    u : ndarray (k, nu)
+        The inputs held over each sample (``inputs`` is the same).
     status : Status
         FINISHED, DIVERGED (a non-finite state or law output), SINGULAR (M not positive
         definite) or INTERRUPTED; the samples done so far are kept.
     message : str
-    wall : float
-        Wall time of the run [s].
+    wall_time : float
+        Wall time of the run [s] (``wall`` is deprecated).
     nq : int
         Length of q in the state.
     substeps : int
         RK4 steps per sample.
     names : dict
-        The names of the coordinates, speeds and inputs.
+        The names of the coordinates, speeds, inputs and tips.
+    robot : Robot
+        The robot that ran (for ``tips``).
     """
 
     t: np.ndarray
@@ -96,36 +107,52 @@ class SpatialResult:
     u: np.ndarray
     status: Status
     message: str
-    wall: float
+    wall_time: float
     nq: int
     substeps: int = 1
     names: dict = field(default_factory=dict)
-
-    @property
-    def success(self):
-        return self.status == Status.FINISHED
+    robot: object = field(default=None, repr=False, compare=False)
 
     @property
     def q(self):
         return self.x[:, : self.nq]
 
     @property
-    def nu(self):
+    def v(self):
         return self.x[:, self.nq :]
+
+    @property
+    def inputs(self):
+        return self.u
+
+    @functools.cached_property
+    def tips(self):
+        """The tip deflections (k + 1, f) [m], named by ``names["tips"]``."""
+        return np.array([self.robot.tip_deflections(q) for q in self.q]).reshape(len(self.t), -1)
+
+    @property
+    def nu(self):
+        """Deprecated: the speeds ``v``."""
+        return renamed("nu", "v", self.v)
+
+    @property
+    def wall(self):
+        """Deprecated: ``wall_time``."""
+        return renamed("wall", "wall_time", self.wall_time)
 
     def save(self, folder, extra=None):
         """Write ``results.npz`` and ``summary.json`` into `folder`, each atomically."""
         from spacerobot.simulation.results import atomic_write, write_text
 
         folder = Path(folder)
-        arrays = {"t": self.t, "q": self.q, "nu": self.nu, "u": self.u}
+        arrays = {"t": self.t, "q": self.q, "nu": self.v, "u": self.u}
         atomic_write(folder / "results.npz", lambda tmp: np.savez_compressed(tmp, **arrays))
         summary = {
             "status": self.status.name,
             "message": self.message,
             "samples": int(self.u.shape[0]),
             "t_end": float(self.t[-1]),
-            "wall_s": round(self.wall, 3),
+            "wall_s": round(self.wall_time, 3),
             **{k: list(v) for k, v in self.names.items()},
             **(extra or {}),
         }
@@ -133,12 +160,13 @@ class SpatialResult:
         return folder
 
 
-def _loop(x, law, params, dt, substeps, n_samples, A, W, meas, u, states, inputs):
-    """The whole run in compiled code; returns (samples done, status). Compiled on first
-    use with the law as a first-class function (`_loop_signature`), so one cached
+def _loop(x, law, params, dt, substeps, k0, k1, A, W, meas, u, states, inputs):
+    """Samples k0..k1-1 in compiled code; returns (the next sample, status: 0 running, 1
+    a law output not finite, 2 a state not finite, 3 M not positive definite). Compiled on
+    first use with the law as a first-class function (`_loop_signature`), so one cached
     compilation serves every law and robot."""
     h = dt / substeps
-    for k in range(n_samples):
+    for k in range(k0, k1):
         meas[:] = x
         u[:] = 0.0
         law(k * dt, meas, params, u)
@@ -151,9 +179,9 @@ def _loop(x, law, params, dt, substeps, n_samples, A, W, meas, u, states, inputs
                 return k, 3
         for a in range(x.shape[0]):
             if not np.isfinite(x[a]):
-                return k, 1
+                return k, 2
         states[k + 1] = x
-    return n_samples, 0
+    return k1, 0
 
 
 def _loop_signature():
@@ -168,108 +196,238 @@ def _loop_signature():
         SpatialDescription(SpatialBase(), (SpatialLink(False, 1.0, 1.0, inertia=(1, 1, 1)),))
     )
     A, W = numba.typeof(tiny.arrays), numba.typeof(_dyn.workspace(tiny))
-    mat = types.float64[:, ::1]
-    return types.UniTuple(types.int64, 2)(
-        _VEC, LAW_SIGNATURE, _VEC, types.float64, types.int64, types.int64, A, W, _VEC, _VEC,
-        mat, mat,
-    )  # fmt: skip
+    mat, i64 = types.float64[:, ::1], types.int64
+    return types.UniTuple(i64, 2)(
+        _VEC, LAW_SIGNATURE, _VEC, types.float64, i64, i64, i64, A, W, _VEC, _VEC, mat, mat
+    )
 
 
 _loop = Entry(_loop, _loop_signature)
 
 
-def _is_compiled(law):
-    return isinstance(law, CPUDispatcher)
+#: Cost of one RK4 step, per nv^2 [us]: 4 forward dynamics of about 34 us at nv = 27
+#: (``python -m benchmarks.spatial``); an estimate, meant to tell an hour from a year.
+_C_STEP = 4 * 34.0 / 27**2
 
 
-def simulate(robot, law, duration, params=(), q0=None, nu0=None, dt=1e-3, substeps=1):
-    """Run the closed loop of a spatial `robot` (a `spacerobot.Robot`) with `law` for `duration` s.
+def estimate(robot, n_samples, substeps):
+    """(bytes of the logs, seconds of run time) a spatial run will need, estimated."""
+    memory = (n_samples + 1) * (robot.nq + robot.nv) * 8.0 + n_samples * robot.nu * 8.0
+    return memory, n_samples * substeps * _C_STEP * robot.nv**2 * 1e-6
+
+
+def check_run(robot, duration, dt, substeps, limits=None):
+    """Refuse a run of `duration` whose logs or time exceed `limits` (``RunLimits``).
+
+    Raises
+    ------
+    ParameterError
+        Naming the option, its value, the estimate and the limit.
+    """
+    limits = limits or RunLimits()
+    n_samples = duration / dt
+    memory, seconds = estimate(robot, n_samples, substeps)
+    if memory > limits.memory:
+        raise ParameterError(
+            f"duration = {duration!r} at dt = {dt!r}: the logs of {n_samples:.3g} samples need "
+            f"{size_text(memory)}, more than the limit {size_text(limits.memory)} (raise it "
+            "with --max-memory GB, or RunLimits(memory_bytes=...))"
+        )
+    if seconds > limits.run_time:
+        raise ParameterError(
+            f"substeps = {substeps!r} over {n_samples:.3g} samples (duration = {duration!r}): "
+            f"the run would take about {duration_text(seconds)}, more than the limit "
+            f"{duration_text(limits.run_time)} (raise it with --max-hours H, or "
+            "RunLimits(run_time_s=...))"
+        )
+
+
+#: What stopped a spatial run, by the loop's code (spatial terms, not the planar loop's).
+_STOPPED = {
+    1: (Status.DIVERGED, "the law's output is not finite"),
+    2: (Status.DIVERGED, "the state is not finite"),
+    3: (Status.SINGULAR, "the mass matrix M(q) lost positive definiteness"),
+}
+
+
+class SpatialSimulator:
+    """A configured closed-loop run of a spatial robot, advanced in chunks.
+
+    The same API as the planar ``Simulator``: :meth:`advance`, :meth:`interrupt`,
+    :meth:`result`, ``k``, ``n_samples``, ``status``, ``wall_time``; :func:`simulate` runs
+    one to its end (``spacerobot.simulation.result.run_to_end``).
 
     Parameters
     ----------
     robot : Robot
-    law : callable
-        ``law(t, meas, params, u)`` (module docstring); compiled or plain Python.
+        A spatial ``spacerobot.Robot``.
+    law : Law or callable
+        A ``spacerobot.control.law.Law`` writing u, or a function ``law(t, meas, params, u)``
+        (module docstring); compiled or plain Python.
     duration : float
         [s], a whole number of samples.
-    params : array_like
-        Handed to the law.
-    q0, nu0 : array_like, optional
+    params : array_like, optional
+        Handed to a bare function (a Law holds its own).
+    q0, v0 : array_like, optional
         The initial state (default: the zero configuration at rest).
     dt : float
         The sample period [s] (1 ms by default, the planar loop's).
     substeps : int
         RK4 steps per sample.
+    limits : RunLimits, optional
+        What the run may need in memory and estimated time (:func:`check_run`).
+
+    Raises
+    ------
+    ParameterError
+        For a malformed option, or a run beyond the limits, before anything is allocated.
+    """
+
+    def __init__(
+        self, robot, law, duration, params=None, q0=None, v0=None, dt=1e-3, substeps=1,
+        limits=None,
+    ):  # fmt: skip
+        if not getattr(robot, "spatial", False):
+            raise ParameterError(f"robot = {robot!r}: expected a spatial spacerobot.Robot")
+        self.law = as_law(law, params, spatial=True)
+        if self.law is None:
+            raise ParameterError("law = None: expected a Law or a function law(t, meas, params, u)")
+        _check_number("duration", duration, "a positive number of seconds")
+        _check_number("dt", dt, "a positive sample period [s]")
+        if dt > duration:
+            raise ParameterError(f"dt = {dt!r}: expected a sample period at most duration")
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ParameterError(f"substeps = {substeps!r}: expected an int >= 1")
+        check_run(robot, duration, dt, substeps, limits)
+        q0 = robot.zero_configuration() if q0 is None else q0
+        v0 = np.zeros(robot.nv) if v0 is None else v0
+        self.robot, self.dt, self.substeps = robot, float(dt), substeps
+        self.x = robot.state(q0, v0)
+        self.n_samples = int(round(duration / dt))
+        self.states = np.full((self.n_samples + 1, self.x.size), np.nan)
+        self.states[0] = self.x
+        self.inputs = np.full((self.n_samples, robot.nu), np.nan)
+        self.meas = np.empty(self.x.size)
+        self.u = np.zeros(robot.nu)
+        self.k = 0
+        self.status = Status.RUNNING
+        self.reason = ""
+        self.wall_time = 0.0
+
+    def advance(self, samples):
+        """Run up to `samples` more samples; returns the status (RUNNING if not done)."""
+        if self.status != Status.RUNNING:
+            return self.status
+        k1 = min(self.k + int(samples), self.n_samples)
+        t = time.perf_counter()
+        try:
+            if self.law.compiled:
+                self.k, code = _loop(
+                    self.x, self.law.function, self.law.params, self.dt, self.substeps, self.k,
+                    k1, self.robot.model.arrays, self.robot.data, self.meas, self.u,
+                    self.states, self.inputs,
+                )  # fmt: skip
+            else:
+                code = self._advance_python(k1)
+        finally:
+            self.wall_time += time.perf_counter() - t
+        if code:
+            self.status, self.reason = _STOPPED[code]
+        elif self.k >= self.n_samples:
+            self.status = Status.FINISHED
+        return self.status
+
+    def _advance_python(self, k1):
+        """`_loop` with a law that is a plain Python function (the plant compiled); the
+        samples done counted one by one, so that Ctrl-C within the chunk keeps them."""
+        x, u, meas, law, params = self.x, self.u, self.meas, self.law.function, self.law.params
+        A, W, h = self.robot.model.arrays, self.robot.data, self.dt / self.substeps
+        for k in range(self.k, k1):
+            meas[:] = x
+            u[:] = 0.0
+            law(k * self.dt, meas, params, u)
+            if not np.all(np.isfinite(u)):
+                return 1
+            self.inputs[k] = u
+            for _ in range(self.substeps):
+                if not _dyn.rk4_step(x, u, h, A, W):
+                    return 3
+            if not np.all(np.isfinite(x)):
+                return 2
+            self.states[k + 1] = x
+            self.k = k + 1
+        return 0
+
+    def interrupt(self):
+        """Mark a run still going as interrupted (Ctrl-C); the samples done are kept."""
+        if self.status == Status.RUNNING:
+            self.status = Status.INTERRUPTED
+
+    def message(self):
+        t = self.k * self.dt
+        if self.status == Status.FINISHED:
+            return f"{STATUS_MESSAGES[Status.FINISHED]} (t = {t:.6g} s)"
+        if self.status == Status.INTERRUPTED:
+            return f"{STATUS_MESSAGES[Status.INTERRUPTED]} at t = {t:.6g} s"
+        if self.status == Status.RUNNING:
+            return f"running (t = {t:.6g} s)"
+        return f"{self.reason} at t = {t:.6g} s"
+
+    def result(self):
+        """The result so far: the samples done (k) and the k + 1 states they reached."""
+        k, d = self.k, self.robot.description
+        names = {
+            "coordinates": d.coordinate_names(),
+            "speeds": d.speed_names(),
+            "inputs": d.input_names(),
+            "tips": d.tip_names(),
+        }
+        return SpatialResult(
+            t=self.dt * np.arange(k + 1), x=self.states[: k + 1].copy(),
+            u=self.inputs[:k].copy(), status=self.status, message=self.message(),
+            wall_time=self.wall_time, nq=self.robot.nq, substeps=self.substeps, names=names,
+            robot=self.robot,
+        )  # fmt: skip
+
+
+def _check_number(name, value, expected):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{name} = {value!r}: expected {expected}")
+    if not (value > 0 and math.isfinite(value)):
+        raise ParameterError(f"{name} = {value!r}: expected {expected}")
+
+
+def simulate(
+    robot, law, duration, params=None, q0=None, nu0=None, dt=1e-3, substeps=1, *,
+    v0=None, chunk=None, progress=None, limits=None,
+):  # fmt: skip
+    """Run the closed loop of a spatial `robot` (a `spacerobot.Robot`) with `law` for `duration` s.
+
+    Parameters
+    ----------
+    robot, law, duration, params, q0, dt, substeps, limits
+        As :class:`SpatialSimulator`.
+    v0 : array_like, optional
+        The initial speeds (``nu0`` is its deprecated name).
+    chunk : int, optional
+        Samples per compiled call (default: about 0.1 s of work, ``1000 // substeps``);
+        Ctrl-C stops the run between two.
+    progress : callable(done_samples, total_samples), optional
 
     Returns
     -------
     SpatialResult
         Whatever happens, with the samples done; never raises for a run that fails.
     """
-    if not (isinstance(duration, (int, float)) and duration > 0 and np.isfinite(duration)):
-        raise ParameterError(f"duration = {duration!r}: expected a positive number of seconds")
-    if not (isinstance(dt, (int, float)) and 0 < dt <= duration):
-        raise ParameterError(f"dt = {dt!r}: expected a sample period in (0, duration]")
-    if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
-        raise ParameterError(f"substeps = {substeps!r}: expected an int >= 1")
-    q0 = robot.zero_configuration() if q0 is None else q0
-    nu0 = np.zeros(robot.nv) if nu0 is None else nu0
-    x = robot.state(q0, nu0)
-    params = np.ascontiguousarray(params, dtype=np.float64).reshape(-1)
-    n = int(round(duration / dt))
-    states = np.full((n + 1, x.size), np.nan)
-    states[0] = x
-    inputs = np.full((n, robot.nu), np.nan)
-    meas = np.empty(x.size)
-    u = np.zeros(robot.nu)
-    A, W = robot.model.arrays, robot.data
-    t0 = time.perf_counter()
-    done, code = 0, 0
-    if _is_compiled(law):
-        done, code = _loop(x, law, params, float(dt), substeps, n, A, W, meas, u, states, inputs)
-    else:
-        h = dt / substeps
-        try:
-            for k in range(n):
-                meas[:] = x
-                u[:] = 0.0
-                law(k * dt, meas, params, u)
-                if not np.all(np.isfinite(u)):
-                    code = 1
-                    break
-                inputs[k] = u
-                ok = True
-                for _ in range(substeps):
-                    ok = _dyn.rk4_step(x, u, h, A, W)
-                    if not ok:
-                        break
-                if not ok:
-                    code = 3
-                    break
-                if not np.all(np.isfinite(x)):
-                    code = 1
-                    break
-                states[k + 1] = x
-                done = k + 1
-        except KeyboardInterrupt:
-            code = 4
-    status = {0: Status.FINISHED, 1: Status.DIVERGED, 3: Status.SINGULAR, 4: Status.INTERRUPTED}[
-        code
-    ]
-    message = STATUS_MESSAGES[status]
-    if status != Status.FINISHED:
-        message += f" at t = {done * dt:.6g} s"
-    wall = time.perf_counter() - t0
-    d = robot.description
-    names = {
-        "coordinates": d.coordinate_names(),
-        "speeds": d.speed_names(),
-        "inputs": d.input_names(),
-    }
-    return SpatialResult(
-        t=dt * np.arange(done + 1), x=states[: done + 1].copy(), u=inputs[:done].copy(),
-        status=status, message=message, wall=wall, nq=robot.nq, substeps=substeps, names=names,
-    )  # fmt: skip
+    if nu0 is not None:
+        if v0 is not None:
+            raise ParameterError("nu0 and v0 both given: expected v0 only (nu0 is its old name)")
+        warnings.warn("nu0 is deprecated: use v0", FutureWarning, stacklevel=2)
+        v0 = nu0
+    sim = SpatialSimulator(robot, law, duration, params, q0, v0, dt, substeps, limits)
+    if chunk is None:
+        chunk = max(1, 1000 // substeps)
+    return run_to_end(sim, chunk, progress)
 
 
 # ---------------------------------------------------------------- the shipped law

@@ -103,6 +103,7 @@ class Settings(NamedTuple):
     riccati_tol: float
     newton_tol: float
     residual_tol: float
+    law_writes_inputs: bool = False  # a law of one's own writes u = F (else Q)
 
     @classmethod
     def zero(cls):
@@ -333,7 +334,7 @@ class Logs(NamedTuple):
     y_t: np.ndarray
     y_e: np.ndarray
     V: np.ndarray
-    u: np.ndarray  # (K+1, f) tip deflections u12, u23 (of each flexible link)
+    tips: np.ndarray  # (K+1, f) tip deflections u12, u23 (of each flexible link)
     riccati_iterations: np.ndarray
     gain_error: np.ndarray
     riccati_fallback: np.ndarray  # 1 where scipy solved the sample's DARE
@@ -347,7 +348,7 @@ class Logs(NamedTuple):
         return cls(
             **{name: zeros(rows, n) for name in per_coordinate},
             **{name: zeros(rows, 3) for name in per_output},
-            u=zeros(rows, f),
+            tips=zeros(rows, f),
             **{name: zeros(rows) for name in per_sample},
         )
 
@@ -384,7 +385,7 @@ def allocate(settings: Settings, model, n_samples, plant=None, noise=None, n_par
         faults=FaultData.allocate(model, n, settings.delay),
         state=LoopState.allocate(n, m),
         measurement=Measurement.allocate(n, nr, f),
-        tracking=TrackingBuffers.allocate(nr, f, n_params),
+        tracking=TrackingBuffers.allocate(nr, f, n_params, n),
         vibration=VibrationBuffers.allocate(nr, m),
         riccati=RiccatiBuffers.allocate(m),
         integrator=IntegratorBuffers.allocate(n),

@@ -27,6 +27,7 @@ import numpy as np
 
 from spacerobot import planning
 from spacerobot.control.controller import measurement_layout
+from spacerobot.control.law import Law
 from spacerobot.planning.perturbation import (
     FirstOrderSystem,
     ZeroOrderMotion,
@@ -62,7 +63,7 @@ def _interpolate(t_grid, values, t):
 def open_loop_law(
     motion: ZeroOrderMotion, Q0, system: FirstOrderSystem, K=None, R=None, *, n_tips=2
 ):
-    """A control law (spacerobot.control.controller): Q = [Q0; 0] + u_p + u_c on the full model.
+    """A law writing Q (``spacerobot.control.law``): Q = [Q0; 0] + u_p + u_c on the full model.
 
     u_p = -d (Eq. 3.35) and u_c = -R^-1 B^T K x1 (Eq. 3.38), with the first-order state
     x1 = [q - q0; qd - qd0] measured on the nonlinear plant (q0 has no elastic part).
@@ -230,7 +231,8 @@ def solve_known_target(sc: KnownScenario) -> KnownTargetResult:
             sim_sc = sim_sc.replace(vibration=dataclasses.replace(sim_sc.vibration, law="none"))
             sim_sc = _chain_sections(sim_sc, sc.robot)
             n_tips = len(robot.model.arms)
-            r = simulate(sim_sc, law=open_loop_law(motion, Q0, system, K, Rw, n_tips=n_tips))
+            law = open_loop_law(motion, Q0, system, K, Rw, n_tips=n_tips)
+            r = simulate(sim_sc, law=Law(law, writes="Q"))
             q0 = np.array([np.interp(r.t, motion.t, motion.q[:, i]) for i in range(n_r)]).T
             q1 = np.array([np.interp(r.t, t1, xc[:, i]) for i in range(n)]).T
             mis = r.q - np.hstack([q0, np.zeros((len(r.t), n - n_r))]) - q1

@@ -113,7 +113,7 @@ def run_example(name, duration=None, piezo=None, robot=None):
     q0, nu0 = ex.initial_state(robot)
     steps = substeps_for(robot, q0)
     result = simulate(
-        robot, joint_pd, ex.duration, ex.params(robot, piezo), q0=q0, nu0=nu0, substeps=steps
+        robot, joint_pd, ex.duration, ex.params(robot, piezo), q0=q0, v0=nu0, substeps=steps
     )
     return robot, result
 
