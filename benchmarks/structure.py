@@ -8,7 +8,10 @@ Prints, each beside the command that measures it:
    with and without a ``[plant]`` mismatch, run in this process and counted by a profile
    hook (a fresh model cache each time);
 2. the facade: whether ``spacerobot.Robot`` on a spatial description is a ``Robot``, and the
-   public methods whose positional arguments fall outside the one vocabulary.
+   public methods whose positional arguments fall outside the one vocabulary;
+3. the result and law types: the result classes of the package and whether each derives
+   from ``simulation.result.Result``, the law types the two simulators take, and the
+   simulator classes and whether they answer one API.
 
 The import circles are counted by the test suite (``tests/test_layers.py``).
 """
@@ -19,6 +22,7 @@ import argparse
 import inspect
 import sys
 import tempfile
+import warnings
 
 
 def _counting(targets):
@@ -82,6 +86,30 @@ def facade():
     return same, odd
 
 
+def results_and_laws():
+    """([(result class, derives from Result)], [law types], [(simulator, missing methods)])."""
+    import spacerobot.simulation.simulator as planar
+    import spacerobot.simulation.spatial as spatial
+    from spacerobot.simulation.result import Result
+
+    results = [(c.__name__, issubclass(c, Result)) for c in (planar.SimulationResult,
+                                                            spatial.SpatialResult)]  # fmt: skip
+
+    def law(t, meas, params, out):
+        pass
+
+    with warnings.catch_warnings():  # the planar bare function's FutureWarning
+        warnings.simplefilter("ignore", FutureWarning)
+        taken = [type(planar.as_law(law, spatial=False)), type(spatial.as_law(law, spatial=True))]
+    laws = sorted({t.__name__ for t in taken})
+    api = ("advance", "interrupt", "result")
+    simulators = [
+        (c.__name__, [m for m in api if not callable(getattr(c, m, None))])
+        for c in (planar.Simulator, spatial.SpatialSimulator)
+    ]
+    return results, laws, simulators
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m benchmarks.structure")
     parser.add_argument("--duration", type=float, default=0.05, help="simulated seconds")
@@ -93,6 +121,15 @@ def main(argv=None):
     same, odd = facade()
     print(f"type(Robot(description='seven-joint-booms')) is Robot: {same}")
     print(f"public methods with arguments outside q, v, u: {odd or 'none'}")
+    results, laws, simulators = results_and_laws()
+    print("result types: " + ", ".join(f"{n} (a Result: {ok})" for n, ok in results))
+    print(f"law types the simulators take: {', '.join(laws)}")
+    print(
+        "simulators: "
+        + ", ".join(
+            f"{n} (missing of advance/interrupt/result: {m or 'none'})" for n, m in simulators
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import importlib
 import sys
+import warnings
 
-__all__ = ["exports"]
+__all__ = ["exports", "renamed"]
 
 
 def exports(package, table):
@@ -31,5 +32,23 @@ def exports(package, table):
         value = getattr(importlib.import_module(module), name)
         setattr(sys.modules[package], name, value)  # later uses are plain attribute reads
         return value
+
+    return __getattr__
+
+
+def renamed(module, table):
+    """A module ``__getattr__`` for `module` that answers each old name in `table` (old name
+    -> new name) with the new name's object and a FutureWarning, as python-control keeps
+    its old names for a release.
+    """
+
+    def __getattr__(name):
+        new = table.get(name)
+        if new is None:
+            raise AttributeError(f"module {module!r} has no attribute {name!r}")
+        warnings.warn(
+            f"{module}.{name} is deprecated: use {module}.{new}", FutureWarning, stacklevel=2
+        )
+        return getattr(sys.modules[module], new)
 
     return __getattr__

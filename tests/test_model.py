@@ -30,7 +30,7 @@ def test_default_robot_sizes():
     assert robot.mass_matrix(q).shape == (16, 16)
     assert robot.coriolis_matrix(q, q).shape == (16, 16)
     assert robot.stiffness_matrix().shape == (16, 16)
-    assert robot.input_matrix(q).shape == (16, 16)
+    assert robot.input_matrix().shape == (16, 16)
     assert robot.output(q).shape == (3,)
     assert robot.output_jacobian(q).shape == (3, 16)
     assert robot.forward_dynamics(q, q, q).shape == (16,)

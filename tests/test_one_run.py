@@ -169,3 +169,44 @@ def test_the_limits_can_be_raised(spatial):
 def test_a_planar_robot_is_refused_by_the_spatial_simulator():
     with pytest.raises(ParameterError, match="expected a spatial spacerobot.Robot"):
         SpatialSimulator(Robot(n_modes=1), joint_pd, 0.01)
+
+
+@pytest.mark.parametrize(
+    "module, old, new",
+    [
+        ("spacerobot.control.vibration", "VibrationBuffers", "VibrationWorkspace"),
+        ("spacerobot.control.tracking", "TrackingBuffers", "TrackingWorkspace"),
+        ("spacerobot.simulation.workspace", "RiccatiBuffers", "GainWorkspace"),
+        ("spacerobot.simulation.workspace", "IntegratorBuffers", "IntegratorWorkspace"),
+        ("spacerobot.simulation.workspace", "ModelData", "ModelConstants"),
+        ("spacerobot.simulation.workspace", "PlantData", "PlantConstants"),
+        ("spacerobot.simulation.workspace", "FaultData", "FaultWorkspace"),
+        ("spacerobot.model.held", "RobotData", "HeldRobot"),
+        ("spacerobot.studies.convergence", "RestModel", "RestLinearisation"),
+    ],
+)
+def test_one_suffix_per_role_and_the_old_names_warn(module, old, new):
+    """Buffers are a Workspace, constants Constants; the old names answer for a release."""
+    import importlib
+
+    mod = importlib.import_module(module)
+    with pytest.warns(FutureWarning, match=f"{old} is deprecated: use {module}.{new}"):
+        assert getattr(mod, old) is getattr(mod, new)
+    with pytest.raises(AttributeError, match="has no attribute 'NoSuchName'"):
+        mod.NoSuchName  # noqa: B018
+
+
+def test_no_buffer_type_is_named_buffers_or_data():
+    """Every NamedTuple of buffers or constants in the package ends in Workspace or
+    Constants (Settings, Logs and the others named for what they are aside)."""
+    import ast
+    from pathlib import Path
+
+    import spacerobot
+
+    bad = []
+    for path in Path(spacerobot.__file__).parent.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ClassDef) and node.name.endswith(("Buffers", "Data")):
+                bad.append(f"{path.name}: {node.name}")
+    assert not bad, bad

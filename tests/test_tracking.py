@@ -11,7 +11,7 @@ import pytest
 
 from spacerobot import Robot
 from spacerobot.control.tracking import (
-    TrackingBuffers,
+    TrackingWorkspace,
     index_arrays,
     modified_law,
     original_law,
@@ -33,7 +33,7 @@ def robot():
 
 def _buffers(**values):
     """The tracking law's data for the dissertation's robot (n_r = 6, f = 2) with these fields."""
-    tr = TrackingBuffers.allocate(6, 2)
+    tr = TrackingWorkspace.allocate(6, 2)
     for name, value in values.items():
         getattr(tr, name)[...] = value
     return tr

@@ -24,10 +24,11 @@ from typing import NamedTuple
 import numpy as np
 
 from spacerobot.cache import njit
+from spacerobot.lazy import renamed
 from spacerobot.model.linalg import int_zeros, lu_factor, lu_solve, zeros
 
 __all__ = [
-    "TrackingBuffers",
+    "TrackingWorkspace",
     "tracking_errors",
     "original_law",
     "signs",
@@ -36,7 +37,7 @@ __all__ = [
 ]
 
 
-class TrackingBuffers(NamedTuple):
+class TrackingWorkspace(NamedTuple):
     """The tracking law's data (Sec. 4.1): what it reads and writes at a sample, by name.
 
     Allocated once from the sizes of a robot (:meth:`allocate`, as Pinocchio's
@@ -158,7 +159,7 @@ def modified_law(tr, sgn, udd, beta, alpha, delta, prescribed, free):
 
     Parameters
     ----------
-    tr : TrackingBuffers
+    tr : TrackingWorkspace
         Reads the errors ``z``, ``ed``, the target's ``ydd_t``, the kinematics
         ``Jdot_qd``, ``J_r``, ``J_u`` and the prescribed values ``u_pre``
         (:func:`prescribed_acceleration`); writes ``u_r`` (n_r,) and ``V`` (3,),
@@ -214,3 +215,8 @@ def index_arrays(prescribed_names, rigid_names):
     pre = np.array([rigid_names.index(n) for n in prescribed_names], dtype=np.int64)
     free = np.array([k for k in range(len(rigid_names)) if k not in pre], dtype=np.int64)
     return pre, free
+
+
+#: The old names, for a release (one suffix per role: Workspace for buffers, Constants
+#: for what no algorithm writes).
+__getattr__ = renamed(__name__, {"TrackingBuffers": "TrackingWorkspace"})

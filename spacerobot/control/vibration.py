@@ -23,6 +23,7 @@ import numpy as np
 
 from spacerobot.cache import njit
 from spacerobot.codes import VibrationLaw
+from spacerobot.lazy import renamed
 from spacerobot.model.linalg import cholesky, cholesky_solve, zeros
 
 __all__ = [
@@ -30,7 +31,7 @@ __all__ = [
     "NAIVE",
     "MODIFIED",
     "LAWS",
-    "VibrationBuffers",
+    "VibrationWorkspace",
     "system_matrices",
     "disturbance_rejection",
     "feedback",
@@ -43,7 +44,7 @@ MODIFIED = int(VibrationLaw.MODIFIED)
 LAWS = {"none": NONE, "naive": NAIVE, "modified": MODIFIED}
 
 
-class VibrationBuffers(NamedTuple):
+class VibrationWorkspace(NamedTuple):
     """The vibration control's data (Sec. 4.2): partitioned matrices and the LQR system, by name.
 
     Allocated once from the sizes of a robot (:meth:`allocate`); the closed loop holds
@@ -133,7 +134,7 @@ def system_matrices(law, full, M_r, vb):
         The full modification (M*, C*, K*: Eqs. 4.54a-c) or M* alone (Eq. 4.55).
     M_r : (n_r, n_r)
         The rigid block of M (Eq. 4.17).
-    vb : VibrationBuffers
+    vb : VibrationWorkspace
         Reads the partitioned ``M_re``, ``C_re``, ``K_re``, ``M_e``, ``C_e``, ``K_e``
         (Eqs. C.1-C.14); writes ``A``, ``B`` and ``Ms``, ``Cs``, ``Ks`` (M*, C*, K*),
         with ``L_r``, ``Y``, ``L_s``, ``col`` as scratch.
@@ -215,3 +216,8 @@ def feedback(Kd, x, Q_ec):
         for j in range(nx):
             s += Kd[i, j] * x[j]
         Q_ec[i] = -s
+
+
+#: The old names, for a release (one suffix per role: Workspace for buffers, Constants
+#: for what no algorithm writes).
+__getattr__ = renamed(__name__, {"VibrationBuffers": "VibrationWorkspace"})

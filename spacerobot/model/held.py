@@ -4,7 +4,7 @@
 from Python costs about 50 us per Numba first-class function argument (Numba
 converts each one) and about 0.3 us per array; :func:`bind` converts this N's
 kernels once and holds them with the robot's constants and buffers in a Numba
-StructRef (:class:`RobotData`), so that :func:`forward` takes it and the four
+StructRef (:class:`HeldRobot`), so that :func:`forward` takes it and the four
 vectors of the call. One cached compilation serves every N.
 """
 
@@ -18,13 +18,14 @@ from numba.experimental import structref
 
 from spacerobot.cache import entry
 from spacerobot.codes import ForwardStatus
+from spacerobot.lazy import renamed
 from spacerobot.model import dynamics
 from spacerobot.model.kernels import MAT, SIGNATURES, VEC
 from spacerobot.model.record import Record, define
 
 __all__ = [
-    "RobotData",
-    "ROBOT_DATA_TYPE",
+    "HeldRobot",
+    "HELD_ROBOT_TYPE",
     "bind",
     "forward",
     "ForwardStatus",
@@ -39,30 +40,30 @@ NOT_POSITIVE_DEFINITE = int(ForwardStatus.NOT_POSITIVE_DEFINITE)
 _ARRAYS = ("p", "K", "G", "Q", "M", "h", "L")
 
 
-class RobotDataType(Record):
-    """Numba type of :class:`RobotData`."""
+class HeldRobotType(Record):
+    """Numba type of :class:`HeldRobot`."""
 
 
-class RobotData(structref.StructRefProxy):
+class HeldRobot(structref.StructRefProxy):
     """Kernels, constants and buffers of one robot as compiled code holds them (:func:`bind`)."""
 
 
-define(RobotData, RobotDataType, ["mass_matrix", "velocity_term", *_ARRAYS])
+define(HeldRobot, HeldRobotType, ["mass_matrix", "velocity_term", *_ARRAYS])
 
-#: The one Numba type of every RobotData (every N).
-ROBOT_DATA_TYPE = RobotDataType(
+#: The one Numba type of every HeldRobot (every N).
+HELD_ROBOT_TYPE = HeldRobotType(
     [("mass_matrix", SIGNATURES["mass_matrix"]), ("velocity_term", SIGNATURES["velocity_term"])]
     + [(name, VEC if name in ("p", "Q", "h") else MAT) for name in _ARRAYS]
 )
 
 
 @entry(
-    ROBOT_DATA_TYPE(
+    HELD_ROBOT_TYPE(
         SIGNATURES["mass_matrix"], SIGNATURES["velocity_term"], VEC, MAT, MAT, VEC, MAT, VEC, MAT
     )
 )
 def _new(mass_matrix, velocity_term, p, K, G, Q, M, h, L):
-    rd = structref.new(ROBOT_DATA_TYPE)
+    rd = structref.new(HELD_ROBOT_TYPE)
     rd.mass_matrix = mass_matrix
     rd.velocity_term = velocity_term
     rd.p = p
@@ -76,7 +77,7 @@ def _new(mass_matrix, velocity_term, p, K, G, Q, M, h, L):
 
 
 def bind(model, work):
-    """The RobotData of a ``Model`` and its ``Workspace`` (whose Q, M, h, L it shares)."""
+    """The HeldRobot of a ``Model`` and its ``Workspace`` (whose Q, M, h, L it shares)."""
     k = model.kernels
     return _new(
         k.mass_matrix,
@@ -91,7 +92,7 @@ def bind(model, work):
     )
 
 
-@entry(types.int64(ROBOT_DATA_TYPE, VEC, VEC, VEC, VEC))
+@entry(types.int64(HELD_ROBOT_TYPE, VEC, VEC, VEC, VEC))
 def forward(rd, q, qd, F, qdd):
     """qdd of Eq. (2.19) under Q = G F, into qdd; a ``spacerobot.codes.ForwardStatus``.
 
@@ -113,3 +114,15 @@ def forward(rd, q, qd, F, qdd):
         rd.mass_matrix, rd.velocity_term, q, qd, rd.Q, rd.p, rd.K, rd.M, rd.h, rd.L, qdd
     )
     return OK if ok else NOT_POSITIVE_DEFINITE
+
+
+#: The old names, for a release (one suffix per role: Workspace for buffers, Constants
+#: for what no algorithm writes).
+__getattr__ = renamed(
+    __name__,
+    {
+        "RobotData": "HeldRobot",
+        "RobotDataType": "HeldRobotType",
+        "ROBOT_DATA_TYPE": "HELD_ROBOT_TYPE",
+    },
+)

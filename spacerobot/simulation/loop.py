@@ -72,7 +72,7 @@ WARM_NEWTON_STEPS = 8
 # ---------------------------------------------------------------------------
 
 
-# the rows of ModelData.target (workspace.TargetRow), as the ints compiled code indexes by
+# the rows of ModelConstants.target (workspace.TargetRow), as the ints compiled code indexes by
 _OFFSET = int(TargetRow.OFFSET)
 _AMPLITUDE = int(TargetRow.AMPLITUDE)
 _FREQUENCY = int(TargetRow.FREQUENCY)

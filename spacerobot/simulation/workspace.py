@@ -41,22 +41,23 @@ import numpy as np
 
 from spacerobot.control import controller
 from spacerobot.control.riccati import RiccatiWorkspace
-from spacerobot.control.tracking import TrackingBuffers
-from spacerobot.control.vibration import VibrationBuffers
+from spacerobot.control.tracking import TrackingWorkspace
+from spacerobot.control.vibration import VibrationWorkspace
 from spacerobot.control.zoh import DiscretizeWorkspace
+from spacerobot.lazy import renamed
 from spacerobot.model.linalg import int_zeros, zeros
 
 __all__ = [
     "Settings",
-    "ModelData",
-    "PlantData",
-    "FaultData",
+    "ModelConstants",
+    "PlantConstants",
+    "FaultWorkspace",
     "LoopState",
     "Measurement",
-    "TrackingBuffers",
-    "VibrationBuffers",
-    "RiccatiBuffers",
-    "IntegratorBuffers",
+    "TrackingWorkspace",
+    "VibrationWorkspace",
+    "GainWorkspace",
+    "IntegratorWorkspace",
     "Report",
     "Logs",
     "LoopWorkspace",
@@ -113,7 +114,7 @@ class Settings(NamedTuple):
 
 
 class TargetRow(IntEnum):
-    """The rows of ``ModelData.target``, each (3,) over x, y, th of Eq. (4.57):
+    """The rows of ``ModelConstants.target``, each (3,) over x, y, th of Eq. (4.57):
     ``y_t = offset + amplitude sin(frequency t + phase) + rate t``."""
 
     OFFSET = 0
@@ -123,7 +124,7 @@ class TargetRow(IntEnum):
     RATE = 4
 
 
-class ModelData(NamedTuple):
+class ModelConstants(NamedTuple):
     """The controller's model and the constants of its laws (never written by the loop)."""
 
     p: np.ndarray  # constant vector of the kernels
@@ -163,7 +164,7 @@ class ModelData(NamedTuple):
         )
 
 
-class PlantData(NamedTuple):
+class PlantConstants(NamedTuple):
     """The simulated plant: its own constants, and the sensor noise drawn for the run."""
 
     p: np.ndarray
@@ -180,7 +181,7 @@ class PlantData(NamedTuple):
         )
 
 
-class FaultData(NamedTuple):
+class FaultWorkspace(NamedTuple):
     """What the faults of ``[faults]`` need: limits, offsets, the input queue, held values."""
 
     G: np.ndarray  # (n, n) input matrix: Q = G F
@@ -265,7 +266,7 @@ class Measurement(NamedTuple):
         )
 
 
-class RiccatiBuffers(NamedTuple):
+class GainWorkspace(NamedTuple):
     """The hold, the DARE and the gain (Eqs. 4.45-4.48)."""
 
     Ad: np.ndarray
@@ -292,7 +293,7 @@ class RiccatiBuffers(NamedTuple):
         )
 
 
-class IntegratorBuffers(NamedTuple):
+class IntegratorWorkspace(NamedTuple):
     """Buffers of the plant's forward dynamics and RK4 (``spacerobot.model.dynamics``)."""
 
     M: np.ndarray  # (n, n)
@@ -357,15 +358,15 @@ class LoopWorkspace(NamedTuple):
     """Everything the compiled loop reads and writes (see the module's table)."""
 
     settings: Settings
-    model: ModelData
-    plant: PlantData
-    faults: FaultData
+    model: ModelConstants
+    plant: PlantConstants
+    faults: FaultWorkspace
     state: LoopState
     measurement: Measurement
-    tracking: TrackingBuffers
-    vibration: VibrationBuffers
-    riccati: RiccatiBuffers
-    integrator: IntegratorBuffers
+    tracking: TrackingWorkspace
+    vibration: VibrationWorkspace
+    riccati: GainWorkspace
+    integrator: IntegratorWorkspace
     report: Report
     logs: Logs
 
@@ -380,15 +381,15 @@ def allocate(settings: Settings, model, n_samples, plant=None, noise=None, n_par
     m = n - nr
     return LoopWorkspace(
         settings=settings,
-        model=ModelData.allocate(model),
-        plant=PlantData.allocate(model if plant is None else plant, noise),
-        faults=FaultData.allocate(model, n, settings.delay),
+        model=ModelConstants.allocate(model),
+        plant=PlantConstants.allocate(model if plant is None else plant, noise),
+        faults=FaultWorkspace.allocate(model, n, settings.delay),
         state=LoopState.allocate(n, m),
         measurement=Measurement.allocate(n, nr, f),
-        tracking=TrackingBuffers.allocate(nr, f, n_params, n),
-        vibration=VibrationBuffers.allocate(nr, m),
-        riccati=RiccatiBuffers.allocate(m),
-        integrator=IntegratorBuffers.allocate(n),
+        tracking=TrackingWorkspace.allocate(nr, f, n_params, n),
+        vibration=VibrationWorkspace.allocate(nr, m),
+        riccati=GainWorkspace.allocate(m),
+        integrator=IntegratorWorkspace.allocate(n),
         report=Report.allocate(),
         logs=Logs.allocate(n_samples + 1, n, f),
     )
@@ -408,3 +409,17 @@ def buffers(w: LoopWorkspace):
             if isinstance(value, np.ndarray):
                 out[f"plant_{name}" if part == "plant" and name in ("p", "K") else name] = value
     return out
+
+
+#: The old names, for a release (one suffix per role: Workspace for buffers, Constants
+#: for what no algorithm writes).
+__getattr__ = renamed(
+    __name__,
+    {
+        "RiccatiBuffers": "GainWorkspace",
+        "IntegratorBuffers": "IntegratorWorkspace",
+        "ModelData": "ModelConstants",
+        "PlantData": "PlantConstants",
+        "FaultData": "FaultWorkspace",
+    },
+)

@@ -94,6 +94,7 @@ from spacerobot.errors import (
     check_positive,
     check_vector,
 )
+from spacerobot.lazy import renamed
 from spacerobot.model.chain import MAX_MODES
 from spacerobot.model.description import Description, load_planar
 from spacerobot.model.modes import FAMILIES, check_family, shape_functions
@@ -104,7 +105,7 @@ __all__ = [
     "LinkBasis",
     "modal_basis",
     "hermite_basis",
-    "RestModel",
+    "RestLinearisation",
     "assemble_rest",
     "robot_rest_model",
     "LinearModes",
@@ -298,7 +299,7 @@ def hermite_basis(link, elements):
 
 
 @dataclass(frozen=True, eq=False)
-class RestModel:
+class RestLinearisation:
     """The linearised robot at rest: ``M x'' + K x = B u`` (Eqs. 2.12-2.17 at q_e = 0).
 
     Attributes
@@ -368,7 +369,7 @@ def assemble_rest(description, bases, angles=None):
 
     Returns
     -------
-    RestModel
+    RestLinearisation
         Coordinates ``[x0, y0, th0..thL, xi_i of each flexible link]`` (docs/model.md §1).
     """
     d = description
@@ -442,7 +443,7 @@ def assemble_rest(description, bases, angles=None):
         J_root[:, col(k)] += SKEW @ C[k] @ np.array([L, 0.0])
         if link.flexible:
             J_root[:, slices[k]] += np.outer(normal(k), bases[k].tip)
-    return RestModel(
+    return RestLinearisation(
         M=0.5 * (M + M.T),
         K=K,
         B=B,
@@ -455,7 +456,7 @@ def assemble_rest(description, bases, angles=None):
 
 
 def robot_rest_model(robot, angles=None):
-    """The `RestModel` of a `Robot` from its own kernels (M, K, G, tips, Jacobian).
+    """The `RestLinearisation` of a `Robot` from its own kernels (M, K, G, tips, Jacobian).
 
     Parameters
     ----------
@@ -472,7 +473,7 @@ def robot_rest_model(robot, angles=None):
         tips[i] = np.zeros(robot.n)
         tips[i][slices[i]] = arm.tip
     K = robot.stiffness_matrix()
-    return RestModel(
+    return RestLinearisation(
         M=robot.mass_matrix(q),
         K=K,
         B=robot.input_matrix()[:, 3 : 3 + L],  # F = [Fx, Fy, M0, M1..ML, tau]
@@ -520,7 +521,7 @@ def linear_modes(rest, locked=True):
 
     Parameters
     ----------
-    rest : RestModel
+    rest : RestLinearisation
     locked : bool, optional
         True: the rigid coordinates locked (``M_s = M_ee``); False: the free
         robot, its rigid coordinates eliminated (``M_s = M_ee - M_er M_rr^-1 M_re``),
@@ -628,7 +629,7 @@ class Manoeuvre:
 
 @dataclass(frozen=True, eq=False)
 class Response:
-    """The linear response of a `RestModel` to a `Manoeuvre`.
+    """The linear response of a `RestLinearisation` to a `Manoeuvre`.
 
     Attributes
     ----------
@@ -650,7 +651,7 @@ def linear_response(rest, manoeuvre=None, modes=None):
 
     Parameters
     ----------
-    rest : RestModel
+    rest : RestLinearisation
     manoeuvre : Manoeuvre, optional
         ``Manoeuvre()`` by default.
     modes : LinearModes, optional
@@ -752,7 +753,7 @@ def clamped_tip_mass_frequencies(link, tip_mass, count=FREQUENCIES):
 
 
 def reference_model(description, elements, angles=None):
-    """The finite-element `RestModel`: `hermite_basis` with E elements on every flexible link."""
+    """The finite-element `RestLinearisation`: `hermite_basis`, E elements on each flexible link."""
     bases = {
         i: hermite_basis(lk, elements)
         for i, lk in enumerate(description.links, start=1)
@@ -790,7 +791,7 @@ class Reference:
     ----------
     elements : int
         E, the finest mesh (elements per flexible link).
-    model : RestModel
+    model : RestLinearisation
         The E-element model.
     locked, free : (count,) ndarray
         The first frequencies [rad/s], `richardson` of E/2 and E elements.
@@ -807,7 +808,7 @@ class Reference:
     """
 
     elements: int
-    model: RestModel
+    model: RestLinearisation
     locked: np.ndarray
     free: np.ndarray
     locked_error: np.ndarray
@@ -1347,3 +1348,8 @@ def write_outputs(results, folder):
     paths.append(write_text(folder / RESULTS, json.dumps(results, indent=1) + "\n"))
     paths += write_convergence_figures(results, folder)
     return paths
+
+
+#: The old names, for a release (one suffix per role: Workspace for buffers, Constants
+#: for what no algorithm writes).
+__getattr__ = renamed(__name__, {"RestModel": "RestLinearisation"})
