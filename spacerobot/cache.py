@@ -25,6 +25,17 @@ def cache_root():
     return Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "spacerobot"
 
 
+def digest_files(files, seed=b"", length=16):
+    """A hash of (label, path) pairs, each file's label and bytes in turn after `seed`
+    (`length` hex digits): the one rule of the package's source hashes (this module's
+    cache key, ``spacerobot.model.derivation.derivation_hash``)."""
+    digest = hashlib.sha256(seed)
+    for label, path in files:
+        digest.update(label.encode())
+        digest.update(Path(path).read_bytes())
+    return digest.hexdigest()[:length]
+
+
 _DIGEST = []
 
 
@@ -37,12 +48,12 @@ def source_digest():
         spec = importlib.util.find_spec("spacerobot.generated")
         if spec is not None and spec.submodule_search_locations:
             roots += [Path(p) for p in spec.submodule_search_locations]
-        digest = hashlib.sha256()
-        for root in dict.fromkeys(roots):
-            for f in sorted(root.rglob("*.py")):
-                digest.update(f.relative_to(root).as_posix().encode())
-                digest.update(f.read_bytes())
-        _DIGEST.append(digest.hexdigest()[:16])
+        files = [
+            (f.relative_to(root).as_posix(), f)
+            for root in dict.fromkeys(roots)
+            for f in sorted(root.rglob("*.py"))
+        ]
+        _DIGEST.append(digest_files(files))
     return _DIGEST[0]
 
 

@@ -78,7 +78,7 @@ def test_the_loader_reads_the_kind_from_the_content(tmp_path):
     with pytest.raises(ScenarioError, match=r"robot 'nowhere': expected a description file"):
         kinds.load_description("nowhere")
     (tmp_path / "latin1.toml").write_bytes(b'name = "caf\xe9"\n')
-    with pytest.raises(ScenarioError, match=r"latin1\.toml: invalid TOML"):
+    with pytest.raises(ScenarioError, match=r"latin1\.toml: byte .* on line 1 is not UTF-8"):
         kinds.load_description(tmp_path / "latin1.toml")
 
 

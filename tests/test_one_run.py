@@ -12,7 +12,7 @@ from spacerobot.control.law import Law
 from spacerobot.errors import ParameterError
 from spacerobot.simulation import simulate as simulate_planar
 from spacerobot.simulation.limits import RunLimits
-from spacerobot.simulation.result import Result
+from spacerobot.simulation.result import Result, run_to_end
 from spacerobot.simulation.scenario import load_scenario
 from spacerobot.simulation.spatial import SpatialSimulator, joint_pd
 from spacerobot.simulation.spatial import simulate as simulate_spatial
@@ -92,13 +92,13 @@ def test_ctrl_c_stops_a_compiled_spatial_run_and_keeps_its_samples(spatial):
     every sample it did (finite, consistent)."""
     robot, law, q0, v0 = spatial
     assert simulate_spatial(robot, law, 0.002, q0=q0, v0=v0).success  # compiled before timing
+    sim = SpatialSimulator(robot, law, 600.0, q0=q0, v0=v0)  # a minute of work or so
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    old_alarm = signal.signal(signal.SIGALRM, lambda *a: signal.raise_signal(signal.SIGINT))
     try:
-        signal.setitimer(signal.ITIMER_REAL, 0.0)
-        old_alarm = signal.signal(signal.SIGALRM, lambda *a: signal.raise_signal(signal.SIGINT))
         signal.setitimer(signal.ITIMER_REAL, 0.5)
         t0 = time.perf_counter()
-        r = simulate_spatial(robot, law, 600.0, q0=q0, v0=v0)  # a minute of work or so
+        r = run_to_end(sim, chunk=1000)
         wall = time.perf_counter() - t0
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0.0)

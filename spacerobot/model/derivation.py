@@ -25,8 +25,9 @@ def derivation_hash():
     version from its installed metadata, so a robot whose kernels are built
     already loads without the derivation's dependencies.
     """
-    import hashlib
     from importlib import metadata
+
+    from spacerobot.cache import digest_files
 
     try:
         version = metadata.version("sympy")
@@ -38,9 +39,6 @@ def derivation_hash():
             "building kernels needs the derivation (the derive package): expected "
             "spacerobot installed with it (pip install 'spacerobot[derive]')"
         )
-    digest = hashlib.sha256(version.encode())
     sources = sorted(Path(next(iter(spec.submodule_search_locations))).glob("*.py"))
-    for f in [*sources, Path(__file__).with_name("chain.py")]:
-        digest.update(f.name.encode())
-        digest.update(f.read_bytes())
-    return digest.hexdigest()[:16]
+    files = [(f.name, f) for f in [*sources, Path(__file__).with_name("chain.py")]]
+    return digest_files(files, seed=version.encode())

@@ -62,11 +62,12 @@ from spacerobot.model.modes import FAMILIES, ModalIntegrals, default_actuators, 
 from spacerobot.model.parameters import Parameters, check_n_modes
 from spacerobot.model.tables import (
     abscissae,
+    check_inertia,
     link_tables,
     load_named,
     number,
     only,
-    read_toml,
+    read_description_toml,
     shipped_names,
     table,
 )
@@ -85,15 +86,6 @@ _ROBOTS = "spacerobot.robots"
 
 #: Condition number of G from which F = G^-1 Q is taken as undefined (docs/model.md sec. 4).
 SINGULAR_G = 1e12
-
-
-def _check_inertia(name, inertia, first_moment_sq, mass):
-    bound = first_moment_sq / mass
-    if inertia < bound:
-        raise ParameterError(
-            f"{name} = {inertia!r}: expected at least first moment^2 / mass = {bound!r} "
-            "(a moment of inertia about a point cannot be below it)"
-        )
 
 
 @dataclass(frozen=True)
@@ -127,7 +119,7 @@ class Base:
             raise ParameterError(f"base.first_moment = {S!r}: expected two numbers [S0x, S0y]")
         S = tuple(number(v, f"base.first_moment[{k}]", positive=False) for k, v in enumerate(S))
         set_("first_moment", S)
-        _check_inertia("base.inertia", self.inertia, S[0] * S[0] + S[1] * S[1], self.mass)
+        check_inertia("base.inertia", self.inertia, (S[0] * S[0] + S[1] * S[1]) / self.mass)
 
 
 @dataclass(frozen=True)
@@ -204,7 +196,7 @@ class LinkBody:
             I = m * L * L / 3 if self.inertia is None else self.inertia  # noqa: E741
             set_("first_moment", number(S, f"{who}: first_moment", positive=False))
             set_("inertia", number(I, f"{who}: inertia"))
-            _check_inertia(f"{who}: inertia", self.inertia, S * S, m)
+            check_inertia(f"{who}: inertia", self.inertia, S * S / m)
 
     @property
     def S(self):
@@ -610,7 +602,7 @@ class Description:
     @classmethod
     def from_toml(cls, path):
         """Read a description file (see the module docstring)."""
-        return cls.from_document(read_toml(path), str(path))
+        return cls.from_document(read_description_toml(path), str(path))
 
     @classmethod
     def from_document(cls, document, source):

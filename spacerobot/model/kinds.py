@@ -29,7 +29,7 @@ from spacerobot.model.spatial.description import (
     is_spatial_document,
     load_spatial,
 )
-from spacerobot.model.tables import read_toml
+from spacerobot.model.tables import read_description_toml
 
 __all__ = [
     "load_description",
@@ -76,7 +76,7 @@ def load_description(name_or_path) -> Description | SpatialDescription:
             f"robot {text!r}: expected a description file or one of the shipped "
             f"{', '.join(SHIPPED_NAMES)}"
         )
-    document = read_toml(path)
+    document = read_description_toml(path)
     kind = SpatialDescription if is_spatial_document(document) else Description
     return kind.from_document(document, str(path))
 

@@ -19,7 +19,6 @@ Keys left out keep their defaults. Units are SI throughout (kg, m, N m^2).
 
 import dataclasses
 import numbers
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -28,6 +27,7 @@ import numpy as np
 from spacerobot.errors import ParameterError, ScenarioError, check_finite, check_positive
 from spacerobot.model.chain import MAX_MODES
 from spacerobot.model.modes import default_actuators
+from spacerobot.model.tables import abscissae, check_inertia, read_toml
 
 __all__ = ["Parameters", "MAX_MODES", "check_n_modes"]
 
@@ -137,13 +137,13 @@ class Parameters:
             length = self.L1 if arm == 1 else self.L2
             self._set(name, _check_actuators(getattr(self, name), name, self.n_modes, length, arm))
         # products, not powers: a huge first moment gives an infinite bound, not OverflowError
-        _check_inertia(
+        check_inertia(
             "I0",
             self.I0,
             (self.S0x * self.S0x + self.S0y * self.S0y) / self.m0,
             "(S0x^2 + S0y^2) / m0",
         )
-        _check_inertia("I3", self.I3, self.S3 * self.S3 / self.m3, "S3^2 / m3")
+        check_inertia("I3", self.I3, self.S3 * self.S3 / self.m3, "S3^2 / m3")
 
     def _set(self, name, value):
         # The dataclass is frozen; normalised values are stored during __post_init__ only.
@@ -246,16 +246,11 @@ class Parameters:
             For an unknown key or an invalid value; the message starts with
             the file name.
         ScenarioError
-            If the file is not valid TOML or ``robot`` is not a table.
-        OSError
-            If the file cannot be opened.
+            If the file cannot be read, is not UTF-8 or not valid TOML, or ``robot`` is
+            not a table (``tables.read_toml``).
         """
         source = str(path)
-        with open(path, "rb") as f:
-            try:
-                document = tomllib.load(f)
-            except tomllib.TOMLDecodeError as exc:
-                raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
+        document = read_toml(path, kind="parameters")
         if "robot" in document:
             table = document["robot"]
             if not isinstance(table, dict):
@@ -289,16 +284,6 @@ def _field_names():
     return tuple(f.name for f in dataclasses.fields(Parameters))
 
 
-def _check_inertia(name, value, bound, formula):
-    # A rigid body's moment of inertia about a point is at least |S|^2 / m
-    # (parallel axes); below it the mass matrix is not positive definite.
-    if value < bound:
-        raise ParameterError(
-            f"{name} = {value!r}: expected at least {formula} = {bound!r} "
-            "(a moment of inertia about a point cannot be below first moment^2 / mass)"
-        )
-
-
 def _check_arm(arm):
     if isinstance(arm, bool) or arm not in (1, 2):
         raise ParameterError(f"arm = {arm!r}: expected 1 or 2")
@@ -306,26 +291,5 @@ def _check_arm(arm):
 
 
 def _check_actuators(value, name, n_modes, length, arm):
-    """Validate one arm's actuator abscissae; return a tuple of floats or None."""
-    if value is None:
-        return None
-    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__"):
-        raise ParameterError(
-            f"{name} = {value!r}: expected None or a sequence of {n_modes} numbers,"
-            f" got {type(value).__name__}"
-        )
-    if len(value) != n_modes:
-        raise ParameterError(
-            f"{name} = {value!r}: expected {n_modes} abscissae, one per mode"
-            f" (n_modes = {n_modes}, so that G is square), got {len(value)}"
-        )
-    positions = tuple(check_finite(x, f"{name}[{j}]") for j, x in enumerate(value))
-    for j, x in enumerate(positions):
-        if not 0.0 < x <= length:
-            raise ParameterError(
-                f"{name} = {value!r}: entry {j} is {x!r}: expected an abscissa in (0, L{arm}]"
-                f" = (0, {length!r}]"
-            )
-    if len(set(positions)) != len(positions):
-        raise ParameterError(f"{name} = {value!r}: expected distinct abscissae")
-    return positions
+    """One arm's actuator abscissae (``tables.abscissae``): a tuple of floats or None."""
+    return abscissae(value, "", n_modes, length, name=name, length_name=f"L{arm}")

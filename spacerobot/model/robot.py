@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from spacerobot.codes import ForwardStatus
-from spacerobot.errors import ParameterError, SolverError, check_vector
+from spacerobot.errors import ParameterError, ScenarioError, SolverError, check_vector
 from spacerobot.model import held as _held
 from spacerobot.model.description import SINGULAR_G, Description, as_description
 from spacerobot.model.kinds import build_model, load_description
@@ -37,6 +37,7 @@ from spacerobot.model.parameters import Parameters
 from spacerobot.model.planar import Model, Workspace
 from spacerobot.model.protocol import Described
 from spacerobot.model.spatial.description import SpatialDescription, is_spatial_document
+from spacerobot.model.tables import read_toml
 
 __all__ = ["Model", "Workspace", "Robot", "SINGULAR_G", "natural_frequencies"]
 
@@ -413,12 +414,9 @@ class Robot(Described):
     def from_toml(cls, path: str | Path, n_modes: int | None = None):
         """A robot read from a TOML file: a robot description of either kind (read from its
         content) or the dissertation's parameters (Parameters.from_toml)."""
-        import tomllib
-
         try:
-            with open(path, "rb") as f:
-                document = tomllib.load(f)
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError):
+            document = read_toml(path)
+        except ScenarioError:
             document = {"link": None}  # load_description names the error
         if "link" in document or is_spatial_document(document):
             return cls(n_modes=n_modes, description=path)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import re
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -19,7 +20,10 @@ __all__ = [
     "table",
     "link_tables",
     "abscissae",
+    "check_inertia",
     "read_toml",
+    "read_description_toml",
+    "shipped_listing",
     "shipped_names",
     "load_named",
 ]
@@ -71,40 +75,108 @@ def link_tables(document):
     return links
 
 
-def abscissae(value, who, N, L):
-    """The N distinct actuator abscissae in (0, L] of a flexible link (or None), as floats."""
+def abscissae(value, who, N, L, name="actuators", length_name="length"):
+    """The N distinct actuator abscissae in (0, L] of a flexible link (or None), as floats:
+    the one check of planar links, spatial links and ``Parameters`` (whose keys are
+    ``actuators1``, ``actuators2`` over ``L1``, ``L2``: `name`, `length_name`); `who`
+    prefixes the messages (a link) or is empty."""
     if value is None:
         return None
+    key = f"{who}: {name}" if who else name
     if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__"):
-        raise ParameterError(f"{who}: actuators = {value!r}: expected {N} numbers")
+        raise ParameterError(
+            f"{key} = {value!r}: expected None or {N} numbers, got {type(value).__name__}"
+        )
     if len(value) != N:
         raise ParameterError(
-            f"{who}: actuators = {value!r}: expected {N} abscissae, one per mode "
+            f"{key} = {value!r}: expected {N} abscissae, one per mode "
             f"(modes = {N}, so that G is square), got {len(value)}"
         )
-    x = tuple(number(v, f"{who}: actuators[{j}]", positive=False) for j, v in enumerate(value))
+    x = tuple(number(v, f"{key}[{j}]", positive=False) for j, v in enumerate(value))
     for j, v in enumerate(x):
         if not 0.0 < v <= L:
             raise ParameterError(
-                f"{who}: actuators[{j}] = {v!r}: expected an abscissa in (0, length] = (0, {L!r}]"
+                f"{key}[{j}] = {v!r}: expected an abscissa in (0, {length_name}] = (0, {L!r}]"
             )
     if len(set(x)) != len(x):
-        raise ParameterError(f"{who}: actuators = {value!r}: expected distinct abscissae")
+        raise ParameterError(f"{key} = {value!r}: expected distinct abscissae")
     return x
 
 
-def read_toml(path):
-    """The document of a TOML file, its name defaulting to the file's stem."""
+def check_inertia(name, inertia, bound, formula="first moment^2 / mass"):
+    """A moment of inertia about a point is at least |S|^2 / m (parallel axes; below it the
+    mass matrix is not positive definite): else ParameterError naming `name`, the value and
+    the bound (`formula`, its value)."""
+    if inertia < bound:
+        raise ParameterError(
+            f"{name} = {inertia!r}: expected at least {formula} = {bound!r} "
+            "(a moment of inertia about a point cannot be below first moment^2 / mass)"
+        )
+
+
+def read_toml(path, source=None, kind="TOML"):
+    """The parsed TOML file at `path`; every failure a ScenarioError naming `source` (the
+    path by default): no such file, a folder, unreadable, not UTF-8 (the byte and its
+    line), not TOML (the line as it reads).
+
+    `kind` names the file in the messages ("scenario", "sweep spec", "robot description").
+    """
+    source = str(path) if source is None else source
     try:
-        with open(path, "rb") as f:
-            document = tomllib.load(f)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: invalid TOML: {exc}") from None
+        data = (path if hasattr(path, "read_bytes") else Path(path)).read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(
+            f"{source}: no such {kind} file: expected an existing .toml file or a "
+            f"shipped {kind} name (see --list)"
+        ) from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{source}: is a directory: expected a {kind} file (.toml)") from None
     except OSError as exc:
-        raise ScenarioError(f"{path}: cannot be read: {exc.strerror or exc}") from None
+        raise ScenarioError(
+            f"{source}: cannot be read ({exc.strerror or exc}): expected a readable {kind} file"
+        ) from None
+    try:
+        document = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise ScenarioError(
+            f"{source}: byte {data[exc.start : exc.start + 1]!r} on line {line} is not "
+            "UTF-8: expected a TOML text file"
+        ) from None
+    try:
+        return tomllib.loads(document)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: invalid TOML: {exc}{_quoted_line(document, exc)}") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
+
+
+def _quoted_line(document, exc):
+    """ ": line N reads '...'" for a TOML error that gives its line, else ""."""
+    found = re.search(r"at line (\d+)", str(exc))
+    lines = document.splitlines()
+    if found is None or not 1 <= int(found.group(1)) <= len(lines):
+        return ""
+    shown = lines[int(found.group(1)) - 1].strip()
+    return f": line {found.group(1)} reads {shown[:80]!r}"
+
+
+def read_description_toml(path):
+    """The document of a robot description file (:func:`read_toml`), its name defaulting to
+    the file's stem."""
+    document = read_toml(path, kind="robot description")
     if not document.get("name"):
         document["name"] = Path(path).stem
     return document
+
+
+def shipped_listing(folder):
+    """{name: description} of the shipped ``*.toml`` files in `folder` (a package folder)."""
+    out = {}
+    for f in sorted(folder.iterdir(), key=lambda p: p.name):
+        if f.name.endswith(".toml"):
+            out[f.name[:-5]] = read_toml(f, f.name).get("description", "")
+    return out
 
 
 def shipped_names(package):

@@ -18,8 +18,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-import re
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -36,6 +34,7 @@ from spacerobot.model.description import (
     load_planar,
 )
 from spacerobot.model.parameters import Parameters
+from spacerobot.model.tables import read_toml, shipped_listing
 
 __all__ = [
     "Scenario",
@@ -958,12 +957,7 @@ def _shipped():
 
 def list_scenarios():
     """{name: description} of the shipped scenarios."""
-    out = {}
-    for f in sorted(_shipped().iterdir(), key=lambda p: p.name):
-        if f.name.endswith(".toml"):
-            with f.open("rb") as fh:
-                out[f.name[:-5]] = tomllib.load(fh).get("description", "")
-    return out
+    return shipped_listing(_shipped())
 
 
 def scenario_path(name):
@@ -983,51 +977,7 @@ def read_document(name_or_path):
     """
     p = Path(str(name_or_path))
     f = p if (p.suffix == ".toml" or p.exists()) else scenario_path(str(name_or_path))
-    return read_toml(f, str(name_or_path))
-
-
-def read_toml(path, source, kind="scenario"):
-    """The parsed TOML file at `path`; every failure a ScenarioError naming `source`.
-
-    `kind` names the file in the messages ("scenario", "sweep spec").
-    """
-    try:
-        data = Path(path).read_bytes()
-    except FileNotFoundError:
-        raise ScenarioError(
-            f"{source}: no such {kind} file: expected an existing .toml file or a "
-            f"shipped {kind} name (see --list)"
-        ) from None
-    except IsADirectoryError:
-        raise ScenarioError(f"{source}: is a directory: expected a {kind} file (.toml)") from None
-    except OSError as exc:
-        raise ScenarioError(
-            f"{source}: cannot be read ({exc.strerror or exc}): expected a readable {kind} file"
-        ) from None
-    try:
-        document = data.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        line = data.count(b"\n", 0, exc.start) + 1
-        raise ScenarioError(
-            f"{source}: byte {data[exc.start : exc.start + 1]!r} on line {line} is not "
-            "UTF-8: expected a TOML text file"
-        ) from None
-    try:
-        return tomllib.loads(document)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: invalid TOML: {exc}{_quoted_line(document, exc)}") from None
-    except ValueError as exc:  # e.g. an integer of more than 4300 digits
-        raise ScenarioError(f"{source}: invalid TOML: {exc}") from None
-
-
-def _quoted_line(document, exc):
-    """ ": line N reads '...'" for a TOML error that gives its line, else ""."""
-    found = re.search(r"at line (\d+)", str(exc))
-    lines = document.splitlines()
-    if found is None or not 1 <= int(found.group(1)) <= len(lines):
-        return ""
-    shown = lines[int(found.group(1)) - 1].strip()
-    return f": line {found.group(1)} reads {shown[:80]!r}"
+    return read_toml(f, str(name_or_path), kind="scenario")
 
 
 def load_scenario(name_or_path):

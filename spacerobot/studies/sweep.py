@@ -73,7 +73,6 @@ import math
 import signal
 import threading
 import time
-import tomllib
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from importlib import resources
@@ -83,6 +82,7 @@ import numpy as np
 
 from spacerobot.codes import Status
 from spacerobot.errors import ParameterError, ScenarioError
+from spacerobot.model.tables import read_toml, shipped_listing
 from spacerobot.simulation.metrics import Docking, docking_lost_at, true_outcome
 from spacerobot.simulation.results import atomic_write, versions
 from spacerobot.simulation.scenario import (
@@ -90,7 +90,6 @@ from spacerobot.simulation.scenario import (
     finite,
     load_scenario,
     positive,
-    read_toml,
     text,
 )
 
@@ -452,13 +451,7 @@ class SweepSpec:
 
 def list_sweeps():
     """{name: description} of the shipped sweep specs."""
-    out = {}
-    folder = resources.files("spacerobot") / "sweeps"
-    for f in sorted(folder.iterdir(), key=lambda p: p.name):
-        if f.name.endswith(".toml"):
-            with f.open("rb") as fh:
-                out[f.name[:-5]] = tomllib.load(fh).get("description", "")
-    return out
+    return shipped_listing(resources.files("spacerobot") / "sweeps")
 
 
 # ---------------------------------------------------------------------------

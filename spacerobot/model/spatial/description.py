@@ -67,7 +67,7 @@ from spacerobot.model.tables import (
     load_named,
     number,
     only,
-    read_toml,
+    read_description_toml,
     shipped_names,
     table,
 )
@@ -541,7 +541,7 @@ class SpatialDescription:
     @classmethod
     def from_toml(cls, path):
         """Read a spatial description file (module docstring)."""
-        return cls.from_document(read_toml(path), str(path))
+        return cls.from_document(read_description_toml(path), str(path))
 
     @classmethod
     def from_document(cls, document, source):
