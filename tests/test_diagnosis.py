@@ -166,3 +166,23 @@ def test_cli_diagnose_writes_diagnosis_json(tmp_path, capsys):
         ]
     )
     assert code == 1  # the run stopped before the time asked
+
+
+def test_the_diagnosis_reads_any_chain():
+    """One flexible arm, n_r = 5 (dock-one-flexible-arm, N = 3): the chain rule agrees with
+    central differences and the spectrum has one arm's alignment (the diagnosis read n_r = 6
+    and two arms before). Here the tip-acceleration loop's terms cancel: S D is 3e-13 of
+    terms of 1e3 (the differences give 1e-7, their rounding)."""
+    sc = load_scenario("dock-one-flexible-arm").override("robot.n_modes", 3)
+    a = diagnosis.acceleration_loop_gain(sc, 0.0)
+    f = diagnosis.acceleration_loop_gain(sc, 0.0, method="fd")
+    assert a.channels == ("u12_dd",) and a.S.shape == (1, 8) and a.D.shape == (8, 1)
+    np.testing.assert_allclose(a.D, f.D, rtol=0, atol=1e-9 * np.abs(f.D).max())
+    np.testing.assert_allclose(a.S, f.S, rtol=0, atol=1e-6 * np.abs(f.S).max())
+    terms = np.abs(a.S).ravel() @ np.abs(a.D).ravel()
+    assert terms > 1e2 and abs(a.gain - f.gain) < 1e-8 * terms and a.gain < 1e-10 * terms
+    spec = diagnosis.loop_spectrum(sc, [0.0])[0]
+    assert spec.success, spec.message
+    assert spec.eigenvalues.shape == (2 * 8 + 5 + 1,) and len(spec.null_alignment_arms) == 1
+    assert len(spec.E_condition) == 1
+    assert "arm 1 " in diagnosis.format_spectrum(spec, a)

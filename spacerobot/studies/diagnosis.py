@@ -94,7 +94,7 @@ class LoopSpectrum:
     ----------
     t : float
         Time of the sample [s]; ``sample`` its index k.
-    eigenvalues : (2n + 8,) complex ndarray
+    eigenvalues : (2n + n_r + f,) complex ndarray
         Of the Jacobian of ``[q; qd; a] -> next``, by decreasing modulus (a:
         the measured rigid and tip accelerations; the entries the laws do not
         use give zero eigenvalues).
@@ -113,7 +113,7 @@ class LoopSpectrum:
         vectors of E_1 and E_2 (each in its arm's block) over the norm of
         that part: 1 when the mode lies along them. ``null_alignment_arms``
         the cosine per arm.
-    E_condition : (2,) float
+    E_condition : (f,) float
         Condition numbers of E_1, E_2.
     elastic_eigenvalue : complex
         The largest eigenvalue whose eigenvector's positions are more elastic
@@ -314,13 +314,15 @@ def _by_modulus(values):
 
 
 def _accelerations(w):
-    return np.concatenate([w.measurement.qdd[:6], w.measurement.udd])
+    nr = w.model.n_rigid[0]
+    return np.concatenate([w.measurement.qdd[:nr], w.measurement.udd])
 
 
 def _load(w, acc, X0, have_X):
     """Set the measured accelerations [qdd_r; udd] and the Riccati warm start of a point."""
-    w.measurement.qdd[:6] = acc[:6]
-    w.measurement.udd[:] = acc[6:]
+    nr = w.model.n_rigid[0]
+    w.measurement.qdd[:nr] = acc[:nr]
+    w.measurement.udd[:] = acc[nr:]
     w.state.X[:] = X0
     w.state.have_X[0] = have_X
     w.state.have_X_older[0] = 0  # the warm start is X0 itself
@@ -368,7 +370,8 @@ def _spectrum_at(probe, k, nulls, E_condition):
     vals, vecs = vals[order], vecs[:, order]
     radius = float(np.abs(vals[0]))
     radius2 = float(np.abs(np.linalg.eigvals(J2)).max())
-    parts = [_split(vecs[: 2 * n, i], n, nulls) for i in range(vals.shape[0])]
+    slices = list(probe.sim.model.chain.elastic_slices().values())
+    parts = [_split(vecs[: 2 * n, i], n, slices, nulls) for i in range(vals.shape[0])]
     elastic = [i for i, p in enumerate(parts) if p[2] > p[1]]
     e = elastic[0] if elastic else None
     v, rigid, el, align, arms = parts[0]
@@ -394,21 +397,22 @@ def _spectrum_at(probe, k, nulls, E_condition):
     ), None
 
 
-def _split(v, n, nulls):
-    """(unit v, rigid share, elastic share, alignment with E's near-null vectors, per arm)."""
+def _split(v, n, slices, nulls):
+    """(unit v, rigid share, elastic share, alignment with E's near-null vectors, per arm);
+    `slices` are the flexible links' blocks of q (``Chain.elastic_slices``)."""
     v = v / (np.linalg.norm(v) or 1.0)
     pos = v[:n]
     npos = np.linalg.norm(pos) or 1.0
-    N = (n - 6) // 2
-    a1, a2 = pos[6 : 6 + N], pos[6 + N : n]
-    ne = np.linalg.norm(pos[6:]) or 1.0
-    p1, p2 = abs(np.vdot(nulls[0], a1)), abs(np.vdot(nulls[1], a2))
-    arms = (float(p1 / (np.linalg.norm(a1) or 1.0)), float(p2 / (np.linalg.norm(a2) or 1.0)))
+    nr = slices[0].start if slices else n
+    ne = np.linalg.norm(pos[nr:]) or 1.0
+    blocks = [pos[sl] for sl in slices]
+    p = [abs(np.vdot(null, a)) for null, a in zip(nulls, blocks, strict=True)]
+    arms = tuple(float(pa / (np.linalg.norm(a) or 1.0)) for pa, a in zip(p, blocks, strict=True))
     return (
         v,
-        float(np.linalg.norm(pos[:6]) / npos),
-        float(np.linalg.norm(pos[6:]) / npos),
-        float(math.hypot(p1, p2) / ne),
+        float(np.linalg.norm(pos[:nr]) / npos),
+        float(np.linalg.norm(pos[nr:]) / npos),
+        float(math.hypot(*p) / ne),
         arms,
     )
 
@@ -470,23 +474,25 @@ def loop_spectrum(scenario: Scenario, times=(0.0,)):
 
 
 def _channels(sc, model):
-    """(names, indices into [qdd_r (6); udd (2)]) of the measured accelerations the laws use."""
-    names, idx = [], []
+    """(names, indices into [qdd_r (n_r); udd (f)]) of the measured accelerations the laws
+    use."""
+    names, idx, nr = [], [], model.n_rigid
     if sc.vibration.law == "naive":
-        names += [f"{c}_dd" for c in model.coordinates[:6]]
-        idx += list(range(6))
+        names += [f"{c}_dd" for c in model.coordinates[:nr]]
+        idx += list(range(nr))
     if sc.tracking.law == "modified" and sc.tracking.tip_acceleration == "measured":
         tips = model.description.tip_names()  # u12, u23
         names += [f"{u}_dd" for u in tips]
-        idx += [6 + k for k in range(len(tips))]
+        idx += [nr + k for k in range(len(tips))]
     return tuple(names), np.array(idx, dtype=int)
 
 
 def _tip_rows(model):
-    n, N = model.n, model.n_modes
-    T = np.zeros((2, n))
-    T[0, 6 : 6 + N] = model.arms[0].tip
-    T[1, 6 + N :] = model.arms[1].tip
+    """(f, n): row a maps q to the tip deflection of flexible link a (Eq. 2.9)."""
+    slices = model.chain.elastic_slices()
+    T = np.zeros((len(model.arms), model.n))
+    for a, (i, arm) in enumerate(model.integrals.items()):
+        T[a, slices[i]] = arm.tip
     return T
 
 
@@ -524,49 +530,49 @@ def _analytic(probe, idx):
     w, model = probe.base, probe.sim.model
     tr, vb, ms = w.tracking, w.vibration, w.measurement
     sc = probe.sim.scenario
-    kern, n = model.kernels, model.n
-    m = n - 6
+    kern, n, nr = model.kernels, model.n, model.n_rigid
+    m, na = n - nr, nr + len(model.arms)  # na: the accelerations measured, [qdd_r; udd]
     x = w.state.x
-    q_r, qd_r = x[:6].copy(), x[n : n + 6].copy()
+    q_r, qd_r = x[:nr].copy(), x[n : n + nr].copy()
     # S: accelerations measured under Q; qdd = M^-1 (Q - ...), M the plant's
     M = np.zeros((n, n))
     kern.mass_matrix(np.ascontiguousarray(x[:n]), probe.sim.plant.p, M)
     Minv = np.linalg.inv(M)
-    rows = np.vstack([np.eye(6, n), _tip_rows(model)])
-    S_full = rows @ Minv  # (8, n)
+    rows = np.vstack([np.eye(nr, n), _tip_rows(model)])
+    S_full = rows @ Minv  # (na, n)
     # du_r / d(accelerations): Eq. (4.32) with the prescribed components fixed
-    du = np.zeros((6, 8))
+    du = np.zeros((nr, na))
     if sc.tracking.law == "modified":
         free = w.model.free
-        du[free, 6:] = np.linalg.solve(tr.J_r[:, free], -tr.J_u)
+        du[free, nr:] = np.linalg.solve(tr.J_r[:, free], -tr.J_u)
     law = w.settings.vibration
-    dqs = np.zeros((6, 8))  # d qdd* / d(accelerations)
+    dqs = np.zeros((nr, na))  # d qdd* / d(accelerations)
     if law == VibrationLaw.NAIVE:
-        dqs[:, :6] = np.eye(6)
+        dqs[:, :nr] = np.eye(nr)
     elif law == VibrationLaw.MODIFIED:
         dqs = du
-    D_mass = np.zeros((n, 8))
-    D_mass[:6] = tr.M_r @ du  # Q_r = M_r u_r + C_r qd_r
-    D_lqr = np.zeros((n, 8))
+    D_mass = np.zeros((n, na))
+    D_mass[:nr] = tr.M_r @ du  # Q_r = M_r u_r + C_r qd_r
+    D_lqr = np.zeros((n, na))
     if law != VibrationLaw.NONE:
-        D_mass[6:] = vb.M_er @ dqs  # Q_er = M_er qdd* + C_er qd_r
-        qs = (ms.qdd[:6] if law == VibrationLaw.NAIVE else tr.u_r).copy()
+        D_mass[nr:] = vb.M_er @ dqs  # Q_er = M_er qdd* + C_er qd_r
+        qs = (ms.qdd[:nr] if law == VibrationLaw.NAIVE else tr.u_r).copy()
         Me, Ce, Ke0 = np.zeros((m, m)), np.zeros((m, m)), np.zeros((m, m))
         bufs = [
-            np.zeros((6, m)),
-            np.zeros((m, 6)),
-            np.zeros((6, m)),
-            np.zeros((6, m)),
-            np.zeros((m, 6)),
+            np.zeros((nr, m)),
+            np.zeros((m, nr)),
+            np.zeros((nr, m)),
+            np.zeros((nr, m)),
+            np.zeros((m, nr)),
         ]
         kern.partition_elastic(q_r, qd_r, qs, model.p, Me, Ce, Ke0)
         kern.partition_coupling(q_r, qd_r, qs, model.p, *bufs)
         Kre0 = bufs[3].copy()
         full = law == VibrationLaw.MODIFIED and w.settings.full_modification
         Y = np.linalg.solve(tr.M_r, vb.M_re) if law == VibrationLaw.MODIFIED else None
-        xe = np.concatenate([x[6:n], x[n + 6 :]])
-        dKd_xe = np.zeros((m, 6))
-        for j in range(6):
+        xe = np.concatenate([x[nr:n], x[n + nr :]])
+        dKd_xe = np.zeros((m, nr))
+        for j in range(nr):
             if not dqs[j].any():
                 continue
             e = qs.copy()
@@ -580,7 +586,7 @@ def _analytic(probe, idx):
             dA = np.zeros_like(vb.A)
             dA[m:, :m] = -np.linalg.solve(vb.Ms, dKs)
             dKd_xe[:, j] = _dare_gain_derivative(w, dA) @ xe
-        D_lqr[6:] = -dKd_xe @ dqs  # Q_ec = -Kd(qdd*) x_e
+        D_lqr[nr:] = -dKd_xe @ dqs  # Q_ec = -Kd(qdd*) x_e
     return S_full[idx], (D_mass + D_lqr)[:, idx], D_mass[:, idx]
 
 
@@ -687,6 +693,7 @@ def format_spectrum(spec: LoopSpectrum, gain: AccelerationLoopGain | None = None
         if abs(lead.imag) <= 1e-9 * max(abs(lead), 1.0)
         else f"complex, {abs(np.angle(lead)):.3g} rad per sample"
     )
+    arms = ", ".join(f"arm {a} {v:.3f}" for a, v in enumerate(spec.null_alignment_arms, 1))
     lines = [
         head + ":",
         f"  sampled-data loop: spectral radius {spec.radius:.6f} per sample "
@@ -695,7 +702,7 @@ def format_spectrum(spec: LoopSpectrum, gain: AccelerationLoopGain | None = None
         f"  design model eig(Ad - Bd Kd): spectral radius {spec.design_radius:.6f}",
         f"  leading eigenvector (positions): rigid {spec.rigid_share:.3f}, elastic "
         f"{spec.elastic_share:.3f}; along E's near-null vectors {spec.null_alignment:.3f} "
-        f"(arm 1 {spec.null_alignment_arms[0]:.3f}, arm 2 {spec.null_alignment_arms[1]:.3f}; "
+        f"({arms}; "
         f"cond E = {spec.E_condition[0]:.2g})",
         f"  leading elastic eigenvalue: {spec.elastic_eigenvalue.real:.6f}"
         f"{spec.elastic_eigenvalue.imag:+.2e}j (modulus {spec.elastic_radius:.6f}), along "
