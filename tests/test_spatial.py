@@ -587,6 +587,43 @@ def test_joint_pd_holds_the_pose_and_the_piezo_damps_the_arms():
     assert np.abs(np.concatenate([P, H])).max() < 1e-6
 
 
+def test_the_piezo_gain_respects_the_sample_period():
+    """The sampled loop linearised at rest (base free, zero-order hold at 1 ms) tells the
+    piezo gains that work: seven-joint-booms started at its pose with its booms bent loses
+    its energy at 0.9 times the largest stable gain and gains it at 1.1 times; the example
+    law's parameters refuse a gain above it, naming the bound (about 708 N m s)."""
+    from spacerobot.simulation.spatial import (
+        _with_piezo,
+        joint_pd,
+        largest_stable_piezo,
+        sampled_loop_radius,
+        simulate,
+    )
+    from spacerobot.studies.spatial import EXAMPLES, substeps_for
+
+    ex = EXAMPLES["seven-joint-booms"]
+    robot = Robot(description=ex.robot)
+    params = ex.params(robot)
+    c_max = largest_stable_piezo(robot, _with_piezo(params, 1e4))
+    assert 650 < c_max < 750
+    with pytest.raises(ParameterError, match=r"piezo = 1000: .* expected piezo <= 70\d N m s"):
+        ex.params(robot, 1000)
+    q0, v0 = ex.initial_state(robot)
+    q0[7 : 7 + robot.model.n_links] = ex.pose
+
+    def energy(r, k):
+        return 0.5 * r.v[k] @ robot.mass_matrix(r.q[k]) @ r.v[k] + robot.strain_energy(r.q[k])
+
+    end = {}
+    for factor in (0.9, 1.1):
+        law = _with_piezo(params, factor * c_max)
+        r = simulate(robot, joint_pd, 0.75, law, q0, v0=v0, substeps=substeps_for(robot, q0))
+        assert r.success, r.message
+        end[factor] = (energy(r, -1) / energy(r, 0), sampled_loop_radius(robot, law))
+    assert end[0.9][0] < 0.01 and end[0.9][1] < 1.0
+    assert end[1.1][0] > 5.0 and end[1.1][1] > 1.01, end
+
+
 def test_a_failing_run_says_when_and_keeps_its_samples(tmp_path):
     from spacerobot.codes import Status
     from spacerobot.simulation.spatial import simulate

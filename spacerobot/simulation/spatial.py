@@ -48,6 +48,8 @@ __all__ = [
     "integrate_free",
     "joint_pd",
     "joint_pd_params",
+    "sampled_loop_radius",
+    "largest_stable_piezo",
     "LAW_SIGNATURE",
 ]
 
@@ -457,12 +459,20 @@ def joint_pd(t, meas, params, u):
         u[6 + L + a] = -c * s
 
 
-def joint_pd_params(robot, ref, bandwidth=0.5, damping=1.0, piezo=0.0, q=None):
+def joint_pd_params(robot, ref, bandwidth=0.5, damping=1.0, piezo=0.0, q=None, dt=1e-3):
     """`joint_pd`'s params: per joint ``kp = I w^2`` and ``kd = 2 zeta I w`` with I the
     joint's inertia with the base free (the diagonal of the joints' block of M less the
     base's share, ``M_jj - M_jb M_bb^-1 M_bj``) at q (the reference pose by default),
     w = `bandwidth` [rad/s] and zeta = `damping`; `piezo` is the rate-feedback gain c
-    [N m s]."""
+    [N m s].
+
+    Raises
+    ------
+    ParameterError
+        If the gains do not respect the sample period `dt`: the loop sampled at `dt`,
+        linearised at rest at q (:func:`sampled_loop_radius`), grows; the message names the
+        largest stable piezo gain (:func:`largest_stable_piezo`).
+    """
     L, nq = robot.model.n_links, robot.nq
     ref = check_vector(ref, L, "ref")
     if q is None:
@@ -473,4 +483,84 @@ def joint_pd_params(robot, ref, bandwidth=0.5, damping=1.0, piezo=0.0, q=None):
     I = np.diag(Mjj - Mbj.T @ np.linalg.solve(Mbb, Mbj))  # noqa: E741  (the base free)
     kp, kd = I * bandwidth**2, 2 * damping * I * bandwidth
     Bt = robot.model.G[6 + L :, 6 + L :].T  # piezo block: (n_p, ne)
-    return np.concatenate([[L, nq], kp, kd, ref, [piezo, Bt.shape[0], Bt.shape[1]], Bt.ravel()])
+    params = np.concatenate([[L, nq], kp, kd, ref, [piezo, Bt.shape[0], Bt.shape[1]], Bt.ravel()])
+    radius = sampled_loop_radius(robot, params, dt, q)
+    if radius > 1.0 + STABLE:
+        if sampled_loop_radius(robot, _with_piezo(params, 0.0), dt, q) > 1.0 + STABLE:
+            raise ParameterError(
+                f"bandwidth = {bandwidth!r}, damping = {damping!r}: the joints' PD sampled at "
+                f"dt = {dt!r} s grows by {radius:.6g} a sample (linearised at rest at the "
+                "pose, the base free): expected a lower bandwidth"
+            )
+        c_max = largest_stable_piezo(robot, params, dt, q)
+        raise ParameterError(
+            f"piezo = {piezo!r}: the loop sampled at dt = {dt!r} s grows by {radius:.6g} a "
+            f"sample (linearised at rest at the pose, the base free): expected piezo <= "
+            f"{c_max:.4g} N m s at this period"
+        )
+    return params
+
+
+#: Spectral radius per sample above which a sampled loop counts as growing (1 + this): the
+#: piezo-free loop has undamped modes at radius 1 to rounding.
+STABLE = 1e-9
+
+
+def _with_piezo(params, c):
+    out = params.copy()
+    out[2 + 3 * int(params[0])] = c
+    return out
+
+
+def sampled_loop_radius(robot, params, dt=1e-3, q=None):
+    """Spectral radius per sample of `joint_pd`'s loop, sampled at `dt` with a zero-order
+    hold, linearised at rest at q (the pose `params` holds by default).
+
+    At rest the velocity terms vanish to first order, so ``M vdot = -K dq + G u``. The base,
+    free and unforced, is eliminated with the momentum: the joints and elastic coordinates r
+    move with ``(M_rr - M_rb M_bb^-1 M_br) rdd = -K_r r + G_r u``, u = -F [r; rd] the PD on
+    the joints and the piezo rate feedback; the hold gives ``Phi, Gamma = expm([[A, B], [0,
+    0]] dt)`` and the radius is that of ``Phi - Gamma F``. Above 1 + `STABLE` the sampled
+    loop grows, whatever the continuous loop does.
+    """
+    import scipy.linalg
+
+    L = int(params[0])
+    kp, kd, ref = params[2 : 2 + L], params[2 + L : 2 + 2 * L], params[2 + 2 * L : 2 + 3 * L]
+    c, n_p, ne = params[2 + 3 * L], int(params[3 + 3 * L]), int(params[4 + 3 * L])
+    B = params[5 + 3 * L : 5 + 3 * L + n_p * ne].reshape(n_p, ne)
+    if q is None:
+        q = robot.zero_configuration()
+        q[7 : 7 + L] = ref
+    M = robot.mass_matrix(q)
+    Mbb, Mbr, Mrr = M[:6, :6], M[:6, 6:], M[6:, 6:]
+    Mr = Mrr - Mbr.T @ np.linalg.solve(Mbb, Mbr)
+    r = Mr.shape[0]
+    K = np.zeros((r, r))
+    K[L:, L:] = robot.model.arrays.K
+    G = robot.model.G[6:, 6:]
+    m = G.shape[1]
+    F = np.zeros((m, 2 * r))
+    F[np.arange(L), np.arange(L)] = kp
+    F[np.arange(L), r + np.arange(L)] = kd
+    F[L : L + n_p, r + L :] = c * B
+    Z = np.zeros((2 * r + m, 2 * r + m))
+    Z[:r, r : 2 * r] = np.eye(r) * dt
+    Z[r : 2 * r, :r] = -np.linalg.solve(Mr, K) * dt
+    Z[r : 2 * r, 2 * r :] = np.linalg.solve(Mr, G) * dt
+    hold = scipy.linalg.expm(Z)
+    Phi, Gamma = hold[: 2 * r, : 2 * r], hold[: 2 * r, 2 * r :]
+    return float(np.abs(np.linalg.eigvals(Phi - Gamma @ F)).max())
+
+
+def largest_stable_piezo(robot, params, dt=1e-3, q=None, rtol=1e-3):
+    """The largest piezo gain c <= params' own whose sampled loop does not grow
+    (:func:`sampled_loop_radius`), by bisection to `rtol` (the stable gains start at 0)."""
+    lo, hi = 0.0, float(params[2 + 3 * int(params[0])])
+    if sampled_loop_radius(robot, _with_piezo(params, hi), dt, q) <= 1.0 + STABLE:
+        return hi
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        stable = sampled_loop_radius(robot, _with_piezo(params, mid), dt, q) <= 1.0 + STABLE
+        lo, hi = (mid, hi) if stable else (lo, mid)
+    return lo
