@@ -27,6 +27,11 @@ errors e, ed those the controller saw.
     :func:`prepare`: a scenario checked and its models built once (a :class:`Run`).
 ``simulator``
     :class:`Simulator`, :func:`simulate`, :class:`SimulationResult`.
+``spatial``
+    :class:`SpatialSimulator` (the same API for a spatial robot and a law of one's own),
+    :class:`SpatialResult`.
+``result``
+    :class:`Result`, the base of both kinds' results, and ``run_to_end``.
 ``metrics``
     Docking, the true outcome, bursting.
 ``results``
@@ -52,6 +57,9 @@ __all__ = [
     "simulate",
     "Simulator",
     "SimulationResult",
+    "SpatialSimulator",
+    "SpatialResult",
+    "Result",
     "Scenario",
     "load_scenario",
     "list_scenarios",
@@ -73,5 +81,8 @@ __getattr__ = lazy.exports(
         **{name: "spacerobot.simulation.simulator" for name in _SIMULATOR},
         "prepare": "spacerobot.simulation.run",
         "Run": "spacerobot.simulation.run",
+        "SpatialSimulator": "spacerobot.simulation.spatial",
+        "SpatialResult": "spacerobot.simulation.spatial",
+        "Result": "spacerobot.simulation.result",
     },
 )
