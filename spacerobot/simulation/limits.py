@@ -21,7 +21,18 @@ import numpy as np
 
 from spacerobot.errors import ParameterError
 
-__all__ = ["RunLimits", "estimate", "check_run", "physical_memory"]
+__all__ = [
+    "RunLimits",
+    "estimate",
+    "check_budget",
+    "check_size",
+    "check_run",
+    "spatial_estimate",
+    "check_spatial_run",
+    "physical_memory",
+    "size_text",
+    "duration_text",
+]
 
 #: Bytes of the logs per sample and coordinate (6 (n,) arrays of float64), per sample
 #: (five (3,) arrays and five scalars), and of the noise per sample and state entry.
@@ -79,14 +90,16 @@ def estimate(scenario):
     return memory, rows * per_sample * 1e-6
 
 
-def _size(b):
+def size_text(b):
+    """`b` bytes for people: ``"1.2 GiB"``."""
     for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
         if b >= scale:
             return f"{b / scale:.3g} {unit}"
     return f"{b / 2**10:.3g} KiB"
 
 
-def _duration(s):
+def duration_text(s):
+    """`s` seconds for people: ``"3.5 hours"``, ``"12 s"``."""
     for unit, scale, above in (
         ("years", 365.25 * 86400, 1.0),
         ("days", 86400, 2.0),
@@ -95,6 +108,86 @@ def _duration(s):
         if s >= above * scale:
             return f"{s / scale:.3g} {unit}"
     return f"{s:.3g} s"
+
+
+def check_budget(memory, seconds, limits: RunLimits | None = None, memory_of="", time_of=""):
+    """Refuse a job whose estimated memory or run time is beyond `limits`.
+
+    The one rule of every long job (a run, a study, a reference): `memory` bytes at most
+    ``limits.memory``, `seconds` at most ``limits.run_time``, raised by ``--max-memory`` and
+    ``--max-hours``.
+
+    Parameters
+    ----------
+    memory, seconds : float
+        The job's estimate: bytes it keeps, seconds it runs.
+    limits : RunLimits, optional
+        The defaults (half the machine's memory, 24 hours) when None.
+    memory_of, time_of : str
+        What is estimated, naming the key or option and its value, for example
+        ``"--elements 100000: the reference's matrices"``; they open the messages.
+
+    Raises
+    ------
+    ParameterError
+        E.g. ``"--elements 100000: the reference's matrices need 1.2 TiB, more than the
+        limit 3.8 GiB (raise it with --max-memory GB)"``.
+    """
+    limits = limits or RunLimits()
+    if not memory <= limits.memory:
+        raise ParameterError(
+            f"{memory_of} need {size_text(memory)}, more than the limit {size_text(limits.memory)} "
+            "(raise it with --max-memory GB)"
+        )
+    if not seconds <= limits.run_time:
+        raise ParameterError(
+            f"{time_of} would take about {duration_text(seconds)}, more than the limit "
+            f"{duration_text(limits.run_time)} (raise it with --max-hours H)"
+        )
+
+
+#: Seconds of one RK4 step of a spatial robot: c nv^2 (the recursion's four evaluations),
+#: measured on the project's 2-core machine (spatial-dissertation, nv = 21: 93 us;
+#: seven-joint-booms, nv = 27: 165 us).
+_C_SPATIAL = 2.3e-7
+
+
+def spatial_estimate(description, duration, dt, substeps=1):
+    """(bytes, seconds) of a spatial closed-loop run (``spacerobot.simulation.spatial``): its
+    logs, the states ``(samples + 1) x (nq + nv)`` and the inputs ``samples x nu`` of
+    float64, and ``samples x substeps`` RK4 steps."""
+    samples = duration / dt
+    memory = ((samples + 1) * (description.nq + description.nv) + samples * description.nu) * 8
+    return memory, samples * substeps * _C_SPATIAL * description.nv**2
+
+
+def check_spatial_run(description, duration, dt, substeps=1, limits=None, names=("duration", "dt")):
+    """Refuse a spatial run beyond `limits` (`check_budget`); its (bytes, seconds) estimate.
+
+    `names` name the duration and the sample period in the messages (``"--duration"``).
+
+    Raises
+    ------
+    ParameterError
+    """
+    for name, value in zip(names, (duration, dt)):
+        if not (isinstance(value, (int, float)) and 0 < value < math.inf):
+            raise ParameterError(f"{name} = {value!r}: expected a positive number of seconds")
+    if duration < dt:
+        raise ParameterError(
+            f"{names[0]} = {duration!r}: expected at least one sample of {names[1]} = {dt!r} s"
+        )
+    memory, seconds = spatial_estimate(description, duration, dt, substeps)
+    samples = duration / dt
+    check_budget(
+        memory,
+        seconds,
+        limits,
+        f"{names[0]} = {duration!r} at {names[1]} = {dt!r}: the logs of {samples:.3g} samples",
+        f"{names[0]} = {duration!r} at {names[1]} = {dt!r}: {samples:.3g} samples of "
+        f"{substeps} RK4 steps",
+    )
+    return memory, seconds
 
 
 def check_run(scenario, limits: RunLimits | None = None, model=None):
@@ -109,40 +202,45 @@ def check_run(scenario, limits: RunLimits | None = None, model=None):
         Naming the key and its value and the estimate against the limit, or the
         derived quantity that is not finite and where.
     """
-    limits = limits or RunLimits()
-    sim = scenario.simulation
-    memory, seconds = estimate(scenario)
-    if memory > limits.memory:
-        raise ParameterError(
-            f"simulation.duration = {sim.duration!r} at simulation.period = {sim.period!r}: "
-            f"the logs of {sim.duration / sim.period:.3g} samples need {_size(memory)}, more than "
-            f"the limit {_size(limits.memory)} (raise it with --max-memory GB)"
-        )
-    if seconds > limits.run_time:
-        raise ParameterError(
-            f"simulation.substeps = {sim.substeps!r} over {sim.duration / sim.period:.3g} samples "
-            f"(simulation.duration = {sim.duration!r}): the run would take about "
-            f"{_duration(seconds)}, more than the limit {_duration(limits.run_time)} "
-            "(raise it with --max-hours H)"
-        )
+    check_size(scenario, limits, model)
     if model is None:
         from spacerobot.model.kinds import build_model
 
         model = build_model(scenario.robot)
-    _check_step(scenario, model)
-    _check_target(scenario)
     _check_initial_energy(scenario, model)
 
 
-def fastest_frequency(scenario, model):
+def check_size(scenario, limits: RunLimits | None = None, model=None):
+    """The checks of `check_run` that need no kernels: the memory and time of the run
+    (`check_budget`), its RK4 step against the links' modes (`model`'s integrals, or the
+    description's when None) and its target. ``--dry-run`` runs these alone."""
+    sim = scenario.simulation
+    memory, seconds = estimate(scenario)
+    samples = sim.duration / sim.period
+    check_budget(
+        memory,
+        seconds,
+        limits,
+        f"simulation.duration = {sim.duration!r} at simulation.period = {sim.period!r}: "
+        f"the logs of {samples:.3g} samples",
+        f"simulation.substeps = {sim.substeps!r} over {samples:.3g} samples "
+        f"(simulation.duration = {sim.duration!r}): the run",
+    )
+    _check_step(scenario, model)
+    _check_target(scenario)
+
+
+def fastest_frequency(scenario, model=None):
     """(w [rad/s], what it is) of the fastest motion a run of `scenario` on `model`
     resolves: the highest clamped frequency of the flexible links' modes (``K_i x = w^2
-    E_i x``), or the sampling frequency 2 pi / T where that is higher (a rigid chain)."""
+    E_i x``), or the sampling frequency 2 pi / T where that is higher (a rigid chain).
+    Without `model`, the modal integrals come from the scenario's description."""
     import scipy.linalg
 
     sim = scenario.simulation
+    integrals = scenario.robot.integrals() if model is None else model.integrals
     w, what = 2.0 * np.pi / sim.period, "the sampling frequency 2 pi / T"
-    for i, arm in model.integrals.items():
+    for i, arm in integrals.items():
         w_i = float(np.sqrt(scipy.linalg.eigh(arm.stiffness, arm.mass_matrix)[0].max()))
         if w_i > w:
             w, what = w_i, f"the fastest mode of link {i} (clamped)"
