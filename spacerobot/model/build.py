@@ -22,6 +22,7 @@ import fcntl
 import importlib.util
 import logging
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -30,7 +31,24 @@ from spacerobot.errors import ParameterError
 from spacerobot.model.chain import Chain
 from spacerobot.model.derivation import derivation_hash
 
-__all__ = ["chain_module", "chain_folder", "derivation_hash"]
+__all__ = [
+    "chain_module",
+    "chain_folder",
+    "derivation_hash",
+    "needs_derivation",
+    "derivation_seconds",
+    "HEARTBEAT",
+]
+
+#: Seconds of a derivation on the project's 2-core machine: ``a n^p`` for a chain of n
+#: coordinates, (a, p) without and with the stiffening. Fitted to the builds measured
+#: there (docs/performance.md, docs/model.md §11): F5-F5-R 20 s, R-F3-F4-R 13 s,
+#: F5-F5-R-GS 216 s, F8-F8-R-GS 1046-1190 s. An estimate, meant to tell seconds from
+#: minutes from a quarter of an hour.
+_DERIVATION_COST = {False: (4.9e-3, 3.0), True: (2.06e-4, 5.0)}
+
+#: Seconds between the lines a derivation logs while it runs.
+HEARTBEAT = 15.0
 
 _LOADED = {}
 
@@ -66,6 +84,35 @@ def _import(folder: Path, chain: Chain):
     return module
 
 
+def _shipped_modes(chain: Chain):
+    """N when the package ships the kernels of `chain` (the dissertation's robot), else None."""
+    N = chain.dissertation_modes()
+    if N is not None and not chain.stiffening:
+        from spacerobot import generated
+
+        if N in generated.SHIPPED_MODES:
+            return N
+    return None
+
+
+def needs_derivation(chain: Chain) -> bool:
+    """Whether the first use of `chain` derives its kernels: neither shipped nor built yet.
+    Reads the file system only."""
+    if _shipped_modes(chain) is not None or chain.key in _LOADED:
+        return False
+    return not (chain_folder(chain) / "__init__.py").is_file()
+
+
+def derivation_seconds(chain: Chain) -> float:
+    """The estimated seconds of deriving the kernels of `chain` (`_DERIVATION_COST`)."""
+    a, p = _DERIVATION_COST[bool(chain.stiffening)]
+    return a * chain.n**p
+
+
+def _about(seconds):
+    return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
+
+
 def _build(folder: Path, chain: Chain, log):
     try:
         from derive.generate import generate_chain
@@ -80,17 +127,32 @@ def _build(folder: Path, chain: Chain, log):
         fcntl.flock(lock, fcntl.LOCK_EX)
         if (folder / "__init__.py").is_file():
             return  # built by another process meanwhile
+        expected = derivation_seconds(chain)
         log(
-            f"building the kernels of the chain {chain.key} (first use, n = {chain.n}) "
-            f"into {folder} ..."
+            f"building the kernels of the chain {chain.key} (first use, n = {chain.n}; about "
+            f"{_about(expected)} on a 2-core machine) into {folder} ..."
         )
         t = time.perf_counter()
+        done = threading.Event()
+
+        def heartbeat():
+            while not done.wait(HEARTBEAT):
+                log(
+                    f"still deriving the chain {chain.key}: {time.perf_counter() - t:.0f} s "
+                    f"so far, of about {_about(expected)}"
+                )
+
+        beat = threading.Thread(target=heartbeat, name="derivation heartbeat", daemon=True)
+        beat.start()
         try:
             generate_chain(folder, chain, log=lambda *a: None)
         except Exception as exc:
             raise ParameterError(
                 f"the chain {chain.key} could not be derived: {type(exc).__name__}: {exc}"
             ) from exc
+        finally:
+            done.set()
+            beat.join()
         log(f"built the kernels of the chain {chain.key} in {time.perf_counter() - t:.1f} s")
 
 
@@ -115,12 +177,11 @@ def chain_module(chain: Chain, log=None):
     module
         With the kernels and ``N_COORDINATES``, ``COORDINATES``, ``CONSTANTS``, ``CHAIN``.
     """
-    N = chain.dissertation_modes()
-    if N is not None and not chain.stiffening:
+    N = _shipped_modes(chain)
+    if N is not None:
         from spacerobot import generated
 
-        if N in generated.SHIPPED_MODES:
-            return generated.load(N)
+        return generated.load(N)
     if chain.key in _LOADED:
         return _LOADED[chain.key]
     folder = chain_folder(chain)
