@@ -594,8 +594,9 @@ def _materialise(case, tmp_path):
     return [str(path), *argv], None if case.argv else str(path)
 
 
-class _Reached(Exception):
-    """A case got past validation, to the run itself."""
+class _Reached(BaseException):
+    """A case got past validation, to the run itself (a BaseException: the commands turn
+    any Exception into a one-line report of an unexpected error)."""
 
 
 @pytest.fixture
@@ -709,7 +710,7 @@ def test_end_to_end(argv, words, tmp_path):
 @pytest.mark.parametrize(
     "argv, words",
     [
-        (["--modes", "9"], ["n_modes = 9", "1..8"]),
+        (["--modes", "9"], ["--modes = 9", "1..8"]),
         (["--modes", "x"], ["--modes", "'x'", "integer"]),
     ],
 )

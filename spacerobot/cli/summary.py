@@ -55,7 +55,8 @@ def main(argv=None):
     ap = Parser(
         prog="python -m spacerobot",
         description=__doc__.splitlines()[0],
-        expected="the options of --help",
+        expected="a command (convergence, spatial, spinup, stiffening, warmup) or the options "
+        "of --help",
     )
     ap.add_argument("--modes", type=count, default=None, help="modes per arm (default 5)")
     ap.add_argument(
@@ -69,7 +70,11 @@ def main(argv=None):
 
 
 def _main(args):
+    from spacerobot.model.parameters import check_n_modes
+
     t = time.perf_counter()
+    if args.modes is not None:
+        check_n_modes(args.modes, "--modes")
     if args.robot is not None:
         robot = Robot(n_modes=args.modes, description=args.robot)
     else:
