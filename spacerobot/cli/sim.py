@@ -20,9 +20,11 @@ from pathlib import Path
 
 from spacerobot.cli.common import (
     Parser,
+    add_limits,
     count,
+    limits_of,
+    output_folder,
     parse_value,
-    positive_number,
     run_reporting_errors,
 )
 from spacerobot.cli.progress import Compiling, Progress
@@ -210,7 +212,10 @@ def _build_parser():
         help="override any scenario value, e.g. tracking.beta=10",
     )
     ap.add_argument(
-        "--out", metavar="DIR", help="output folder (default runs/<scenario>-<UTC time>/)"
+        "--out",
+        type=output_folder,
+        metavar="DIR",
+        help="output folder (default runs/<scenario>-<UTC time>/)",
     )
     ap.add_argument("--no-plots", action="store_true")
     ap.add_argument("--animate", action="store_true", help="also write animation.gif")
@@ -222,18 +227,7 @@ def _build_parser():
         "loop and the measured-acceleration loop gain at these times [s] "
         "(diagnosis.json)",
     )
-    ap.add_argument(
-        "--max-memory",
-        type=positive_number("GiB"),
-        metavar="GB",
-        help="memory a run's logs may take, in GiB (default half the machine's)",
-    )
-    ap.add_argument(
-        "--max-hours",
-        type=positive_number("hours"),
-        metavar="H",
-        help="estimated run time a run may take [h] (default 24)",
-    )
+    add_limits(ap)
     ap.add_argument(
         "--dry-run",
         action="store_true",
@@ -255,15 +249,6 @@ def _check_flags(args):
             f"{flag} with --diagnose: expected --diagnose alone (it writes diagnosis.json "
             "and runs no simulation to plot)"
         )
-
-
-def _limits(args):
-    from spacerobot.simulation.limits import RunLimits
-
-    return RunLimits(
-        memory_bytes=None if args.max_memory is None else args.max_memory * 2**30,
-        run_time_s=None if args.max_hours is None else args.max_hours * 3600.0,
-    )
 
 
 def _overrides(args):
@@ -290,24 +275,20 @@ def _overrides(args):
     return out
 
 
-def _check_actuators(sc, source, models):
+def _check_actuators(sc, source):
     """ScenarioError, before any run, if the run needs F = G^-1 Q and G is singular.
 
     Both chapters' runs need G^-1 (Chapter 4 unless ``vibration.law = "none"``);
-    with the default actuators and n_modes = 2, G is singular (``Parameters``).
-    `models` caches the check per robot.
+    with the default actuators and n_modes = 2, G is singular (``Parameters``). The rule is
+    the description's (``Description.singular_actuators``: G's block of a flexible link
+    singular), so the check builds nothing.
     """
     if not isinstance(sc, KnownScenario) and sc.vibration.law == "none":
         return
-    from spacerobot.model.description import SINGULAR_G
-
-    if sc.robot not in models:
-        from spacerobot.simulation.simulator import model_of
-
-        models[sc.robot] = model_of(sc.robot).G_condition
-    condition = models[sc.robot]
-    if condition < SINGULAR_G:
+    singular = sc.robot.singular_actuators()
+    if not singular:
         return
+    condition = max(c for _, c in singular)
     r = sc.robot
     if not r.preset:
         shown = ", ".join(
@@ -380,8 +361,6 @@ def _main(args):
             "no scenario given: expected a scenario name (see --list), a scenario "
             "file or --config FILE"
         )
-    if args.out and Path(args.out).exists() and not Path(args.out).is_dir():
-        raise ScenarioError(f"--out {args.out}: is a file: expected a folder for the outputs")
     overrides = _overrides(args)
     origins = _origins(args)
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
@@ -444,16 +423,21 @@ def _main(args):
             or getattr(getattr(sc, "tracking", None), "redundancy", "") == "bang-bang"
             else 1
         )
+    from spacerobot.simulation.limits import check_size
     from spacerobot.simulation.run import prepare
 
-    models, limits, prepared = {}, _limits(args), {}
+    limits, prepared = limits_of(args), {}
     for label, sc, _, _ in runs:
-        _check_actuators(sc, source if len(runs) == 1 else sc.name, models)
+        where = source if len(runs) == 1 else sc.name
+        _check_actuators(sc, where)
         if not isinstance(sc, KnownScenario) and not args.diagnose:
             try:
-                prepared[label] = prepare(sc, limits)  # checked and built once, run later
+                if args.dry_run and _derives(sc):
+                    check_size(sc, limits)  # builds nothing; the run checks the rest
+                else:
+                    prepared[label] = prepare(sc, limits)  # checked and built once, run later
             except ParameterError as exc:
-                raise ParameterError(f"{source if len(runs) == 1 else sc.name}: {exc}") from None
+                raise ParameterError(f"{where}: {exc}") from None
     if args.animate:
         for _, sc, _, _ in runs:
             r = getattr(sc, "robot", None)
@@ -500,8 +484,17 @@ def warm_up(runs, compiling):
     warmup.ensure(parts, report=compiling.report, progress=compiling.progress)
 
 
+def _derives(sc):
+    """Whether a run of `sc` derives the kernels of a chain first (its robot's or plant's)."""
+    from spacerobot.simulation import warmup
+    from spacerobot.studies.known_scenario import compile_parts_of as parts_of
+
+    return bool(warmup.derivations(parts_of(sc)))
+
+
 def _dry_run(runs):
-    """``--dry-run``: each run checked and listed, with what it would compile; nothing run."""
+    """``--dry-run``: each run checked and listed, with what it would derive and compile;
+    nothing built, compiled or run."""
     from spacerobot.simulation import warmup
     from spacerobot.studies.known_scenario import compile_parts_of as parts_of
 
@@ -509,12 +502,18 @@ def _dry_run(runs):
     for label, sc, out, _ in runs:
         print(f"{label}: {sc.name}, outputs into {out}")
         parts += parts_of(sc)
+    derived = warmup.derivations(parts)
+    for key, seconds in derived.items():
+        print(
+            f"would derive first: the kernels of the chain {key} (about {seconds:.0f} s on a "
+            "2-core machine; the initial energy is checked once they are built)"
+        )
     todo = warmup.pending(parts)
     if todo:
         seconds, source = warmup.estimate(todo, warmup.workers_for(todo))
         print(
             f"would compile first: {', '.join(p.key for p in todo)} (about {seconds:.0f} s on "
-            f"{source})"
+            f"{source}{', with the derivations' if derived else ''})"
         )
     else:
         print("compiled code: all in the cache")

@@ -38,6 +38,7 @@ __all__ = [
     "pending",
     "compile_part",
     "estimate",
+    "derivations",
 ]
 
 #: Seconds each kind of part takes to compile on the project's 2-core machine, two parts at a
@@ -230,14 +231,36 @@ def _record(times):
         os.replace(tmp, path)
 
 
+def derivations(parts):
+    """{chain key: estimated seconds} of the chains whose kernels the first use of `parts`
+    derives (``spacerobot.model.build``): those of its kernels parts neither shipped nor
+    built yet. Reads the file system only."""
+    from spacerobot.model import build
+
+    out = {}
+    for p in _unique(parts):
+        if p.kind == "kernels":
+            chain = p.args[0].chain
+            if build.needs_derivation(chain):
+                out[chain.key] = build.derivation_seconds(chain)
+    return out
+
+
 def estimate(parts, workers):
     """(seconds, source): the wall time to compile `parts` on `workers` processes.
 
     Each part's time is the one last measured on this machine for its kind, else
-    :data:`ESTIMATES`; the parts go longest first to the least loaded process.
+    :data:`ESTIMATES`, plus the derivation of its chain where its first use derives one
+    (`derivations`); the parts go longest first to the least loaded process.
     """
     measured = _measured()
-    times = sorted((measured.get(p.kind, ESTIMATES.get(p.kind, 20.0)) for p in parts), reverse=True)
+    derived = derivations(parts)
+
+    def seconds(p):
+        extra = derived.get(p.args[0].chain.key, 0.0) if p.kind == "kernels" else 0.0
+        return measured.get(p.kind, ESTIMATES.get(p.kind, 20.0)) + extra
+
+    times = sorted((seconds(p) for p in parts), reverse=True)
     loads = [0.0] * max(1, workers)
     for t in times:
         loads[loads.index(min(loads))] += t
@@ -304,9 +327,11 @@ def ensure(parts, report=None, progress=None, heartbeat=10.0, parallel=True):
     folder = _stamp_folder()
     where = f"; cached in {folder.parent}" if folder is not None else ""
     how = f"{workers} processes" if workers > 1 else "1 process"
+    derived = derivations(todo)
+    first = f"deriving the chain {', '.join(derived)} first; " if derived else ""
     say(
-        f"compiling {_listing(todo)} (first use; about {_duration(seconds)} on {source}, "
-        f"{how}){where}"
+        f"compiling {_listing(todo)} (first use; {first}about {_duration(seconds)} on "
+        f"{source}, {how}){where}"
     )
     if progress:
         progress(0, len(todo))

@@ -160,12 +160,17 @@ def load_any(name_or_path):
 
 def compile_parts_of(scenario):
     """The compiled parts a run of `scenario` needs (``spacerobot.simulation.warmup``):
-    Chapter 4's closed loop, or the known-target study's planner, design and check."""
+    Chapter 4's closed loop with the kernels of the controller's robot and, under a
+    ``[plant]`` mismatch, of the plant's, or the known-target study's planner, design and
+    check. Listing them builds nothing."""
     if isinstance(scenario, KnownScenario):
         return compile_parts(scenario)
     from spacerobot.simulation.warmup import loop_parts
 
-    return loop_parts(scenario.robot)
+    parts = loop_parts(scenario.robot)
+    if not scenario.plant.matches:
+        parts += loop_parts(scenario.plant.plant_of(scenario.robot))
+    return parts
 
 
 def compile_parts(sc: KnownScenario):
