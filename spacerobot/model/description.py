@@ -214,7 +214,8 @@ class LinkBody:
     @property
     def I(self):  # noqa: E743
         """Moment of inertia about the joint [kg m^2] (``m L^2 / 3`` for a flexible link)."""
-        return self.mass * self.length**2 / 3 if self.flexible else self.inertia
+        # L * L, not L**2: a length of 1e200 gives inf (refused by the model), not OverflowError
+        return self.mass * self.length * self.length / 3 if self.flexible else self.inertia
 
     def actuator_positions(self):
         """The actuator abscissae (Eq. 2.16), ``j L / N`` by default (docs/model.md §4)."""

@@ -232,7 +232,9 @@ def shape(k, x, L, derivative=0):
     if d % 4 in (2, 3):
         trig = -trig  # t_2 = -t_0, t_3 = -t_1
 
-    result = (lam / L) ** d * (hyperbolic + trig)
+    # a float64 power: (lam / L)^d beyond the floats is inf (refused by the model that reads
+    # it, naming the link), where a Python float raises OverflowError
+    result = np.float64(lam / L) ** d * (hyperbolic + trig)
     return result[()]  # a numpy scalar for scalar x, like a ufunc
 
 
@@ -286,11 +288,12 @@ def shape_functions(n_modes, x, L, derivative=0, family="quasi-comparison"):
 FAMILIES = ("quasi-comparison", "clamped-free", "orthonormal")
 
 
-def check_family(family):
-    """Return `family` if it is one of `FAMILIES`, else raise ParameterError naming it."""
+def check_family(family, name="shapes"):
+    """Return `family` if it is one of `FAMILIES`, else raise ParameterError naming it
+    (as `name`)."""
     if not isinstance(family, str) or family not in FAMILIES:
         raise ParameterError(
-            f"shapes = {family!r}: expected one of {', '.join(repr(f) for f in FAMILIES)}"
+            f"{name} = {family!r}: expected one of {', '.join(repr(f) for f in FAMILIES)}"
         )
     return family
 

@@ -11,11 +11,14 @@ workspace (``spacerobot.simulation.workspace``).
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from spacerobot.errors import ParameterError
 from spacerobot.model import kernels as _kernels
 from spacerobot.model.description import SINGULAR_G, as_description
+from spacerobot.model.kinds import check_rest_mass
 from spacerobot.model.protocol import Described
 
 __all__ = ["Model", "Workspace"]
@@ -63,17 +66,55 @@ class Model(Described):
         self.integrals = description.integrals()
         self.arms = tuple(self.integrals.values())
         self.p = description.constant_vector(k.constants, self.integrals)
+        self._check_constants(k.constants)
         # K and G are constant: evaluated once, by the generated Python (compiling them would
-        # add about 4 s to a cold start for one call each)
+        # add about 4 s to a cold start for one call each); M at rest checked the same way
         self.K = np.zeros((self.n, self.n))
         k.stiffness_matrix.py_func(self.p, self.K)
         self.G = np.zeros((self.n, self.n))
         k.input_matrix.py_func(self.p, self.G)
+        M = np.zeros((self.n, self.n))
+        with np.errstate(all="ignore"):
+            k.mass_matrix.py_func(self.zero_configuration(), self.p, M)
+        check_rest_mass(self, M)
         # With the default actuators and N = 2, G is singular: phi_2 (clamped-
         # clamped) has zero slope at L/2 and at L. Then F = G^-1 Q is undefined.
         cond = np.linalg.cond(self.G)
         self.G_inv = np.linalg.inv(self.G) if cond < SINGULAR_G else None
         self.G_condition = cond
+
+    def _check_constants(self, names):
+        """ParameterError naming the body whose derived constant (a moment of inertia, a
+        modal integral, a stiffness) is not finite."""
+        bad = ~np.isfinite(self.p)
+        if not bad.any():
+            return
+        j = int(bad.argmax())
+        digits = re.match(r"[A-Za-z]+?(\d+)", names[j])
+        i = int(digits.group(1)) if digits else 0
+        body = self.body_of(0 if i == 0 else 2 + i)  # the base, or link i's joint angle
+        raise ParameterError(
+            f"{self.description.source or self.description.name}: {body}: the kernels' "
+            f"constant {names[j]} = {self.p[j]}: expected values whose derived quantities "
+            "(moments of inertia, modal integrals, stiffnesses) are finite"
+        )
+
+    def body_of(self, k):
+        """The body of coordinate k and its inputs, for messages: the base (x0, y0, th0),
+        the link a joint angle turns (and what it carries), the link a mode deforms."""
+        d, nr = self.description, self.n_rigid
+        if k < 3:
+            b = d.base
+            return (f"base (mass = {b.mass!r}, inertia = {b.inertia!r}, first_moment = "
+                    f"{list(b.first_moment)!r})")  # fmt: skip
+        if k < nr:
+            i = k - 2
+        else:
+            i = next(i for i, sl in self.chain.elastic_slices().items() if sl.start <= k < sl.stop)
+        lk = d.links[i - 1]
+        keys = ("mass", "length", "EI") if lk.flexible else ("mass", "length", "inertia")
+        shown = ", ".join(f"{key} = {getattr(lk, key)!r}" for key in keys)
+        return f"link {lk.name or i!r} ({shown})"
 
     @property
     def modes(self):

@@ -407,6 +407,8 @@ class Robot(Described):
             description = description.with_modes(n_modes)
         self.model = build_model(description)
         self.data = self.model.create_data()
+        if spatial:  # the planar Model checks its own, by the generated Python
+            self.model.check_rest_mass(self.data)
         self._kind = (_Spatial if spatial else _Planar)(self.model, self.data)
 
     @classmethod

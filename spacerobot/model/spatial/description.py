@@ -174,10 +174,11 @@ class Joint:
 
     def __post_init__(self):
         a = np.array(_vector3(self.axis, "joint.axis"))
-        norm = float(np.linalg.norm(a))
-        if norm < 1e-12:
+        scale = float(np.abs(a).max())
+        if scale == 0.0:
             raise ParameterError(f"joint.axis = {self.axis!r}: expected a nonzero vector")
-        object.__setattr__(self, "axis", tuple(float(x) for x in a / norm))
+        a = a / scale  # first: |a| of [1e200, 0, 0] or [1e-200, 0, 0] over- or underflows
+        object.__setattr__(self, "axis", tuple(float(x) for x in a / np.linalg.norm(a)))
         if self.position is not None:
             object.__setattr__(self, "position", _vector3(self.position, "joint.position"))
         object.__setattr__(self, "rpy", _vector3(self.rpy, "joint.rpy"))

@@ -21,6 +21,7 @@ from collections import namedtuple
 
 import numpy as np
 
+from spacerobot.errors import ParameterError
 from spacerobot.model.modes import (
     QUADRATURE_NODES,
     default_actuators,
@@ -30,7 +31,74 @@ from spacerobot.model.modes import (
 from spacerobot.model.protocol import Described
 from spacerobot.model.spatial.description import SpatialDescription, load_spatial
 
-__all__ = ["Arrays", "SpatialModel", "beam_integrals", "torsion_shapes"]
+__all__ = ["Arrays", "SpatialModel", "beam_integrals", "torsion_shapes", "FASTEST_MODE"]
+
+#: The fastest clamped mode a flexible link may have [rad/s]: RK4 resolves it with steps
+#: of 0.5 / FASTEST_MODE = 5 ns, 2e5 steps a millisecond (``spacerobot.studies.spatial``'s
+#: omega h = 0.5). Real links' modes are far below (a steel rod of 10 cm: 6e5 rad/s at
+#: mode 8); beyond it a description asks for more steps than any run can take.
+FASTEST_MODE = 1e8
+
+
+def _given(lk, keys):
+    """``"key = value, ..."`` of a link's inputs (``"bending_y.EI"`` reads a plane's)."""
+    shown = []
+    for key in keys:
+        obj, _, attr = key.rpartition(".")
+        holder = getattr(lk, obj) if obj else lk
+        if holder is not None and getattr(holder, attr, None) is not None:
+            value = getattr(holder, attr)
+            value = value.tolist() if isinstance(value, np.ndarray) else value
+            value = list(value) if isinstance(value, tuple) else value
+            shown.append(f"{key} = {value!r}")
+    return ", ".join(shown)
+
+
+def _check_finite(who, values):
+    """ParameterError naming `who` (the body and its inputs) when a derived array of
+    `values` ({what: array}) is not finite."""
+    for what, a in values.items():
+        a = np.asarray(a, dtype=np.float64)
+        if not np.isfinite(a).all():
+            bad = a[~np.isfinite(a)].flat[0]
+            raise ParameterError(
+                f"{who}: its {what} holds {bad}: expected values whose derived quantities "
+                "(integrals, inertias, stiffnesses) are finite"
+            )
+
+
+def _link_keys(lk):
+    if lk.flexible:
+        return ("mass", "length", "bending_y.EI", "bending_z.EI", "torsion.GJ",
+                "torsion.inertia")  # fmt: skip
+    return ("mass", "length", "centre", "inertia")
+
+
+def _check_link(lk, i, values, B=None):
+    """A link's derived quantities (`values`, {what: array}) finite and, with `B` (its
+    `beam_integrals`), its fastest clamped mode resolvable (`FASTEST_MODE`)."""
+    import scipy.linalg
+
+    who = f"link {lk.name or i!r} ({_given(lk, _link_keys(lk))})"
+    _check_finite(who, values)
+    if B is None:
+        return
+    e = B["mode"][:, 3:]  # each mode's direction: mu pairs the planes, e_k . e_l parts them
+    try:
+        mass = B["mu"] * (e @ e.T) + B["jj"]
+        w = float(np.sqrt(scipy.linalg.eigvalsh(B["K"], mass).max()))
+    except np.linalg.LinAlgError:
+        raise ParameterError(
+            f"{who}: its modal mass matrix is not positive definite: expected a mass and "
+            "length whose modes have mass"
+        ) from None
+    if not w <= FASTEST_MODE:
+        raise ParameterError(
+            f"{who}: its fastest clamped mode is {w:.3g} rad/s, which RK4 resolves only with "
+            f"steps of 0.5 / w = {0.5 / w:.3g} s ({w * 1e-3 / 0.5:.3g} a millisecond): expected "
+            f"modes up to {FASTEST_MODE:.0e} rad/s (a stiffness, mass or length of a real link)"
+        )
+
 
 #: The arrays of the compiled recursion (see `SpatialModel`).
 Arrays = namedtuple(
@@ -184,6 +252,13 @@ class SpatialModel(Described):
     def __init__(self, description):
         if not isinstance(description, SpatialDescription):
             description = load_spatial(description)
+        try:
+            self._build(description)
+        except ParameterError as exc:  # a derived quantity: the file named first
+            where = description.source or description.name
+            raise ParameterError(f"{where}: {exc}" if where else str(exc)) from None
+
+    def _build(self, description):
         self.description = d = description
         L = d.n_links
         self.n_links, self.n_elastic, self.nq, self.nv = L, d.n_elastic, d.nq, d.nv
@@ -202,7 +277,13 @@ class SpatialModel(Described):
         jj = np.zeros((ne, ne))
         K = np.zeros((ne, ne))
         b = d.base
-        rigid[0] = _rigid_about_origin(b.mass, b.centre, b.inertia)
+        with np.errstate(all="ignore"):  # refused below, naming the base
+            rigid[0] = _rigid_about_origin(b.mass, b.centre, b.inertia)
+        _check_finite(
+            f"base (mass = {b.mass!r}, centre = {list(b.centre)!r}, inertia = "
+            f"{b.inertia.tolist()!r})",
+            {"inertia about its origin": rigid[0]},
+        )
         piezo = []
         k0 = 0
         for i, lk in enumerate(d.links, start=1):
@@ -216,7 +297,14 @@ class SpatialModel(Described):
             axis[i] = lk.joint.axis
             start[i] = k0
             if lk.flexible:
-                B = beam_integrals(lk)
+                with np.errstate(all="ignore"):  # refused below, naming the link
+                    B = beam_integrals(lk)
+                _check_link(lk, i, {
+                    "rigid integrals": B["rigid"], "modal integrals": B["mode"],
+                    "mass matrix": B["mu"], "torsion inertia": B["jj"], "stiffness": B["K"],
+                    "tip values": B["tip_deflection"], "tip rotations": B["tip_rotation"],
+                    "actuator columns": B["actuators"],
+                }, B)  # fmt: skip
                 n = lk.n_modes
                 sl = slice(k0, k0 + n)
                 rigid[i] = B["rigid"]
@@ -228,10 +316,19 @@ class SpatialModel(Described):
                 piezo.append(cols)
                 k0 += n
             else:
-                rigid[i] = _rigid_about_origin(lk.mass, lk.centre, lk.inertia)
+                with np.errstate(all="ignore"):
+                    rigid[i] = _rigid_about_origin(lk.mass, lk.centre, lk.inertia)
+                _check_link(lk, i, {"inertia about its joint": rigid[i]})
                 if i == L and d.payload is not None:
                     p = d.payload
-                    rigid[i] += _rigid_about_origin(p.mass, (lk.length, 0.0, 0.0), p.inertia)
+                    with np.errstate(all="ignore"):
+                        carried = _rigid_about_origin(p.mass, (lk.length, 0.0, 0.0), p.inertia)
+                    _check_finite(
+                        f"payload (mass = {p.mass!r}, inertia = {p.inertia.tolist()!r}) at the "
+                        f"far end of link {lk.name or i!r} (length = {lk.length!r})",
+                        {"inertia about the link's joint": carried},
+                    )
+                    rigid[i] += carried
         last = d.links[-1]
         parent_flexible[L + 1] = int(last.flexible)
         position[L + 1] = (last.length, 0.0, 0.0) if d.output is None else d.output
@@ -256,6 +353,39 @@ class SpatialModel(Described):
     def n_rigid(self):
         """Generalized speeds of the rigid motion: 6 of the base and one per joint."""
         return 6 + self.n_links
+
+    def body_of(self, k):
+        """The body of speed k and its inputs, for messages: the base's six, the link a
+        joint turns (and what it carries), the link an elastic coordinate deforms."""
+        d, nr = self.description, self.n_rigid
+        if k < 6:
+            b = d.base
+            return (f"base (mass = {b.mass!r}, centre = {list(b.centre)!r}, inertia = "
+                    f"{b.inertia.tolist()!r})")  # fmt: skip
+        if k < nr:
+            i = k - 5
+        else:
+            e = k - nr
+            i = next(
+                i
+                for i in range(1, self.n_links + 1)
+                if self.arrays.start[i] <= e < self.arrays.start[i] + self.arrays.count[i]
+            )
+        lk = d.links[i - 1]
+        return f"link {lk.name or i!r} ({_given(lk, _link_keys(lk))})"
+
+    def check_rest_mass(self, data):
+        """`spacerobot.model.kinds.check_rest_mass` of M at the zero configuration, by the
+        compiled recursion in `data` (the facade's buffers), once per model."""
+        if getattr(self, "_rest_checked", False):
+            return
+        from spacerobot.model.kinds import check_rest_mass
+        from spacerobot.model.spatial import dynamics
+
+        with np.errstate(all="ignore"):
+            dynamics.mass_and_bias(self.zero_configuration(), np.zeros(self.nv), self.arrays, data)
+        check_rest_mass(self, data.M)
+        self._rest_checked = True
 
     def create_data(self):
         """New buffers for the recursion (``spacerobot.model.spatial.dynamics.workspace``)."""
