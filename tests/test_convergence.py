@@ -321,11 +321,9 @@ def test_command_line(tmp_path, capsys):
     )
     out = capsys.readouterr().out
     assert "| clamped-free | 2 |" in out and (tmp_path / cv.TABLE).exists()
-    with pytest.raises(SystemExit) as exc:
-        main(["--out", str(tmp_path), "--modes", "9"])
-    assert exc.value.code == 2
+    assert main(["--out", str(tmp_path), "--modes", "9"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["error: modes: N = 9: expected an int in 1..8"]
+    assert err == ["error: --modes: N = 9: expected an int in 1..8"]
 
 
 @pytest.mark.parametrize(

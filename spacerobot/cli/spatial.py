@@ -3,36 +3,77 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
+
+from spacerobot.cli.common import (
+    Parser,
+    add_limits,
+    limits_of,
+    nonnegative_number,
+    output_folder,
+    positive_number,
+    run_reporting_errors,
+)
 
 __all__ = ["main"]
 
 
 def main(argv=None):
     """Run the example, print one line per file written, exit 1 if the run failed."""
-    from spacerobot.cli.common import run_reporting_errors
     from spacerobot.studies.spatial import EXAMPLES
 
-    ap = argparse.ArgumentParser(
+    ap = Parser(
         prog="python -m spacerobot spatial",
         description="A spatial robot held in a pose by a joint-space PD with piezo damping.",
+        expected="one example and the options of --help",
     )
     ap.add_argument("example", choices=sorted(EXAMPLES), help="the shipped example")
-    ap.add_argument("--out", required=True, help="folder for results, figures and animation")
-    ap.add_argument("--duration", type=float, default=None, help="seconds (default the example's)")
-    ap.add_argument("--piezo", type=float, default=None, help="piezo gain (0: no damping)")
+    ap.add_argument(
+        "--out",
+        required=True,
+        type=output_folder,
+        help="folder for results, figures and animation",
+    )
+    ap.add_argument(
+        "--duration",
+        type=positive_number("seconds"),
+        default=None,
+        help="seconds (default the example's)",
+    )
+    ap.add_argument(
+        "--piezo",
+        type=nonnegative_number("N m s"),
+        default=None,
+        help="piezo gain (0: no damping)",
+    )
     ap.add_argument("--no-plots", action="store_true", help="results only")
     ap.add_argument("--no-animation", action="store_true", help="no GIF (it takes a while)")
+    add_limits(ap)
+    ap.add_argument("--debug", action="store_true", help="show tracebacks")
     args = ap.parse_args(argv)
-    return run_reporting_errors(lambda: _run(args))
+    return run_reporting_errors(lambda: _run(args), args.debug)
+
+
+def _check(args):
+    """The run's estimate against the limits, before it starts (one line: what it does)."""
+    from spacerobot.simulation.limits import duration_text
+    from spacerobot.studies.spatial import EXAMPLES, check_example
+
+    names = ("--duration" if args.duration is not None else "duration", "dt")
+    seconds = check_example(args.example, args.duration, limits_of(args), names)
+    duration = EXAMPLES[args.example].duration if args.duration is None else args.duration
+    print(
+        f"{args.example}: {duration:g} s of the closed loop (about {duration_text(seconds)})",
+        flush=True,
+    )
 
 
 def _run(args):
     from spacerobot.studies.spatial import EXAMPLES, run_example
 
+    _check(args)
     ex = EXAMPLES[args.example]
     robot, result = run_example(args.example, args.duration, args.piezo)
     out = Path(args.out)

@@ -3,42 +3,65 @@ table printed, the table and the figure written (``spacerobot.studies.spinup``).
 
 from __future__ import annotations
 
-import argparse
 import time
-from pathlib import Path
 
-from spacerobot.errors import SolverError
+from spacerobot.cli.common import (
+    Parser,
+    add_limits,
+    announce_derivations,
+    count,
+    limits_of,
+    output_folder,
+    run_reporting_errors,
+)
 
 __all__ = ["main"]
 
 
 def main(argv=None):
     """Run the benchmark, print its table, write spinup.md and spinup.png into --out."""
-    from spacerobot.plots.spinup import write_spinup_figure
-    from spacerobot.simulation.results import write_text
-    from spacerobot.studies import spinup
-
-    ap = argparse.ArgumentParser(
+    ap = Parser(
         prog="python -m spacerobot spinup",
         description="The spin-up of a cantilever beam (Kane, Ryan and Banerjee 1987): the "
         "assumed-modes model with and without the stiffening against an ANCF reference.",
+        expected="the options of --help",
     )
-    ap.add_argument("--out", required=True, help="folder for spinup.md and spinup.png")
-    ap.add_argument("--modes", type=int, default=5, help="N of the beam (default 5)")
-    ap.add_argument("--elements", type=int, default=10, help="reference elements (default 10)")
+    ap.add_argument(
+        "--out", required=True, type=output_folder, help="folder for spinup.md and spinup.png"
+    )
+    ap.add_argument("--modes", type=count, default=5, help="N of the beam (default 5)")
+    ap.add_argument("--elements", type=count, default=10, help="reference elements (default 10)")
     ap.add_argument(
         "--convergence",
         action="store_true",
         help="also the references of 10 and 20 elements and the model at N = 3, 5, 8 (10 s)",
     )
+    add_limits(ap, "the reference's matrices")
+    ap.add_argument("--debug", action="store_true", help="show tracebacks")
     args = ap.parse_args(argv)
+    return run_reporting_errors(lambda: _main(args), args.debug)
+
+
+def _main(args):
+    from spacerobot.plots.spinup import write_spinup_figure
+    from spacerobot.simulation.limits import duration_text
+    from spacerobot.simulation.results import write_text
+    from spacerobot.studies import spinup
+
+    _, seconds = spinup.check_study(
+        args.modes, args.elements, limits=limits_of(args), names=("--modes", "--elements")
+    )
+    print(
+        f"spin-up: the reference of {args.elements} ANCF elements (about "
+        f"{duration_text(seconds)}) and the model at N = {args.modes}",
+        flush=True,
+    )
+    modes = dict.fromkeys((args.modes, *(spinup.CONVERGENCE_MODES if args.convergence else ())))
+    announce_derivations(
+        "spin-up", [spinup.hub_beam(n_modes=N, stiffening=s) for N in modes for s in (True, False)]
+    )
     start = time.perf_counter()
-    try:
-        study = spinup.spinup_study(n_modes=args.modes, elements=args.elements)
-    except ValueError as exc:  # ParameterError: one line, no traceback
-        ap.exit(2, f"error: {exc}\n")
-    except SolverError as exc:
-        ap.exit(1, f"error: {exc}\n")
+    study = spinup.spinup_study(n_modes=args.modes, elements=args.elements)
     worst, peak = study.max_difference()
     text = (
         f"{study.table()}\n\nmax |stiffened - reference| = {worst:.2e} m "
@@ -53,8 +76,7 @@ def main(argv=None):
             + "\n"
         )
     print(text, end="")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = args.out
     write_text(out / "spinup.md", text)
     print(f"wrote {out / 'spinup.md'}")
     print(f"wrote {write_spinup_figure(study, out / 'spinup.png')}")

@@ -89,6 +89,7 @@ from scipy.optimize import brentq
 
 from spacerobot.errors import (
     ParameterError,
+    ScenarioError,
     SolverError,
     check_count,
     check_positive,
@@ -118,6 +119,8 @@ __all__ = [
     "richardson",
     "Reference",
     "finite_element_reference",
+    "check_reference",
+    "reference_estimate",
     "response_errors",
     "single_flexible_tip_mass",
     "modal_case",
@@ -819,8 +822,68 @@ class Reference:
     response_change_coarse: dict
 
 
+#: Seconds of the reference of a robot whose finest mesh has n coordinates: ``a n^3 + b n``
+#: (the SVDs of the three meshes, the assembly and the responses), measured on the
+#: project's 2-core machine (one-flexible-arm at 320 and 640 elements: 2.5 and 7.1 s).
+_REFERENCE_COST = (3.4e-9, 2e-3)
+
+#: Dense n x n arrays the reference holds at once (M, K, the strain factor, the SVD's).
+_REFERENCE_ARRAYS = 8
+
+
+def _mesh_size(description, elements):
+    """n of the E-element model of `description`: its rigid coordinates, 2 E a flexible link."""
+    flexible = sum(lk.flexible for lk in description.links)
+    return description.n_rigid + 2 * elements * flexible
+
+
+def reference_estimate(description, elements):
+    """(bytes, seconds) `finite_element_reference` needs with `elements` elements."""
+    n = float(_mesh_size(description, elements))
+    a, b = _REFERENCE_COST
+    return _REFERENCE_ARRAYS * 8 * n * n, a * n**3 + b * n
+
+
+def check_reference(description, elements=None, count=FREQUENCIES, limits=None, name="elements"):
+    """E, the reference's elements per flexible link, checked before any work.
+
+    E is a multiple of 4 (the meshes E/4, E/2 and E); the coarsest mesh has at least
+    `count` elastic coordinates (the frequencies compared, 2 E/4 per flexible link); and
+    its estimate (`reference_estimate`) is within `limits`
+    (``spacerobot.simulation.limits.check_budget``). `name` names E in the messages.
+
+    Raises
+    ------
+    ParameterError
+    """
+    from spacerobot.simulation.limits import check_budget
+
+    E = REFERENCE_ELEMENTS if elements is None else check_count(elements, name)
+    if E % 4 or E < 4:
+        raise ParameterError(f"{name} = {E!r}: expected a multiple of 4 (E/4, E/2 and E)")
+    flexible = sum(lk.flexible for lk in description.links)
+    if not flexible:
+        raise ParameterError(
+            f"robot {description.name!r}: no flexible link: expected a robot with a flexible "
+            "link for the finite-element reference"
+        )
+    if 2 * (E // 4) * flexible < count:
+        least = 4 * math.ceil(count / (2 * flexible))
+        raise ParameterError(
+            f"{name} = {E!r}: the coarsest mesh, E/4 = {E // 4} elements on each of the "
+            f"{flexible} flexible links of {description.name or 'the robot'!r}, has "
+            f"{2 * (E // 4) * flexible} elastic coordinates, fewer than the {count} "
+            f"frequencies compared: expected at least {least} elements"
+        )
+    memory, seconds = reference_estimate(description, E)
+    n = _mesh_size(description, E)
+    what = f"{name} = {E}: the reference of {description.name or 'the robot'!r} (n = {n})"
+    check_budget(memory, seconds, limits, f"{what}: its matrices", what)
+    return E
+
+
 def finite_element_reference(
-    description, elements=None, count=FREQUENCIES, manoeuvres=None, angles=None
+    description, elements=None, count=FREQUENCIES, manoeuvres=None, angles=None, limits=None
 ):
     """The reference of the study: cubic Hermite elements at E/4, E/2 and E per flexible link.
 
@@ -834,15 +897,15 @@ def finite_element_reference(
     manoeuvres : sequence of Manoeuvre, optional
         `MANOEUVRES` by default.
     angles : (L + 1,) array_like, optional
+    limits : RunLimits, optional
+        Its estimate is checked against them first (`check_reference`).
 
     Returns
     -------
     Reference
     """
-    E = REFERENCE_ELEMENTS if elements is None else check_count(elements, "elements")
-    if E % 4 or E < 4:
-        raise ParameterError(f"elements = {E!r}: expected a multiple of 4 (E/4, E/2 and E)")
     count = check_count(count, "count")
+    E = check_reference(description, elements, count, limits)
     manoeuvres = _check_manoeuvres(manoeuvres)
     meshes = (E // 4, E // 2, E)
     models = {e: reference_model(description, e, angles) for e in meshes}
@@ -1030,13 +1093,20 @@ HISTORY_MODES, HISTORY_STEP, HISTORY_DIGITS = 1, 0.02, 6
 
 
 def study_robot(
-    robot, modes, families, elements=None, manoeuvres=None, angles=None, count=FREQUENCIES
+    robot,
+    modes,
+    families,
+    elements=None,
+    manoeuvres=None,
+    angles=None,
+    count=FREQUENCIES,
+    limits=None,
 ):
     """The convergence of one robot (see `convergence_study`); a JSON-ready dict."""
     d = robot if isinstance(robot, Description) else load_planar(robot)
     manoeuvres = _check_manoeuvres(manoeuvres)
     t0 = time.perf_counter()
-    ref = finite_element_reference(d, elements, count, manoeuvres, angles)
+    ref = finite_element_reference(d, elements, count, manoeuvres, angles, limits)
     out = {
         "robot": d.name or str(robot),
         "chain": d.chain.key,
@@ -1099,6 +1169,47 @@ def study_robot(
     return out
 
 
+def check_study(robots, modes, families, elements=None, limits=None, names=None):
+    """The study's inputs checked before any work: (descriptions, modes, families, E).
+
+    Every robot is read and its reference checked (`check_reference`) before the first
+    is computed. `names` maps ``"robots"``, ``"modes"``, ``"families"`` and ``"elements"``
+    to how the messages name them (the command's options); `limits` bound the references'
+    estimates.
+
+    Raises
+    ------
+    ParameterError, ScenarioError
+    """
+    names = {"robots": "robots", "modes": "modes", "families": "shapes",
+             "elements": "elements", **(names or {})}  # fmt: skip
+    modes = tuple(modes)
+    if not modes:
+        raise ParameterError(f"{names['modes']} = (): expected some N in 1..{MAX_MODES}")
+    for N in modes:
+        if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or not 1 <= N <= MAX_MODES:
+            raise ParameterError(f"{names['modes']}: N = {N!r}: expected an int in 1..{MAX_MODES}")
+    families = tuple(check_family(f, names["families"]) for f in families)
+    if not families:
+        raise ParameterError(f"{names['families']} = (): expected some of {', '.join(FAMILIES)}")
+    robots = tuple(robots)
+    if not robots:
+        raise ParameterError(f"{names['robots']} = (): expected at least one robot description")
+    descriptions = tuple(_description(r, names["robots"]) for r in robots)
+    E = [check_reference(d, elements, FREQUENCIES, limits, names["elements"]) for d in descriptions]
+    return descriptions, modes, families, E[0]
+
+
+def _description(robot, name):
+    """`robot` as a Description (a shipped name or a file), errors opening with `name`."""
+    if isinstance(robot, Description):
+        return robot
+    try:
+        return load_planar(robot)
+    except (ParameterError, ScenarioError) as exc:
+        raise type(exc)(f"{name}: {exc}") from None
+
+
 def convergence_study(
     robots=("dissertation", "one-flexible-arm"),
     modes=tuple(range(1, MAX_MODES + 1)),
@@ -1106,6 +1217,7 @@ def convergence_study(
     elements=None,
     manoeuvres=None,
     angles=None,
+    limits=None,
 ):
     """The modal convergence study (module notes).
 
@@ -1125,26 +1237,19 @@ def convergence_study(
         `MANOEUVRES` by default.
     angles : (L + 1,) array_like, optional
         Rest angles ``th0..thL`` (zeros by default), for robots of L links.
+    limits : RunLimits, optional
+        The references' estimates are checked against them (`check_reference`).
 
     Returns
     -------
     dict
         ``{"settings": ..., "robots": [one dict per robot]}``, JSON-ready.
     """
-    modes = tuple(modes)
-    if not modes:
-        raise ParameterError(f"modes = (): expected some N in 1..{MAX_MODES}")
-    for N in modes:
-        if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or not 1 <= N <= MAX_MODES:
-            raise ParameterError(f"modes: N = {N!r}: expected an int in 1..{MAX_MODES}")
-    families = tuple(check_family(f) for f in families)
-    if not families:
-        raise ParameterError(f"families = (): expected some of {', '.join(FAMILIES)}")
-    robots = tuple(robots)
-    if not robots:
-        raise ParameterError("robots = (): expected at least one robot description")
+    robots, modes, families, _ = check_study(robots, modes, families, elements, limits)
     manoeuvres = _check_manoeuvres(manoeuvres)
-    results = [study_robot(r, modes, families, elements, manoeuvres, angles) for r in robots]
+    results = [
+        study_robot(r, modes, families, elements, manoeuvres, angles, limits=limits) for r in robots
+    ]
     return {
         "settings": {
             "modes": list(modes),

@@ -18,7 +18,15 @@ from spacerobot.errors import ParameterError
 from spacerobot.model.robot import Robot
 from spacerobot.simulation.spatial import joint_pd, joint_pd_params, simulate
 
-__all__ = ["SpatialExample", "EXAMPLES", "run_example", "substeps_for", "OMEGA_H"]
+__all__ = [
+    "SpatialExample",
+    "EXAMPLES",
+    "run_example",
+    "check_example",
+    "substeps_for",
+    "OMEGA_H",
+    "SAMPLE_PERIOD",
+]
 
 
 @dataclass(frozen=True)
@@ -100,13 +108,45 @@ EXAMPLES = {
 }
 
 
-def run_example(name, duration=None, piezo=None, robot=None):
-    """Run example `name` (`EXAMPLES`); returns (robot, SpatialResult)."""
+def _example(name):
     if name not in EXAMPLES:
         raise ParameterError(
             f"example {name!r}: expected one of {', '.join(repr(k) for k in EXAMPLES)}"
         )
-    ex = EXAMPLES[name]
+    return EXAMPLES[name]
+
+
+#: The examples' sample period [s] (``simulate``'s default).
+SAMPLE_PERIOD = 1e-3
+
+
+def check_example(name, duration=None, limits=None, names=("duration", "dt")):
+    """Refuse a run of example `name` beyond `limits` before it starts; its estimated
+    seconds (``spacerobot.simulation.limits.check_spatial_run``).
+
+    The memory of its logs is checked from the description, before anything is built; the
+    time once the robot is (its RK4 steps a sample follow its fastest free mode,
+    `substeps_for`). `names` name the duration and the sample period in the messages.
+
+    Raises
+    ------
+    ParameterError
+    """
+    from spacerobot.model.spatial.description import load_spatial
+    from spacerobot.simulation.limits import check_spatial_run
+
+    ex = _example(name)
+    duration = ex.duration if duration is None else duration
+    check_spatial_run(load_spatial(ex.robot), duration, SAMPLE_PERIOD, 1, limits, names)
+    robot = Robot(description=ex.robot)
+    steps = substeps_for(robot, ex.initial_state(robot)[0], SAMPLE_PERIOD)
+    _, seconds = check_spatial_run(robot.description, duration, SAMPLE_PERIOD, steps, limits, names)
+    return seconds
+
+
+def run_example(name, duration=None, piezo=None, robot=None):
+    """Run example `name` (`EXAMPLES`); returns (robot, SpatialResult)."""
+    ex = _example(name)
     if duration is not None:
         ex = dataclasses.replace(ex, duration=float(duration))
     robot = robot or Robot(description=ex.robot)

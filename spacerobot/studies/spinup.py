@@ -48,6 +48,8 @@ __all__ = [
     "Response",
     "model_response",
     "ancf_response",
+    "reference_estimate",
+    "check_study",
 ]
 
 
@@ -319,8 +321,7 @@ def ancf_response(duration, case: SpinUp = KANE_RYAN_BANERJEE, elements=10, dt=2
     Response
         Sampled every ``every * dt`` seconds up to `duration`.
     """
-    if isinstance(elements, bool) or not isinstance(elements, int) or elements < 1:
-        raise ParameterError(f"elements = {elements!r}: expected an int >= 1")
+    elements = _check_elements(elements)
     n_steps = int(round(duration / dt))
     if n_steps < 1 or abs(n_steps * dt - duration) > 1e-9 * max(1.0, duration):
         raise ParameterError(f"duration = {duration!r}: expected a positive multiple of dt = {dt}")
@@ -351,10 +352,43 @@ def ancf_response(duration, case: SpinUp = KANE_RYAN_BANERJEE, elements=10, dt=2
                      every, out)  # fmt: skip
     out = out[:rows]
     t = np.arange(rows) * every * dt
+    bad = ~np.isfinite(out).all(axis=1)
+    if bad.any():
+        raise SolverError(
+            f"elements = {elements}: the ANCF reference diverged by t = {t[bad.argmax()]:g} s: "
+            f"its RK4 step dt = {dt:g} s does not resolve the fastest mode of {elements} "
+            "elements; expected fewer elements (40 run)"
+        )
     c, s = np.cos(out[:, 2]), np.sin(out[:, 2])
     along = c * out[:, 0] + s * out[:, 1]
     lateral = -s * out[:, 0] + c * out[:, 1]
     return Response(t, lateral, along - L, f"reference: {elements} ANCF elements")
+
+
+def _check_elements(elements, name="elements"):
+    if isinstance(elements, bool) or not isinstance(elements, int) or elements < 1:
+        raise ParameterError(f"{name} = {elements!r}: expected an int >= 1")
+    return elements
+
+
+#: Seconds per RK4 step of the reference with E elements: ``a + b E + c (4 E)^2`` (the
+#: elastic forces, then the solve with the constant mass matrix), measured on the project's
+#: 2-core machine at E = 10, 20, 40, 60 and 120 (within 30 %).
+_STEP_COST = (1e-5, 5.7e-7, 4.3e-9)
+
+#: The reference's RK4 step [s] in the study.
+REFERENCE_STEP = 2.5e-5
+
+
+def reference_estimate(elements, duration=20.0, dt=REFERENCE_STEP):
+    """(bytes, seconds) the ANCF reference of `elements` elements needs over `duration`:
+    its dense mass matrix and inverse, the hub's prescribed motion at every half step, and
+    ``duration / dt`` RK4 steps at `_STEP_COST`."""
+    steps = duration / dt
+    n = 4.0 * (elements + 1)
+    memory = 3 * n * n * 8 + (2 * steps + 1) * 3 * 8
+    a, b, c = _STEP_COST
+    return memory, steps * (a + b * elements + c * (4.0 * elements) ** 2)
 
 
 # ------------------------------------------------------------------ the study
@@ -402,16 +436,53 @@ class SpinUpStudy:
         return "\n".join(rows)
 
 
+def check_study(n_modes=5, elements=10, duration=20.0, limits=None, names=("n_modes", "elements")):
+    """Refuse a study that cannot run, before any work; returns its (bytes, seconds) estimate.
+
+    Parameters
+    ----------
+    n_modes, elements, duration
+        As `spinup_study`.
+    limits : RunLimits, optional
+        ``spacerobot.simulation.limits.check_budget``: the reference's estimate
+        (`reference_estimate`) against them.
+    names : (str, str)
+        How the messages name `n_modes` and `elements` (``"--modes"``, ``"--elements"``).
+
+    Raises
+    ------
+    ParameterError
+    """
+    from spacerobot.model.parameters import check_n_modes
+    from spacerobot.simulation.limits import check_budget
+
+    check_n_modes(n_modes, names[0])
+    E = _check_elements(elements, names[1])
+    memory, seconds = reference_estimate(E, duration)
+    check_budget(
+        memory,
+        seconds,
+        limits,
+        f"{names[1]} = {E}: the matrices of the ANCF reference",
+        f"{names[1]} = {E}: the ANCF reference of {duration / REFERENCE_STEP:.3g} RK4 steps",
+    )
+    return memory, seconds
+
+
 def spinup_study(duration=20.0, n_modes=5, elements=10, case: SpinUp = KANE_RYAN_BANERJEE):
     """Run the reference and both models (module docstring), sampled every 0.1 s."""
-    reference = ancf_response(duration, case, elements=elements, dt=2.5e-5, every=4000)
+    reference = ancf_response(duration, case, elements=elements, dt=REFERENCE_STEP, every=4000)
     t = reference.t
     stiffened = model_response(hub_beam(case, n_modes, stiffening=True), t, case)
     linear = model_response(hub_beam(case, n_modes, stiffening=False), t, case)
     return SpinUpStudy(reference, stiffened, linear)
 
 
-def convergence_rows(duration=10.0, modes=(3, 5, 8), elements=(10, 20)):
+#: N of the model in `convergence_rows`.
+CONVERGENCE_MODES = (3, 5, 8)
+
+
+def convergence_rows(duration=10.0, modes=CONVERGENCE_MODES, elements=(10, 20)):
     """How far the numbers are converged, over the first `duration` s (the peak is at 7 s).
 
     Returns
