@@ -484,6 +484,10 @@ CASES = [
 ]
 
 
+#: How the commands say what compiles (``spacerobot.cli.progress.Compiling``).
+COMPILE_REPORTS = ("  compiling ", "  compiled ", "  still compiling ")
+
+
 def _materialise(case, tmp_path):
     """The argv of `case` with its file, output folder and existing file under tmp_path."""
     file = tmp_path / f"{case.id}.toml"
@@ -517,6 +521,8 @@ def test_bad_input_is_one_line_naming_it(case, tmp_path, capsys, monkeypatch):
     argv, words, fill = _materialise(case, tmp_path)
     code, _, err = _run(case.command, argv, capsys)
     lines = err.splitlines()
+    if case.compiles:  # on a cold cache the compilations are said first, a line each
+        lines = [x for x in lines if not x.startswith(COMPILE_REPORTS)]
     assert code == case.status, err
     assert len(lines) == 1 and lines[0].startswith("error: "), err
     assert "unexpected" not in err and "Traceback" not in err, err

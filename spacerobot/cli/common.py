@@ -261,8 +261,12 @@ def _keep_traceback(exc):
     return path
 
 
-def run_reporting_errors(body, debug=False):
+def run_reporting_errors(body, debug=False, compiles=False):
     """``body()``, with bad input reported as one line ``error: ...`` and exit status 2.
+
+    With `compiles`, Numba's compilations are said as they happen, with a line every 10 s
+    while one runs (``spacerobot.cli.progress.Compiling``): the first use of a command
+    that compiles is not silent.
 
     A numerical failure that escapes a run's own status (SolverError) is one
     line too, with status 1 (a run failed). Any other exception is a fault of
@@ -278,7 +282,12 @@ def run_reporting_errors(body, debug=False):
     )
     builds = _BuildLog()
     try:
-        return body()
+        if not compiles:
+            return body()
+        from spacerobot.cli.progress import Compiling
+
+        with Compiling():
+            return body()
     except (ScenarioError, ParameterError, OSError, SolverError) as exc:
         if debug:
             traceback.print_exc()

@@ -53,7 +53,7 @@ def main(argv=None):
     add_limits(ap)
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     args = ap.parse_args(argv)
-    return run_reporting_errors(lambda: _run(args), args.debug)
+    return run_reporting_errors(lambda: _run(args), args.debug, compiles=True)
 
 
 def _check(args):

@@ -39,7 +39,7 @@ def main(argv=None):
     add_limits(ap, "the reference's matrices")
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     args = ap.parse_args(argv)
-    return run_reporting_errors(lambda: _main(args), args.debug)
+    return run_reporting_errors(lambda: _main(args), args.debug, compiles=True)
 
 
 def _main(args):

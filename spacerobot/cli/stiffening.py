@@ -26,7 +26,7 @@ def main(argv=None):
     ap.add_argument("--modes", type=count, nargs="+", default=[3, 5], help="N (default 3 5)")
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     args = ap.parse_args(argv)
-    return run_reporting_errors(lambda: _main(args), args.debug)
+    return run_reporting_errors(lambda: _main(args), args.debug, compiles=True)
 
 
 def _main(args):
