@@ -132,6 +132,7 @@ class Case:
     text: str | None = None
     raw: bytes | None = None
     compiles: bool = False
+    suffix: str = ".toml"
 
 
 def spatial(id, argv, *words, **kw):
@@ -188,6 +189,13 @@ CASES = [
         "--max-memory",
     ),
     spatial("spatial-duration-1e300", ["--duration", "1e300"], "--duration = 1e+300", "TiB"),
+    spatial("spatial-duration-1e5", ["--duration", "1e5"], "--duration = 100000.0", "GiB"),
+    Case(
+        "spatial-other-example-1e12",
+        "spatial",
+        ["spatial-dissertation", "--out", "{out}", "--duration", "1e12"],
+        ["--duration = 1000000000000.0", "--max-memory"],
+    ),
     spatial(
         "spatial-duration-beyond-a-given-memory",
         ["--duration", "100", "--max-memory", "0.001"],
@@ -336,6 +344,7 @@ CASES = [
     Case("warmup-unknown-scenario", "warmup", ["nope"], ["'nope'"]),
     Case("warmup-not-toml", "warmup", ["{file}"], ["{file}", "invalid TOML"], text="x = = 1\n"),
     Case("warmup-unknown-option", "warmup", ["--all"], ["--all", "expected"]),
+    Case("warmup-a-folder", "warmup", ["{dir}"], ["{dir}"]),
     # python -m spacerobot --robot NAME|FILE
     Case("robot-unknown-name", "summary", ["--robot", "nope"], ["'nope'", "seven-joint-booms"]),
     Case("robot-missing-file", "summary", ["--robot", "no/such.toml"], ["'no/such.toml'"]),
@@ -400,6 +409,28 @@ CASES = [
         "leave position out",
     ),
     robot("desc-no-links", {("link",): []}, "[[link]]"),
+    robot("desc-thirteen-links", {("link",): [SPATIAL["link"][1]] * 13}, "13 [[link]]", "1..12"),
+    robot(
+        "desc-torsion-inertia-zero",
+        {(*L0, "torsion"): {"GJ": 1e4, "inertia": 0.0, "modes": 1}},
+        "inertia = 0.0",
+    ),
+    robot(
+        "desc-rpy-nan",
+        {(*L1, "joint"): {"axis": [0.0, 0.0, 1.0], "rpy": [0.0, float("nan"), 0.0]}},
+        "joint.rpy[1] = nan",
+    ),
+    robot(
+        "desc-payload-on-flexible",
+        {("link",): SPATIAL["link"][:1], ("payload",): {"mass": 1.0}},
+        "payload on the flexible link",
+    ),  # fmt: skip
+    robot(
+        "desc-output-on-flexible",
+        {("link",): SPATIAL["link"][:1], ("output",): {"position": [1.0, 0.0, 0.0]}},
+        "output.position",
+    ),  # fmt: skip
+    robot("desc-spatial-false", {("spatial",): False}, "unknown key"),
     # spatial descriptions: what the model computes from them
     robot(
         "desc-ei-1e300",
@@ -459,6 +490,13 @@ CASES = [
         "is singular along th2d",
         compiles=True,
     ),
+    robot(
+        "desc-read-as-spatial-whatever-its-name",
+        {(*L1, "inertia"): [1.0, 1.0, 5.0]},
+        "hand",
+        "triangle inequality",
+        suffix=".txt",
+    ),
     # planar descriptions: what the model computes from them (the shipped kernels)
     robot("planar-mass-negative", {(*L0, "mass"): -1.0}, "mass = -1.0", base=PLANAR),
     robot(
@@ -490,7 +528,7 @@ COMPILE_REPORTS = ("  compiling ", "  compiled ", "  still compiling ")
 
 def _materialise(case, tmp_path):
     """The argv of `case` with its file, output folder and existing file under tmp_path."""
-    file = tmp_path / f"{case.id}.toml"
+    file = tmp_path / f"{case.id}{case.suffix}"
     if case.raw is not None:
         file.write_bytes(case.raw)
     elif case.text is not None:

@@ -239,7 +239,7 @@ def derivations(parts):
 
     out = {}
     for p in _unique(parts):
-        if p.kind == "kernels":
+        if p.kind == "kernels" and p.args and hasattr(p.args[0], "chain"):
             chain = p.args[0].chain
             if build.needs_derivation(chain):
                 out[chain.key] = build.derivation_seconds(chain)
@@ -257,7 +257,8 @@ def estimate(parts, workers):
     derived = derivations(parts)
 
     def seconds(p):
-        extra = derived.get(p.args[0].chain.key, 0.0) if p.kind == "kernels" else 0.0
+        chain = getattr(p.args[0], "chain", None) if p.kind == "kernels" and p.args else None
+        extra = derived.get(chain.key, 0.0) if chain is not None else 0.0
         return measured.get(p.kind, ESTIMATES.get(p.kind, 20.0)) + extra
 
     times = sorted((seconds(p) for p in parts), reverse=True)
