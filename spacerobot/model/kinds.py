@@ -21,9 +21,7 @@ from __future__ import annotations
 import functools
 from pathlib import Path
 
-import numpy as np
-
-from spacerobot.errors import ParameterError, ScenarioError
+from spacerobot.errors import ScenarioError
 from spacerobot.model.description import SHIPPED, Description, as_description, load_planar
 from spacerobot.model.spatial.description import (
     SHIPPED_SPATIAL,
@@ -37,7 +35,6 @@ __all__ = [
     "load_description",
     "build_model",
     "forget_models",
-    "check_rest_mass",
     "DESCRIPTIONS",
     "SHIPPED_NAMES",
 ]
@@ -82,46 +79,6 @@ def load_description(name_or_path) -> Description | SpatialDescription:
     document = read_toml(path)
     kind = SpatialDescription if is_spatial_document(document) else Description
     return kind.from_document(document, str(path))
-
-
-#: M is taken as singular when its smallest eigenvalue is below this times its largest
-#: (a condition number beyond 1e13: Cholesky then works on rounding).
-SINGULAR_M = 1e-13
-
-
-def check_rest_mass(model, M):
-    """Refuse a robot whose mass matrix at the zero configuration, `M`, is not finite or
-    not positive definite: the equations of motion, the natural frequencies and every run
-    need M^-1 (a point-mass end body on its joint's axis, positions of 1e200 m).
-
-    `model` names the coordinate M fails along and its body (``model.body_of(k)``, k an
-    index of v).
-
-    Raises
-    ------
-    ParameterError
-        E.g. ``"arm.toml: link 'hand' (mass = 2.0, centre = [0.0, 0.0, 0.0], inertia =
-        [0.0, 0.0, 0.0]): the mass matrix M at the zero configuration is singular along
-        th3d: expected bodies whose mass and inertia resist every motion"``.
-    """
-    M = np.asarray(M, dtype=np.float64)
-    finite = np.isfinite(M)
-    if not finite.all():
-        k = int(np.argwhere(~finite)[0][0])
-        why = f"holds {M[~finite].flat[0]} in the row of"
-    else:
-        w, V = np.linalg.eigh(0.5 * (M + M.T))
-        if w[0] > SINGULAR_M * max(abs(w[-1]), np.finfo(float).tiny):
-            return
-        k = int(np.abs(V[:, 0]).argmax())
-        why = "is singular along" if w[0] > -SINGULAR_M * abs(w[-1]) else "is indefinite along"
-    d = model.description
-    source = f"{d.source or d.name}: " if (d.source or d.name) else ""
-    raise ParameterError(
-        f"{source}{model.body_of(k)}: the mass matrix M at the zero configuration {why} "
-        f"{model.speed_names()[k]}: expected bodies whose masses and inertias resist every "
-        "motion (M finite and positive definite)"
-    )
 
 
 def build_model(description=None):

@@ -18,8 +18,7 @@ import numpy as np
 from spacerobot.errors import ParameterError
 from spacerobot.model import kernels as _kernels
 from spacerobot.model.description import SINGULAR_G, as_description
-from spacerobot.model.kinds import check_rest_mass
-from spacerobot.model.protocol import Described
+from spacerobot.model.protocol import Described, check_rest_mass
 
 __all__ = ["Model", "Workspace"]
 

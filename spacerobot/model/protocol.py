@@ -3,12 +3,17 @@
 Descriptions of both kinds define the protocol of ``spacerobot.model.kinds``; a model and
 the facade hold a description and answer its structure's key and the names of q, v, u
 and the tip deflections through :class:`Described` (their sizes ``nq``, ``nv``, ``nu``,
-``n_rigid`` are their own attributes).
+``n_rigid`` are their own attributes). A model of either kind also names the body of
+each speed for messages (``body_of(k)``), which :func:`check_rest_mass` reads.
 """
 
 from __future__ import annotations
 
-__all__ = ["Described"]
+import numpy as np
+
+from spacerobot.errors import ParameterError
+
+__all__ = ["Described", "check_rest_mass"]
 
 
 class Described:
@@ -34,3 +39,43 @@ class Described:
     def tip_names(self):
         """Names of the tip deflections."""
         return self.description.tip_names()
+
+
+#: M is taken as singular when its smallest eigenvalue is below this times its largest
+#: (a condition number beyond 1e13: Cholesky then works on rounding).
+SINGULAR_M = 1e-13
+
+
+def check_rest_mass(model, M):
+    """Refuse a robot whose mass matrix at the zero configuration, `M`, is not finite or
+    not positive definite: the equations of motion, the natural frequencies and every run
+    need M^-1 (a point-mass end body on its joint's axis, positions of 1e200 m).
+
+    `model` names the coordinate M fails along and its body (``model.body_of(k)``, k an
+    index of v).
+
+    Raises
+    ------
+    ParameterError
+        E.g. ``"arm.toml: link 'hand' (mass = 2.0, centre = [0.0, 0.0, 0.0], inertia =
+        [0.0, 0.0, 0.0]): the mass matrix M at the zero configuration is singular along
+        th3d: expected bodies whose mass and inertia resist every motion"``.
+    """
+    M = np.asarray(M, dtype=np.float64)
+    finite = np.isfinite(M)
+    if not finite.all():
+        k = int(np.argwhere(~finite)[0][0])
+        why = f"holds {M[~finite].flat[0]} in the row of"
+    else:
+        w, V = np.linalg.eigh(0.5 * (M + M.T))
+        if w[0] > SINGULAR_M * max(abs(w[-1]), np.finfo(float).tiny):
+            return
+        k = int(np.abs(V[:, 0]).argmax())
+        why = "is singular along" if w[0] > -SINGULAR_M * abs(w[-1]) else "is indefinite along"
+    d = model.description
+    source = f"{d.source or d.name}: " if (d.source or d.name) else ""
+    raise ParameterError(
+        f"{source}{model.body_of(k)}: the mass matrix M at the zero configuration {why} "
+        f"{model.speed_names()[k]}: expected bodies whose masses and inertias resist every "
+        "motion (M finite and positive definite)"
+    )

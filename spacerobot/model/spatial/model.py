@@ -28,7 +28,7 @@ from spacerobot.model.modes import (
     gauss_legendre,
     shape_functions,
 )
-from spacerobot.model.protocol import Described
+from spacerobot.model.protocol import Described, check_rest_mass
 from spacerobot.model.spatial.description import SpatialDescription, load_spatial
 
 __all__ = ["Arrays", "SpatialModel", "beam_integrals", "torsion_shapes", "FASTEST_MODE"]
@@ -375,11 +375,10 @@ class SpatialModel(Described):
         return f"link {lk.name or i!r} ({_given(lk, _link_keys(lk))})"
 
     def check_rest_mass(self, data):
-        """`spacerobot.model.kinds.check_rest_mass` of M at the zero configuration, by the
+        """`spacerobot.model.protocol.check_rest_mass` of M at the zero configuration, by the
         compiled recursion in `data` (the facade's buffers), once per model."""
         if getattr(self, "_rest_checked", False):
             return
-        from spacerobot.model.kinds import check_rest_mass
         from spacerobot.model.spatial import dynamics
 
         with np.errstate(all="ignore"):
