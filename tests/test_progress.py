@@ -111,4 +111,6 @@ def test_a_command_into_a_closed_pipe_exits_quietly(argv):
     finally:
         os.close(write)
     assert p.returncode == 0, p.stderr.decode()
-    assert p.stderr == b""  # no traceback, no "Exception ignored"
+    said = ("  compiling ", "  compiled ", "  still compiling ")  # a first use says so
+    lines = [x for x in p.stderr.decode().splitlines() if not x.startswith(said)]
+    assert lines == []  # no traceback, no "Exception ignored"
