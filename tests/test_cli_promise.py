@@ -316,6 +316,13 @@ CASES = [
     ),
     convergence("convergence-robot-unknown", ["--robots", "nope"], "--robots", "'nope'"),
     convergence(
+        "convergence-robot-spatial",
+        ["--robots", "seven-joint-booms"],
+        "--robots: seven-joint-booms",
+        "spatial",
+        "planar",
+    ),
+    convergence(
         "convergence-robot-file-bad",
         ["--robots", "{file}"],
         "--robots",

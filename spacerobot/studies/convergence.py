@@ -97,6 +97,7 @@ from spacerobot.errors import (
 )
 from spacerobot.model.chain import MAX_MODES
 from spacerobot.model.description import Description, load_planar
+from spacerobot.model.kinds import load_description
 from spacerobot.model.modes import FAMILIES, check_family, shape_functions
 from spacerobot.model.robot import Robot
 from spacerobot.simulation.results import versions, write_text
@@ -1205,9 +1206,15 @@ def _description(robot, name):
     if isinstance(robot, Description):
         return robot
     try:
-        return load_planar(robot)
+        d = load_description(robot)
     except (ParameterError, ScenarioError) as exc:
         raise type(exc)(f"{name}: {exc}") from None
+    if not isinstance(d, Description):
+        raise ParameterError(
+            f"{name}: {robot}: a spatial description: expected a planar robot (the study's "
+            "finite-element references are planar beams)"
+        )
+    return d
 
 
 def convergence_study(
