@@ -694,3 +694,24 @@ def test_a_first_use_that_derives_says_so_with_an_estimate(capsys, monkeypatch):
     (line,) = capsys.readouterr().err.splitlines()
     assert "derives the kernels of the chains F5-F5-R-GS, F8-F8-R-GS (about" in line
     assert "a line every 15 s" in line
+
+
+def test_the_warmup_estimate_includes_a_derivation(monkeypatch):
+    """A kernels part whose chain is neither shipped nor built: its derivation is said and
+    counted in the estimate (the warmup said "about 20 s" and then derived for minutes)."""
+    from spacerobot.model import build
+    from spacerobot.model.description import Description
+    from spacerobot.simulation import warmup
+
+    stiff = Description.dissertation(n_modes=5).with_stiffening()
+    parts = warmup.loop_parts(stiff)
+    monkeypatch.setattr(build, "needs_derivation", lambda chain: chain.stiffening)
+    monkeypatch.setattr(warmup, "pending", lambda parts: warmup._unique(parts))
+    monkeypatch.setattr(warmup, "_run_here", lambda part, result, say: None)
+    monkeypatch.setattr(warmup, "_record", lambda times: None)
+    assert warmup.derivations(parts) == {"F5-F5-R-GS": build.derivation_seconds(stiff.chain)}
+    seconds, _ = warmup.estimate(parts, 1)
+    assert seconds > build.derivation_seconds(stiff.chain) + warmup.ESTIMATES["loop"] / 2
+    said = []
+    warmup.ensure(parts, report=said.append, parallel=False)
+    assert "(first use; deriving the chain F5-F5-R-GS first; about" in said[0], said
