@@ -142,7 +142,7 @@ def test_a_spatial_failure_says_what_failed_in_spatial_terms(spatial):
         (dict(duration=1e5), r"duration = 100000.0 at dt = 0.001: the logs of 1e\+08 samples"),
         (dict(duration=1e300), "more than the limit"),
         (dict(duration=1.0, dt=1e-300), "dt = 1e-300"),
-        (dict(duration=1.0, substeps=10**9), r"the run would take about .* years"),
+        (dict(duration=1.0, substeps=10**9), r"RK4 steps would take about .* years"),
         (dict(duration=float("nan")), "duration = nan: expected a positive number"),
         (dict(duration="1"), "duration = '1': expected a positive number"),
         (dict(duration=1.0, dt=2.0), "dt = 2.0: expected a sample period at most duration"),

@@ -55,7 +55,8 @@ def main(argv=None):
     ap = Parser(
         prog="python -m spacerobot",
         description=__doc__.splitlines()[0],
-        expected="the options of --help",
+        expected="a command (convergence, spatial, spinup, stiffening, warmup) or the options "
+        "of --help",
     )
     ap.add_argument("--modes", type=count, default=None, help="modes per arm (default 5)")
     ap.add_argument(
@@ -65,11 +66,15 @@ def main(argv=None):
     )
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
     args = ap.parse_args(argv)
-    return run_reporting_errors(lambda: _main(args), args.debug)
+    return run_reporting_errors(lambda: _main(args), args.debug, compiles=True)
 
 
 def _main(args):
+    from spacerobot.model.parameters import check_n_modes
+
     t = time.perf_counter()
+    if args.modes is not None:
+        check_n_modes(args.modes, "--modes")
     if args.robot is not None:
         robot = Robot(n_modes=args.modes, description=args.robot)
     else:

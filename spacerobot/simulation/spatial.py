@@ -36,15 +36,13 @@ from spacerobot.codes import STATUS_MESSAGES, Status
 from spacerobot.control.law import LAW_SIGNATURE, as_law
 from spacerobot.errors import ParameterError, SolverError, check_vector
 from spacerobot.model.spatial import dynamics as _dyn
-from spacerobot.simulation.limits import RunLimits, duration_text, size_text
+from spacerobot.simulation.limits import check_spatial_run
 from spacerobot.simulation.result import Result, renamed, run_to_end
 
 __all__ = [
     "SpatialResult",
     "SpatialSimulator",
     "simulate",
-    "check_run",
-    "estimate",
     "integrate_free",
     "joint_pd",
     "joint_pd_params",
@@ -207,43 +205,6 @@ def _loop_signature():
 _loop = Entry(_loop, _loop_signature)
 
 
-#: Cost of one RK4 step, per nv^2 [us]: 4 forward dynamics of about 34 us at nv = 27
-#: (``python -m benchmarks.spatial``); an estimate, meant to tell an hour from a year.
-_C_STEP = 4 * 34.0 / 27**2
-
-
-def estimate(robot, n_samples, substeps):
-    """(bytes of the logs, seconds of run time) a spatial run will need, estimated."""
-    memory = (n_samples + 1) * (robot.nq + robot.nv) * 8.0 + n_samples * robot.nu * 8.0
-    return memory, n_samples * substeps * _C_STEP * robot.nv**2 * 1e-6
-
-
-def check_run(robot, duration, dt, substeps, limits=None):
-    """Refuse a run of `duration` whose logs or time exceed `limits` (``RunLimits``).
-
-    Raises
-    ------
-    ParameterError
-        Naming the option, its value, the estimate and the limit.
-    """
-    limits = limits or RunLimits()
-    n_samples = duration / dt
-    memory, seconds = estimate(robot, n_samples, substeps)
-    if memory > limits.memory:
-        raise ParameterError(
-            f"duration = {duration!r} at dt = {dt!r}: the logs of {n_samples:.3g} samples need "
-            f"{size_text(memory)}, more than the limit {size_text(limits.memory)} (raise it "
-            "with --max-memory GB, or RunLimits(memory_bytes=...))"
-        )
-    if seconds > limits.run_time:
-        raise ParameterError(
-            f"substeps = {substeps!r} over {n_samples:.3g} samples (duration = {duration!r}): "
-            f"the run would take about {duration_text(seconds)}, more than the limit "
-            f"{duration_text(limits.run_time)} (raise it with --max-hours H, or "
-            "RunLimits(run_time_s=...))"
-        )
-
-
 #: What stopped a spatial run, by the loop's code (spatial terms, not the planar loop's).
 _STOPPED = {
     1: (Status.DIVERGED, "the law's output is not finite"),
@@ -277,7 +238,8 @@ class SpatialSimulator:
     substeps : int
         RK4 steps per sample.
     limits : RunLimits, optional
-        What the run may need in memory and estimated time (:func:`check_run`).
+        What the run may need in memory and estimated time
+        (``spacerobot.simulation.limits.check_spatial_run``).
 
     Raises
     ------
@@ -300,7 +262,7 @@ class SpatialSimulator:
             raise ParameterError(f"dt = {dt!r}: expected a sample period at most duration")
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
             raise ParameterError(f"substeps = {substeps!r}: expected an int >= 1")
-        check_run(robot, duration, dt, substeps, limits)
+        check_spatial_run(robot.description, duration, dt, substeps, limits)
         q0 = robot.zero_configuration() if q0 is None else q0
         v0 = np.zeros(robot.nv) if v0 is None else v0
         self.robot, self.dt, self.substeps = robot, float(dt), substeps
