@@ -52,6 +52,7 @@ class TrackingLaw(IntEnum):
     MODIFIED = 1  # Eqs. (4.17), (4.22)-(4.34)
     USER_COMPILED = 2  # law(t, meas, params, Q), compiled with numba.njit
     USER_PYTHON = 3  # the same, a Python function called once per sample
+    USER_COMPILED_INPUTS = 4  # a compiled law writing the inputs u = F (Q = G F)
 
 
 class VibrationLaw(IntEnum):

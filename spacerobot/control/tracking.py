@@ -66,10 +66,9 @@ class TrackingWorkspace(NamedTuple):
     C_r: np.ndarray
     Q_r: np.ndarray  # (n_r,) rigid generalized force
     law_params: np.ndarray  # a law of one's own: its parameters
-    law_u: np.ndarray  # (n,) the inputs u (real forces F) a law writing u wrote
 
     @classmethod
-    def allocate(cls, nr, f, n_params=1, n_inputs=1):
+    def allocate(cls, nr, f, n_params=1):
         three = ("y_t", "yd_t", "ydd_t", "y_e", "Jdot_qd", "e", "ed", "z", "V", "s3", "b3")
         return cls(
             **{name: zeros(3) for name in three},
@@ -84,7 +83,6 @@ class TrackingWorkspace(NamedTuple):
             C_r=zeros(nr, nr),
             Q_r=zeros(nr),
             law_params=zeros(max(n_params, 1)),
-            law_u=zeros(max(n_inputs, 1)),
         )
 
 

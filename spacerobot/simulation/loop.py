@@ -52,6 +52,7 @@ ORIGINAL = int(TrackingLaw.ORIGINAL)
 MODIFIED = int(TrackingLaw.MODIFIED)
 USER_COMPILED = int(TrackingLaw.USER_COMPILED)
 USER_PYTHON = int(TrackingLaw.USER_PYTHON)
+USER_COMPILED_INPUTS = int(TrackingLaw.USER_COMPILED_INPUTS)
 ZERO = int(Redundancy.ZERO)
 BANG_BANG = int(Redundancy.BANG_BANG)
 WHOLE = int(SamplePart.WHOLE)
@@ -461,17 +462,17 @@ def control(kern, h, t, x, update_gain, first):
             alpha[0] = max(math.log(Vt / st.eps), 0.0) / st.t_s if Vt > 0.0 else 0.0
     if st.tracking >= USER_COMPILED:
         controller.fill_measurements(x, nr, ms.u, ms.ud, ms.udd, tr.y_t, tr.yd_t, tr.ydd_t, ms.meas)
-        if st.tracking == USER_COMPILED:
-            if st.law_writes_inputs:  # u = F, so Q = G F (Eq. 2.80)
-                kern.law(t, ms.meas, tr.law_params, tr.law_u)
-                G = w.faults.G
+        if st.tracking == USER_COMPILED or st.tracking == USER_COMPILED_INPUTS:
+            kern.law(t, ms.meas, tr.law_params, Q)
+            if st.tracking == USER_COMPILED_INPUTS:  # it wrote u = F: Q = G F (Eq. 2.80)
+                F, G = w.faults.F_command, w.faults.G
+                for i in range(n):
+                    F[i] = Q[i]
                 for i in range(n):
                     s = 0.0
                     for j in range(n):
-                        s += G[i, j] * tr.law_u[j]
+                        s += G[i, j] * F[j]
                     Q[i] = s
-            else:
-                kern.law(t, ms.meas, tr.law_params, Q)
         # (a Python law has written Q already, see Simulator._advance_python)
         for i in range(nr):
             tr.Q_r[i] = Q[i]

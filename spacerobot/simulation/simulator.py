@@ -275,7 +275,9 @@ class Simulator:
         if law is None:
             compiled_law, code = no_law, None
         elif law.compiled:
-            compiled_law, code = law.function, TrackingLaw.USER_COMPILED
+            inputs = law.writes == "u"
+            compiled_law = law.function
+            code = TrackingLaw.USER_COMPILED_INPUTS if inputs else TrackingLaw.USER_COMPILED
         else:
             if sim.continuous:
                 raise ParameterError(
@@ -287,8 +289,6 @@ class Simulator:
         self.plant = run.plant
         noise = sc.noise.draw(model, self.n_samples + 1) if sc.noise.active else None
         settings = settings_of(sc, code, check_gain)
-        if law is not None:
-            settings = settings._replace(law_writes_inputs=law.writes == "u")
         n_params = 1 if law is None else law.params.size
         self.w = w = allocate(settings, model, self.n_samples, self.plant, noise, n_params)
         if law is not None:
@@ -361,11 +361,9 @@ class Simulator:
         for k in range(self.k, k1):
             code = run(kern, h, ctl, k, k + 1, n_samples, BEGIN)
             if code == Status.RUNNING:
-                if self.law.writes == "u":  # u = F, so Q = G F (Eq. 2.80)
-                    law(k * T, w.measurement.meas, w.tracking.law_params, w.tracking.law_u)
-                    Q[:] = w.faults.G @ w.tracking.law_u
-                else:
-                    law(k * T, w.measurement.meas, w.tracking.law_params, Q)
+                law(k * T, w.measurement.meas, w.tracking.law_params, Q)
+                if self.law.writes == "u":  # it wrote u = F: Q = G F (Eq. 2.80)
+                    Q[:] = w.faults.G @ Q
                 nr = self.model.n_rigid
                 w.tracking.Q_r[:] = Q[:nr]  # its parts, for the logs
                 w.vibration.Q_ec[:] = Q[nr:]

@@ -104,7 +104,6 @@ class Settings(NamedTuple):
     riccati_tol: float
     newton_tol: float
     residual_tol: float
-    law_writes_inputs: bool = False  # a law of one's own writes u = F (else Q)
 
     @classmethod
     def zero(cls):
@@ -386,7 +385,7 @@ def allocate(settings: Settings, model, n_samples, plant=None, noise=None, n_par
         faults=FaultWorkspace.allocate(model, n, settings.delay),
         state=LoopState.allocate(n, m),
         measurement=Measurement.allocate(n, nr, f),
-        tracking=TrackingWorkspace.allocate(nr, f, n_params, n),
+        tracking=TrackingWorkspace.allocate(nr, f, n_params),
         vibration=VibrationWorkspace.allocate(nr, m),
         riccati=GainWorkspace.allocate(m),
         integrator=IntegratorWorkspace.allocate(n),
