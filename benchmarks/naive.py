@@ -23,7 +23,7 @@ accelerations at the sample instant under the held input (or none, with
 ``tracking.tip_acceleration = "none"``). Continuous-time control
 (``simulation.continuous``) and user laws are not provided here.
 
-Building the model derives the equations (``derive.Model``) and lambdifies
+Building the model derives the equations (``derive.SymbolicModel``) and lambdifies
 them: about 10 s for N = 5, done once per process and N.
 
 Example::
@@ -131,7 +131,7 @@ class NaiveModel:
     ----------
     n_modes, n : int
     p : ndarray
-        Constant vector (the order of ``derive.Model(N).p``, checked against the kernels').
+        Constant vector (the order of ``derive.SymbolicModel(N).p``, checked against the kernels').
     K, G, G_inv : ndarray
         Stiffness, input matrix (lambdified) and G^-1 (None when G is singular).
     mass_matrix(q, p) -> M; velocity_term(q, qd, p) -> h
@@ -197,14 +197,14 @@ _SYMBOLIC = {}
 
 
 def _lambdified(n_modes):
-    """(derive.Model, {name: lambdified function, "build_time": s}) for N, cached per process.
+    """(derive.SymbolicModel, {name: lambdified function, "build_time": s}) for N, cached.
 
     The expensive part (deriving, lambdifying) depends on N only; the numeric
     constants come in through the constant vector p.
     """
     if n_modes not in _SYMBOLIC:
         t0 = time.perf_counter()
-        sym = derive.Model(n_modes)
+        sym = derive.SymbolicModel(n_modes)
         s, lag = sym.s, sym.lagrange
         q, qd, p = list(s.q), list(s.qd), list(sym.p)
         f = {

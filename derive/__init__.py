@@ -3,4 +3,9 @@
 Run ``python -m derive`` (or ``make derive``) to regenerate ``generated/``.
 """
 
-from .generate import Model, generate  # noqa: F401
+from spacerobot.lazy import renamed
+
+from .generate import SymbolicModel, generate  # noqa: F401
+
+#: The old name, for a release (the runtime's robot model is ``spacerobot.Model``).
+__getattr__ = renamed(__name__, {"Model": "SymbolicModel"})

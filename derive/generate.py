@@ -35,7 +35,7 @@ ROBOT_COMMAND = "python -m derive --robot FILE --out DIR"
 DEFAULT_MODES = (1, 2, 3, 4, 5, 6, 7, 8)
 
 
-class Model:
+class SymbolicModel:
     """The symbolic model of one chain and every kernel of it.
 
     Parameters
@@ -269,7 +269,7 @@ def banner(chain):
     )
 
 
-def _package_init(model: Model, kernels_by_module):
+def _package_init(model: SymbolicModel, kernels_by_module):
     s, chain = model.s, model.chain
     N = None if chain.stiffening else chain.dissertation_modes()
     title = f"N = {N} modes per arm" if N is not None else f"the chain {chain.key}"
@@ -333,7 +333,7 @@ def generate_chain(pkg, chain, log=print):
     The files are written into a temporary sibling folder that then replaces
     ``pkg``, so an interrupted derivation never leaves a half-written package.
     """
-    model = Model(chain)
+    model = SymbolicModel(chain)
     pkg = Path(pkg)
     pkg.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{pkg.name}-", dir=pkg.parent))

@@ -1,7 +1,7 @@
 """Shared fixtures: what several test files build, built once a session.
 
 - ``sec43(case, variant, **changes)``: a run of the Sec. 4.3 example (simulated once);
-- ``symbolic(n_modes)``: ``derive.Model(n_modes)`` (tens of seconds at N = 5, built once);
+- ``symbolic(n_modes)``: ``derive.SymbolicModel(n_modes)`` (tens of seconds at N = 5, built once);
 - ``asymmetric``: parameters with no symmetry between the arms and an off-centre base,
   so that every term of the equations shows up in the checks.
 """
@@ -62,7 +62,7 @@ def sec43():
 
 @pytest.fixture(scope="session")
 def symbolic():
-    """``symbolic(n_modes)``: derive.Model(n_modes), built once a session (models.py)."""
+    """``symbolic(n_modes)``: derive.SymbolicModel(n_modes), built once a session (models.py)."""
     return symbolic_model
 
 

@@ -5,10 +5,10 @@ import functools
 
 @functools.cache
 def symbolic_model(n_modes):
-    """derive.Model(n_modes), built once a session (tens of seconds at N = 5)."""
+    """derive.SymbolicModel(n_modes), built once a session (tens of seconds at N = 5)."""
     import derive
 
-    return derive.Model(n_modes)
+    return derive.SymbolicModel(n_modes)
 
 
 #: Parameters with no symmetry between the arms and an off-centre base (S0 != 0), so that

@@ -2,7 +2,7 @@
 
 Every entry of Appendices A (Eqs. A.1-A.8), B (B.1-B.6) and C (C.1-C.15) that
 the scan lets us read is transcribed below as a SymPy expression, under the
-appendix's own names, and compared symbolically with ``derive.Model(N)``
+appendix's own names, and compared symbolically with ``derive.SymbolicModel(N)``
 (N = 2, so that the transposes and orders of the modal vectors are checked).
 The comparison (:func:`assert_same`) expands the trigonometric functions of
 both sides (``cos(a - b)`` into products), expands, replaces ``sin(th)**2``
