@@ -108,7 +108,7 @@ def bench_spatial(quick=False):
         robot_run, result = run_example(name, duration=0.01, robot=robot)  # compile, load
         robot_run, result = run_example(name, duration=seconds, robot=robot)
         row["simulated_s"] = float(result.t[-1])
-        row["per_simulated_second_s"] = result.wall / max(float(result.t[-1]), 1e-12)
+        row["per_simulated_second_s"] = result.wall_time / max(float(result.t[-1]), 1e-12)
         row["status"] = result.status.name
         out[name] = row
     return out

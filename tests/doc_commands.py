@@ -70,6 +70,11 @@ TABLE = (
         "installs, or rewrites generated/, docs/figures or the caches",
     ),
     (r"^python -m spacerobot convergence", HELP, "the modal convergence study: many minutes"),
+    (
+        r"^python -m spacerobot stiffening$",
+        HELP,
+        "derives the stiffened robot at N = 3 and 5 on a first use: minutes (5 on CI)",
+    ),
     (r"^python -m spacerobot spinup .*--convergence", HELP, "the reference's study: minutes"),
     (r"^python -m benchmarks\.", HELP, "a benchmark: minutes of timing"),
     (r"^python tests/", REPOSITORY, "a script of the test folder, run where the text runs it"),

@@ -360,7 +360,7 @@ CASES = [
         "robot-not-utf8",
         "summary",
         ["--robot", "{file}"],
-        ["{file}", "utf-8"],
+        ["{file}", "not UTF-8", "line 1"],
         raw=b'name = "\xff\xfe"\nspatial = true\n',
     ),  # fmt: skip
     Case(

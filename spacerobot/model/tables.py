@@ -85,7 +85,8 @@ def abscissae(value, who, N, L, name="actuators", length_name="length"):
     key = f"{who}: {name}" if who else name
     if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__"):
         raise ParameterError(
-            f"{key} = {value!r}: expected None or {N} numbers, got {type(value).__name__}"
+            f"{key} = {value!r}: expected None or a sequence of {N} numbers, "
+            f"got {type(value).__name__}"
         )
     if len(value) != N:
         raise ParameterError(
