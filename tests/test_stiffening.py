@@ -228,3 +228,20 @@ def test_every_shipped_description_with_the_option(name):
         exact = foreshortened_energy(robot, q, qd)
         assert abs(robot.kinetic_energy(q, qd) - exact) <= 1e-11 * exact
         assert np.linalg.eigvalsh(robot.mass_matrix(q)).min() > 0.0
+
+
+def test_the_stiffening_study_gives_the_tables_of_the_docs():
+    """What ``python -m spacerobot stiffening`` prints, at N = 3 (the command derives N = 5
+    too, minutes on a first use; its docs entry is only parsed): at rest the frequencies
+    are the linear model's (the option's terms vanish there); in the free transient the
+    end-effectors part as docs/model.md's table says (4.33e-6 m at 0.04 rad/s, 1.76e-4 m at
+    0.1 rad/s, over 1.75 m and 4.43 m of travel)."""
+    from spacerobot.studies import stiffening
+
+    lin, stiff = stiffening.frequencies(N_MODES)
+    np.testing.assert_allclose(stiff, lin, rtol=1e-9)
+    rows = stiffening.transient_table((N_MODES,), rates=(0.04, 0.1))
+    (_, _, travel1, _, ee1, _, _), (_, _, travel2, _, ee2, _, _) = rows
+    assert travel1 == pytest.approx(1.75, abs=5e-3) and travel2 == pytest.approx(4.43, abs=5e-3)
+    assert ee1 == pytest.approx(4.33e-6, rel=5e-3) and ee2 == pytest.approx(1.76e-4, rel=5e-3)
+    assert "| 3 | 0.04 | 1.75 |" in stiffening.format_tables((lin, stiff), rows)
