@@ -56,12 +56,32 @@ def main(argv=None):
     return run_reporting_errors(lambda: _run(args), args.debug, compiles=True)
 
 
-def _check(args):
-    """The run's estimate against the limits, before it starts (one line: what it does)."""
-    from spacerobot.simulation.limits import duration_text
-    from spacerobot.studies.spatial import EXAMPLES, check_example
+def _compile_ahead():
+    """Compile the spatial recursion and loop ahead on a first use, saying so with an
+    estimate (``simulation.warmup``); nothing when they are in the cache."""
+    from spacerobot.cli.progress import Compiling
+    from spacerobot.simulation import warmup
+
+    with Compiling() as compiling:
+        warmup.ensure(warmup.spatial_parts(), compiling.report, compiling.progress)
+
+
+def _check(args, before_compiling=False):
+    """The run's estimate against the limits, before it starts (one line: what it does);
+    `before_compiling`: only what the description tells (the logs' memory, and the time
+    at one RK4 step a sample), refused before anything compiles."""
+    from spacerobot.model.spatial.description import load_spatial
+    from spacerobot.simulation.limits import check_spatial_run, duration_text
+    from spacerobot.studies.spatial import EXAMPLES, SAMPLE_PERIOD, check_example
 
     names = ("--duration" if args.duration is not None else "duration", "dt")
+    if before_compiling:
+        ex = EXAMPLES[args.example]
+        duration = ex.duration if args.duration is None else args.duration
+        check_spatial_run(
+            load_spatial(ex.robot), duration, SAMPLE_PERIOD, 1, limits_of(args), names
+        )
+        return
     seconds = check_example(args.example, args.duration, limits_of(args), names)
     duration = EXAMPLES[args.example].duration if args.duration is None else args.duration
     print(
@@ -74,6 +94,8 @@ def _run(args):
     from spacerobot.cli.progress import Progress
     from spacerobot.studies.spatial import EXAMPLES, run_example
 
+    _check(args, before_compiling=True)  # the logs' memory, from the description alone
+    _compile_ahead()
     _check(args)
     ex = EXAMPLES[args.example]
     progress = Progress(args.example)
@@ -106,7 +128,7 @@ def _run(args):
     result.save(out, extra)
     err, tip = extra["final_joint_error_rad"], extra["final_tip_deflection_m"]
     print(
-        f"{args.example}: {result.message}; {result.t[-1]:.1f} s simulated in "
+        f"{args.example}: {result.message}; {result.t[-1]:.3g} s simulated in "
         f"{result.wall_time:.1f} s ({result.substeps} RK4 steps a sample); final joint error "
         f"{err:.2e} rad, tip deflection {tip:.2e} m"
     )

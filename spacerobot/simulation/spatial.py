@@ -184,17 +184,22 @@ def _loop(x, law, params, dt, substeps, k0, k1, A, W, meas, u, states, inputs):
     return k1, 0
 
 
+def smallest_description():
+    """A spatial robot of one rigid link on the base: the compiled recursion and loop take
+    the same types for every description, so compiling for it compiles for all."""
+    from spacerobot.model.spatial.description import SpatialBase, SpatialDescription, SpatialLink
+
+    return SpatialDescription(SpatialBase(), (SpatialLink(False, 1.0, 1.0, inertia=(1, 1, 1)),))
+
+
 def _loop_signature():
     """The types of `_loop`'s arguments: those of every robot's Arrays and Workspace (the
     same for every description, so they are read off the smallest one)."""
     import numba
 
-    from spacerobot.model.spatial.description import SpatialBase, SpatialDescription, SpatialLink
     from spacerobot.model.spatial.model import SpatialModel
 
-    tiny = SpatialModel(
-        SpatialDescription(SpatialBase(), (SpatialLink(False, 1.0, 1.0, inertia=(1, 1, 1)),))
-    )
+    tiny = SpatialModel(smallest_description())
     A, W = numba.typeof(tiny.arrays), numba.typeof(_dyn.workspace(tiny))
     mat, i64 = types.float64[:, ::1], types.int64
     return types.UniTuple(i64, 2)(

@@ -39,6 +39,7 @@ __all__ = [
     "compile_part",
     "estimate",
     "derivations",
+    "spatial_parts",
 ]
 
 #: Seconds each kind of part takes to compile on the project's 2-core machine, two parts at a
@@ -51,6 +52,8 @@ ESTIMATES = {
     "perturbation": 22.0,
     "planner": 16.0,
     "hold": 11.0,
+    "spatial-recursion": 41.0,
+    "spatial-loop": 45.0,
 }
 
 
@@ -137,6 +140,49 @@ def loop_parts(robot):
             (robot,),
         ),
     ]
+
+
+def spatial_parts():
+    """The parts of a spatial closed-loop run (``simulation.spatial``): the recursion the
+    facade calls and the loop; one compilation serves every spatial robot."""
+    here = "spacerobot.simulation.warmup"
+    return [
+        Part(
+            "spatial recursion",
+            "spatial-recursion",
+            "the spatial recursion",
+            f"{here}:compile_spatial_recursion",
+        ),
+        Part("spatial loop", "spatial-loop", "the spatial loop", f"{here}:compile_spatial_loop"),
+    ]
+
+
+def compile_spatial_recursion():
+    """What a spatial robot's facade calls: M, forward dynamics, the frequencies, frames,
+    Jacobians, momentum and the tip deflections, and an RK4 step (on the smallest robot)."""
+    import numpy as np
+
+    from spacerobot.model.robot import Robot
+    from spacerobot.model.spatial import dynamics
+    from spacerobot.simulation.spatial import smallest_description
+
+    robot = Robot(description=smallest_description())
+    q, v, u = robot.zero_configuration(), np.zeros(robot.nv), np.zeros(robot.nu)
+    robot.forward_dynamics(q, v, u)
+    robot.natural_frequencies(q, locked=False)
+    robot.frames(q)
+    robot.frame_jacobian(q)
+    robot.frame_jacobian_bias(q, v)
+    robot.momentum(q, v)
+    robot.tip_deflections(q)
+    dynamics.rk4_step(robot.state(q, v), u, 1e-3, robot.model.arrays, robot.data)
+
+
+def compile_spatial_loop():
+    """The spatial closed loop's entry (``simulation.spatial._loop``), for any law."""
+    from spacerobot.simulation import spatial
+
+    spatial._loop.dispatcher  # noqa: B018  (compiled, or loaded from the cache, on access)
 
 
 def chain_key(robot):
