@@ -526,6 +526,14 @@ CASES = [
         "first moment^2 / mass",
         base=PLANAR,
     ),
+    robot(
+        "planar-EI-1e30",
+        {(*L0, "EI"): 1e30},
+        "link 'arm 1' (EI = 1e+30",
+        "fastest clamped mode",
+        "expected modes up to 1e+08 rad/s",
+        base=PLANAR,
+    ),
 ]
 
 

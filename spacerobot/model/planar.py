@@ -18,7 +18,7 @@ import numpy as np
 from spacerobot.errors import ParameterError
 from spacerobot.model import kernels as _kernels
 from spacerobot.model.description import SINGULAR_G, as_description
-from spacerobot.model.protocol import Described, check_rest_mass
+from spacerobot.model.protocol import Described, check_fastest_mode, check_rest_mass
 
 __all__ = ["Model", "Workspace"]
 
@@ -60,10 +60,11 @@ class Model(Described):
     def __init__(self, description=None):
         self.description = description = as_description(description)
         self.chain = description.chain
-        self.kernels = k = _kernels.load_chain(self.chain)
-        self.n, self.n_rigid = k.n, self.chain.n_rigid
         self.integrals = description.integrals()
         self.arms = tuple(self.integrals.values())
+        self._check_modes()  # before the kernels: a first use may derive them
+        self.kernels = k = _kernels.load_chain(self.chain)
+        self.n, self.n_rigid = k.n, self.chain.n_rigid
         self.p = description.constant_vector(k.constants, self.integrals)
         self._check_constants(k.constants)
         # K and G are constant: evaluated once, by the generated Python (compiling them would
@@ -81,6 +82,19 @@ class Model(Described):
         cond = np.linalg.cond(self.G)
         self.G_inv = np.linalg.inv(self.G) if cond < SINGULAR_G else None
         self.G_condition = cond
+
+    def _check_modes(self):
+        """Each flexible link's fastest clamped mode resolvable (``check_fastest_mode``)."""
+        d = self.description
+        source = f"{d.source or d.name}: " if (d.source or d.name) else ""
+        for i, arm in self.integrals.items():
+            lk = d.links[i - 1]
+            who = (f"{source}link {lk.name or i!r} (EI = {lk.EI!r}, mass = {lk.mass!r}, "
+                   f"length = {lk.length!r})")  # fmt: skip
+            with np.errstate(all="ignore"):
+                if not (np.isfinite(arm.stiffness).all() and np.isfinite(arm.mass_matrix).all()):
+                    continue  # _check_constants names it
+                check_fastest_mode(who, arm.stiffness, arm.mass_matrix)
 
     def _check_constants(self, names):
         """ParameterError naming the body whose derived constant (a moment of inertia, a

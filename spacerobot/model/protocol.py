@@ -13,7 +13,7 @@ import numpy as np
 
 from spacerobot.errors import ParameterError
 
-__all__ = ["Described", "check_rest_mass"]
+__all__ = ["Described", "check_rest_mass", "check_fastest_mode", "FASTEST_MODE"]
 
 
 class Described:
@@ -79,3 +79,37 @@ def check_rest_mass(model, M):
         f"{model.speed_names()[k]}: expected bodies whose masses and inertias resist every "
         "motion (M finite and positive definite)"
     )
+
+
+#: The fastest clamped mode a flexible link may have [rad/s]: RK4 resolves it with steps
+#: of 0.5 / FASTEST_MODE = 5 ns, 2e5 steps a millisecond (``spacerobot.studies.spatial``'s
+#: omega h = 0.5). Real links' modes are far below (a steel rod of 10 cm: 6e5 rad/s at
+#: mode 8); beyond it a description asks for more steps than any run can take.
+FASTEST_MODE = 1e8
+
+
+def check_fastest_mode(who, K, M):
+    """Refuse a flexible link whose fastest clamped mode (``K x = w^2 M x``, its modal
+    stiffness and mass matrices) is beyond `FASTEST_MODE`, or whose modal mass matrix is not
+    positive definite; `who` names the link and its inputs. The one rule of planar and
+    spatial links.
+
+    Raises
+    ------
+    ParameterError
+    """
+    import scipy.linalg
+
+    try:
+        w = float(np.sqrt(scipy.linalg.eigvalsh(K, M).max()))
+    except (np.linalg.LinAlgError, ValueError):
+        raise ParameterError(
+            f"{who}: its modal mass matrix is not positive definite: expected a mass and "
+            "length whose modes have mass"
+        ) from None
+    if not w <= FASTEST_MODE:
+        raise ParameterError(
+            f"{who}: its fastest clamped mode is {w:.3g} rad/s, which RK4 resolves only with "
+            f"steps of 0.5 / w = {0.5 / w:.3g} s ({w * 1e-3 / 0.5:.3g} a millisecond): expected "
+            f"modes up to {FASTEST_MODE:.0e} rad/s (a stiffness, mass or length of a real link)"
+        )

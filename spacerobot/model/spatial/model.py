@@ -28,16 +28,10 @@ from spacerobot.model.modes import (
     gauss_legendre,
     shape_functions,
 )
-from spacerobot.model.protocol import Described, check_rest_mass
+from spacerobot.model.protocol import FASTEST_MODE, Described, check_fastest_mode, check_rest_mass
 from spacerobot.model.spatial.description import SpatialDescription, load_spatial
 
 __all__ = ["Arrays", "SpatialModel", "beam_integrals", "torsion_shapes", "FASTEST_MODE"]
-
-#: The fastest clamped mode a flexible link may have [rad/s]: RK4 resolves it with steps
-#: of 0.5 / FASTEST_MODE = 5 ns, 2e5 steps a millisecond (``spacerobot.studies.spatial``'s
-#: omega h = 0.5). Real links' modes are far below (a steel rod of 10 cm: 6e5 rad/s at
-#: mode 8); beyond it a description asks for more steps than any run can take.
-FASTEST_MODE = 1e8
 
 
 def _given(lk, keys):
@@ -76,28 +70,13 @@ def _link_keys(lk):
 
 def _check_link(lk, i, values, B=None):
     """A link's derived quantities (`values`, {what: array}) finite and, with `B` (its
-    `beam_integrals`), its fastest clamped mode resolvable (`FASTEST_MODE`)."""
-    import scipy.linalg
-
+    `beam_integrals`), its fastest clamped mode resolvable (`check_fastest_mode`)."""
     who = f"link {lk.name or i!r} ({_given(lk, _link_keys(lk))})"
     _check_finite(who, values)
     if B is None:
         return
     e = B["mode"][:, 3:]  # each mode's direction: mu pairs the planes, e_k . e_l parts them
-    try:
-        mass = B["mu"] * (e @ e.T) + B["jj"]
-        w = float(np.sqrt(scipy.linalg.eigvalsh(B["K"], mass).max()))
-    except np.linalg.LinAlgError:
-        raise ParameterError(
-            f"{who}: its modal mass matrix is not positive definite: expected a mass and "
-            "length whose modes have mass"
-        ) from None
-    if not w <= FASTEST_MODE:
-        raise ParameterError(
-            f"{who}: its fastest clamped mode is {w:.3g} rad/s, which RK4 resolves only with "
-            f"steps of 0.5 / w = {0.5 / w:.3g} s ({w * 1e-3 / 0.5:.3g} a millisecond): expected "
-            f"modes up to {FASTEST_MODE:.0e} rad/s (a stiffness, mass or length of a real link)"
-        )
+    check_fastest_mode(who, B["K"], B["mu"] * (e @ e.T) + B["jj"])
 
 
 #: The arrays of the compiled recursion (see `SpatialModel`).
