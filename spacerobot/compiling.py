@@ -72,6 +72,10 @@ class CompileLog:
         In the order they ended.
     """
 
+    #: How many logs with a report are open in this process (an inner log need not say
+    #: what an outer one says already).
+    reporting = 0
+
     def __init__(self, report=None, heartbeat=10.0):
         self.report = report
         self.heartbeat = float(heartbeat)
@@ -138,6 +142,8 @@ class CompileLog:
 
         self._listener = _Listener()
         event.register("numba:compile", self._listener)
+        if self.report is not None:
+            CompileLog.reporting += 1
         if self.report is not None and self.heartbeat > 0:
             self._stop.clear()
             self._thread = threading.Thread(target=self._beat, daemon=True)
@@ -148,6 +154,8 @@ class CompileLog:
         from numba.core import event
 
         event.unregister("numba:compile", self._listener)
+        if self.report is not None:
+            CompileLog.reporting -= 1
         if self._thread is not None:
             self._stop.set()
             self._thread.join()

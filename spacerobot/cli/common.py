@@ -313,3 +313,16 @@ def run_reporting_errors(body, debug=False, compiles=False):
     finally:
         builds.close()
         sys.stdout, sys.stderr = stdout, stderr
+
+
+def compile_ahead(parts):
+    """Compile the warm-up's `parts` (``simulation.warmup.Part``) not in the cache yet,
+    saying so first on stderr with an estimate and then every 10 s (several parts compile
+    in worker processes, one here: the command's own report of Numba's compilations then
+    says what compiles); nothing when they are cached."""
+    from spacerobot.simulation import warmup
+
+    def say(line):
+        print(f"  {line}", file=sys.stderr, flush=True)
+
+    warmup.ensure(parts, report=say)

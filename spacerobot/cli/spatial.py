@@ -10,6 +10,7 @@ import numpy as np
 from spacerobot.cli.common import (
     Parser,
     add_limits,
+    compile_ahead,
     limits_of,
     nonnegative_number,
     output_folder,
@@ -56,16 +57,6 @@ def main(argv=None):
     return run_reporting_errors(lambda: _run(args), args.debug, compiles=True)
 
 
-def _compile_ahead():
-    """Compile the spatial recursion and loop ahead on a first use, saying so with an
-    estimate (``simulation.warmup``); nothing when they are in the cache."""
-    from spacerobot.cli.progress import Compiling
-    from spacerobot.simulation import warmup
-
-    with Compiling() as compiling:
-        warmup.ensure(warmup.spatial_parts(), compiling.report, compiling.progress)
-
-
 def _check(args, before_compiling=False):
     """The run's estimate against the limits, before it starts (one line: what it does);
     `before_compiling`: only what the description tells (the logs' memory, and the time
@@ -92,10 +83,11 @@ def _check(args, before_compiling=False):
 
 def _run(args):
     from spacerobot.cli.progress import Progress
+    from spacerobot.simulation import warmup
     from spacerobot.studies.spatial import EXAMPLES, run_example
 
     _check(args, before_compiling=True)  # the logs' memory, from the description alone
-    _compile_ahead()
+    compile_ahead(warmup.spatial_parts())  # the recursion and the loop, on a first use
     _check(args)
     ex = EXAMPLES[args.example]
     progress = Progress(args.example)

@@ -427,8 +427,8 @@ def _duration(seconds):
 def _run_here(part, result, say):
     from spacerobot.compiling import CompileLog
 
-    try:
-        with CompileLog(report=say):
+    try:  # said once: by an open log of the command's, or by this one
+        with CompileLog(report=None if CompileLog.reporting else say):
             result.compiled[part.key], result.compiling[part.key] = compile_part(part)
     except Exception as exc:  # the run compiles it and reports the error
         result.failed[part.key] = f"{type(exc).__name__}: {exc}"
