@@ -210,6 +210,12 @@ def _loop_signature():
 _loop = Entry(_loop, _loop_signature)
 
 
+def compile_loop():
+    """Compile the spatial loop's entry (or load it from the cache): one compilation for
+    every spatial robot and law (``simulation.warmup`` calls it ahead of a first run)."""
+    return _loop.dispatcher
+
+
 #: What stopped a spatial run, by the loop's code (spatial terms, not the planar loop's).
 _STOPPED = {
     1: (Status.DIVERGED, "the law's output is not finite"),

@@ -182,7 +182,7 @@ def compile_spatial_loop():
     """The spatial closed loop's entry (``simulation.spatial._loop``), for any law."""
     from spacerobot.simulation import spatial
 
-    spatial._loop.dispatcher  # noqa: B018  (compiled, or loaded from the cache, on access)
+    spatial.compile_loop()
 
 
 def chain_key(robot):
