@@ -6,11 +6,9 @@ import time
 
 import numpy as np
 
-from spacerobot.cli.common import Parser, compile_ahead, count, run_reporting_errors
+from spacerobot.cli.common import Parser, count, run_reporting_errors
 from spacerobot.model.dynamics import repeat_forward_dynamics
-from spacerobot.model.kinds import load_description
 from spacerobot.model.robot import Robot
-from spacerobot.model.spatial.description import SpatialDescription
 
 __all__ = ["main", "time_kernels"]
 
@@ -78,12 +76,8 @@ def _main(args):
     if args.modes is not None:
         check_n_modes(args.modes, "--modes")
     if args.robot is not None:
-        spatial = isinstance(load_description(args.robot), SpatialDescription)
-        if spatial and args.modes is None:  # (with --modes the Robot refuses it first)
-            from spacerobot.simulation import warmup
-
-            recursion = [p for p in warmup.spatial_parts() if p.kind == "spatial-recursion"]
-            compile_ahead(recursion)  # on a first use, said with an estimate
+        # (a spatial robot's first use says what compiles as it happens: its description
+        # is refused, when it must be, before anything compiles)
         robot = Robot(n_modes=args.modes, description=args.robot)
     else:
         robot = Robot(n_modes=5 if args.modes is None else args.modes)
