@@ -53,6 +53,9 @@ import numpy as np
 
 from spacerobot.cache import njit
 
+# R(Q), the rotation of a unit quaternion: the recursion's own (one formula in the package)
+from spacerobot.model.spatial.dynamics import quaternion_matrix as rotation_matrix
+
 __all__ = [
     "quaternion_product",
     "attitude_error",
@@ -70,21 +73,6 @@ def quaternion_product(a, b, out):
     out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
     out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
     out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
-
-
-@njit(cache=True)
-def rotation_matrix(Q, R):
-    """R(Q): the rotation of unit quaternion Q [w, x, y, z] (its axes to inertial axes)."""
-    w, x, y, z = Q[0], Q[1], Q[2], Q[3]
-    R[0, 0] = 1 - 2 * (y * y + z * z)
-    R[0, 1] = 2 * (x * y - w * z)
-    R[0, 2] = 2 * (x * z + w * y)
-    R[1, 0] = 2 * (x * y + w * z)
-    R[1, 1] = 1 - 2 * (x * x + z * z)
-    R[1, 2] = 2 * (y * z - w * x)
-    R[2, 0] = 2 * (x * z - w * y)
-    R[2, 1] = 2 * (y * z + w * x)
-    R[2, 2] = 1 - 2 * (x * x + y * y)
 
 
 @njit(cache=True)
