@@ -39,25 +39,38 @@ def _rotation(Q):
     return R
 
 
-def test_the_error_is_twice_the_sine_of_half_the_angle_about_the_axis_in_end_effector_axes():
+def test_the_error_is_the_rotation_vector_in_end_effector_axes():
     Q_e = _unit(RNG.normal(size=4))
-    for angle in (1e-6, 0.3, 2.0, math.pi - 1e-3):
+    for angle in (1e-9, 1e-6, 0.3, 2.0, math.pi - 1e-3):
         n = _unit(RNG.normal(size=3))
         Q_t = _product(Q_e, _turn(angle, n))  # turned about n in the end-effector's axes
         dQ, e = _error(Q_t, Q_e)
-        np.testing.assert_allclose(e, 2 * math.sin(angle / 2) * n, atol=1e-14)
+        np.testing.assert_allclose(e, angle * n, rtol=1e-12, atol=1e-15)
         assert dQ[0] >= 0 and abs(np.linalg.norm(dQ) - 1) < 1e-14
         # the quaternion's sign does not matter; equal frames have no error
         np.testing.assert_array_equal(_error(-Q_t, Q_e)[1], e)
     assert np.abs(_error(Q_e, Q_e)[1]).max() < 1e-15
 
 
-def test_the_rate_matrix_is_singular_only_at_half_a_turn():
-    for angle in (0.0, 1.0, 3.0, math.pi):
-        dQ = _turn(angle, _unit([1.0, 2.0, -0.5]))
+def test_in_the_plane_the_error_is_the_angle_difference_and_its_rate_the_rate_difference():
+    """Eq. (4.15)'s th_t - th_e, exactly: the spatial scheme reduces to the planar one."""
+    for th_t, th_e in ((0.0, 0.25 * math.pi), (1.3, -0.4), (2.0, 2.0 - 1e-7)):
+        _, e = _error(_turn(th_t, [0, 0, 1.0]), _turn(th_e, [0, 0, 1.0]))
+        assert e[:2].tolist() == [0.0, 0.0] and e[2] == pytest.approx(th_t - th_e, rel=1e-14)
         E = np.empty((3, 3))
-        attitude.rate_matrix(dQ, E)
-        assert np.linalg.det(E) == pytest.approx(math.cos(angle / 2), abs=1e-15)
+        attitude.rate_matrix(e, E)
+        np.testing.assert_allclose(E @ [0.0, 0.0, 0.7], [0.0, 0.0, 0.7], rtol=1e-15)
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-3, 0.049, 0.051, 1.0, 3.0, math.pi])
+def test_the_rate_matrix_is_regular_up_to_half_a_turn(angle):
+    """det E = theta^2 / (2 (1 - cos theta)): 1 at 0, pi^2 / 4 at half a turn; g's series
+    and closed form meet at SERIES_ANGLE."""
+    e = angle * _unit([1.0, 2.0, -0.5])
+    E = np.empty((3, 3))
+    attitude.rate_matrix(e, E)
+    expected = 1.0 if angle == 0 else (angle / (2 * math.sin(angle / 2))) ** 2
+    assert np.linalg.det(E) == pytest.approx(expected, rel=1e-12)
 
 
 @pytest.mark.parametrize("seed", range(6))

@@ -302,6 +302,23 @@ def test_energy_and_momenta_equal_sums_over_mass_points():
         assert max(errors) < 1e-8, errors
 
 
+def test_inverse_dynamics_is_the_mass_matrix_times_the_accelerations_plus_the_bias():
+    """`dynamics.inverse_dynamics` (body by body, no M) against M vdot + h from
+    `mass_and_bias`, on random chains in random states: to rounding."""
+    from spacerobot.model.spatial import dynamics
+
+    rng = np.random.default_rng(32)
+    for _ in range(3):
+        robot = Robot(description=random_flexible_chain(rng))
+        A, W = robot.model.arrays, dynamics.workspace(robot.model)
+        q, nu = random_state(rng, robot, rate=0.7, deflection=0.1)
+        a, tau = rng.normal(size=robot.nv), np.empty(robot.nv)
+        dynamics.mass_and_bias(q, nu, A, W)
+        expected = W.M @ a + W.h
+        dynamics.inverse_dynamics(q, nu, a, A, W, tau)
+        assert np.abs(tau - expected).max() < 1e-13 * np.abs(expected).max()
+
+
 def test_jacobian_equals_the_rate_of_the_output_frame():
     """J nu against central differences of the output frame along q (flexible last link)."""
     rng = np.random.default_rng(4)

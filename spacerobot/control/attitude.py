@@ -10,17 +10,19 @@ model (``Robot.output_frame``, ``frame_jacobian``, ``frame_jacobian_bias``).
 The error (docs/spatial_control.md §1)
 -----------------------------------------
 The attitude error is the rotation that takes the end-effector's axes to the target's,
-written in the end-effector's axes, ``dQ = Q_e^-1 Q_t`` (the body-frame error), with the
-sign of the quaternion chosen so that its scalar part eta >= 0 (the shorter way round), and
-the error vector is twice its vector part eps:
+written in the end-effector's axes, ``dQ = Q_e^-1 Q_t = [eta, eps]`` (the body-frame
+error), with the sign of the quaternion chosen so that eta >= 0 (the shorter way round),
+and the error vector is its rotation vector (the logarithm of SO(3)):
 
-    e_att = 2 eps,  |e_att| = 2 sin(theta / 2),
+    e_att = theta n,  theta = 2 atan2(|eps|, eta) in [0, pi],  n = eps / |eps|.
 
-theta the angle between the frames: for small angles e_att is the rotation vector, and
-it grows monotonically with theta up to 2 at theta = pi. Why this error: its rate is the
-relative angular velocity through a matrix that depends on dQ alone (below), so that the
-law's decoupling (Eq. 4.17) carries over with J replaced by an error Jacobian; the
-inertial-frame error ``Q_t Q_e^-1`` has a rate that mixes both frames' angular velocities.
+Why this error: in the plane (n along z) it is the angle difference th_t - th_e of Eq.
+(4.15) exactly, so the spatial scheme reduces to Chapter 4's, not to a law on
+2 sin(theta / 2); and its rate is the relative angular velocity through a matrix of the
+error alone, so the law's decoupling (Eq. 4.17) carries over with J replaced by an error
+Jacobian. The inertial-frame error ``Q_t Q_e^-1`` has a rate that mixes both frames'
+angular velocities; Euler angles are singular inside the workspace; ``2 eps`` (the
+quaternion's vector part) is the rotation vector only to first order.
 
 Kinematics
 ----------
@@ -28,14 +30,17 @@ With omega_t, omega_e the angular velocities (inertial axes) and R_e the end-eff
 rotation, the error's angular velocity, in the end-effector's axes, is
 ``w = R_e^T (omega_t - omega_e)`` (from ``d/dt (R_e^T R_t) = [w x] R_e^T R_t``), and
 
-    d eps / dt = 1/2 E w,  d eta / dt = -1/2 eps . w,  E = eta I - [eps x],
+    de_att/dt = E w,   E = J_l^-1(e_att) = I - 1/2 [e x] + g(theta) [e x]^2,
+    g(theta) = 1 / theta^2 - (1 + cos theta) / (2 theta sin theta),
 
-so ``de_att/dt = E w``. E's determinant is eta (eta^2 + |eps|^2) = eta: the rate is singular
-only at theta = pi, where also the sign choice flips e_att; a law keeps |theta| < pi.
+the inverse of SO(3)'s left Jacobian. ``det E = theta^2 / (2 (1 - cos theta))``: finite and
+nonzero on [0, pi]; E grows without bound only at theta = 2 pi, which the sign choice
+never reaches. The one singularity is at theta = pi, where the sign choice flips e_att (the
+error is discontinuous there); a law keeps theta < pi. In the plane [e x] w = 0, so E w = w.
 The second derivative, with alpha the angular accelerations,
 
     d2e_att/dt2 = dE/dt w + E R_e^T (alpha_t - alpha_e - omega_e x (omega_t - omega_e)),
-    dE/dt = (d eta/dt) I - [(d eps/dt) x].
+    dE/dt = -1/2 [ed x] + g'(theta) (dtheta/dt) [e x]^2 + g(theta) ([ed x][e x] + [e x][ed x]).
 
 :func:`pose_error` gathers position and attitude into the 6-vector e = [p_t - p_e; e_att]
 with ``de/dt = c - J_e v`` and ``d2e/dt2 = b - J_e vdot``, the form Eqs. (4.15)-(4.17) use.
@@ -60,6 +65,7 @@ __all__ = [
     "quaternion_product",
     "attitude_error",
     "rate_matrix",
+    "rate_matrix_derivative",
     "tumbling",
     "pose_error",
     "rotation_matrix",
@@ -77,7 +83,7 @@ def quaternion_product(a, b, out):
 
 @njit(cache=True)
 def attitude_error(Q_t, Q_e, dQ, e):
-    """dQ = Q_e^-1 Q_t with dQ[0] >= 0, and e = 2 dQ[1:] (module docstring)."""
+    """dQ = Q_e^-1 Q_t with dQ[0] >= 0, and e its rotation vector (module docstring)."""
     # Q_e^-1 = [w, -x, -y, -z] for a unit quaternion
     a0, a1, a2, a3 = Q_e[0], -Q_e[1], -Q_e[2], -Q_e[3]
     b0, b1, b2, b3 = Q_t[0], Q_t[1], Q_t[2], Q_t[3]
@@ -88,17 +94,68 @@ def attitude_error(Q_t, Q_e, dQ, e):
     if dQ[0] < 0.0:
         for i in range(4):
             dQ[i] = -dQ[i]
+    s = math.sqrt(dQ[1] * dQ[1] + dQ[2] * dQ[2] + dQ[3] * dQ[3])
+    # theta / |eps| = 2 atan2(s, eta) / s, and 2 / eta (1 + s^2 / (3 eta^2)) as s -> 0
+    scale = 2.0 * math.atan2(s, dQ[0]) / s if s > 1e-8 else 2.0 / dQ[0]
     for i in range(3):
-        e[i] = 2.0 * dQ[1 + i]
+        e[i] = scale * dQ[1 + i]
+
+
+#: Below this angle g and g' of the rate matrix are summed as series (their closed forms
+#: lose digits to cancellation: g's by 1e-16 / theta^2, g''s by 1e-16 / theta^4).
+SERIES_ANGLE = 0.05
 
 
 @njit(cache=True)
-def rate_matrix(dQ, E):
-    """E = eta I - [eps x] of dQ = [eta, eps]: de_att/dt = E w (module docstring)."""
-    eta, x, y, z = dQ[0], dQ[1], dQ[2], dQ[3]
-    E[0, 0], E[0, 1], E[0, 2] = eta, z, -y
-    E[1, 0], E[1, 1], E[1, 2] = -z, eta, x
-    E[2, 0], E[2, 1], E[2, 2] = y, -x, eta
+def _g(theta):
+    """g(theta) = 1 / theta^2 - (1 + cos theta) / (2 theta sin theta) and g'(theta)."""
+    if theta < SERIES_ANGLE:
+        t2 = theta * theta
+        g = 1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0 + t2 / 1209600.0))
+        dg = theta * (1.0 / 360.0 + t2 * (1.0 / 7560.0 + t2 / 201600.0))
+        return g, dg
+    half = 0.5 * theta
+    cot = math.cos(half) / math.sin(half)  # (1 + cos theta) / sin theta
+    csc2 = 1.0 / (math.sin(half) * math.sin(half))
+    g = 1.0 / (theta * theta) - cot / (2.0 * theta)
+    dg = -2.0 / theta**3 + (theta * csc2 + 2.0 * cot) / (4.0 * theta * theta)
+    return g, dg
+
+
+@njit(cache=True)
+def _skew(v, S):
+    S[0, 0], S[0, 1], S[0, 2] = 0.0, -v[2], v[1]
+    S[1, 0], S[1, 1], S[1, 2] = v[2], 0.0, -v[0]
+    S[2, 0], S[2, 1], S[2, 2] = -v[1], v[0], 0.0
+
+
+@njit(cache=True)
+def rate_matrix(e, E):
+    """E = I - 1/2 [e x] + g(theta) [e x]^2 of the rotation vector e: de_att/dt = E w
+    (module docstring)."""
+    theta = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+    g, _ = _g(theta)
+    S = np.empty((3, 3))
+    _skew(e, S)
+    S2 = S @ S
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = (1.0 if i == j else 0.0) - 0.5 * S[i, j] + g * S2[i, j]
+
+
+@njit(cache=True)
+def rate_matrix_derivative(e, ed, dE):
+    """dE/dt of `rate_matrix` along de/dt = ed (module docstring)."""
+    theta = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+    g, dg = _g(theta)
+    thd = (e[0] * ed[0] + e[1] * ed[1] + e[2] * ed[2]) / theta if theta > 0.0 else 0.0
+    S, Sd = np.empty((3, 3)), np.empty((3, 3))
+    _skew(e, S)
+    _skew(ed, Sd)
+    S2, mix = S @ S, Sd @ S + S @ Sd
+    for i in range(3):
+        for j in range(3):
+            dE[i, j] = -0.5 * Sd[i, j] + dg * thd * S2[i, j] + g * mix[i, j]
 
 
 @njit(cache=True)
@@ -143,7 +200,7 @@ def pose_error(p_t, pd_t, pdd_t, Q_t, w_t, a_t, p_e, R_e, J, Jdot_v, v, e, c, b,
     _quaternion_of(R_e, Q_e)
     attitude_error(Q_t, Q_e, dQ, e[3:])
     E = np.empty((3, 3))
-    rate_matrix(dQ, E)
+    rate_matrix(e[3:], E)
     ER = E @ R_e.T  # (3, 3)
     w_e = np.zeros(3)
     for i in range(3):
@@ -167,11 +224,8 @@ def pose_error(p_t, pd_t, pdd_t, Q_t, w_t, a_t, p_e, R_e, J, Jdot_v, v, e, c, b,
                 s += ER[i, j] * J[3 + j, k]
             J_e[3 + i, k] = s
     # b: the second derivatives less J_e vdot
-    eps = dQ[1:]
-    deta = -0.5 * (eps[0] * w[0] + eps[1] * w[1] + eps[2] * w[2])
-    deps = 0.5 * (E @ w)
     dE = np.empty((3, 3))
-    rate_matrix(np.array([deta, deps[0], deps[1], deps[2]]), dE)
+    rate_matrix_derivative(e[3:], E @ w, dE)
     cross = np.empty(3)
     cross[0] = w_e[1] * dw[2] - w_e[2] * dw[1]
     cross[1] = w_e[2] * dw[0] - w_e[0] * dw[2]

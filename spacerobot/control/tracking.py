@@ -15,6 +15,10 @@ the rigid generalized force is then ``Q_r = M_r u_r + C_r qd_r`` (Eqs. 4.4,
   + sgn(z_i) delta_i`` (Eq. 4.30); three components of u_r are prescribed and
   Eq. (4.32) is solved for the other three (for any chain: n_r - 3 prescribed, 3
   solved; J_u has one column per flexible link).
+
+The laws take the number of outputs ny from their arrays: 3 for a planar robot, 6 for a
+spatial one, whose output is a pose (``spacerobot.control.pose``: there ``ydd_t - Jdot qd``
+is the error's ``b`` of ``attitude.pose_error`` and ``Jdot_qd`` is zero).
 """
 
 from __future__ import annotations
@@ -44,22 +48,22 @@ class TrackingWorkspace(NamedTuple):
     ``createData``); the closed loop holds one as ``LoopWorkspace.tracking``.
     """
 
-    y_t: np.ndarray  # target output and derivatives (3,)
+    y_t: np.ndarray  # target output and derivatives (ny,): ny = 3 planar, 6 spatial
     yd_t: np.ndarray
     ydd_t: np.ndarray
-    y_e: np.ndarray  # end-effector output (3,)
-    Jdot_qd: np.ndarray  # (3,)
+    y_e: np.ndarray  # end-effector output (ny,)
+    Jdot_qd: np.ndarray  # (ny,)
     e: np.ndarray
     ed: np.ndarray
     z: np.ndarray
-    V: np.ndarray  # (3,) V_i, or V in V[0] for the original law
+    V: np.ndarray  # (ny,) V_i, or V in V[0] for the original law
     u_r: np.ndarray  # (n_r,) commanded rigid acceleration
-    u_pre: np.ndarray  # (n_r - 3,) prescribed components
+    u_pre: np.ndarray  # (n_r - ny,) prescribed components
     s3: np.ndarray
     b3: np.ndarray
-    piv3: np.ndarray  # int64 (3,)
-    J_r: np.ndarray  # (3, n_r)
-    J_u: np.ndarray  # (3, f)
+    piv3: np.ndarray  # int64 (ny,)
+    J_r: np.ndarray  # (ny, n_r)
+    J_u: np.ndarray  # (ny, f)
     A3: np.ndarray
     LU3: np.ndarray
     M_r: np.ndarray  # (n_r, n_r)
@@ -68,17 +72,17 @@ class TrackingWorkspace(NamedTuple):
     law_params: np.ndarray  # a law of one's own: its parameters
 
     @classmethod
-    def allocate(cls, nr, f, n_params=1):
-        three = ("y_t", "yd_t", "ydd_t", "y_e", "Jdot_qd", "e", "ed", "z", "V", "s3", "b3")
+    def allocate(cls, nr, f, n_params=1, ny=3):
+        outputs = ("y_t", "yd_t", "ydd_t", "y_e", "Jdot_qd", "e", "ed", "z", "V", "s3", "b3")
         return cls(
-            **{name: zeros(3) for name in three},
+            **{name: zeros(ny) for name in outputs},
             u_r=zeros(nr),
-            u_pre=zeros(nr - 3),
-            piv3=int_zeros(3),
-            J_r=zeros(3, nr),
-            J_u=zeros(3, f),
-            A3=zeros(3, 3),
-            LU3=zeros(3, 3),
+            u_pre=zeros(nr - ny),
+            piv3=int_zeros(ny),
+            J_r=zeros(ny, nr),
+            J_u=zeros(ny, f),
+            A3=zeros(ny, ny),
+            LU3=zeros(ny, ny),
             M_r=zeros(nr, nr),
             C_r=zeros(nr, nr),
             Q_r=zeros(nr),
@@ -89,7 +93,7 @@ class TrackingWorkspace(NamedTuple):
 @njit(cache=True)
 def tracking_errors(y_t, yd_t, y_e, J_r, J_u, qd_r, ud, beta, e, ed, z):
     """e = y_t - y_e, ed = yd_t - (J_r qd_r + J_u ud) (Eq. 4.15), z = ed + beta e (Eq. 4.2b)."""
-    for i in range(3):
+    for i in range(e.shape[0]):
         yd = 0.0
         for j in range(J_r.shape[1]):
             yd += J_r[i, j] * qd_r[j]
@@ -108,16 +112,20 @@ def original_law(z, ed, ydd_t, Jdot_qd, J_r, beta, alpha, u_r):
     full row rank), but its direction follows z, which turns abruptly as z
     passes near zero between samples.
     """
-    V = 0.5 * (z[0] * z[0] + z[1] * z[1] + z[2] * z[2])
+    ny = z.shape[0]
+    V = 0.0
+    for i in range(ny):
+        V += z[i] * z[i]
+    V *= 0.5
     h1 = 0.0
-    for i in range(3):
+    for i in range(ny):
         h1 += z[i] * (ydd_t[i] - Jdot_qd[i] + beta * ed[i])
     h2 = alpha * V
     den = 0.0
     nr = J_r.shape[1]
     for j in range(nr):
         g = 0.0  # (J^T z)_j
-        for i in range(3):
+        for i in range(ny):
             g += J_r[i, j] * z[i]
         u_r[j] = g
         den += g * g
@@ -147,43 +155,44 @@ def prescribed_acceleration(t, redundancy, t_f, change, out):
 @njit(cache=True)
 def signs(z, sgn):
     """sgn = sgn(z) componentwise (0 at 0), the switching term of Eq. (4.30)."""
-    for i in range(3):
+    for i in range(z.shape[0]):
         sgn[i] = 1.0 if z[i] > 0.0 else (-1.0 if z[i] < 0.0 else 0.0)
 
 
 @njit(cache=True)
 def modified_law(tr, sgn, udd, beta, alpha, delta, prescribed, free):
-    """u_r of Eqs. (4.29)-(4.32) with n_r - 3 prescribed components (three for the robot).
+    """u_r of Eqs. (4.29)-(4.32) with n_r - ny prescribed components (three for the robot).
 
     Parameters
     ----------
     tr : TrackingWorkspace
         Reads the errors ``z``, ``ed``, the target's ``ydd_t``, the kinematics
         ``Jdot_qd``, ``J_r``, ``J_u`` and the prescribed values ``u_pre``
-        (:func:`prescribed_acceleration`); writes ``u_r`` (n_r,) and ``V`` (3,),
+        (:func:`prescribed_acceleration`); writes ``u_r`` (n_r,) and ``V`` (ny,),
         V_i = 1/2 z_i^2 (Eq. 4.22), with ``s3``, ``A3``, ``LU3``, ``piv3``,
         ``b3`` as scratch.
-    sgn : (3,)
+    sgn : (ny,)
         The signs of z in the ``sgn(z_i) delta_i`` term (:func:`signs`); the
         simulator's loop diagnosis holds them fixed to linearise the loop.
     udd : (f,)
         The tip accelerations (measured, or zero: Eq. 4.27).
     beta : float
         The error weight of Eq. (4.20).
-    alpha, delta : (3,)
+    alpha, delta : (ny,)
         The decay rates of Eq. (4.26) and the bounds of Eq. (4.24).
-    prescribed, free : int64 (n_r - 3,), (3,)
+    prescribed, free : int64 (n_r - ny,), (ny,)
         Indices into q_r of the prescribed and the solved components.
 
     Returns
     -------
     bool
-        False if the 3x3 system of Eq. (4.32) is singular.
+        False if the ny x ny system of Eq. (4.32) is singular.
     """
     z, ed, ydd_t, Jdot_qd = tr.z, tr.ed, tr.ydd_t, tr.Jdot_qd
     J_r, J_u, u_prescribed, u_r, V = tr.J_r, tr.J_u, tr.u_pre, tr.u_r, tr.V
     s, A3, LU3, piv3, b3 = tr.s3, tr.A3, tr.LU3, tr.piv3, tr.b3
-    for i in range(3):
+    ny = z.shape[0]
+    for i in range(ny):
         jq = 0.0
         for j in range(J_u.shape[1]):
             jq += J_u[i, j] * udd[j]
@@ -193,17 +202,17 @@ def modified_law(tr, sgn, udd, beta, alpha, delta, prescribed, free):
     for k in range(n_pre):
         u_r[prescribed[k]] = u_prescribed[k]
     # J_r[:, free] u_free = s - J_r[:, prescribed] u_prescribed      (Eq. 4.32)
-    for i in range(3):
+    for i in range(ny):
         b = s[i]
         for k in range(n_pre):
             b -= J_r[i, prescribed[k]] * u_prescribed[k]
-        for k in range(3):
+        for k in range(ny):
             A3[i, k] = J_r[i, free[k]]
         b3[i] = b
     if not lu_factor(A3, LU3, piv3):
         return False
     lu_solve(LU3, piv3, b3, b3)
-    for k in range(3):
+    for k in range(ny):
         u_r[free[k]] = b3[k]
     return True
 

@@ -40,6 +40,7 @@ __all__ = [
     "frames",
     "mass_and_bias",
     "forward",
+    "inverse_dynamics",
     "rk4_step",
     "rk4_run",
     "momentum",
@@ -59,6 +60,7 @@ Workspace = namedtuple(
         "x2", "x4", "pp", "cols",  # the kernels' arguments, the nonzero columns
         "M", "h", "L", "rhs",  # the whole robot's
         "k", "xs",  # RK4 stages
+        "acc",  # one body's accelerations [a_b, wdot_b, etadd_b] (inverse_dynamics)
     ],
 )  # fmt: skip
 
@@ -77,6 +79,7 @@ def workspace(model):
         z(2), z(4), z(8), np.zeros(nv, dtype=np.int64),
         z((nv, nv)), z(nv), z((nv, nv)), z(nv),
         z((4, nq + nv)), z(nq + nv),
+        z(nmax),
     )  # fmt: skip
 
 
@@ -372,6 +375,54 @@ def mass_and_bias(q, nu, A, W):
     for a in range(nv):  # the upper triangle was summed
         for c in range(a + 1, nv):
             W.M[c, a] = W.M[a, c]
+
+
+@njit(cache=True)
+def inverse_dynamics(q, nu, nudot, A, W, tau):
+    """tau = M(q) nudot + h(q, nu), without K q and G u (Pinocchio's ``rnea`` in form).
+
+    Body by body, ``tau += J_B^T (M_b (J_B nudot + [kappa_b; 0]) + g_b)`` with J_B as in
+    `mass_and_bias`, which costs no product of J_B with J_B: cheaper than the mass matrix.
+    The spatial controller (``spacerobot.control.pose``) differentiates it to linearise the
+    elastic motion about the rigid one.
+    """
+    L = A.rigid.shape[0] - 1
+    frames(q, nu, A, W)
+    tau[:] = 0.0
+    acc, f = W.acc, W.f
+    for bi in range(L + 1):
+        body_terms(bi, q, nu, A, W)
+        k0, n = A.start[bi], A.count[bi]
+        m = 6 + n
+        Jb, kap = W.J[bi], W.kappa[bi]
+        last = 6 + bi  # the base's and joints 1..bi's columns, then the elastic ones
+        for a in range(6):
+            s = kap[a]
+            for c in range(last):
+                s += Jb[a, c] * nudot[c]
+            for c in range(6 + L, 6 + L + k0 + n):
+                s += Jb[a, c] * nudot[c]
+            acc[a] = s
+        for k in range(n):
+            acc[6 + k] = nudot[6 + L + k0 + k]
+        Mb = W.Mb
+        for a in range(m):
+            s = W.gb[a]
+            for c in range(m):
+                s += Mb[a, c] * acc[c]
+            f[a] = s
+        for c in range(last):
+            s = 0.0
+            for a in range(6):
+                s += Jb[a, c] * f[a]
+            tau[c] += s
+        for c in range(6 + L, 6 + L + k0 + n):
+            s = 0.0
+            for a in range(6):
+                s += Jb[a, c] * f[a]
+            tau[c] += s
+        for k in range(n):
+            tau[6 + L + k0 + k] += f[6 + k]
 
 
 @njit(cache=True)
