@@ -33,6 +33,7 @@ from numba import types
 
 from spacerobot.cache import Entry, njit
 from spacerobot.codes import STATUS_MESSAGES, Status
+from spacerobot.control import pose as _pose
 from spacerobot.control.law import LAW_SIGNATURE, as_law
 from spacerobot.errors import ParameterError, SolverError, check_vector
 from spacerobot.model.spatial import dynamics as _dyn
@@ -100,6 +101,10 @@ class SpatialResult(Result):
         The names of the coordinates, speeds, inputs and tips.
     robot : Robot
         The robot that ran (for ``tips``).
+    logs : dict
+        A Chapter 4 run's (``spacerobot.control.pose``) per-sample logs, (k, ...) each:
+        ``e``, ``ed``, ``V`` (the pose error, its rate, the Liapunov functions), ``p_t``,
+        ``Q_t`` (the target), ``riccati_iterations``, ``cold_start``, ``gain_error``.
     """
 
     t: np.ndarray
@@ -112,6 +117,7 @@ class SpatialResult(Result):
     substeps: int = 1
     names: dict = field(default_factory=dict)
     robot: object = field(default=None, repr=False, compare=False)
+    logs: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def q(self):
@@ -145,7 +151,7 @@ class SpatialResult(Result):
         from spacerobot.simulation.results import atomic_write, write_text
 
         folder = Path(folder)
-        arrays = {"t": self.t, "q": self.q, "nu": self.v, "u": self.u}
+        arrays = {"t": self.t, "q": self.q, "nu": self.v, "u": self.u, **self.logs}
         atomic_write(folder / "results.npz", lambda tmp: np.savez_compressed(tmp, **arrays))
         summary = {
             "status": self.status.name,
@@ -182,6 +188,51 @@ def _loop(x, law, params, dt, substeps, k0, k1, A, W, meas, u, states, inputs):
                 return k, 2
         states[k + 1] = x
     return k1, 0
+
+
+@njit(cache=True)
+def _pose_loop(x, c, w, A, W, dt, substeps, k0, k1, u, u_new, states, inputs, logs):
+    """`_loop` with the spatial Chapter 4 controller (``control.pose.control``) in place of a
+    law, and its logs; the codes of `_loop`, and 4 the tracking system singular, 5 the
+    Riccati solver failed."""
+    h = dt / substeps
+    e_log, ed_log, V_log, p_log, Q_log, it_log, cold_log, gain_log = logs
+    for k in range(k0, k1):
+        code = _pose.control(c, w, A, W, k * dt, x, u, k == 0, u_new)
+        if code != _pose.RUNNING:
+            return k, 4 if code == _pose.SINGULAR else 5
+        for a in range(u.shape[0]):
+            if not np.isfinite(u_new[a]):
+                return k, 1
+            u[a] = u_new[a]
+        inputs[k] = u
+        tr = w.tr
+        for i in range(6):
+            e_log[k, i] = tr.e[i]
+            ed_log[k, i] = tr.ed[i]
+            V_log[k, i] = tr.V[i]
+        for i in range(3):
+            p_log[k, i] = w.p_t[i]
+        for i in range(4):
+            Q_log[k, i] = w.Q_t[i]
+        it_log[k] = w.iterations[0]
+        cold_log[k] = w.cold_start[0]
+        gain_log[k] = w.gain_error[0]
+        for _ in range(substeps):
+            if not _dyn.rk4_step(x, u, h, A, W):
+                return k, 3
+        for a in range(x.shape[0]):
+            if not np.isfinite(x[a]):
+                return k, 2
+        states[k + 1] = x
+    return k1, 0
+
+
+#: The logs of a Chapter 4 run, in `_pose_loop`'s order: name, shape of a sample's row.
+POSE_LOGS = (
+    ("e", (6,)), ("ed", (6,)), ("V", (6,)), ("p_t", (3,)), ("Q_t", (4,)),
+    ("riccati_iterations", ()), ("cold_start", ()), ("gain_error", ()),
+)  # fmt: skip
 
 
 def smallest_description():
@@ -221,6 +272,8 @@ _STOPPED = {
     1: (Status.DIVERGED, "the law's output is not finite"),
     2: (Status.DIVERGED, "the state is not finite"),
     3: (Status.SINGULAR, "the mass matrix M(q) lost positive definiteness"),
+    4: (Status.SINGULAR, "a mass matrix or the tracking system (Eq. 4.32) was singular"),
+    5: (Status.RICCATI_FAILED, "the Riccati solver did not converge"),
 }
 
 
@@ -264,7 +317,8 @@ class SpatialSimulator:
     ):  # fmt: skip
         if not getattr(robot, "spatial", False):
             raise ParameterError(f"robot = {robot!r}: expected a spatial spacerobot.Robot")
-        self.law = as_law(law, params, spatial=True)
+        self.pose = law if isinstance(law, _pose.PoseController) else None
+        self.law = law if self.pose is not None else as_law(law, params, spatial=True)
         if self.law is None:
             raise ParameterError("law = None: expected a Law or a function law(t, meas, params, u)")
         _check_number("duration", duration, "a positive number of seconds")
@@ -284,6 +338,11 @@ class SpatialSimulator:
         self.inputs = np.full((self.n_samples, robot.nu), np.nan)
         self.meas = np.empty(self.x.size)
         self.u = np.zeros(robot.nu)
+        if self.pose is not None:
+            if self.pose.robot is not robot:
+                raise ParameterError(f"law = {law!r}: built for another robot than {robot!r}")
+            self.u_new = np.zeros(robot.nu)
+            self.logs = tuple(np.full((self.n_samples, *shape), np.nan) for _, shape in POSE_LOGS)
         self.k = 0
         self.status = Status.RUNNING
         self.reason = ""
@@ -296,7 +355,13 @@ class SpatialSimulator:
         k1 = min(self.k + int(samples), self.n_samples)
         t = time.perf_counter()
         try:
-            if self.law.compiled:
+            if self.pose is not None:
+                self.k, code = _pose_loop(
+                    self.x, self.pose.constants, self.pose.workspace, self.robot.model.arrays,
+                    self.robot.data, self.dt, self.substeps, self.k, k1, self.u, self.u_new,
+                    self.states, self.inputs, self.logs,
+                )  # fmt: skip
+            elif self.law.compiled:
                 self.k, code = _loop(
                     self.x, self.law.function, self.law.params, self.dt, self.substeps, self.k,
                     k1, self.robot.model.arrays, self.robot.data, self.meas, self.u,
@@ -361,8 +426,13 @@ class SpatialSimulator:
             t=self.dt * np.arange(k + 1), x=self.states[: k + 1].copy(),
             u=self.inputs[:k].copy(), status=self.status, message=self.message(),
             wall_time=self.wall_time, nq=self.robot.nq, substeps=self.substeps, names=names,
-            robot=self.robot,
+            robot=self.robot, logs=self._logs(k),
         )  # fmt: skip
+
+    def _logs(self, k):
+        if self.pose is None:
+            return {}
+        return {name: log[:k].copy() for (name, _), log in zip(POSE_LOGS, self.logs, strict=True)}
 
 
 def _check_number(name, value, expected):
