@@ -1,0 +1,92 @@
+"""The spatial Chapter 4 scheme (spacerobot.control.pose): it reduces to the planar scheme in
+the plane, and its DARE keeps the planar loop's residual contract off the plane."""
+
+import math
+
+import numpy as np
+import pytest
+
+from spacerobot import Robot
+from spacerobot.control.pose import PoseController, PoseSettings, SpatialTarget
+from spacerobot.model.spatial.embedding import PlanarEmbedding
+from spacerobot.simulation import load_scenario
+from spacerobot.simulation import simulate as simulate_planar
+from spacerobot.simulation.spatial import simulate
+
+#: Short horizons: the claims hold sample by sample, so a tenth of a second shows them
+#: (docs/spatial_control.md gives the 5 s figures and their command).
+DURATION = 0.2
+
+
+def _case1(law, delta):
+    """Sec. 4.3 case 1 at N = 3 per plane, planar and spatial, with the same law."""
+    sc = load_scenario("unknown-case1")
+    for key, value in (
+        ("robot.n_modes", 3), ("tracking.law", law), ("tracking.delta", [delta] * 3),
+        ("simulation.duration", DURATION),
+    ):  # fmt: skip
+        sc = sc.override(key, value)
+    planar = simulate_planar(sc)
+    robot = Robot(description="spatial-dissertation")
+    embed = PlanarEmbedding(Robot(3).description, robot.description)
+    q0 = embed.configuration(np.r_[sc.initial.q_r, np.full(6, sc.initial.xi)])
+    tg, tr, vb = sc.target, sc.tracking, sc.vibration
+    target = SpatialTarget(
+        offset=(*tg.offset[:2], 0.0), amplitude=(*tg.amplitude[:2], 0.0),
+        frequency=(*tg.frequency[:2], 0.0), phase=(*tg.phase[:2], 0.0),
+        rate=(*tg.rate[:2], 0.0), spin=tg.rate[2],
+        attitude=(math.cos(tg.offset[2] / 2), 0.0, 0.0, math.sin(tg.offset[2] / 2)),
+    )  # fmt: skip
+    settings = PoseSettings(
+        law=law, beta=tr.beta, eps=tr.eps, t_s=tr.t_s, delta=(delta,) * 6,
+        prescribed=("wz", "th1d", "th2d"), q_weight=tuple(vb.q_weight), r_weight=vb.r_weight,
+    )  # fmt: skip
+    spatial = simulate(
+        robot, PoseController(robot, settings, target), DURATION, q0=q0,
+        substeps=sc.simulation.substeps,
+    )  # fmt: skip
+    inputs = np.array([embed.inputs(F) for F in planar.F[: len(spatial.u)]])
+    return planar, spatial, inputs
+
+
+@pytest.mark.parametrize("law, delta", [("original", 20.0), ("modified", 0.0)])
+def test_in_the_plane_the_spatial_scheme_is_the_planar_one(law, delta):
+    """Laws that do not switch (the original; the modified with delta = 0): the in-plane
+    errors equal the planar run's to 1e-10 and the inputs to 1e-8 of their peak (the
+    partitions' central differences), and the out-of-plane errors and inputs are 0."""
+    planar, spatial, inputs = _case1(law, delta)
+    assert spatial.success and planar.success
+    e = spatial.logs["e"]
+    k = len(e)
+    assert k == round(DURATION / 1e-3)
+    in_plane = np.abs(e[:, [0, 1, 5]] - planar.e[:k]).max()
+    print(f"{law}: in-plane errors differ by {in_plane:.2e}")
+    assert in_plane < 1e-10
+    assert np.all(e[:, [2, 3, 4]] == 0.0)
+    peak = np.maximum(np.abs(inputs).max(axis=0), 1e-300)
+    relative = np.abs(spatial.u - inputs).max(axis=0) / peak
+    print(f"{law}: inputs differ by {relative.max():.2e} of their peaks")
+    assert relative.max() < 1e-8
+    out_of_plane = [2, 3, 4] + [9 + 6 * i + j for i in range(2) for j in (3, 4, 5)]
+    assert np.all(spatial.u[:, out_of_plane] == 0.0)
+
+
+def test_off_the_plane_the_gain_is_within_1e_6_of_a_converged_solution_at_every_sample():
+    """The spatial dissertation robot tracking a target that moves along z and tumbles about
+    a tilted axis: at every sample the gain applied is within 1e-6 (relative) of the gain
+    of a fully converged DARE solution (the planar loop's contract)."""
+    robot = Robot(description="spatial-dissertation")
+    embed = PlanarEmbedding(Robot(3).description, robot.description)
+    q0 = embed.configuration(np.r_[0.0, -15.0, 0.0, 0.5 * math.pi, 1.5, 0.25 * math.pi, [0.01] * 6])
+    target = SpatialTarget(
+        offset=(0.0, 10.0, 0.0), amplitude=(10.0, 10.0, 1.0), frequency=(math.pi / 10,) * 3,
+        phase=(0.0, 0.0, 0.5 * math.pi),
+        axis=(math.sin(0.5), 0.0, math.cos(0.5)), spin=3 * math.pi / 20,
+    )  # fmt: skip
+    settings = PoseSettings(prescribed=("wz", "th1d", "th2d"), check_gain=True)
+    result = simulate(robot, PoseController(robot, settings, target), 0.1, q0=q0, substeps=4)
+    assert result.success
+    assert np.abs(result.logs["e"][:, 2]).max() > 0.1  # off the plane
+    worst = result.logs["gain_error"].max()
+    print(f"worst relative gain error over {len(result.u)} samples: {worst:.1e}")
+    assert worst < 1e-6
