@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 from spacerobot import Robot
-from spacerobot.control.pose import PoseController, PoseSettings, SpatialTarget
+from spacerobot.control.pose import (
+    PoseController,
+    PoseSettings,
+    SpatialTarget,
+    from_planar_scenario,
+)
 from spacerobot.model.spatial.embedding import PlanarEmbedding
 from spacerobot.simulation import load_scenario
 from spacerobot.simulation import simulate as simulate_planar
@@ -28,19 +33,8 @@ def _case1(law, delta):
         sc = sc.override(key, value)
     planar = simulate_planar(sc)
     robot = Robot(description="spatial-dissertation")
-    embed = PlanarEmbedding(Robot(3).description, robot.description)
-    q0 = embed.configuration(np.r_[sc.initial.q_r, np.full(6, sc.initial.xi)])
-    tg, tr, vb = sc.target, sc.tracking, sc.vibration
-    target = SpatialTarget(
-        offset=(*tg.offset[:2], 0.0), amplitude=(*tg.amplitude[:2], 0.0),
-        frequency=(*tg.frequency[:2], 0.0), phase=(*tg.phase[:2], 0.0),
-        rate=(*tg.rate[:2], 0.0), spin=tg.rate[2],
-        attitude=(math.cos(tg.offset[2] / 2), 0.0, 0.0, math.sin(tg.offset[2] / 2)),
-    )  # fmt: skip
-    settings = PoseSettings(
-        law=law, beta=tr.beta, eps=tr.eps, t_s=tr.t_s, delta=(delta,) * 6,
-        prescribed=("wz", "th1d", "th2d"), q_weight=tuple(vb.q_weight), r_weight=vb.r_weight,
-    )  # fmt: skip
+    embed = PlanarEmbedding(sc.robot, robot.description)
+    settings, target, q0 = from_planar_scenario(sc, robot)
     spatial = simulate(
         robot, PoseController(robot, settings, target), DURATION, q0=q0,
         substeps=sc.simulation.substeps,

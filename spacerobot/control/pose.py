@@ -673,3 +673,36 @@ class PoseController:
     def __repr__(self):
         s = self.settings
         return f"PoseController({self.robot.key}, law={s.law!r}, vibration={s.vibration!r})"
+
+
+def from_planar_scenario(scenario, robot):
+    """(settings, target, q0) of a planar Chapter 4 scenario on `robot`, the spatial form of
+    its planar robot (``SpatialDescription.from_planar``): the target in the plane z = 0
+    turning about z, the same laws and weights, the planar prescribed angles th_k as the
+    controller's ``wz`` and ``th{k}d`` (the controller's joint coordinates are the planar
+    absolute angles' differences, docs/spatial_control.md §2)."""
+    import math as _math
+
+    from spacerobot.model.spatial.embedding import PlanarEmbedding
+
+    sc = scenario
+    planar = sc.robot  # its Description
+    embed = PlanarEmbedding(planar, robot.description)
+    xi = np.full(planar.n - planar.n_rigid, sc.initial.xi)
+    q0 = embed.configuration(np.r_[sc.initial.q_r, xi])
+    tg, tr, vb = sc.target, sc.tracking, sc.vibration
+    z = (0.0,)
+    target = SpatialTarget(
+        offset=(*tg.offset[:2], *z), amplitude=(*tg.amplitude[:2], *z),
+        frequency=(*tg.frequency[:2], *z), phase=(*tg.phase[:2], *z), rate=(*tg.rate[:2], *z),
+        attitude=(_math.cos(tg.offset[2] / 2), 0.0, 0.0, _math.sin(tg.offset[2] / 2)),
+        spin=float(tg.rate[2]),
+    )  # fmt: skip
+    names = {"th0": "wz", **{f"th{k}": f"th{k}d" for k in range(1, 10)}, "x0": "vx", "y0": "vy"}
+    settings = PoseSettings(
+        law=tr.law, beta=tr.beta, eps=tr.eps, t_s=tr.t_s, delta=tuple(tr.delta) * 2,
+        prescribed=tuple(names[n] for n in tr.prescribed), q_weight=tuple(vb.q_weight),
+        r_weight=vb.r_weight, vibration=vb.law, modification=vb.modification,
+        period=sc.simulation.period,
+    )  # fmt: skip
+    return settings, target, q0
