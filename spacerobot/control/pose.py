@@ -63,7 +63,7 @@ STEP_Q = 1e-5
 #: difference is exact for any step; 1 keeps the rounding at 1e-16 of h.
 STEP_V = 1.0
 #: Newton-Hewer steps of the warm start before the sample's DARE is solved from scratch
-#: (the planar loop's cap, ``simulation.loop.WARM_NEWTON_STEPS``).
+#: (the planar loop's cap and its reason: ``simulation.loop.WARM_NEWTON_STEPS``).
 WARM_NEWTON_STEPS = 8
 
 #: Status codes of :func:`control`.
@@ -150,11 +150,16 @@ class PoseWorkspace(NamedTuple):
     Bd: np.ndarray
     Kd: np.ndarray
     X: np.ndarray  # the DARE's solution, warm start of the next sample
+    X_older: np.ndarray  # the one before, and the Ad each solved (riccati.warm_dare)
+    Ad_of_X: np.ndarray
+    Ad_of_X_older: np.ndarray
+    X_swap: np.ndarray
     X_ref: np.ndarray
     Kd_ref: np.ndarray
     disc: DiscretizeWorkspace
     ric: RiccatiWorkspace
     have_X: np.ndarray  # int64 (1,)
+    have_X_older: np.ndarray  # int64 (1,)
     iterations: np.ndarray  # int64 (1,) Stein doublings (or SDA iterations) of the sample
     cold_start: np.ndarray  # int64 (1,)
     gain_error: np.ndarray  # (1,)
@@ -171,9 +176,9 @@ class PoseWorkspace(NamedTuple):
             zeros(6, nv), zeros(6), zeros(6), zeros(6, nv), zeros(4), zeros(6), zeros(6),
             TrackingWorkspace.allocate(nr, ne, 1, ny=6), VibrationWorkspace.allocate(nr, m),
             zeros(nr + m),
-            zeros(nx, nx), zeros(nx, m), zeros(m, nx), zeros(nx, nx), zeros(nx, nx),
+            zeros(nx, nx), zeros(nx, m), zeros(m, nx), *(zeros(nx, nx) for _ in range(6)),
             zeros(m, nx), DiscretizeWorkspace.allocate(nx, m), RiccatiWorkspace.allocate(nx, m),
-            int_zeros(1), int_zeros(1), int_zeros(1), zeros(1),
+            *(int_zeros(1) for _ in range(4)), zeros(1),
         )  # fmt: skip
 
 
@@ -275,57 +280,6 @@ def _shift(y, first, D, k, step):
     for a in range(6, D.shape[0]):
         if D[a, k] != 0.0:
             y[first + a - 6] += step * D[a, k]
-
-
-@njit(cache=True)
-def _solve_riccati(c, w):
-    """The DARE of this sample into w.X: warm-started Newton-Hewer steps from the last
-    sample's solution, or doubling and one Newton step (the planar loop's
-    ``solve_riccati`` without its choice between the last two solutions). False if both
-    fail."""
-    if c.warm_start == 1 and w.have_X[0] == 1:
-        ok, _, stein, _ = riccati.newton_dare(
-            w.Ad, w.Bd, c.Qw, c.Rw, w.X, w.ric, c.newton_tol, WARM_NEWTON_STEPS,
-            c.riccati_tol, c.riccati_max_iter, c.residual_tol,
-        )  # fmt: skip
-        w.iterations[0] = stein
-        if ok:
-            return True
-    ok, iters, _ = riccati.sda(
-        w.Ad, w.Bd, c.Qw, c.Rw, w.X, w.ric, c.riccati_tol, c.riccati_max_iter
-    )
-    w.iterations[0] = iters
-    w.cold_start[0] = 1
-    w.have_X[0] = 0
-    if ok:
-        _, _, stein, change = riccati.newton_dare(
-            w.Ad, w.Bd, c.Qw, c.Rw, w.X, w.ric, c.riccati_tol, 1,
-            c.riccati_tol, c.riccati_max_iter, 0.0,
-        )  # fmt: skip
-        w.iterations[0] += stein
-        ok = math.isfinite(change)
-    if ok:
-        w.have_X[0] = 1
-    return ok
-
-
-@njit(cache=True)
-def _gain_error(c, w):
-    """max |Kd - Kd_ref| / max |Kd_ref| against a fully converged solution (SDA, then two
-    Newton steps), as the planar loop's ``gain_error``."""
-    ok, _, _ = riccati.sda(
-        w.Ad, w.Bd, c.Qw, c.Rw, w.X_ref, w.ric, c.riccati_tol, c.riccati_max_iter
-    )
-    riccati.newton_dare(
-        w.Ad, w.Bd, c.Qw, c.Rw, w.X_ref, w.ric, 0.0, 2, c.riccati_tol, c.riccati_max_iter, 0.0
-    )
-    riccati.dare_gain(w.Ad, w.Bd, c.Rw, w.X_ref, w.Kd_ref, w.ric)
-    big, diff = 0.0, 0.0
-    for i in range(w.Kd.shape[0]):
-        for j in range(w.Kd.shape[1]):
-            big = max(big, abs(w.Kd_ref[i, j]))
-            diff = max(diff, abs(w.Kd[i, j] - w.Kd_ref[i, j]))
-    return diff / big if ok and big > 0.0 else np.inf
 
 
 @njit(cache=True)
@@ -478,12 +432,19 @@ def control(c, w, A, W, t, x, u_held, first, u):
             return SINGULAR
         zoh.discretize(vb.A, vb.B, c.period, w.Ad, w.Bd, w.disc)
         w.cold_start[0] = 0
-        if not _solve_riccati(c, w):
+        if not riccati.warm_dare(
+            w.Ad, w.Bd, c.Qw, c.Rw, w.X, w.X_older, w.Ad_of_X, w.Ad_of_X_older, w.X_swap,
+            w.have_X, w.have_X_older, w.cold_start, w.iterations, w.ric, c.warm_start == 1,
+            c.newton_tol, WARM_NEWTON_STEPS, c.riccati_tol, c.riccati_max_iter, c.residual_tol,
+        ):  # fmt: skip
             return RICCATI_FAILED
         if not riccati.dare_gain(w.Ad, w.Bd, c.Rw, w.X, w.Kd, w.ric):
             return RICCATI_FAILED
         if c.check_gain == 1:
-            w.gain_error[0] = _gain_error(c, w)
+            w.gain_error[0] = riccati.gain_error(
+                w.Ad, w.Bd, c.Qw, c.Rw, w.X_ref, w.Kd, w.Kd_ref, w.ric, c.riccati_tol,
+                c.riccati_max_iter,
+            )  # fmt: skip
         for i in range(m):
             vb.xe[i] = w.q[7 + L + c.design[i]]
             vb.xe[m + i] = w.v[nr + c.design[i]]

@@ -169,6 +169,101 @@ class RiccatiWorkspace(NamedTuple):
 
 
 @njit(cache=True)
+def _distance(A, B):
+    """sum |A - B| over the entries."""
+    s = 0.0
+    for i in range(A.shape[0]):
+        for j in range(A.shape[1]):
+            s += abs(A[i, j] - B[i, j])
+    return s
+
+
+@njit(cache=True)
+def prefers_older(have_older, Ad, Ad_of_X, Ad_of_X_older):
+    """True if the warm start for the DARE of Ad is the solution before the last (X_older)
+    rather than the last (X): it exists (`have_older` == 1) and solved the DARE whose Ad is
+    nearer (sum of |differences|). Once a sliding-mode law chatters, the problem alternates
+    between two branches from sample to sample, and the one before's solution is the
+    nearer (the closed loops' ``solve_riccati``)."""
+    return have_older == 1 and _distance(Ad, Ad_of_X_older) < _distance(Ad, Ad_of_X)
+
+
+@njit(cache=True)
+def swap_solutions(X, X_older, Ad_of_X, Ad_of_X_older, swap):
+    """Swap X and X_older, and their Ad, through the scratch `swap` (all (nx, nx))."""
+    copy_into(X, swap)
+    copy_into(X_older, X)
+    copy_into(swap, X_older)
+    copy_into(Ad_of_X, swap)
+    copy_into(Ad_of_X_older, Ad_of_X)
+    copy_into(swap, Ad_of_X_older)
+
+
+@njit(cache=True)
+def warm_dare(
+    Ad, Bd, Q, R, X, X_older, Ad_of_X, Ad_of_X_older, swap, have_X, have_X_older,
+    cold_start, iterations, work, warm_start, newton_tol, newton_steps, tol, max_iter,
+    residual_tol,
+):  # fmt: skip
+    """The DARE of one sample of a closed loop into X, warm-started; False if it failed.
+
+    Warm start (`warm_start` and a solution kept, ``have_X[0] == 1``): Newton-Hewer steps,
+    each a Stein equation solved by doubling, until X changes by less than `newton_tol`
+    (or the residual is below `residual_tol`), at most `newton_steps`, from the last
+    sample's solution or the one before's, whichever solved the DARE whose Ad is nearer
+    this one's (:func:`prefers_older`). Cold start (none kept, or the warm start failed):
+    :func:`sda`, which alone is accurate to about 1e-6 on the robots' ill-conditioned
+    systems, then one Newton step (about 1e-11). On return X_older holds the last sample's
+    solution and Ad_of_X this Ad; `iterations[0]` counts the Stein doublings or SDA
+    iterations, `cold_start[0]` is 1 after a cold start. ``have_X[0]`` is 1 after a
+    success; after a failure the caller may still solve otherwise and set it.
+    """
+    warm = warm_start and have_X[0] == 1
+    older = warm and prefers_older(have_X_older[0], Ad, Ad_of_X, Ad_of_X_older)
+    # X_older <- the last sample's X; the warm start (the nearer of the two) in X
+    swap_solutions(X, X_older, Ad_of_X, Ad_of_X_older, swap)
+    have_X_older[0] = have_X[0]
+    if not older:
+        copy_into(X_older, X)
+    copy_into(Ad, Ad_of_X)
+    if warm:
+        ok, _, stein, _ = newton_dare(
+            Ad, Bd, Q, R, X, work, newton_tol, newton_steps, tol, max_iter, residual_tol
+        )
+        iterations[0] = stein
+        if ok:
+            return True
+    ok, iters, _ = sda(Ad, Bd, Q, R, X, work, tol, max_iter)
+    iterations[0] = iters
+    have_X[0] = 0
+    cold_start[0] = 1
+    if ok:
+        # every argument given, as in the other call: one compiled specialisation
+        _, _, stein, change = newton_dare(Ad, Bd, Q, R, X, work, tol, 1, tol, max_iter, 0.0)
+        iterations[0] += stein
+        ok = math.isfinite(change)
+    if ok:
+        have_X[0] = 1
+    return ok
+
+
+@njit(cache=True)
+def gain_error(Ad, Bd, Q, R, X_ref, K, K_ref, work, tol, max_iter):
+    """max |K - K_ref| / max |K_ref|: the gain K applied against K_ref of a fully converged
+    solution X_ref (SDA, then two Newton steps); inf if SDA failed. The closed loops' gain
+    contract (within 1e-6) is tested with it."""
+    ok, _, _ = sda(Ad, Bd, Q, R, X_ref, work, tol, max_iter)
+    newton_dare(Ad, Bd, Q, R, X_ref, work, 0.0, 2, tol, max_iter, 0.0)
+    dare_gain(Ad, Bd, R, X_ref, K_ref, work)
+    big, diff = 0.0, 0.0
+    for i in range(K.shape[0]):
+        for j in range(K.shape[1]):
+            big = max(big, abs(K_ref[i, j]))
+            diff = max(diff, abs(K[i, j] - K_ref[i, j]))
+    return diff / big if ok and big > 0.0 else np.inf
+
+
+@njit(cache=True)
 def dare_gain(Ad, Bd, R, X, K, work):
     """Gain Kd = (R + Bd' X Bd)^-1 Bd' X Ad of Eq. (4.48), u = -Kd x.
 

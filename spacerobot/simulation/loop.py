@@ -26,7 +26,6 @@ from spacerobot.cache import Entry, njit
 from spacerobot.codes import Redundancy, SamplePart, Status, TrackingLaw
 from spacerobot.control import controller, riccati, tracking, vibration, zoh
 from spacerobot.model.dynamics import RK4_NODES, forward_dynamics, rk4_combine, rk4_stage_state
-from spacerobot.model.linalg import copy_into
 from spacerobot.simulation import bound
 from spacerobot.simulation.bound import LOOP_KERNELS_TYPE
 from spacerobot.simulation.workspace import TargetRow
@@ -291,106 +290,27 @@ def scipy_fallback(Ad, Bd, Q, R, X):
 
 
 @njit(cache=True)
-def _distance(A, B):
-    """sum |A - B| over the entries."""
-    s = 0.0
-    for i in range(A.shape[0]):
-        for j in range(A.shape[1]):
-            s += abs(A[i, j] - B[i, j])
-    return s
-
-
-@njit(cache=True)
-def prefers_older(state, Ad):
-    """True if the warm start for the DARE of Ad is state.X_older rather than state.X: it
-    exists and solved the DARE whose Ad is nearer (sum of |differences|)."""
-    return state.have_X_older[0] == 1 and _distance(Ad, state.Ad_of_X_older) < _distance(
-        Ad, state.Ad_of_X
-    )
-
-
-@njit(cache=True)
-def _keep_older(state, rb):
-    """Swap X and X_older, and their Ad (through the scratch rb.X_swap)."""
-    copy_into(state.X, rb.X_swap)
-    copy_into(state.X_older, state.X)
-    copy_into(rb.X_swap, state.X_older)
-    copy_into(state.Ad_of_X, rb.X_swap)
-    copy_into(state.Ad_of_X_older, state.Ad_of_X)
-    copy_into(rb.X_swap, state.Ad_of_X_older)
-
-
-@njit(cache=True)
 def solve_riccati(h):
     """Solve the DARE (4.47) for state.X at this sample. False if it failed.
 
-    Warm start (default): Newton-Hewer steps, each a Stein equation solved by
-    doubling, until X changes by less than the Newton tolerance, from the
-    solution of the last sample or of the one before, whichever solved the
-    DARE whose Ad is nearer this one's. Once the sliding-mode tracking law
-    chatters, u_r (and with it K_e and K_re of the full modification, Eq.
-    4.54c) alternates between two branches from sample to sample: the last
-    sample's gain is then often not stabilising for this one, while the one
-    before's is close. Cold start (first sample, a failed warm start, or
-    ``riccati = "sda"``): structure-preserving doubling, which alone is
-    accurate to about 1e-6 on this robot (its early doublings lose digits),
-    then one Newton step (about 1e-11, see spacerobot.control.riccati). Where
-    both fail, scipy's QZ method (``riccati_fallback``, counted in the report
-    and the logs) before the sample is declared failed.
+    ``riccati.warm_dare``: Newton-Hewer steps from the last sample's solution or the one
+    before's (once the sliding-mode tracking law chatters, u_r, and with it K_e and K_re of
+    the full modification, Eq. 4.54c, alternates between two branches from sample to
+    sample: the last sample's gain is then often not stabilising for this one, while the
+    one before's is close), or from scratch (first sample, a failed warm start, or
+    ``riccati = "sda"``). Where both fail, scipy's QZ method (``riccati_fallback``, counted
+    in the report and the logs) before the sample is declared failed.
 
-    Afterwards state.X is this sample's solution and state.X_older the last
-    sample's.
+    Afterwards state.X is this sample's solution and state.X_older the last sample's.
     """
     w = h.w
     st, rb, md, state = w.settings, w.riccati, w.model, w.state
-    iterations = w.report.riccati_iterations
-    warm = st.warm_start and state.have_X[0] == 1
-    older = warm and prefers_older(state, rb.Ad)
-    # X_older <- the last sample's X; the warm start (the nearer of the two) in X
-    _keep_older(state, rb)
-    state.have_X_older[0] = state.have_X[0]
-    if not older:
-        copy_into(state.X_older, state.X)
-    copy_into(rb.Ad, state.Ad_of_X)
-    if warm:
-        ok, _, stein, _ = riccati.newton_dare(
-            rb.Ad,
-            rb.Bd,
-            md.Qw,
-            md.Rw,
-            state.X,
-            rb.ric,
-            st.newton_tol,
-            WARM_NEWTON_STEPS,
-            st.riccati_tol,
-            st.riccati_max_iter,
-            st.residual_tol,
-        )
-        iterations[0] = stein
-        if ok:
-            return True
-    ok, iters, _ = riccati.sda(
-        rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, rb.ric, st.riccati_tol, st.riccati_max_iter
-    )
-    iterations[0] = iters
-    state.have_X[0] = 0
-    state.cold_start[0] = 1
-    if ok:
-        _, _, stein, change = riccati.newton_dare(
-            rb.Ad,
-            rb.Bd,
-            md.Qw,
-            md.Rw,
-            state.X,
-            rb.ric,
-            st.riccati_tol,
-            1,
-            st.riccati_tol,
-            st.riccati_max_iter,
-            0.0,  # every argument given, as in the other calls: one compiled specialisation
-        )
-        iterations[0] += stein
-        ok = math.isfinite(change)
+    ok = riccati.warm_dare(
+        rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, state.X_older, state.Ad_of_X,
+        state.Ad_of_X_older, rb.X_swap, state.have_X, state.have_X_older, state.cold_start,
+        w.report.riccati_iterations, rb.ric, st.warm_start, st.newton_tol, WARM_NEWTON_STEPS,
+        st.riccati_tol, st.riccati_max_iter, st.residual_tol,
+    )  # fmt: skip
     if not ok:
         if not (st.riccati_fallback and scipy_fallback(rb.Ad, rb.Bd, md.Qw, md.Rw, state.X)):
             return False
@@ -402,32 +322,13 @@ def solve_riccati(h):
 
 @njit(cache=True)
 def gain_error(h):
-    """max |Kd - Kd_ref| / max |Kd_ref| against a fully converged solution (SDA, 2 Newton steps)."""
+    """The applied gain against a fully converged one (``riccati.gain_error``)."""
     w = h.w
     st, rb, md = w.settings, w.riccati, w.model
-    ok, _, _ = riccati.sda(
-        rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.ric, st.riccati_tol, st.riccati_max_iter
-    )
-    riccati.newton_dare(
-        rb.Ad,
-        rb.Bd,
-        md.Qw,
-        md.Rw,
-        rb.X_ref,
-        rb.ric,
-        0.0,
-        2,
-        st.riccati_tol,
+    return riccati.gain_error(
+        rb.Ad, rb.Bd, md.Qw, md.Rw, rb.X_ref, rb.Kd, rb.Kd_ref, rb.ric, st.riccati_tol,
         st.riccati_max_iter,
-        0.0,
-    )
-    riccati.dare_gain(rb.Ad, rb.Bd, md.Rw, rb.X_ref, rb.Kd_ref, rb.ric)
-    big, diff = 0.0, 0.0
-    for i in range(rb.Kd.shape[0]):
-        for j in range(rb.Kd.shape[1]):
-            big = max(big, abs(rb.Kd_ref[i, j]))
-            diff = max(diff, abs(rb.Kd[i, j] - rb.Kd_ref[i, j]))
-    return diff / big if ok and big > 0.0 else np.inf
+    )  # fmt: skip
 
 
 def control(kern, h, t, x, update_gain, first):
