@@ -84,3 +84,61 @@ def test_off_the_plane_the_gain_is_within_1e_6_of_a_converged_solution_at_every_
     worst = result.logs["gain_error"].max()
     print(f"worst relative gain error over {len(result.u)} samples: {worst:.1e}")
     assert worst < 1e-6
+
+
+def _vertical(description):
+    """The spatial dissertation robot turned into the x-z plane: every joint about y, the
+    mount at z = -2.5, so that the in-plane bending is bending_z and the joints take its
+    tip slopes (the controller's coordinates of docs/spatial_control.md §2 off the
+    trivial case). A planar (x, y) is (x, -z) there, and eta_z = -eta_y."""
+    import dataclasses
+
+    from spacerobot.model.spatial.description import Joint
+
+    links = tuple(
+        dataclasses.replace(
+            lk,
+            joint=Joint(
+                axis=(0.0, 1.0, 0.0), position=(0.0, 0.0, -2.5) if i == 0 else lk.joint.position
+            ),
+        )
+        for i, lk in enumerate(description.links)
+    )
+    return dataclasses.replace(description, links=links, name="vertical")
+
+
+def test_in_a_vertical_plane_the_spatial_scheme_is_the_planar_one_turned():
+    """Case 1 (the default sliding law) in the x-z plane: the errors are the planar run's
+    turned, to 1e-10, and the out-of-plane ones 0."""
+    import dataclasses
+
+    sc = load_scenario("unknown-case1").override("robot.n_modes", 3)
+    sc = sc.override("simulation.duration", DURATION)
+    planar = simulate_planar(sc)
+    flat = Robot(description="spatial-dissertation")
+    robot = Robot(description=_vertical(flat.description))
+    settings, tg, q = from_planar_scenario(sc, flat)
+    q0 = q.copy()
+    q0[1], q0[2] = 0.0, -q[1]
+    th0 = 2 * math.atan2(q[6], q[3])
+    q0[3:7] = [math.cos(th0 / 2), 0.0, math.sin(th0 / 2), 0.0]
+    names = robot.coordinate_names()
+    for i, n in enumerate(names):
+        if n.startswith("eta") and "y" in n:
+            q0[i], q0[names.index(n.replace("y", "z"))] = 0.0, -q[i]
+    target = dataclasses.replace(
+        tg, offset=(tg.offset[0], 0.0, -tg.offset[1]),
+        amplitude=(tg.amplitude[0], 0.0, -tg.amplitude[1]),
+        frequency=(tg.frequency[0], 0.0, tg.frequency[1]), phase=(tg.phase[0], 0.0, tg.phase[1]),
+        rate=(tg.rate[0], 0.0, -tg.rate[1]), attitude=(tg.attitude[0], 0.0, tg.attitude[3], 0.0),
+        axis=(0.0, 1.0, 0.0),
+    )  # fmt: skip
+    settings = dataclasses.replace(settings, prescribed=("wy", "th1d", "th2d"))
+    result = simulate(robot, PoseController(robot, settings, target), DURATION, q0=q0, substeps=4)
+    assert result.success
+    e = result.logs["e"]
+    turned = np.c_[e[:, 0], -e[:, 2], e[:, 4]]
+    difference = np.abs(turned - planar.e[: len(e)]).max()
+    print(f"vertical plane: errors differ from the planar run's by {difference:.1e}")
+    assert difference < 1e-10
+    assert np.all(e[:, [1, 3, 5]] == 0.0)
