@@ -235,6 +235,30 @@ POSE_LOGS = (
 )  # fmt: skip
 
 
+def compile_pose_loop():
+    """Compile `_pose_loop` (or load it from the cache) for the types every spatial robot's
+    Chapter 4 run passes, read off a one-link flexible robot: one compilation for all."""
+    import numba
+
+    from spacerobot.model.robot import Robot
+    from spacerobot.model.spatial.description import (
+        Bending,
+        SpatialBase,
+        SpatialDescription,
+        SpatialLink,
+    )
+
+    link = SpatialLink(True, 1.0, 1.0, bending_y=Bending(EI=1.0, modes=1))
+    robot = Robot(description=SpatialDescription(SpatialBase(), (link,)))
+    ctl = _pose.PoseController(robot, _pose.PoseSettings(prescribed=()))
+    sim = SpatialSimulator(robot, ctl, 1e-3)
+    args = (
+        sim.x, ctl.constants, ctl.workspace, robot.model.arrays, robot.data, sim.dt,
+        sim.substeps, 0, 1, sim.u, sim.u_new, sim.states, sim.inputs, sim.logs,
+    )  # fmt: skip
+    _pose_loop.compile(tuple(numba.typeof(a) for a in args))
+
+
 def smallest_description():
     """A spatial robot of one rigid link on the base: the compiled recursion and loop take
     the same types for every description, so compiling for it compiles for all."""

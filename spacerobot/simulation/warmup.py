@@ -54,6 +54,7 @@ ESTIMATES = {
     "hold": 11.0,
     "spatial-recursion": 41.0,
     "spatial-loop": 45.0,
+    "spatial-chapter4": 110.0,
 }
 
 
@@ -154,6 +155,12 @@ def spatial_parts():
             f"{here}:compile_spatial_recursion",
         ),
         Part("spatial loop", "spatial-loop", "the spatial loop", f"{here}:compile_spatial_loop"),
+        Part(
+            "spatial chapter 4",
+            "spatial-chapter4",
+            "the spatial Chapter 4 loop",
+            f"{here}:compile_spatial_chapter4",
+        ),
     ]
 
 
@@ -183,6 +190,15 @@ def compile_spatial_loop():
     from spacerobot.simulation import spatial
 
     spatial.compile_loop()
+
+
+def compile_spatial_chapter4():
+    """The spatial Chapter 4 loop (``simulation.spatial`` with a ``control.pose``
+    controller), compiled for the argument types of every spatial robot (read off a
+    one-link flexible robot; nothing runs)."""
+    from spacerobot.simulation import spatial
+
+    spatial.compile_pose_loop()
 
 
 def chain_key(robot):
