@@ -26,6 +26,10 @@ median over repeated runs after a warm-up call (JIT compilation, caches):
 5. **N = 1..8**: time per sample and its parts, a table and ``bench_modes.png``.
 6. **Spatial robots** (``benchmarks.spatial``): forward dynamics per call and per simulated
    second of the shipped spatial examples, beside Pinocchio's ``aba`` on their rigid limit.
+7. **The spatial Chapter 4 sample** (``benchmarks.spatial_control``): one sample of the
+   spatial controller and its parts (plant, measurement, tracking, partitions, M*/C*/K*,
+   discretisation, Riccati, gain), on the spatial dissertation robot and
+   ``seven-joint-booms``.
 
 BLAS runs single-threaded (set in-process for numpy's and scipy's OpenBLAS,
 and through OPENBLAS_NUM_THREADS for subprocesses): the matrices are 30 x 30
@@ -74,6 +78,8 @@ from benchmarks.runs import compiled_run, naive_run
 from benchmarks.sample import SCENARIO, Sample, scenario
 from benchmarks.spatial import bench_spatial
 from benchmarks.spatial import table as spatial_table
+from benchmarks.spatial_control import bench_spatial_control
+from benchmarks.spatial_control import table as spatial_control_table
 from benchmarks.timing import CLOCK, CLOCKS, FULL, QUICK, limit_blas_threads, load, ratio
 from spacerobot.simulation.results import atomic_write, versions
 
@@ -247,6 +253,8 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
     doc["plan_ms"] = doc["plan"]["plan_ms"]
     log("spatial robots:")
     doc["spatial"] = bench_spatial(quick)
+    log("the spatial Chapter 4 sample:")
+    doc["spatial_control"] = bench_spatial_control(quick)
 
     if with_one_off:
         log("one-off costs:")
@@ -388,6 +396,10 @@ def format_table(doc):
     if "spatial" in doc:
         L.append("")
         L.append(spatial_table(doc["spatial"]))
+    if "spatial_control" in doc:
+        L.append("")
+        L.append("The spatial Chapter 4 sample and its parts:")
+        L.append(spatial_control_table(doc["spatial_control"]))
     pl = doc["plan"]
     L.append(
         f"One plan, case 2, homotopy, warm: {f(pl['plan_ms'])} ms ({pl['nfev']} F / "
