@@ -20,8 +20,8 @@ timed per call:
 
 from __future__ import annotations
 
+import argparse
 import math
-import sys
 import time
 
 import numpy as np
@@ -174,8 +174,13 @@ def table(doc):
 
 
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
-    print(table(bench_spatial_control(quick="--quick" in argv)))
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.spatial_control",
+        description="One sample of the spatial Chapter 4 loop and its parts (module docstring).",
+    )
+    parser.add_argument("--quick", action="store_true", help="shorter runs")
+    args = parser.parse_args(argv)
+    print(table(bench_spatial_control(quick=args.quick)))
 
 
 if __name__ == "__main__":
