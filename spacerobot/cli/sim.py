@@ -32,7 +32,14 @@ from spacerobot.errors import ParameterError, ScenarioError, SolverError
 from spacerobot.studies import reproduction
 from spacerobot.studies.known_scenario import KnownScenario, load_any
 
-__all__ = ["main", "run_scenario", "run_known_target", "warm_up", "EXIT_STATUS"]
+__all__ = [
+    "main",
+    "run_scenario",
+    "run_spatial_scenario",
+    "run_known_target",
+    "warm_up",
+    "EXIT_STATUS",
+]
 
 #: The exit status, as ``--help`` states it.
 EXIT_STATUS = """exit status: for one scenario, 0 when the run reached its end and 1 when it
@@ -364,6 +371,8 @@ def _main(args):
     overrides = _overrides(args)
     origins = _origins(args)
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    if source not in ("case1", "case2") and _is_spatial(source):
+        return _spatial_main(args, source, overrides, origins, stamp)
     runs = []  # (label, scenario, output folder, variant)
     reproducing = source in ("case1", "case2")
     out_root = None  # case1 / case2: the folder of every variant's outputs
@@ -466,6 +475,111 @@ def _main(args):
     with Compiling() as compiling:
         warm_up(runs, compiling)
         return _run_all(args, runs, reproducing, case, limits, out_root, prepared)
+
+
+def _is_spatial(source):
+    """Whether `source` is a spatial scenario (its robot a spatial description)."""
+    from spacerobot.simulation.scenario import read_document
+    from spacerobot.simulation.spatial_scenario import is_spatial_scenario
+
+    return is_spatial_scenario(read_document(source), str(source))
+
+
+def _spatial_main(args, source, overrides, origins, stamp):
+    """A spatial scenario (``spacerobot.simulation.spatial_scenario``): checked, then run,
+    written and judged against its docking tolerances (or, with --dry-run, listed)."""
+    from spacerobot.simulation.limits import check_spatial_run
+    from spacerobot.simulation.spatial_scenario import load_spatial_scenario
+
+    if args.diagnose:
+        raise ScenarioError(
+            f"--diagnose: {source} is a spatial scenario: the loop diagnosis is planar-only "
+            "for now, expected a planar Chapter 4 scenario (or no --diagnose)"
+        )
+    sc = _apply_overrides(load_spatial_scenario(source), overrides, origins)
+    out = Path(args.out or f"runs/{sc.name}-{stamp}")
+    s, limits = sc.simulation, limits_of(args)
+    try:
+        check_spatial_run(sc.robot, s.duration, s.period, s.substeps, limits)
+    except ParameterError as exc:
+        raise ParameterError(f"{source}: {exc}") from None
+    samples = int(round(s.duration / s.period))
+    robot_name = sc.robot.source or sc.robot.name
+    if args.dry_run:
+        print(
+            f"{sc.name}: spatial Chapter 4 run of {robot_name} ({sc.robot.key}), {samples} "
+            f"samples ({s.duration:g} s at T = {s.period:g} s), outputs into {out}"
+        )
+        print(
+            "compiled code: the spatial Chapter 4 loop compiles on its first use (about 2 "
+            "minutes on a 2-core machine), then comes from the cache"
+        )
+        return 0
+    with Compiling():
+        result, summary = run_spatial_scenario(
+            sc, out, plots=not args.no_plots, animate=args.animate, limits=limits
+        )
+    if result.success:
+        print(f"{sc.name}: {result.message}; outputs in {out}", flush=True)
+    else:
+        print(
+            f"{sc.name}: run failed: {result.message}; the partial result "
+            f"({summary['samples']} samples) is in {out}",
+            flush=True,
+        )
+    print()
+    print(_spatial_table(sc.name, summary))
+    return 0 if result.success else 1
+
+
+def run_spatial_scenario(scenario, out_dir, plots=True, animate=False, progress=True, limits=None):
+    """Simulate a spatial scenario and write results.npz, summary.json, scenario.toml and
+    (with `plots`) its figures into `out_dir`; returns (result, summary)."""
+    from spacerobot.simulation.results import write_text
+    from spacerobot.simulation.spatial_scenario import docking_summary, input_groups, run
+
+    bar = Progress(scenario.name) if progress else None
+    try:
+        robot, result = run(scenario, progress=bar, limits=limits)
+    finally:
+        if bar:
+            bar.close()
+    summary = {
+        "scenario": scenario.name,
+        "wall_time_s": float(result.wall_time),
+        **docking_summary(result, scenario.docking, robot),
+        "expected": "docks within the [docking] tolerances",
+    }
+    result.save(out_dir, extra=summary)
+    write_text(Path(out_dir) / "scenario.toml", scenario.to_toml())
+    summary = {"status": result.status.name, "message": result.message, **summary}
+    if plots and len(result.t) > 1:
+        from spacerobot.plots.spatial import write_pose_figures
+
+        write_pose_figures(
+            robot, result, input_groups(robot), out_dir, title=scenario.name, animate=animate
+        )
+    return result, summary
+
+
+def _spatial_table(label, s):
+    """The closing table of a spatial run: what is expected of it against what it did."""
+    if "final_position_error" in s:
+        observed = (
+            f"{'yes' if s['docked'] else 'no'}"
+            + (f" (from t = {s['docking_time']:.3f} s)" if s["docked"] else "")
+            + f"; at t = {s['final_time']:.3f} s |e_p| = {s['final_position_error']:.2e} m, "
+            f"|e_att| = {s['final_attitude_error']:.2e} rad, max|ed| = {s['max_rate_error']:.2e}"
+        )
+    else:
+        observed = "no (no sample done)"
+    if s["status"] != "FINISHED":
+        observed += f"; {s['status'].lower()}: {s['message']}"
+    rows = [("run", "expected", "observed: docked"), (label, "docks within tolerance", observed)]
+    widths = [max(len(r[i]) for r in rows) for i in range(2)]
+    return "\n".join(
+        f"{r[0].ljust(widths[0])}  {r[1].ljust(widths[1])}  {r[2]}".rstrip() for r in rows
+    )
 
 
 def run_known_target(sc, out_dir, plots=True):

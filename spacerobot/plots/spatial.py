@@ -1,5 +1,6 @@
 """Figures of a spatial run (docs/spatial.md §6): a 3-D time-lapse, the response, an
-animation."""
+animation, and a spatial Chapter 4 run's pose errors, inputs and tip deflections
+(docs/spatial_control.md, "Spatial scenarios")."""
 
 from __future__ import annotations
 
@@ -8,7 +9,15 @@ import numpy as np
 from spacerobot.plots.common import finish_axes, new_figure, shades, write_figure
 from spacerobot.simulation.results import atomic_write
 
-__all__ = ["write_timelapse", "write_response", "write_animation"]
+__all__ = [
+    "write_timelapse",
+    "write_response",
+    "write_animation",
+    "write_pose_errors",
+    "write_pose_inputs",
+    "write_tip_deflections",
+    "write_pose_figures",
+]
 
 
 def _frames(result, count):
@@ -109,3 +118,60 @@ def write_animation(robot, result, path, fps=5, seconds=None, title="", dpi=72):
     anim = FuncAnimation(fig, frame, frames=len(idx))
     atomic_write(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi))
     return path
+
+
+def write_pose_errors(result, path, title=""):
+    """A Chapter 4 run's pose error per axis: position p_t - p_e and attitude (the rotation
+    vector), at the sample times."""
+    fig, axes = new_figure((8, 6), 2, 1, title=title)
+    e = result.logs["e"]
+    t = result.t[: len(e)]
+    for i, axis in enumerate("xyz"):
+        axes[0, 0].plot(t, e[:, i], label=f"e_{axis}")
+        axes[1, 0].plot(t, e[:, 3 + i], label=f"e_att,{axis}")
+    finish_axes(axes[0, 0], "position error [m]")
+    finish_axes(axes[1, 0], "attitude error [rad]")
+    return write_figure(fig, path)
+
+
+def write_pose_inputs(result, groups, path, title=""):
+    """The inputs held over each sample, a panel per group ({label: slice of u})."""
+    fig, axes = new_figure((8, 2.4 * len(groups)), len(groups), 1, title=title)
+    names = result.names.get("inputs", ())
+    t = result.t[: len(result.u)]
+    units = {"base_force": "[N]"}
+    for ax, (label, part) in zip(axes[:, 0], groups.items()):
+        for j in range(part.start, part.stop):
+            ax.plot(t, result.u[:, j], label=names[j] if j < len(names) else str(j))
+        finish_axes(ax, f"{label.replace('_', ' ')} {units.get(label, '[N m]')}", outside=True)
+    return write_figure(fig, path)
+
+
+def write_tip_deflections(result, path, title=""):
+    """The flexible links' tip deflections (``result.tips``): along y (in the plane of the
+    joints' axes) and along z (out of it)."""
+    fig, axes = new_figure((8, 5), 2, 1, title=title)
+    tips, names = result.tips, result.names.get("tips", ())
+    for j, name in enumerate(names):
+        ax = axes[0 if name.endswith("y") else 1, 0]
+        ax.plot(result.t, tips[:, j], label=name)
+    finish_axes(axes[0, 0], "tip deflection along y [m]")
+    finish_axes(axes[1, 0], "tip deflection along z [m]")
+    return write_figure(fig, path)
+
+
+def write_pose_figures(robot, result, groups, folder, title="", animate=False):
+    """A spatial Chapter 4 run's figures into `folder`: pose_errors.png, inputs.png,
+    tip_deflections.png, timelapse.png (and animation.gif with `animate`); their paths."""
+    from pathlib import Path
+
+    folder = Path(folder)
+    paths = [
+        write_pose_errors(result, folder / "pose_errors.png", title),
+        write_pose_inputs(result, groups, folder / "inputs.png", title),
+        write_tip_deflections(result, folder / "tip_deflections.png", title),
+        write_timelapse(robot, result, folder / "timelapse.png", title=title),
+    ]
+    if animate:
+        paths.append(write_animation(robot, result, folder / "animation.gif", title=title))
+    return paths
