@@ -4,6 +4,8 @@ bad input is one line with exit status 2, a run writes its results, summary and 
 
 import json
 import math
+import subprocess
+import sys
 import tomllib
 from importlib import resources
 
@@ -12,8 +14,9 @@ import pytest
 
 from spacerobot import Robot
 from spacerobot.cli.sim import main
-from spacerobot.control.pose import from_planar_scenario
+from spacerobot.control.pose import PoseSettings, from_planar_scenario
 from spacerobot.errors import ScenarioError
+from spacerobot.model.kinds import load_description
 from spacerobot.simulation import load_scenario
 from spacerobot.simulation.scenario import read_document
 from spacerobot.simulation.spatial_scenario import (
@@ -44,6 +47,25 @@ def test_the_shipped_scenario_is_the_planar_case_1_on_the_spatial_robot(robot):
     assert sc.target.target(robot, q) == target
     assert is_spatial_scenario(read_document("spatial-case1"))
     assert not is_spatial_scenario(read_document("unknown-case1"))
+
+
+def test_the_defaults_are_pose_settings():
+    """A scenario that sets nothing runs PoseSettings' defaults (the section defaults are
+    written out in spatial_scenario so that reading a file loads no compiled code)."""
+    sc = SpatialScenario(robot=load_description("spatial-dissertation"))
+    assert sc.settings() == PoseSettings()
+
+
+def test_reading_and_refusing_a_spatial_scenario_loads_no_compiled_code(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text(TEXT.replace("beta = 20.0", "beta = -1.0"))
+    code = (
+        "import sys\nfrom spacerobot.cli.sim import main\n"
+        f"a = main(['spatial-case1', '--dry-run'])\nb = main([{str(path)!r}])\n"
+        "print('status', a, b, sorted(m for m in ('numba', 'sympy') if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout
+    assert "status 0 2 []" in out, out
 
 
 def test_a_scenario_reads_back_from_its_toml_and_takes_overrides():
@@ -78,30 +100,54 @@ def test_a_relative_target_starts_at_the_end_effector(robot):
 BAD = [
     ("[docking]", "[foo]\nx = 1\n[docking]", "unknown section [foo]"),
     ("beta = 20.0", "beta = 20.0\ngamma = 1.0", "[tracking] unknown key 'gamma'"),
-    ("th1 = 1.5707963267948966", "th9 = 1.5707963267948966", "initial.q.th9 = 1.5707963267948966: "
-     "the robot has no coordinate 'th9'"),  # fmt: skip
+    (
+        "th1 = 1.5707963267948966",
+        "th9 = 1.5707963267948966",
+        "initial.q.th9 = 1.5707963267948966: the robot has no coordinate 'th9'",
+    ),  # fmt: skip
     ("z0 = 0.0,", "qw = 1.0,", "initial.q.qw = 1.0: the base's quaternion is initial.attitude"),
     ("eta1y_1 = 0.01", "eta1x_1 = 0.01", "initial.xi.eta1x_1 = 0.01: the robot has no elastic"),
     ("v = {}", "v = { th9d = 1.0 }", "initial.v.th9d = 1.0: the robot has no speed 'th9d'"),
     ('"th2d"]', '"th7d"]', "tracking.prescribed[2] = 'th7d': the robot has no rigid speed"),
     ('"th2d"]', '"th2d", "th3d"]', "more prescribed coordinates than the redundancy allows"),
-    ('prescribed = ["wz", "th1d", "th2d"]', 'prescribed = ["wz", "th1d"]',
-     "fewer prescribed coordinates than the redundancy needs"),  # fmt: skip
-    ("attitude = [1.0, 0.0, 0.0, 0.0]   # th_t", "attitude = [1.0, 0.1, 0.0, 0.0]   #",
-     "target.attitude = [1.0, 0.1, 0.0, 0.0]: expected a unit quaternion"),  # fmt: skip
-    ("attitude = [1.0, 0.0, 0.0, 0.0]\n", "attitude = [0.5, 0.5, 0.5, 0.6]\n",
-     "initial.attitude = [0.5, 0.5, 0.5, 0.6]: expected a unit quaternion"),  # fmt: skip
-    ("axis = [0.0, 0.0, 1.0]", "axis = [0.0, 0.0, 0.0]", "target.axis = [0.0, 0.0, 0.0]: "
-     "expected a nonzero axis"),  # fmt: skip
-    ("offset = [0.0, 10.0, 0.0]", "offset = [0.0, 10.0]", "target.offset = [0.0, 10.0]: "
-     "expected a list of 3 numbers"),  # fmt: skip
-    ("delta = [20.0, 20.0, 20.0, 20.0, 20.0, 20.0]", "delta = [20.0, 20.0, 20.0]",
-     "tracking.delta = [20.0, 20.0, 20.0]: expected a list of 6 numbers"),  # fmt: skip
+    (
+        'prescribed = ["wz", "th1d", "th2d"]',
+        'prescribed = ["wz", "th1d"]',
+        "fewer prescribed coordinates than the redundancy needs",
+    ),  # fmt: skip
+    (
+        "attitude = [1.0, 0.0, 0.0, 0.0]   # th_t",
+        "attitude = [1.0, 0.1, 0.0, 0.0]   #",
+        "target.attitude = [1.0, 0.1, 0.0, 0.0]: expected a unit quaternion",
+    ),  # fmt: skip
+    (
+        "attitude = [1.0, 0.0, 0.0, 0.0]\n",
+        "attitude = [0.5, 0.5, 0.5, 0.6]\n",
+        "initial.attitude = [0.5, 0.5, 0.5, 0.6]: expected a unit quaternion",
+    ),  # fmt: skip
+    (
+        "axis = [0.0, 0.0, 1.0]",
+        "axis = [0.0, 0.0, 0.0]",
+        "target.axis = [0.0, 0.0, 0.0]: expected a nonzero axis",
+    ),  # fmt: skip
+    (
+        "offset = [0.0, 10.0, 0.0]",
+        "offset = [0.0, 10.0]",
+        "target.offset = [0.0, 10.0]: expected a list of 3 numbers",
+    ),  # fmt: skip
+    (
+        "delta = [20.0, 20.0, 20.0, 20.0, 20.0, 20.0]",
+        "delta = [20.0, 20.0, 20.0]",
+        "tracking.delta = [20.0, 20.0, 20.0]: expected a list of 6 numbers",
+    ),  # fmt: skip
     ("spin = 0.47123889803846897", "spin = inf", "target.spin = inf: expected a finite number"),
     ("beta = 20.0", "beta = nan", "tracking.beta = nan: expected a finite number"),
     ("th2 = -0.06385521131206562", "th2 = -inf", "initial.q.th2 = -inf: expected a finite"),
-    ("q_weight = [2e4, 1e4, 2e4, 1e4]", "q_weight = [2e4, 1e4]",
-     "vibration.q_weight = [20000.0, 10000.0]: expected a list of 4 numbers"),  # fmt: skip
+    (
+        "q_weight = [2e4, 1e4, 2e4, 1e4]",
+        "q_weight = [2e4, 1e4]",
+        "vibration.q_weight = [20000.0, 10000.0]: expected a list of 4 numbers",
+    ),  # fmt: skip
     ("position = 0.01", "position = 0.0", "docking.position = 0.0: expected a positive number"),
 ]
 
@@ -128,7 +174,9 @@ def test_bad_input_is_one_line_through_the_loader_and_the_command(
 
 
 def test_a_planar_robot_is_not_a_spatial_scenario(tmp_path):
-    path = _bad_file(tmp_path, 'description = "spatial-dissertation"', 'description = "dissertation"')
+    path = _bad_file(
+        tmp_path, 'description = "spatial-dissertation"', 'description = "dissertation"'
+    )
     with pytest.raises(ScenarioError, match="a planar robot: expected a spatial description"):
         load_spatial_scenario(path)
 
@@ -140,8 +188,11 @@ def test_a_planar_robot_is_not_a_spatial_scenario(tmp_path):
         (["--set", "target.axis=[0,0,0]"], "--set: target.axis = [0, 0, 0]: expected a nonzero"),
         (["--set", "initial.q.th9=1.0"], "the robot has no coordinate 'th9'"),
         (["--modes", "3"], "--modes 3: [robot] unknown key 'n_modes'"),
-        (["--diagnose", "0.1"], "--diagnose: spatial-case1 is a spatial scenario: the loop "
-         "diagnosis is planar-only for now"),  # fmt: skip
+        (
+            ["--diagnose", "0.1"],
+            "--diagnose: spatial-case1 is a spatial scenario: the loop "
+            "diagnosis is planar-only for now",
+        ),  # fmt: skip
     ],
 )
 def test_bad_options_on_a_spatial_scenario_exit_2(capsys, argv, message):

@@ -8,6 +8,10 @@ can be overridden with ``--set section.key=value`` (TOML syntax for the value:
 ``--set tracking.beta=10`` or ``--set 'tracking.law="original"'``).
 ``--diagnose TIMES`` linearises the closed loop at those times instead of
 running the whole scenario (``spacerobot.studies.diagnosis``).
+
+A spatial scenario (its ``[robot] description`` a spatial robot,
+``spacerobot.simulation.spatial_scenario``) runs the spatial Chapter 4 loop and is judged
+against its ``[docking]`` tolerances; ``--diagnose`` is planar-only for now.
 """
 
 from __future__ import annotations
@@ -43,7 +47,8 @@ __all__ = [
 
 #: The exit status, as ``--help`` states it.
 EXIT_STATUS = """exit status: for one scenario, 0 when the run reached its end and 1 when it
-diverged or a solver failed (the partial results are written); for case1 /
+diverged or a solver failed (the partial results are written), a spatial scenario
+whether or not it docks; for case1 /
 case2, 0 when the project's own defaults (the known-target run and both
 full-modification runs) meet their expectations and every variant ran to an
 outcome, whether or not the other outcomes agree with the dissertation (the

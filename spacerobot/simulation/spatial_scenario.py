@@ -7,7 +7,9 @@ description (``[robot] description = "spatial-dissertation"`` or a file with
 speeds by name), ``[target]`` (:class:`spacerobot.control.pose.SpatialTarget`),
 ``[tracking]`` and ``[vibration]`` (:class:`spacerobot.control.pose.PoseSettings`, under
 the planar scenario's key names) and ``[docking]`` (the tolerances a run is judged by).
-Keys left out keep the defaults of ``PoseSettings`` and ``SpatialTarget``. Every value is
+Keys left out keep the defaults of ``PoseSettings`` and ``SpatialTarget``. Reading and
+checking a file loads no compiled code (``python -m spacerobot.sim`` refuses bad input at
+once). Every value is
 checked as a planar scenario's (``spacerobot.simulation.scenario``): bad input raises one
 ``ScenarioError`` line naming the file, the key, the value and what was expected.
 
@@ -24,7 +26,6 @@ from pathlib import Path
 
 import numpy as np
 
-from spacerobot.control.pose import PoseSettings, SpatialTarget
 from spacerobot.errors import ParameterError, ScenarioError
 from spacerobot.model.spatial.description import (
     SHIPPED_SPATIAL,
@@ -69,9 +70,15 @@ __all__ = [
 PI = math.pi
 
 
+#: The defaults of PoseSettings (spacerobot.control.pose) that differ from the planar
+#: sections': here, so that reading and checking a scenario loads no compiled code
+#: (tests/test_spatial_scenario.py checks they are PoseSettings').
+POSE_DEFAULTS = {"delta": (20.0,) * 6, "bang_bang_time": 5.0, "period": 1e-3}
+
+
 def _pose_default(name):
-    """The default of a PoseSettings field (one source for the defaults)."""
-    return {f.name: f.default for f in dataclasses.fields(PoseSettings)}[name]
+    """The default of a PoseSettings field."""
+    return POSE_DEFAULTS[name]
 
 
 def _like(section, name, **changes):
@@ -197,6 +204,8 @@ class SpatialTargetSection(_TableSection):
 
     def target(self, robot=None, q0=None):
         """The SpatialTarget; with `relative`, from the output frame of `robot` at `q0`."""
+        from spacerobot.control.pose import SpatialTarget
+
         offset, attitude = self.offset, self.attitude
         if self.relative:
             from scipy.spatial.transform import Rotation
@@ -521,6 +530,8 @@ class SpatialScenario(Document):
 
     def settings(self):
         """The PoseSettings of [tracking], [vibration] and simulation.period."""
+        from spacerobot.control.pose import PoseSettings
+
         values = {k: v for k, v in self.tracking.to_dict().items()}
         for k, v in self.vibration.to_dict().items():
             values[_VIBRATION_KEYS.get(k, k)] = v
