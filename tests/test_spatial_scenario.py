@@ -211,7 +211,7 @@ def test_list_and_dry_run_show_the_spatial_scenario(capsys, tmp_path):
 
 
 SUMMARY_KEYS = {
-    "status", "message", "samples", "wall_s", "wall_time_s", "per_sample_ms", "docked",
+    "status", "message", "samples", "wall_s", "per_sample_ms", "docked",
     "docking_time", "final_position_error", "final_attitude_error", "max_rate_error",
     "peak_inputs", "rate_error_share", "tolerances", "expected",
 }  # fmt: skip
@@ -239,9 +239,10 @@ def test_a_short_run_writes_results_and_summary(tmp_path, capsys):
 
 def test_a_run_with_figures_writes_them(tmp_path, capsys):
     out = tmp_path / "run"
-    assert main(["spatial-case1", "--duration", "0.02", "--out", str(out)]) == 0
+    assert main(["spatial-case1", "--duration", "0.02", "--animate", "--out", str(out)]) == 0
     capsys.readouterr()
-    for name in ("pose_errors.png", "inputs.png", "tip_deflections.png", "timelapse.png"):
+    names = ("pose_errors.png", "inputs.png", "tip_deflections.png", "timelapse.png")
+    for name in (*names, "animation.gif"):
         assert (out / name).stat().st_size > 1000, name
 
 

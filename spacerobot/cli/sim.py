@@ -551,7 +551,6 @@ def run_spatial_scenario(scenario, out_dir, plots=True, animate=False, progress=
             bar.close()
     summary = {
         "scenario": scenario.name,
-        "wall_time_s": float(result.wall_time),
         **docking_summary(result, scenario.docking, robot),
         "expected": "docks within the [docking] tolerances",
     }
