@@ -81,7 +81,7 @@ def test_the_rotation_and_its_quaternion_round_trip(seed):
     angle = math.pi - 1e-3 if seed < 3 else rng.uniform(0, math.pi)
     Q = _turn(angle, _unit(axis + 1e-3 * rng.normal(size=3)))
     R, back = _rotation(Q), np.empty(4)
-    attitude._quaternion_of(R, back)
+    attitude.quaternion_of(R, back)
     np.testing.assert_allclose(back, Q, atol=1e-13)
     np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-14)
 

@@ -21,8 +21,10 @@ from spacerobot.simulation import load_scenario
 from spacerobot.simulation.scenario import read_document
 from spacerobot.simulation.spatial_scenario import (
     SpatialScenario,
+    docking_summary,
     is_spatial_scenario,
     load_spatial_scenario,
+    run,
 )
 
 SHIPPED = resources.files("spacerobot") / "scenarios" / "spatial-case1.toml"
@@ -258,3 +260,28 @@ def test_a_failing_run_says_why_and_keeps_its_result(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "RICCATI_FAILED" and summary["docked"] is False
     assert (out / "results.npz").is_file()
+
+
+def test_the_tilted_arms_dock_on_their_defaults():
+    """dock-tilted-arms (a flexible link out of the first joint's plane, a target moving in
+    3-D and tumbling): it docks within the tolerances (1 cm, 0.01 rad, 0.05) and its
+    summary says so, from the logged and from the true final state."""
+    sc = load_spatial_scenario("dock-tilted-arms")
+    robot, result = run(sc)
+    summary = docking_summary(result, sc.docking, robot)
+    print({k: summary[k] for k in ("docking_time", "final_position_error", "max_rate_error")})
+    assert result.success and summary["docked"]
+    assert summary["final_true_position_error"] < sc.docking.position
+    assert summary["final_true_attitude_error"] < sc.docking.attitude
+
+
+def test_the_booms_keep_the_gain_within_1e_6_of_a_converged_dare_at_every_sample():
+    """dock-seven-joint-booms, torsion left out of the design (pose §5): over its first
+    200 samples the applied gain is within 1e-6 of a converged DARE's at every sample."""
+    sc = load_spatial_scenario("dock-seven-joint-booms")
+    sc = sc.override("simulation.duration", 0.05).override("vibration.check_gain", True)
+    _, result = run(sc)
+    assert result.success and len(result.u) == 200
+    worst = result.logs["gain_error"].max()
+    print(f"worst relative gain error: {worst:.1e}")
+    assert worst < 1e-6

@@ -69,6 +69,7 @@ __all__ = [
     "tumbling",
     "pose_error",
     "rotation_matrix",
+    "quaternion_of",
 ]
 
 
@@ -197,7 +198,7 @@ def pose_error(p_t, pd_t, pdd_t, Q_t, w_t, a_t, p_e, R_e, J, Jdot_v, v, e, c, b,
     """
     nv = v.shape[0]
     Q_e = np.empty(4)
-    _quaternion_of(R_e, Q_e)
+    quaternion_of(R_e, Q_e)
     attitude_error(Q_t, Q_e, dQ, e[3:])
     E = np.empty((3, 3))
     rate_matrix(e[3:], E)
@@ -237,7 +238,7 @@ def pose_error(p_t, pd_t, pdd_t, Q_t, w_t, a_t, p_e, R_e, J, Jdot_v, v, e, c, b,
 
 
 @njit(cache=True)
-def _quaternion_of(R, Q):
+def quaternion_of(R, Q):
     """The unit quaternion [w, x, y, z] of rotation R, w >= 0 (Shepperd's method)."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
     if tr > max(R[0, 0], R[1, 1], R[2, 2]):

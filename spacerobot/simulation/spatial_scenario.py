@@ -621,6 +621,21 @@ def run(scenario, progress=None, limits=None, robot=None):
     return robot, result
 
 
+def true_final_errors(result, robot):
+    """(|e_p|, |e_att|) at the last logged sample from the plant's true state, torsion
+    included, against the logged target: the logged errors are those the controller saw,
+    with the hidden (torsion) coordinates taken as zero."""
+    from spacerobot.control import attitude
+
+    k = len(result.logs["e"]) - 1
+    T = robot.output_frame(result.q[k])
+    Q_e, dQ, e_att = np.empty(4), np.empty(4), np.empty(3)
+    attitude.quaternion_of(np.ascontiguousarray(T[:3, :3]), Q_e)
+    attitude.attitude_error(result.logs["Q_t"][k], Q_e, dQ, e_att)
+    e_p = result.logs["p_t"][k] - T[:3, 3]
+    return float(np.linalg.norm(e_p)), float(np.linalg.norm(e_att))
+
+
 def docking_summary(result, tolerances, robot):
     """What summary.json says of a spatial run beyond its status: the docking judgement
     against `tolerances` (DockingTolerances) and the peak inputs per group.
@@ -648,12 +663,16 @@ def docking_summary(result, tolerances, robot):
         name: float(np.abs(result.u[:, part]).max()) if result.u[:, part].size else 0.0
         for name, part in input_groups(robot).items()
     }
+    true_p, true_a = true_final_errors(result, robot)
     return {
         **out,
         "docked": docked,
         "docking_time": float(result.t[first]) if docked else None,
         "final_position_error": float(ep[-1]),
         "final_attitude_error": float(ea[-1]),
+        # the same from the true state: the controller does not see torsion (pose §5)
+        "final_true_position_error": true_p,
+        "final_true_attitude_error": true_a,
         "final_time": float(result.t[k - 1]),
         "max_rate_error": float(np.abs(ed).max()),
         "peak_inputs": peaks,
