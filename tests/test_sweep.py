@@ -300,3 +300,22 @@ def test_the_shipped_specs_load(name):
     assert len(runs) >= 20
     assert all(r.scenario.robot.n_modes == 5 for r in runs)  # the shipped defaults
     assert all(r.scenario.vibration.modification == "full" for r in runs)
+
+
+def test_a_sweep_runs_on_a_spatial_scenario(tmp_path):
+    """A sweep whose base is a spatial scenario: each run is the spatial Chapter 4 loop, its
+    row the columns a spatial run has (the position error's x, y, the attitude error's norm,
+    the peak base force and torque)."""
+    path = tmp_path / "spatial.toml"
+    path.write_text(
+        'name = "spatial"\nbase = "dock-tilted-arms"\n'
+        '[set]\n"simulation.duration" = 0.02\n'
+        '[[axis]]\nkey = "tracking.beta"\nvalues = [10.0, 20.0]\n'
+    )
+    spec = SweepSpec.from_file(path)
+    result = run_sweep(spec, tmp_path / "out", workers=0)
+    assert result.complete, result.message
+    rows = read_table(tmp_path / "out" / "results.csv")
+    assert [r["status"] for r in rows] == ["finished", "finished"], rows
+    assert all(float(r["max_force_N"]) > 0 and r["e_th"] != "nan" for r in rows)
+    assert rows[0]["e_x"] != rows[1]["e_x"]  # beta changed the run

@@ -591,6 +591,17 @@ def load_spatial_scenario(name_or_path):
     return SpatialScenario.from_dict(read_document(name_or_path), source=str(name_or_path))
 
 
+def load_either(name_or_path):
+    """A scenario of either kind by name or path: a SpatialScenario when its robot is a
+    spatial description, else the planar ``Scenario`` (``scenario.load_scenario``)."""
+    from spacerobot.simulation.scenario import load_scenario
+
+    document = read_document(name_or_path)
+    if is_spatial_scenario(document, str(name_or_path)):
+        return SpatialScenario.from_dict(document, source=str(name_or_path))
+    return load_scenario(name_or_path)
+
+
 # --- a run and its judgement ---------------------------------------------------------
 
 

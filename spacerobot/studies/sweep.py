@@ -88,10 +88,10 @@ from spacerobot.simulation.results import atomic_write, versions
 from spacerobot.simulation.scenario import (
     Scenario,
     finite,
-    load_scenario,
     positive,
     text,
 )
+from spacerobot.simulation.spatial_scenario import SpatialScenario, load_either
 
 __all__ = [
     "SweepSpec",
@@ -363,7 +363,7 @@ class SweepSpec:
         if folder is not None and base_path.suffix == ".toml" and not base_path.is_absolute():
             base = str(Path(folder) / base_path)
         try:
-            scenario = load_scenario(base)
+            scenario = load_either(base)
         except ScenarioError as exc:
             raise ScenarioError(f"{source}: base = {doc['base']!r}: {exc}") from None
         for k, v in flat:
@@ -442,7 +442,8 @@ class SweepSpec:
                             f"(run {index})"
                         )
                         scenario = _set_value(scenario, k, values[a.label], where)
-                if scenario.noise.active and not noise_given:
+                noise = getattr(scenario, "noise", None)  # a spatial scenario has none yet
+                if noise is not None and noise.active and not noise_given:
                     seed = int(np.random.SeedSequence([self.seed, index, 1]).generate_state(1)[0])
                     scenario = scenario.override("noise.seed", seed)
                 out.append(Run(index, values, scenario.replace(name=f"{self.name}-r{index:05d}")))
@@ -476,40 +477,79 @@ def run_one(run: Run, success: Docking, save_dir=None):
     Never raises for a failing run: a divergence or solver failure is the
     row's status, any other error status "error" with its message. With
     `save_dir`, the run's results.npz, summary.json, scenario.toml go there.
+    A spatial scenario's run (``simulation.spatial_scenario``) fills the columns it has.
     """
-    from spacerobot.simulation import simulate
-    from spacerobot.simulation.results import summarize, write_results
-
     row = {"run": run.id, **{k: format_value(v) for k, v in run.values.items()}}
     start = time.perf_counter()
     try:
-        result = simulate(run.scenario)
-        summary = write_results(result, save_dir) if save_dir is not None else summarize(result)
-        outcome = true_outcome(result)
-        e, ed, tip, acc = outcome
-        docked = success.docked(result, outcome)
-        F = result.F
-        row.update(
-            status=STATUS_NAMES.get(result.status, str(result.status)),
-            docked=docked,
-            message=result.message,
-            t_end=float(result.t[-1]),
-            e_x=float(e[0]),
-            e_y=float(e[1]),
-            e_th=float(e[2]),
-            ed_max=float(np.abs(ed).max()),
-            max_error_after_settle=max(summary["max_error_after_settle"]),
-            max_force_N=float(np.abs(F[:, :2]).max()),
-            max_torque_Nm=max(summary["max_torque_Nm"]),  # M0..M_L, whatever the chain
-            max_tip_deflection_m=tip,
-            target_acceleration=acc,
-            faults=";".join(f"{k}={format_value(v)}" for k, v in summary["faults"].items()),
-            docking_lost_at=docking_lost_at(result, success),
-        )
+        kind = _spatial_row if isinstance(run.scenario, SpatialScenario) else _planar_row
+        row.update(kind(run.scenario, success, save_dir))
     except Exception as exc:  # noqa: BLE001 - the row records it
         row.update(status=ERROR, docked=False, message=f"{type(exc).__name__}: {exc}")
     row["wall_time"] = time.perf_counter() - start
     return {c: format_value(row.get(c, "nan")) for c in ("run", *run.values, *COLUMNS)}
+
+
+def _planar_row(scenario, success, save_dir):
+    """The row of a planar run."""
+    from spacerobot.simulation import simulate
+    from spacerobot.simulation.results import summarize, write_results
+
+    result = simulate(scenario)
+    summary = write_results(result, save_dir) if save_dir is not None else summarize(result)
+    outcome = true_outcome(result)
+    e, ed, tip, acc = outcome
+    docked = success.docked(result, outcome)
+    F = result.F
+    return dict(
+        status=STATUS_NAMES.get(result.status, str(result.status)),
+        docked=docked,
+        message=result.message,
+        t_end=float(result.t[-1]),
+        e_x=float(e[0]),
+        e_y=float(e[1]),
+        e_th=float(e[2]),
+        ed_max=float(np.abs(ed).max()),
+        max_error_after_settle=max(summary["max_error_after_settle"]),
+        max_force_N=float(np.abs(F[:, :2]).max()),
+        max_torque_Nm=max(summary["max_torque_Nm"]),  # M0..M_L, whatever the chain
+        max_tip_deflection_m=tip,
+        target_acceleration=acc,
+        faults=";".join(f"{k}={format_value(v)}" for k, v in summary["faults"].items()),
+        docking_lost_at=docking_lost_at(result, success),
+    )
+
+
+def _spatial_row(scenario, success, save_dir):
+    """The row of a spatial run (``simulation.spatial_scenario``): the planar columns where
+    they have a meaning (e_x, e_y the position error's x and y, e_th the attitude error's
+    norm, the peak base force and the peak torque of the base and joints), judged by the
+    sweep's tolerances (position, angle as the attitude's, rate)."""
+    from spacerobot.simulation.spatial_scenario import DockingTolerances, docking_summary, run
+
+    robot, result = run(scenario)
+    tolerances = DockingTolerances(
+        position=success.position, attitude=success.angle, rate=success.rate
+    )
+    summary = docking_summary(result, tolerances, robot)
+    if save_dir is not None:
+        result.save(save_dir, extra=summary)
+    e, ed = result.logs["e"], result.logs["ed"]
+    peaks = summary.get("peak_inputs", {})
+    last = len(e) - 1
+    return dict(
+        status=STATUS_NAMES.get(result.status, str(result.status)),
+        docked=summary["docked"],
+        message=result.message,
+        t_end=float(result.t[-1]),
+        e_x=float(e[last, 0]) if last >= 0 else np.nan,
+        e_y=float(e[last, 1]) if last >= 0 else np.nan,
+        e_th=float(np.linalg.norm(e[last, 3:])) if last >= 0 else np.nan,
+        ed_max=float(np.abs(ed[last]).max()) if last >= 0 else np.nan,
+        max_force_N=peaks.get("base_force", np.nan),
+        max_torque_Nm=max(peaks.get("base_torque", np.nan), peaks.get("joint_torques", np.nan)),
+        max_tip_deflection_m=float(np.abs(result.tips).max()),
+    )
 
 
 # ---------------------------------------------------------------------------
@@ -683,6 +723,10 @@ def _client(scheduler, workers):
 def _parts(run):
     from spacerobot.studies.known_scenario import compile_parts_of
 
+    if isinstance(run.scenario, SpatialScenario):
+        from spacerobot.simulation import warmup
+
+        return warmup.spatial_parts()
     return compile_parts_of(run.scenario)
 
 
