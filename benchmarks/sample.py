@@ -69,14 +69,8 @@ class Sample:
         else:
             self.Q, self.X, self.Kd = w.state.Q.copy(), w.state.X.copy(), w.riccati.Kd.copy()
             # the start the loop chose, by its own rule, for sample k's Ad
-            before = w.state._replace(
-                X=self.warm[0],
-                X_older=self.warm[1],
-                Ad_of_X=self.warm[2],
-                Ad_of_X_older=self.warm[3],
-                have_X_older=np.array([self.have_older]),
-            )
-            self.X_prev = self.warm[1 if loop.prefers_older(before, w.riccati.Ad) else 0].copy()
+            older = riccati.prefers_older(self.have_older, w.riccati.Ad, self.warm[2], self.warm[3])
+            self.X_prev = self.warm[1 if older else 0].copy()
         self.t = self.k * sc.simulation.period
 
     def _keep_warm_starts(self, w):

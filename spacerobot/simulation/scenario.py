@@ -199,7 +199,7 @@ class Section:
     def from_dict(cls, table, source, section):
         """Checked section from a table; errors read ``source: section.key = value: ...``."""
         names = [f.name for f in dataclasses.fields(cls)]
-        _check_table(table, source, section, names)
+        check_table(table, source, section, names)
         values = {}
         for f in dataclasses.fields(cls):
             if f.name in table:
@@ -210,7 +210,7 @@ class Section:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
 
-def _check_table(table, source, section, names):
+def check_table(table, source, section, names):
     """ScenarioError unless `table` is a table whose keys are all in `names`."""
     if not isinstance(table, dict):
         raise ScenarioError(
@@ -706,7 +706,7 @@ def _robot(table, source):
     flexible links (docs/model.md §11) of either.
     """
     keys = [f.name for f in dataclasses.fields(Parameters)] + ["description", "stiffening"]
-    _check_table(table, source, "robot", keys)
+    check_table(table, source, "robot", keys)
     table = dict(table)
     stiffening = table.pop("stiffening", None)
     if stiffening is not None and not isinstance(stiffening, bool):
@@ -830,10 +830,10 @@ class Document:
     def to_toml(self):
         """TOML text that reads back to an equal scenario."""
         d = self.to_dict()
-        lines = [f"{k} = {_toml_value(d[k])}" for k in ("kind", "name", "description") if k in d]
+        lines = [f"{k} = {toml_value(d[k])}" for k in ("kind", "name", "description") if k in d]
         for key in ("robot", *self.SECTIONS):
             lines += ["", f"[{key}]"]
-            lines += [f"{k} = {_toml_value(v)}" for k, v in d[key].items()]
+            lines += [f"{k} = {toml_value(v)}" for k, v in d[key].items()]
         return "\n".join(lines) + "\n"
 
 
@@ -916,7 +916,7 @@ class Scenario(Document):
         if len(pre) != n_pre or len(set(pre)) != n_pre:
             raise ScenarioError(
                 f"{at}tracking.prescribed = {list(pre)!r}: "
-                f"expected {_WORDS.get(n_pre, n_pre)} different coordinates{of}"
+                f"expected {COUNT_WORDS.get(n_pre, n_pre)} different coordinates{of}"
             )
         m = sum(d.modes())
         for name in ("xi", "xi_rate"):
@@ -936,16 +936,16 @@ class Scenario(Document):
             )
 
 
-_WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
+COUNT_WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
 
 
-def _toml_value(v):
+def toml_value(v):
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
     if isinstance(v, float):
         return repr(v)
     return str(v)

@@ -34,21 +34,21 @@ from spacerobot.model.spatial.description import (
 )
 from spacerobot.simulation.metrics import Docking as _PlanarDocking
 from spacerobot.simulation.scenario import (
-    _WORDS,
+    COUNT_WORDS,
     Document,
     Section,
     Simulation,
     Tracking,
     Vibration,
-    _check_table,
-    _toml_value,
     boolean,
+    check_table,
     document_values,
     finite,
     nonnegative,
     positive,
     read_document,
     section_field,
+    toml_value,
     vector,
 )
 
@@ -313,7 +313,7 @@ _VIBRATION_KEYS = {"law": "vibration"}
 def _spatial_robot(table, source):
     """The SpatialDescription of a ``[robot]`` table (``description = "<name or file>"``, a
     relative path from the scenario file's folder)."""
-    _check_table(table, source, "robot", ["description"])
+    check_table(table, source, "robot", ["description"])
     name = table.get("description")
     if not isinstance(name, str):
         raise ScenarioError(
@@ -508,7 +508,7 @@ class SpatialScenario(Document):
                 )
                 raise ScenarioError(
                     f"{at}tracking.prescribed = {list(pre)!r}: {what}: expected "
-                    f"{_WORDS.get(n_pre, n_pre)} different rigid speeds (n_r - 6 = "
+                    f"{COUNT_WORDS.get(n_pre, n_pre)} different rigid speeds (n_r - 6 = "
                     f"{d.n_rigid} - 6, {self._words()})"
                 )
         change = tr.bang_bang_change
@@ -565,8 +565,8 @@ class SpatialScenario(Document):
     def setup(self, robot=None):
         """(robot, controller, q0, v0) of a run: the Robot (built once per description),
         the PoseController and the initial state."""
-        from spacerobot import Robot
         from spacerobot.control.pose import PoseController
+        from spacerobot.model.robot import Robot
 
         robot = robot if robot is not None else Robot(description=self.robot)
         q0, v0 = self.initial_state(robot)
@@ -583,7 +583,7 @@ def _value(v):
     """A TOML value, tables inline."""
     if isinstance(v, dict):
         return "{ " + ", ".join(f"{k} = {_value(x)}" for k, x in v.items()) + " }" if v else "{}"
-    return _toml_value(v)
+    return toml_value(v)
 
 
 def load_spatial_scenario(name_or_path):
