@@ -236,29 +236,31 @@ def partitions(c, w, A, W, qdd_star, nr):
         w.a_star[a] = qdd_star[a] if a < nr else 0.0
     for j in range(m):
         # C1 column: h(v0 + s D e) - h(v0 - s D e) = 2 s dh/dv D e (h quadratic in v)
-        _shift(w.v0, 6, D, d[j], STEP_V)
-        dyn.inverse_dynamics(w.q0, w.v0, w.zero, A, W, w.tp)
-        _shift(w.v0, 6, D, d[j], -2.0 * STEP_V)
-        dyn.inverse_dynamics(w.q0, w.v0, w.zero, A, W, w.tm)
-        _shift(w.v0, 6, D, d[j], STEP_V)
-        for a in range(nv):
-            w.tp[a] = (w.tp[a] - w.tm[a]) / (2.0 * STEP_V)
+        _central_difference(w, A, W, D, w.v0, 6, d[j], STEP_V, w.zero)
         for i in range(nr):
             vb.C_re[i, j] = w.tp[i]
         for i in range(m):
             vb.C_e[i, j] = _along(D, d[i], w.tp)
         # K1 column: the derivative of M(q)[:, r] qdd* + h(q, v0) along D e
-        _shift(w.q0, 7, D, d[j], STEP_Q)
-        dyn.inverse_dynamics(w.q0, w.v0, w.a_star, A, W, w.tp)
-        _shift(w.q0, 7, D, d[j], -2.0 * STEP_Q)
-        dyn.inverse_dynamics(w.q0, w.v0, w.a_star, A, W, w.tm)
-        _shift(w.q0, 7, D, d[j], STEP_Q)
-        for a in range(nv):
-            w.tp[a] = (w.tp[a] - w.tm[a]) / (2.0 * STEP_Q)
+        _central_difference(w, A, W, D, w.q0, 7, d[j], STEP_Q, w.a_star)
         for i in range(nr):
             vb.K_re[i, j] = w.tp[i]
         for i in range(m):
             vb.K_e[i, j] = _along(D, d[i], w.tp) + A.K[d[i], d[j]]
+
+
+@njit(cache=True)
+def _central_difference(w, A, W, D, y, first, k, step, a):
+    """w.tp = (f(y + step D e_k) - f(y - step D e_k)) / (2 step), f the inverse dynamics at
+    (w.q0, w.v0) with the accelerations a, and y one of those two (the speeds, first = 6,
+    or the configuration, first = 7: `_shift`); y is restored."""
+    _shift(y, first, D, k, step)
+    dyn.inverse_dynamics(w.q0, w.v0, a, A, W, w.tp)
+    _shift(y, first, D, k, -2.0 * step)
+    dyn.inverse_dynamics(w.q0, w.v0, a, A, W, w.tm)
+    _shift(y, first, D, k, step)
+    for i in range(w.tp.shape[0]):
+        w.tp[i] = (w.tp[i] - w.tm[i]) / (2.0 * step)
 
 
 @njit(cache=True)

@@ -166,6 +166,19 @@ class SpatialResult(Result):
         return folder
 
 
+@njit(cache=True)
+def _plant_sample(x, u, h, substeps, A, W):
+    """The plant over one sample under the held u: `substeps` RK4 steps of h. 0, 3 (M not
+    positive definite) or 2 (a state not finite), `_loop`'s codes."""
+    for _ in range(substeps):
+        if not _dyn.rk4_step(x, u, h, A, W):
+            return 3
+    for a in range(x.shape[0]):
+        if not np.isfinite(x[a]):
+            return 2
+    return 0
+
+
 def _loop(x, law, params, dt, substeps, k0, k1, A, W, meas, u, states, inputs):
     """Samples k0..k1-1 in compiled code; returns (the next sample, status: 0 running, 1
     a law output not finite, 2 a state not finite, 3 M not positive definite). Compiled on
@@ -180,12 +193,9 @@ def _loop(x, law, params, dt, substeps, k0, k1, A, W, meas, u, states, inputs):
             if not np.isfinite(u[a]):
                 return k, 1
         inputs[k] = u
-        for _ in range(substeps):
-            if not _dyn.rk4_step(x, u, h, A, W):
-                return k, 3
-        for a in range(x.shape[0]):
-            if not np.isfinite(x[a]):
-                return k, 2
+        code = _plant_sample(x, u, h, substeps, A, W)
+        if code:
+            return k, code
         states[k + 1] = x
     return k1, 0
 
@@ -218,12 +228,9 @@ def _pose_loop(x, c, w, A, W, dt, substeps, k0, k1, u, u_new, states, inputs, lo
         it_log[k] = w.iterations[0]
         cold_log[k] = w.cold_start[0]
         gain_log[k] = w.gain_error[0]
-        for _ in range(substeps):
-            if not _dyn.rk4_step(x, u, h, A, W):
-                return k, 3
-        for a in range(x.shape[0]):
-            if not np.isfinite(x[a]):
-                return k, 2
+        code = _plant_sample(x, u, h, substeps, A, W)
+        if code:
+            return k, code
         states[k + 1] = x
     return k1, 0
 
@@ -413,11 +420,9 @@ class SpatialSimulator:
             if not np.all(np.isfinite(u)):
                 return 1
             self.inputs[k] = u
-            for _ in range(self.substeps):
-                if not _dyn.rk4_step(x, u, h, A, W):
-                    return 3
-            if not np.all(np.isfinite(x)):
-                return 2
+            code = _plant_sample(x, u, h, self.substeps, A, W)
+            if code:
+                return code
             self.states[k + 1] = x
             self.k = k + 1
         return 0
