@@ -907,12 +907,7 @@ class Scenario(Document):
                     f"{at}{key} = {list(value)!r}: expected a list of {size} numbers{of}"
                 )
         pre = self.tracking.prescribed
-        for k, v in enumerate(pre):
-            if v not in rigid:
-                raise ScenarioError(
-                    f"{at}tracking.prescribed[{k}] = {v!r}: expected one of "
-                    f"{', '.join(map(repr, rigid))}"
-                )
+        check_prescribed_names(pre, rigid, at)
         if len(pre) != n_pre or len(set(pre)) != n_pre:
             raise ScenarioError(
                 f"{at}tracking.prescribed = {list(pre)!r}: "
@@ -937,6 +932,17 @@ class Scenario(Document):
 
 
 COUNT_WORDS = {1: "one", 2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
+
+
+def check_prescribed_names(prescribed, rigid, at, why=""):
+    """Refuse a prescribed coordinate that is not one of `rigid`, naming it (planar and
+    spatial scenarios); `why` (with ``{v!r}`` for the name) precedes "expected"."""
+    for k, v in enumerate(prescribed):
+        if v not in rigid:
+            raise ScenarioError(
+                f"{at}tracking.prescribed[{k}] = {v!r}: {why.format(v=v)}expected one of "
+                f"{', '.join(map(repr, rigid))}"
+            )
 
 
 def toml_value(v):

@@ -41,6 +41,7 @@ from spacerobot.simulation.scenario import (
     Tracking,
     Vibration,
     boolean,
+    check_prescribed_names,
     check_table,
     document_values,
     finite,
@@ -492,12 +493,7 @@ class SpatialScenario(Document):
         tr = self.tracking
         if tr.prescribed is not None:
             pre = tr.prescribed
-            for k, v in enumerate(pre):
-                if v not in rigid:
-                    raise ScenarioError(
-                        f"{at}tracking.prescribed[{k}] = {v!r}: the robot has no rigid speed "
-                        f"{v!r}: expected one of {', '.join(map(repr, rigid))}"
-                    )
+            check_prescribed_names(pre, rigid, at, "the robot has no rigid speed {v!r}: ")
             if len(pre) != n_pre or len(set(pre)) != n_pre:
                 what = (
                     "more prescribed coordinates than the redundancy allows"
