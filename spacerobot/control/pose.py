@@ -163,6 +163,7 @@ class PoseWorkspace(NamedTuple):
     iterations: np.ndarray  # int64 (1,) Stein doublings (or SDA iterations) of the sample
     cold_start: np.ndarray  # int64 (1,)
     gain_error: np.ndarray  # (1,)
+    hold_signs: np.ndarray  # int64 (1,): 1 keeps the signs of Eq. (4.30) (command)
 
     @classmethod
     def allocate(cls, nq, nv, nr, m):
@@ -178,7 +179,7 @@ class PoseWorkspace(NamedTuple):
             zeros(nr + m),
             zeros(nx, nx), zeros(nx, m), zeros(m, nx), *(zeros(nx, nx) for _ in range(6)),
             zeros(m, nx), DiscretizeWorkspace.allocate(nx, m), RiccatiWorkspace.allocate(nx, m),
-            *(int_zeros(1) for _ in range(4)), zeros(1),
+            *(int_zeros(1) for _ in range(4)), zeros(1), int_zeros(1),
         )  # fmt: skip
 
 
@@ -324,10 +325,33 @@ def _original_law(c, w, W, L):
 @njit(cache=True)
 def control(c, w, A, W, t, x, u_held, first, u):
     """The inputs u at time t from the state x (the spatial Chapter 4 scheme, module
-    docstring). `u_held` is the input the plant holds until now (the measured accelerations
-    are under it); `first` is True at the first sample (the decay rates of Eq. 4.3 are set
-    from its errors). Returns RUNNING, SINGULAR (a mass matrix or the tracking system) or
-    RICCATI_FAILED."""
+    docstring): :func:`measure` then :func:`command`. `u_held` is the input the plant holds
+    until now (the measured accelerations are under it); `first` is True at the first
+    sample (the decay rates of Eq. 4.3 are set from its errors). Returns RUNNING, SINGULAR
+    (a mass matrix or the tracking system) or RICCATI_FAILED."""
+    if not measure(c, w, A, W, x, u_held):
+        return SINGULAR
+    return command(c, w, A, W, t, x, first, u)
+
+
+@njit(cache=True)
+def measure(c, w, A, W, x, u_held):
+    """The accelerations the controller measures, into ``w.vdot``: the plant's at its state
+    x under the input held, `u_held` (Eq. 4.30's tip accelerations; with the naive vibration
+    control the rigid ones too, Eq. 4.43), when the settings use them. False if M is not
+    positive definite."""
+    if c.law == MODIFIED and c.tip_acceleration == 1 or c.vibration == vibration.NAIVE:
+        nq = w.q.shape[0]
+        return dyn.forward(x[:nq], x[nq:], u_held, A, W, w.vdot)
+    return True
+
+
+@njit(cache=True)
+def command(c, w, A, W, t, x, first, u):
+    """The inputs u at time t from the state the controller sees, x, and the accelerations
+    measured in ``w.vdot`` (:func:`measure`): the rest of :func:`control`. With
+    ``w.hold_signs[0] = 1`` the signs of Eq. (4.30) keep their last values (a
+    linearisation across a switch means nothing: ``studies``)."""
     nq, nv = w.q.shape[0], w.v.shape[0]
     nr = w.tr.M_r.shape[0]
     L = nr - 6
@@ -349,10 +373,7 @@ def control(c, w, A, W, t, x, u_held, first, u):
     for k in range(ne):  # less D [eta; etad]: the elastic entries to zero, the joints' kept
         _shift(w.q0, 7, D, k, -w.q[7 + L + k])
         _shift(w.v0, 6, D, k, -w.v[nr + k])
-    # measured elastic accelerations, under the input held (Eq. 4.30; zero: Eq. 4.27)
-    if c.law == MODIFIED and c.tip_acceleration == 1 or c.vibration == vibration.NAIVE:
-        if not dyn.forward(x[:nq], x[nq:], u_held, A, W, w.vdot):
-            return SINGULAR
+    # measured elastic accelerations (Eq. 4.30; zero: Eq. 4.27)
     for k in range(ne):
         w.udd[k] = w.vdot[nr + k] if c.tip_acceleration == 1 else 0.0
     for k in range(c.hidden.shape[0]):
@@ -408,7 +429,8 @@ def control(c, w, A, W, t, x, u_held, first, u):
             tr.V[i] = 0.0
     else:
         tracking.prescribed_acceleration(t, c.redundancy, c.t_f, c.change, tr.u_pre)
-        tracking.signs(tr.z, w.sgn)
+        if w.hold_signs[0] == 0:
+            tracking.signs(tr.z, w.sgn)
         if not tracking.modified_law(
             tr, w.sgn, w.udd, c.beta, w.alpha, c.delta, c.prescribed, c.free
         ):

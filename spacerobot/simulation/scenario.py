@@ -494,11 +494,17 @@ class Noise(Section):
     def active(self):
         return any(getattr(self, k) > 0.0 for k in self.GROUPS)
 
+    @staticmethod
+    def layout(robot):
+        """(n_r, m, f): the rigid and elastic coordinates and the measured accelerations of
+        the noise's layout (the f tip accelerations); `robot` is a description or a model
+        (their sizes: ``spacerobot.model.kinds``)."""
+        return robot.n_rigid, robot.nv - robot.n_rigid, len(robot.tip_names())
+
     def draw(self, robot, rows):
         """(rows, 2n + f) noise: on q, on qd (n = n_r + m each; 6 + 2N for the dissertation's
-        robot), then on the f tip accelerations; `robot` is a description or a model (their
-        sizes: ``spacerobot.model.kinds``)."""
-        nr, m, f = robot.n_rigid, robot.nv - robot.n_rigid, len(robot.tip_names())
+        robot), then on the f measured accelerations (`layout`)."""
+        nr, m, f = self.layout(robot)
         std = np.concatenate(
             [
                 np.full(nr, self.q_r),
@@ -567,27 +573,29 @@ class Faults(Section):
 
     BIASES = ("bias_q_r", "bias_qd_r", "bias_xi", "bias_xi_rate", "bias_tip_acceleration")
 
+    #: The noise's layout, which the offsets share.
+    layout = staticmethod(Noise.layout)
+
     @staticmethod
-    def _sizes(robot):
-        """(torques M0..M_L, piezo moments m, tips f) of a robot (a description or a model)."""
-        return robot.n_rigid - 2, robot.nv - robot.n_rigid, len(robot.tip_names())
+    def channels(robot):
+        """(forces, torques, piezo moments): how many real forces each limit covers (2, the
+        torques M0..M_L, m), for a description or a model."""
+        return 2, robot.n_rigid - 2, robot.nv - robot.n_rigid
 
     def limit_vector(self, robot):
         """The (n,) limits of the real forces, inf where there is none."""
-        torques, m, _ = self._sizes(robot)
         out = []
-        for value, size in (
-            (self.force_limit, 2),
-            (self.torque_limit, torques),
-            (self.actuator_limit, m),
+        for value, size in zip(
+            (self.force_limit, self.torque_limit, self.actuator_limit),
+            self.channels(robot),
+            strict=True,
         ):
             out += list(value) if isinstance(value, tuple) else [value] * size
         return np.array(out, dtype=float)
 
     def bias_vector(self, robot):
         """(2n + f,) offsets on [q; qd; u12'', u23''] as the noise is laid out."""
-        torques, m, f = self._sizes(robot)
-        nr = torques + 2
+        nr, m, f = self.layout(robot)
         return np.concatenate(
             [
                 np.full(nr, self.bias_q_r),
@@ -633,10 +641,11 @@ class Faults(Section):
             on["skip_every"] = self.skip_every
         return on
 
-    def check(self, robot, continuous, at=""):
-        """Cross-field checks against the robot and the time base (ScenarioError)."""
-        torques, m, _ = self._sizes(robot)
-        for name, size in (("force_limit", 2), ("torque_limit", torques), ("actuator_limit", m)):
+    def check(self, robot, continuous, at="", words=None):
+        """Cross-field checks against the robot and the time base (ScenarioError); `words`
+        name the robot in the messages (by default as a planar scenario does)."""
+        keys = ("force_limit", "torque_limit", "actuator_limit")
+        for name, size in zip(keys, self.channels(robot), strict=True):
             value = getattr(self, name)
             if isinstance(value, tuple) and len(value) != size:
                 raise ScenarioError(
@@ -646,7 +655,7 @@ class Faults(Section):
         if self.failed_actuator != "none" and self.failed_actuator not in names:
             raise ScenarioError(
                 f"{at}faults.failed_actuator = {self.failed_actuator!r}: expected none or one "
-                f"of {', '.join(names)} ({_robot_words(robot)})"
+                f"of {', '.join(names)} ({words or _robot_words(robot)})"
             )
         if continuous and (self.delay or self.skip_every):
             key = "delay" if self.delay else "skip_every"

@@ -37,6 +37,7 @@ from spacerobot.control import pose as _pose
 from spacerobot.control.law import LAW_SIGNATURE, as_law
 from spacerobot.errors import ParameterError, SolverError, check_vector
 from spacerobot.model.spatial import dynamics as _dyn
+from spacerobot.simulation import spatial_faults as _faults
 from spacerobot.simulation.limits import check_spatial_run
 from spacerobot.simulation.result import Result, renamed, run_to_end
 
@@ -201,20 +202,26 @@ def _loop(x, law, params, dt, substeps, k0, k1, A, W, meas, u, states, inputs):
 
 
 @njit(cache=True)
-def _pose_loop(x, c, w, A, W, dt, substeps, k0, k1, u, u_new, states, inputs, logs):
-    """`_loop` with the spatial Chapter 4 controller (``control.pose.control``) in place of a
-    law, and its logs; the codes of `_loop`, and 4 the tracking system singular, 5 the
-    Riccati solver failed."""
+def _pose_loop(x, c, w, A, W, dt, substeps, k0, k1, u, u_new, states, inputs, logs, b):
+    """`_loop` with the spatial Chapter 4 controller (``control.pose``: it measures, sees
+    the state through the sensors' noise and faults, `b`, and commands u_new, which reaches
+    the plant as u through the input faults, ``spatial_faults``) in place of a law, and its
+    logs; the codes of `_loop`, and 4 the tracking system singular, 5 the Riccati solver
+    failed."""
     h = dt / substeps
+    nq, nr = x.shape[0] - w.v.shape[0], w.tr.M_r.shape[0]
     e_log, ed_log, V_log, p_log, Q_log, it_log, cold_log, gain_log = logs
     for k in range(k0, k1):
-        code = _pose.control(c, w, A, W, k * dt, x, u, k == 0, u_new)
+        if not _pose.measure(c, w, A, W, x, u):
+            return k, 4
+        seen = _faults.seen_state(b, x, w.vdot, k, nq, nr)
+        code = _pose.command(c, w, A, W, k * dt, seen, k == 0, u_new)
         if code != _pose.RUNNING:
             return k, 4 if code == _pose.SINGULAR else 5
         for a in range(u.shape[0]):
             if not np.isfinite(u_new[a]):
                 return k, 1
-            u[a] = u_new[a]
+        _faults.apply_faults(b, u_new, k, u)
         inputs[k] = u
         tr = w.tr
         for i in range(6):
@@ -261,7 +268,7 @@ def compile_pose_loop():
     sim = SpatialSimulator(robot, ctl, 1e-3)
     args = (
         sim.x, ctl.constants, ctl.workspace, robot.model.arrays, robot.data, sim.dt,
-        sim.substeps, 0, 1, sim.u, sim.u_new, sim.states, sim.inputs, sim.logs,
+        sim.substeps, 0, 1, sim.u, sim.u_new, sim.states, sim.inputs, sim.logs, sim.faults,
     )  # fmt: skip
     _pose_loop.compile(tuple(numba.typeof(a) for a in args))
 
@@ -335,6 +342,10 @@ class SpatialSimulator:
     limits : RunLimits, optional
         What the run may need in memory and estimated time
         (``spacerobot.simulation.limits.check_spatial_run``).
+    noise, faults : optional
+        A spatial scenario's ``[noise]`` and ``[faults]`` sections
+        (``spatial_scenario.SpatialNoise``, ``SpatialFaults``; ``spatial_faults``), for a
+        Chapter 4 controller (a ``PoseController`` law) only.
 
     Raises
     ------
@@ -344,7 +355,7 @@ class SpatialSimulator:
 
     def __init__(
         self, robot, law, duration, params=None, q0=None, v0=None, dt=1e-3, substeps=1,
-        limits=None,
+        limits=None, noise=None, faults=None,
     ):  # fmt: skip
         if not getattr(robot, "spatial", False):
             raise ParameterError(f"robot = {robot!r}: expected a spatial spacerobot.Robot")
@@ -358,6 +369,11 @@ class SpatialSimulator:
             raise ParameterError(f"dt = {dt!r}: expected a sample period at most duration")
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
             raise ParameterError(f"substeps = {substeps!r}: expected an int >= 1")
+        if self.pose is None and (noise is not None or faults is not None):
+            raise ParameterError(
+                "noise, faults: a law of one's own reads the state itself, expected them "
+                "with a Chapter 4 controller (spacerobot.control.pose.PoseController) only"
+            )
         check_spatial_run(robot.description, duration, dt, substeps, limits)
         q0 = robot.zero_configuration() if q0 is None else q0
         v0 = np.zeros(robot.nv) if v0 is None else v0
@@ -373,6 +389,7 @@ class SpatialSimulator:
             if self.pose.robot is not robot:
                 raise ParameterError(f"law = {law!r}: built for another robot than {robot!r}")
             self.u_new = np.zeros(robot.nu)
+            self.faults = _faults.buffers(robot, self.n_samples, self.dt, noise, faults)
             self.logs = tuple(np.full((self.n_samples, *shape), np.nan) for _, shape in POSE_LOGS)
         self.k = 0
         self.status = Status.RUNNING
@@ -390,7 +407,7 @@ class SpatialSimulator:
                 self.k, code = _pose_loop(
                     self.x, self.pose.constants, self.pose.workspace, self.robot.model.arrays,
                     self.robot.data, self.dt, self.substeps, self.k, k1, self.u, self.u_new,
-                    self.states, self.inputs, self.logs,
+                    self.states, self.inputs, self.logs, self.faults,
                 )  # fmt: skip
             elif self.law.compiled:
                 self.k, code = _loop(
@@ -473,13 +490,13 @@ def _check_number(name, value, expected):
 
 def simulate(
     robot, law, duration, params=None, q0=None, nu0=None, dt=1e-3, substeps=1, *,
-    v0=None, chunk=None, progress=None, limits=None,
+    v0=None, chunk=None, progress=None, limits=None, noise=None, faults=None,
 ):  # fmt: skip
     """Run the closed loop of a spatial `robot` (a `spacerobot.Robot`) with `law` for `duration` s.
 
     Parameters
     ----------
-    robot, law, duration, params, q0, dt, substeps, limits
+    robot, law, duration, params, q0, dt, substeps, limits, noise, faults
         As :class:`SpatialSimulator`.
     v0 : array_like, optional
         The initial speeds (``nu0`` is its deprecated name).
@@ -498,7 +515,9 @@ def simulate(
             raise ParameterError("nu0 and v0 both given: expected v0 only (nu0 is its old name)")
         warnings.warn("nu0 is deprecated: use v0", FutureWarning, stacklevel=2)
         v0 = nu0
-    sim = SpatialSimulator(robot, law, duration, params, q0, v0, dt, substeps, limits)
+    sim = SpatialSimulator(
+        robot, law, duration, params, q0, v0, dt, substeps, limits, noise, faults
+    )
     if chunk is None:
         chunk = max(1, 1000 // substeps)
     return run_to_end(sim, chunk, progress)

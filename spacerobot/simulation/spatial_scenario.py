@@ -36,6 +36,8 @@ from spacerobot.simulation.metrics import Docking as _PlanarDocking
 from spacerobot.simulation.scenario import (
     COUNT_WORDS,
     Document,
+    Faults,
+    Noise,
     Section,
     Simulation,
     Tracking,
@@ -60,6 +62,8 @@ __all__ = [
     "SpatialTargetSection",
     "SpatialTracking",
     "SpatialVibration",
+    "SpatialNoise",
+    "SpatialFaults",
     "DockingTolerances",
     "is_spatial_scenario",
     "load_spatial_scenario",
@@ -298,12 +302,67 @@ class DockingTolerances(_TableSection):
     )
 
 
+@dataclass(frozen=True)
+class SpatialNoise(Noise):
+    """The planar [noise] on a spatial robot's measurements (``spatial_faults``): laid out in
+    the tangent space of the state, the base's attitude turned rather than its quaternion
+    changed, the measured accelerations the elastic ones."""
+
+    q_r: float = _like(
+        Noise,
+        "q_r",
+        doc="on the rigid coordinates: the base's position [m], a turn of the base about each "
+        "of its axes [rad], the joint angles [rad]",
+    )
+    tip_acceleration: float = _like(
+        Noise,
+        "tip_acceleration",
+        doc="on the measured elastic accelerations [m/s^2] (tracking.tip_acceleration = "
+        '"measured")',
+    )
+
+    @staticmethod
+    def layout(robot):
+        """(n_r, n_e, n_e): the rigid and elastic coordinates, then the n_e measured elastic
+        accelerations, of a spatial description or Robot."""
+        ne = robot.nv - robot.n_rigid
+        return robot.n_rigid, ne, ne
+
+
+@dataclass(frozen=True)
+class SpatialFaults(Faults):
+    """The planar [faults] on a spatial robot (``spatial_faults``): its inputs u are the real
+    forces (base force and torque, joint torques, piezo moments)."""
+
+    force_limit: tuple = _like(Faults, "force_limit", doc="|Fx|, |Fy|, |Fz| [N]: one or three")
+    torque_limit: tuple = _like(
+        Faults,
+        "torque_limit",
+        doc="|Mx|, |My|, |Mz| of the base, then |M1|..|M_L| of the joints [N m]: one or 3 + L",
+    )
+    actuator_limit: tuple = _like(
+        Faults, "actuator_limit", doc="each piezo moment [N m]: one or one per bending mode"
+    )
+    failed_actuator: str = _like(
+        Faults, "failed_actuator", doc="the failing input (Robot.input_names()) or none"
+    )
+
+    layout = staticmethod(SpatialNoise.layout)
+
+    @staticmethod
+    def channels(robot):
+        """(3 forces, 3 + L torques, the piezo moments) of a spatial description or Robot."""
+        return 3, robot.n_rigid - 3, robot.nu - robot.n_rigid
+
+
 SECTIONS = {
     "simulation": SpatialSimulation,
     "initial": SpatialInitial,
     "target": SpatialTargetSection,
     "tracking": SpatialTracking,
     "vibration": SpatialVibration,
+    "noise": SpatialNoise,
+    "faults": SpatialFaults,
     "docking": DockingTolerances,
 }
 
@@ -381,6 +440,8 @@ class SpatialScenario(Document):
     target: SpatialTargetSection = field(default_factory=SpatialTargetSection)
     tracking: SpatialTracking = field(default_factory=SpatialTracking)
     vibration: SpatialVibration = field(default_factory=SpatialVibration)
+    noise: SpatialNoise = field(default_factory=SpatialNoise)
+    faults: SpatialFaults = field(default_factory=SpatialFaults)
     docking: DockingTolerances = field(default_factory=DockingTolerances)
 
     def __post_init__(self):
@@ -513,6 +574,18 @@ class SpatialScenario(Document):
                 f"{at}tracking.bang_bang_change = {list(change)!r}: expected a list of {n_pre} "
                 f"numbers, one per prescribed speed ({self._words()})"
             )
+        self.faults.check(d, False, at, self._words())
+        measured = tr.tip_acceleration == "measured" and tr.law == "modified"
+        if not (measured or self.vibration.law == "naive"):
+            for key in ("noise.tip_acceleration", "faults.bias_tip_acceleration"):
+                section, _, name = key.partition(".")
+                value = getattr(getattr(self, section), name)
+                if value != 0.0:
+                    raise ScenarioError(
+                        f"{at}{key} = {value!r}: the controller measures no accelerations "
+                        f"(tracking.law = {tr.law!r}, tracking.tip_acceleration = "
+                        f"{tr.tip_acceleration!r}): expected 0"
+                    )
         flexible = sum(1 for lk in d.links if lk.flexible)
         qw = self.vibration.q_weight
         if qw is not None and len(qw) != 2 * flexible:
@@ -623,7 +696,7 @@ def run(scenario, progress=None, limits=None, robot=None):
     simulate(robot, scenario.setup(robot)[1], s.period, q0=q0, v0=v0, dt=s.period)
     result = simulate(
         robot, controller, s.duration, q0=q0, v0=v0, dt=s.period, substeps=s.substeps,
-        progress=progress, limits=limits,
+        progress=progress, limits=limits, noise=scenario.noise, faults=scenario.faults,
     )  # fmt: skip
     return robot, result
 
