@@ -275,13 +275,16 @@ def test_the_tilted_arms_dock_on_their_defaults():
     assert summary["final_true_attitude_error"] < sc.docking.attitude
 
 
-def test_the_booms_keep_the_gain_within_1e_6_of_a_converged_dare_at_every_sample():
-    """dock-seven-joint-booms, torsion left out of the design (pose §5): over its first
-    200 samples the applied gain is within 1e-6 of a converged DARE's at every sample."""
-    sc = load_spatial_scenario("dock-seven-joint-booms")
-    sc = sc.override("simulation.duration", 0.05).override("vibration.check_gain", True)
-    _, result = run(sc)
-    assert result.success and len(result.u) == 200
+def test_the_booms_dock_keeping_the_gain_within_1e_6_of_a_converged_dare_at_every_sample():
+    """dock-seven-joint-booms on its defaults (8 s at T = 0.25 ms, torsion left out of the
+    design, pose §5): it docks, and the applied gain is within 1e-6 of a converged DARE's
+    at every one of its 32 000 samples (about 85 s)."""
+    sc = load_spatial_scenario("dock-seven-joint-booms").override("vibration.check_gain", True)
+    robot, result = run(sc)
+    summary = docking_summary(result, sc.docking, robot)
     worst = result.logs["gain_error"].max()
-    print(f"worst relative gain error: {worst:.1e}")
-    assert worst < 1e-6
+    print(f"docked from {summary['docking_time']} s; worst relative gain error {worst:.1e}")
+    assert result.success and len(result.u) == 32000
+    assert summary["docked"] and summary["final_true_position_error"] < sc.docking.position
+    assert summary["final_true_attitude_error"] < sc.docking.attitude
+    assert not np.isnan(result.logs["gain_error"]).any() and worst < 1e-6

@@ -553,6 +553,7 @@ def run_spatial_scenario(scenario, out_dir, plots=True, animate=False, progress=
         "scenario": scenario.name,
         **docking_summary(result, scenario.docking, robot),
         "expected": "docks within the [docking] tolerances",
+        "faults": scenario.faults.active(),
     }
     result.save(out_dir, extra=summary)
     write_text(Path(out_dir) / "scenario.toml", scenario.to_toml())

@@ -442,8 +442,7 @@ class SweepSpec:
                             f"(run {index})"
                         )
                         scenario = _set_value(scenario, k, values[a.label], where)
-                noise = getattr(scenario, "noise", None)  # a spatial scenario has none yet
-                if noise is not None and noise.active and not noise_given:
+                if scenario.noise.active and not noise_given:
                     seed = int(np.random.SeedSequence([self.seed, index, 1]).generate_state(1)[0])
                     scenario = scenario.override("noise.seed", seed)
                 out.append(Run(index, values, scenario.replace(name=f"{self.name}-r{index:05d}")))
