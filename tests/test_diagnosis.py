@@ -186,3 +186,16 @@ def test_the_diagnosis_reads_any_chain():
     assert spec.eigenvalues.shape == (2 * 8 + 5 + 1,) and len(spec.null_alignment_arms) == 1
     assert len(spec.E_condition) == 1
     assert "arm 1 " in diagnosis.format_spectrum(spec, a)
+
+
+def test_the_loop_gain_reads_the_stiffened_plants_own_mass_matrix():
+    """On a stiffened plant (N = 3, case 2, the tip accelerations measured) the chain rule's
+    S is the stiffened plant's M^-1, from its own kernels and constants (they have more
+    entries than the controller's linear model's): it agrees with central differences of
+    the compiled loop, which runs the plant itself."""
+    sc = _scenario(2, "full", tip="measured", robot__n_modes=3, plant__stiffening=True)
+    a = diagnosis.acceleration_loop_gain(sc, 0.0)
+    f = diagnosis.acceleration_loop_gain(sc, 0.0, method="fd")
+    print(f"gain {a.gain:.6g} (chain rule), {f.gain:.6g} (differences)")
+    np.testing.assert_allclose(a.S, f.S, rtol=0, atol=1e-6 * np.abs(f.S).max())
+    assert a.gain == pytest.approx(f.gain, rel=1e-4)

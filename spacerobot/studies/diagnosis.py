@@ -534,9 +534,11 @@ def _analytic(probe, idx):
     m, na = n - nr, nr + len(model.arms)  # na: the accelerations measured, [qdd_r; udd]
     x = w.state.x
     q_r, qd_r = x[:nr].copy(), x[n : n + nr].copy()
-    # S: accelerations measured under Q; qdd = M^-1 (Q - ...), M the plant's
+    # S: accelerations measured under Q; qdd = M^-1 (Q - ...), M the plant's own (its
+    # kernels and constants: a stiffened plant's differ from the controller's model's)
+    plant = probe.sim.plant
     M = np.zeros((n, n))
-    kern.mass_matrix(np.ascontiguousarray(x[:n]), probe.sim.plant.p, M)
+    plant.kernels.mass_matrix(np.ascontiguousarray(x[:n]), plant.p, M)
     Minv = np.linalg.inv(M)
     rows = np.vstack([np.eye(nr, n), _tip_rows(model)])
     S_full = rows @ Minv  # (na, n)
