@@ -683,7 +683,9 @@ def acceleration_loop_gain(scenario: Scenario, t=0.0, method="analytic"):
 
 
 def format_spectrum(spec: LoopSpectrum, gain: AccelerationLoopGain | None = None, label=""):
-    """A few lines describing a diagnosis, for the CLI."""
+    """A few lines describing a diagnosis, for the CLI (a spatial one's too,
+    ``spatial_diagnosis.SpatialLoopSpectrum``: without the alignments with E's near-null
+    vectors, which it does not have)."""
     head = f"{label + ' ' if label else ''}at t = {spec.t:.4f} s (sample {spec.sample})"
     if not spec.success:
         return f"{head}: {spec.message}"
@@ -694,6 +696,7 @@ def format_spectrum(spec: LoopSpectrum, gain: AccelerationLoopGain | None = None
         else f"complex, {abs(np.angle(lead)):.3g} rad per sample"
     )
     arms = ", ".join(f"arm {a} {v:.3f}" for a, v in enumerate(spec.null_alignment_arms, 1))
+    planar = not math.isnan(spec.null_alignment)  # E's near-null vectors: the planar arms'
     lines = [
         head + ":",
         f"  sampled-data loop: spectral radius {spec.radius:.6f} per sample "
@@ -701,12 +704,16 @@ def format_spectrum(spec: LoopSpectrum, gain: AccelerationLoopGain | None = None
         f"{lead.imag:+.2e}j ({kind}); finite-difference accuracy {spec.fd_change:.1e}",
         f"  design model eig(Ad - Bd Kd): spectral radius {spec.design_radius:.6f}",
         f"  leading eigenvector (positions): rigid {spec.rigid_share:.3f}, elastic "
-        f"{spec.elastic_share:.3f}; along E's near-null vectors {spec.null_alignment:.3f} "
-        f"({arms}; "
-        f"cond E = {spec.E_condition[0]:.2g})",
+        f"{spec.elastic_share:.3f}"
+        + (
+            f"; along E's near-null vectors {spec.null_alignment:.3f} ({arms}; "
+            f"cond E = {spec.E_condition[0]:.2g})"
+            if planar
+            else ""
+        ),
         f"  leading elastic eigenvalue: {spec.elastic_eigenvalue.real:.6f}"
-        f"{spec.elastic_eigenvalue.imag:+.2e}j (modulus {spec.elastic_radius:.6f}), along "
-        f"E's near-null vectors {spec.elastic_null_alignment:.3f}",
+        f"{spec.elastic_eigenvalue.imag:+.2e}j (modulus {spec.elastic_radius:.6f})"
+        + (f", along E's near-null vectors {spec.elastic_null_alignment:.3f}" if planar else ""),
     ]
     if gain is not None:
         if gain.channels:
