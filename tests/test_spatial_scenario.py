@@ -191,9 +191,8 @@ def test_a_planar_robot_is_not_a_spatial_scenario(tmp_path):
         (["--set", "initial.q.th9=1.0"], "the robot has no coordinate 'th9'"),
         (["--modes", "3"], "--modes 3: [robot] unknown key 'n_modes'"),
         (
-            ["--diagnose", "0.1"],
-            "--diagnose: spatial-case1 is a spatial scenario: the loop "
-            "diagnosis is planar-only for now",
+            ["--diagnose", "0.1,6"],
+            "--diagnose 6.0: expected times within the duration 5.0 s of spatial-case1",
         ),  # fmt: skip
     ],
 )

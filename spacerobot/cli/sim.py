@@ -11,7 +11,9 @@ running the whole scenario (``spacerobot.studies.diagnosis``).
 
 A spatial scenario (its ``[robot] description`` a spatial robot,
 ``spacerobot.simulation.spatial_scenario``) runs the spatial Chapter 4 loop and is judged
-against its ``[docking]`` tolerances; ``--diagnose`` is planar-only for now.
+against its ``[docking]`` tolerances; ``--diagnose`` linearises its loop
+(``spacerobot.studies.spatial_diagnosis``: the spectrum, without the measured-acceleration
+loop's gain).
 """
 
 from __future__ import annotations
@@ -236,8 +238,8 @@ def _build_parser():
         type=_times,
         metavar="T[,T...]",
         help="instead of the whole run: the spectrum of the linearised sampled-data "
-        "loop and the measured-acceleration loop gain at these times [s] "
-        "(diagnosis.json)",
+        "loop and (planar scenarios) the measured-acceleration loop gain at these "
+        "times [s] (diagnosis.json)",
     )
     add_limits(ap)
     ap.add_argument(
@@ -496,14 +498,16 @@ def _spatial_main(args, source, overrides, origins, stamp):
     from spacerobot.simulation.limits import check_spatial_run
     from spacerobot.simulation.spatial_scenario import load_spatial_scenario
 
-    if args.diagnose:
-        raise ScenarioError(
-            f"--diagnose: {source} is a spatial scenario: the loop diagnosis is planar-only "
-            "for now, expected a planar Chapter 4 scenario (or no --diagnose)"
-        )
     sc = _apply_overrides(load_spatial_scenario(source), overrides, origins)
     out = Path(args.out or f"runs/{sc.name}-{stamp}")
     s, limits = sc.simulation, limits_of(args)
+    if args.diagnose:
+        late = [t for t in args.diagnose if t > s.duration]
+        if late:
+            raise ScenarioError(
+                f"--diagnose {late[0]!r}: expected times within the duration "
+                f"{s.duration!r} s of {sc.name}"
+            )
     try:
         check_spatial_run(sc.robot, s.duration, s.period, s.substeps, limits)
     except ParameterError as exc:
@@ -511,15 +515,23 @@ def _spatial_main(args, source, overrides, origins, stamp):
     samples = int(round(s.duration / s.period))
     robot_name = sc.robot.source or sc.robot.name
     if args.dry_run:
+        what = (
+            f"the loop linearised at t = {', '.join(f'{t:g}' for t in args.diagnose)} s"
+            if args.diagnose
+            else f"{samples} samples"
+        )
         print(
-            f"{sc.name}: spatial Chapter 4 run of {robot_name} ({sc.robot.key}), {samples} "
-            f"samples ({s.duration:g} s at T = {s.period:g} s), outputs into {out}"
+            f"{sc.name}: spatial Chapter 4 run of {robot_name} ({sc.robot.key}), {what} "
+            f"({s.duration:g} s at T = {s.period:g} s), outputs into {out}"
         )
         print(
             "compiled code: the spatial Chapter 4 loop compiles on its first use (about 2 "
             "minutes on a 2-core machine), then comes from the cache"
         )
         return 0
+    if args.diagnose:
+        with Compiling():
+            return _spatial_diagnose(sc, out, args.diagnose)
     with Compiling():
         result, summary = run_spatial_scenario(
             sc, out, plots=not args.no_plots, animate=args.animate, limits=limits
@@ -535,6 +547,27 @@ def _spatial_main(args, source, overrides, origins, stamp):
     print()
     print(_spatial_table(sc.name, summary))
     return 0 if result.success else 1
+
+
+def _spatial_diagnose(sc, out, times):
+    """``--diagnose`` of a spatial scenario: the spectrum of its sampled-data loop at
+    `times` (``spatial_diagnosis.spatial_loop_spectrum``), printed and in diagnosis.json."""
+    import json
+
+    from spacerobot.simulation.results import write_text
+    from spacerobot.studies.diagnosis import format_spectrum
+    from spacerobot.studies.spatial_diagnosis import spatial_loop_spectrum
+
+    spectra = spatial_loop_spectrum(sc, times)
+    for spec in spectra:
+        print(format_spectrum(spec, None, sc.name), flush=True)
+    records = [spec.to_dict() for spec in spectra]
+    write_text(
+        Path(out) / "diagnosis.json",
+        json.dumps({"scenario": sc.name, "times": records}, indent=2) + "\n",
+    )
+    print(f"{sc.name}: outputs in {out}", flush=True)
+    return 0 if all(spec.success for spec in spectra) else 1
 
 
 def run_spatial_scenario(scenario, out_dir, plots=True, animate=False, progress=True, limits=None):
