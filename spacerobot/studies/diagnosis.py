@@ -60,6 +60,10 @@ __all__ = [
     "LoopSpectrum",
     "AccelerationLoopGain",
     "loop_spectrum",
+    "spectra_at",
+    "jacobian_spectrum",
+    "advance_to",
+    "diagnosed",
     "acceleration_loop_gain",
     "near_null_vectors",
     "format_spectrum",
@@ -274,12 +278,7 @@ class _Probe:
 
     def reach(self, k):
         """Advance the run to sample k; None, or the message of the run's stop before it."""
-        sim = self.sim
-        if k > sim.k and sim.status == Status.RUNNING:
-            sim.advance(k - sim.k)
-        if sim.status == Status.RUNNING and sim.k == k:
-            return None
-        return sim.message()
+        return advance_to(self.sim, k)
 
     def save(self):
         return {key: value.copy() for key, value in _carried(self.w)}
@@ -295,6 +294,27 @@ class _Probe:
             return lambda kern, w: f(kern, bound.hold(w))
         ctl = self.sim.control
         return lambda kern, w, *args: f(kern, bound.hold(w), ctl, *args)
+
+
+def advance_to(sim, k):
+    """Advance a simulator (planar or spatial) to sample k; None, or its message if the run
+    stopped before."""
+    if k > sim.k and sim.status == Status.RUNNING:
+        sim.advance(k - sim.k)
+    if sim.status == Status.RUNNING and sim.k == k:
+        return None
+    return sim.message()
+
+
+def jacobian_spectrum(J1, J2):
+    """(eigenvalues of J1 by decreasing modulus, their eigenvectors as columns, the spectral
+    radius, and its change to J2's): J1 and J2 the loop's Jacobians by finite differences of
+    steps h and 2h, the change the linearisation's accuracy."""
+    vals, vecs = np.linalg.eig(J1)
+    order = np.argsort(-np.abs(vals), kind="stable")
+    radius = float(np.abs(vals[order[0]]))
+    change = abs(float(np.abs(np.linalg.eigvals(J2)).max()) - radius)
+    return vals[order], vecs[:, order], radius, change
 
 
 def _fd_jacobian(f, z0, step):
@@ -363,38 +383,46 @@ def _spectrum_at(probe, k, nulls, E_condition):
             )
         return np.concatenate([state.x, _accelerations(w)])
 
-    J1 = _fd_jacobian(f, z0, FD_STEP)
-    J2 = _fd_jacobian(f, z0, 2 * FD_STEP)
-    vals, vecs = np.linalg.eig(J1)
-    order = np.argsort(-np.abs(vals), kind="stable")
-    vals, vecs = vals[order], vecs[:, order]
-    radius = float(np.abs(vals[0]))
-    radius2 = float(np.abs(np.linalg.eigvals(J2)).max())
+    vals, vecs, radius, fd_change = jacobian_spectrum(
+        _fd_jacobian(f, z0, FD_STEP), _fd_jacobian(f, z0, 2 * FD_STEP)
+    )
     slices = list(probe.sim.model.chain.elastic_slices().values())
     parts = [_split(vecs[: 2 * n, i], n, slices, nulls) for i in range(vals.shape[0])]
     elastic = [i for i, p in enumerate(parts) if p[2] > p[1]]
     e = elastic[0] if elastic else None
-    v, rigid, el, align, arms = parts[0]
+    _, _, _, align, arms = parts[0]
     return LoopSpectrum(
-        t=k * probe.T,
+        **diagnosed(k * probe.T, k, probe.T, vals, radius, fd_change, design, parts, e),
+        null_alignment=align,
+        null_alignment_arms=arms,
+        E_condition=E_condition,
+        elastic_null_alignment=parts[e][3] if e is not None else math.nan,
+    ), None
+
+
+def diagnosed(t, k, T, vals, radius, fd_change, design, parts, e):
+    """The fields of a diagnosed LoopSpectrum that a planar and a spatial loop share: at time
+    t (sample k, period T), the loop's eigenvalues `vals` by decreasing modulus, its radius
+    and fd_change (:func:`jacobian_spectrum`), the design model's eigenvalues `design`,
+    `parts` per eigenvector (unit state part, rigid share, elastic share, ...) and `e` the
+    index of the leading elastic one (None for none)."""
+    v, rigid, el = parts[0][:3]
+    return dict(
+        t=t,
         sample=k,
         status=0,
         message="diagnosed",
         eigenvalues=vals,
         radius=radius,
-        growth_rate=math.log(radius) / probe.T if radius > 0 else -math.inf,
+        growth_rate=math.log(radius) / T if radius > 0 else -math.inf,
         design_eigenvalues=_by_modulus(design),
         design_radius=float(np.abs(design).max()) if design.size else math.nan,
         vector=v,
         rigid_share=rigid,
         elastic_share=el,
-        null_alignment=align,
-        null_alignment_arms=arms,
-        E_condition=E_condition,
-        fd_change=abs(radius2 - radius),
+        fd_change=fd_change,
         elastic_eigenvalue=vals[e] if e is not None else complex(math.nan),
-        elastic_null_alignment=parts[e][3] if e is not None else math.nan,
-    ), None
+    )
 
 
 def _split(v, n, slices, nulls):
@@ -441,29 +469,34 @@ def loop_spectrum(scenario: Scenario, times=(0.0,)):
     """
     probe = _Probe(scenario)
     nulls, cond = near_null_vectors(probe.sim.model)
+    asked = sorted(float(t) for t in times)
+    samples = [probe.sample_of(t) for t in asked]
+    return spectra_at(probe, asked, samples, lambda k: _spectrum_at(probe, k, nulls, cond))
+
+
+def spectra_at(probe, asked, samples, spectrum, record=LoopSpectrum):
+    """The spectra of a probe's run at `samples` (rounded from the times `asked`), in order.
+
+    `probe` runs the scenario (``reach(k)``: None, or why the run stopped before sample k;
+    ``save()``, ``restore(saved)``: the loop's carried buffers; ``T``: the period);
+    ``spectrum(k)`` linearises at sample k and returns (a record, None) or (None, why it
+    failed); `record` makes the entries of status 1 (the planar or the spatial record).
+    The probe is restored after each linearisation.
+    """
     out = []
-    for t in sorted(float(t) for t in times):
-        k = probe.sample_of(t)
+    for t, k in zip(asked, samples, strict=True):
         stopped = probe.reach(k)
         if stopped is not None:
-            out.append(
-                LoopSpectrum(
-                    t=k * probe.T,
-                    sample=k,
-                    status=1,
-                    message=f"the run stopped before t = {t:g} s: {stopped}",
-                )
-            )
+            message = f"the run stopped before t = {t:g} s: {stopped}"
+            out.append(record(t=k * probe.T, sample=k, status=1, message=message))
             continue
         saved = probe.save()
         try:
-            spec, failure = _spectrum_at(probe, k, nulls, cond)
+            spec, failure = spectrum(k)
         finally:
             probe.restore(saved)
         out.append(
-            spec
-            if spec is not None
-            else LoopSpectrum(t=k * probe.T, sample=k, status=1, message=failure)
+            spec if spec is not None else record(t=k * probe.T, sample=k, status=1, message=failure)
         )
     return out
 

@@ -48,7 +48,14 @@ from spacerobot.errors import ParameterError
 from spacerobot.simulation.spatial import SpatialSimulator
 from spacerobot.simulation.spatial_faults import NOISE
 from spacerobot.simulation.spatial_scenario import SpatialScenario
-from spacerobot.studies.diagnosis import FD_STEP, LoopSpectrum
+from spacerobot.studies.diagnosis import (
+    FD_STEP,
+    LoopSpectrum,
+    advance_to,
+    diagnosed,
+    jacobian_spectrum,
+    spectra_at,
+)
 
 __all__ = [
     "SpatialLoopSpectrum",
@@ -199,12 +206,7 @@ class SpatialProbe:
 
     def reach(self, k):
         """Advance the run to sample k; None, or the run's message if it stopped before."""
-        sim = self.sim
-        if k > sim.k and sim.status == Status.RUNNING:
-            sim.advance(k - sim.k)
-        if sim.status == Status.RUNNING and sim.k == k:
-            return None
-        return sim.message()
+        return advance_to(self.sim, k)
 
     def save(self):
         """A copy of everything the loop carries, with the sample and status."""
@@ -268,10 +270,6 @@ def steps(x, u_held, nq):
     return np.r_[1.0 + own, np.full(u_held.shape[0], 1.0 + np.abs(u_held).max(initial=0.0))]
 
 
-def _by_modulus(values):
-    return values[np.argsort(-np.abs(values), kind="stable")]
-
-
 def _shares(v, nv, nr):
     """(unit v, rigid share, elastic share) of an eigenvector's [dq; v] part."""
     v = v / (np.linalg.norm(v) or 1.0)
@@ -314,30 +312,13 @@ def _spectrum_at(probe, k):
         J2 = _fd_jacobian(f, scale, 2 * FD_STEP)
     except _Failed as exc:
         return None, str(exc)
-    vals, vecs = np.linalg.eig(J1)
-    order = np.argsort(-np.abs(vals), kind="stable")
-    vals, vecs = vals[order], vecs[:, order]
-    radius = float(np.abs(vals[0]))
-    radius2 = float(np.abs(np.linalg.eigvals(J2)).max())
+    vals, vecs, radius, fd_change = jacobian_spectrum(J1, J2)
     nr = probe.robot.n_rigid
     parts = [_shares(vecs[: 2 * nv, i], nv, nr) for i in range(vals.shape[0])]
     elastic = [i for i, p in enumerate(parts) if p[2] > p[1]]
-    v, rigid, el = parts[0]
+    e = elastic[0] if elastic else None
     return SpatialLoopSpectrum(
-        t=t,
-        sample=k,
-        status=0,
-        message="diagnosed",
-        eigenvalues=vals,
-        radius=radius,
-        growth_rate=math.log(radius) / probe.T if radius > 0 else -math.inf,
-        design_eigenvalues=_by_modulus(design),
-        design_radius=float(np.abs(design).max()) if design.size else math.nan,
-        vector=v,
-        rigid_share=rigid,
-        elastic_share=el,
-        fd_change=abs(radius2 - radius),
-        elastic_eigenvalue=vals[elastic[0]] if elastic else complex(math.nan),
+        **diagnosed(t, k, probe.T, vals, radius, fd_change, design, parts, e),
         jacobian=J1,
         coordinates=state_names(probe.robot),
     ), None
@@ -399,27 +380,4 @@ def spatial_loop_spectrum(scenario: SpatialScenario, times=(0.0,)):
     asked = sorted(float(t) for t in times)
     samples = [sample_of(scenario, t) for t in asked]
     probe = SpatialProbe(scenario, max(samples, default=1) + 1)
-    out = []
-    for t, k in zip(asked, samples, strict=True):
-        stopped = probe.reach(k)
-        if stopped is not None:
-            out.append(
-                SpatialLoopSpectrum(
-                    t=k * probe.T,
-                    sample=k,
-                    status=1,
-                    message=f"the run stopped before t = {t:g} s: {stopped}",
-                )
-            )
-            continue
-        saved = probe.save()
-        try:
-            spec, failure = _spectrum_at(probe, k)
-        finally:
-            probe.restore(saved)
-        out.append(
-            spec
-            if spec is not None
-            else SpatialLoopSpectrum(t=k * probe.T, sample=k, status=1, message=failure)
-        )
-    return out
+    return spectra_at(probe, asked, samples, lambda k: _spectrum_at(probe, k), SpatialLoopSpectrum)
