@@ -84,8 +84,8 @@ def test_a_law_of_ones_own_refuses_noise_and_faults(robot):
         SpatialSimulator(robot, joint_pd, 0.01, params, faults=SpatialFaults(delay=1))
 
 
-def _buffers(robot, n, **faults):
-    return spatial_faults.buffers(robot, n, 1e-3, None, SpatialFaults(**faults))
+def _workspace(robot, n, **faults):
+    return spatial_faults.workspace(robot, n, 1e-3, None, SpatialFaults(**faults))
 
 
 def test_the_input_faults_delay_lose_saturate_and_fail(robot):
@@ -102,15 +102,15 @@ def test_the_input_faults_delay_lose_saturate_and_fail(robot):
             out.append(u[0])
         return out
 
-    assert applied(_buffers(robot, 6)) == [1, 2, 3, 4, 5, 6]
-    assert applied(_buffers(robot, 6, delay=1)) == [0, 1, 2, 3, 4, 5]
-    assert applied(_buffers(robot, 6, delay=2)) == [0, 0, 1, 2, 3, 4]
-    assert applied(_buffers(robot, 6, skip_every=2)) == [1, 2, 2, 4, 4, 6]
-    assert applied(_buffers(robot, 6, force_limit=3.5)) == [1, 2, 3, 3.5, 3.5, 3.5]
+    assert applied(_workspace(robot, 6)) == [1, 2, 3, 4, 5, 6]
+    assert applied(_workspace(robot, 6, delay=1)) == [0, 1, 2, 3, 4, 5]
+    assert applied(_workspace(robot, 6, delay=2)) == [0, 0, 1, 2, 3, 4]
+    assert applied(_workspace(robot, 6, skip_every=2)) == [1, 2, 2, 4, 4, 6]
+    assert applied(_workspace(robot, 6, force_limit=3.5)) == [1, 2, 3, 3.5, 3.5, 3.5]
     fail = {"failed_actuator": "Fx", "failure_time": 0.003}
-    assert applied(_buffers(robot, 6, **fail)) == [1, 2, 3, 0, 0, 0]
-    assert applied(_buffers(robot, 6, **fail, failure_mode="hold")) == [1, 2, 3, 3, 3, 3]
-    b = _buffers(robot, 6, failed_actuator="Fy", failure_time=0.0)
+    assert applied(_workspace(robot, 6, **fail)) == [1, 2, 3, 0, 0, 0]
+    assert applied(_workspace(robot, 6, **fail, failure_mode="hold")) == [1, 2, 3, 3, 3, 3]
+    b = _workspace(robot, 6, failed_actuator="Fy", failure_time=0.0)
     u = np.zeros(nu)
     spatial_faults.apply_faults(b, commands[2], 2, u)
     assert u[1] == 0 and (np.delete(u, 1) == 3).all()
@@ -123,7 +123,7 @@ def test_the_sensors_turn_the_base_and_stick(robot):
     nq, nv, nr = robot.nq, robot.nv, robot.n_rigid
     noise = SpatialNoise(seed=1, q_r=0.1, xi=0.01, qd_r=0.2, tip_acceleration=0.3)
     faults = SpatialFaults(stuck_from=0.002, stuck_samples=2)
-    b = spatial_faults.buffers(robot, 5, 1e-3, noise, faults)
+    b = spatial_faults.workspace(robot, 5, 1e-3, noise, faults)
     x = np.concatenate([robot.zero_configuration(), np.zeros(nv)])
     x[3:7] = [math.cos(0.2), 0.0, 0.0, math.sin(0.2)]  # turned 0.4 rad about z
     seen = []

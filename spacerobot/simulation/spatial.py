@@ -389,7 +389,7 @@ class SpatialSimulator:
             if self.pose.robot is not robot:
                 raise ParameterError(f"law = {law!r}: built for another robot than {robot!r}")
             self.u_new = np.zeros(robot.nu)
-            self.faults = _faults.buffers(robot, self.n_samples, self.dt, noise, faults)
+            self.faults = _faults.workspace(robot, self.n_samples, self.dt, noise, faults)
             self.logs = tuple(np.full((self.n_samples, *shape), np.nan) for _, shape in POSE_LOGS)
         self.k = 0
         self.status = Status.RUNNING

@@ -29,15 +29,15 @@ import numpy as np
 from spacerobot.cache import njit
 from spacerobot.model.linalg import zeros
 
-__all__ = ["FaultBuffers", "buffers", "seen_state", "apply_faults"]
+__all__ = ["SpatialFaultWorkspace", "workspace", "seen_state", "apply_faults"]
 
-#: Entries of ``FaultBuffers.flags``.
+#: Entries of ``SpatialFaultWorkspace.flags``.
 NOISE, BIAS, STUCK_START, STUCK_SAMPLES, INPUT, DELAY, SKIP, FAILED, FAILURE_SAMPLE, HOLD = range(
     10
 )
 
 
-class FaultBuffers(NamedTuple):
+class SpatialFaultWorkspace(NamedTuple):
     """What the noise and faults of a spatial run need (:func:`buffers`)."""
 
     flags: np.ndarray  # int64 (10,), by the names above; FAILED is -1 for none
@@ -52,10 +52,10 @@ class FaultBuffers(NamedTuple):
     last_acc: np.ndarray  # (ne,) the last elastic accelerations seen
 
 
-def buffers(robot, n_samples, period, noise=None, faults=None):
-    """The FaultBuffers of a run of `n_samples` samples of `period` on a spatial `robot`:
-    `noise` and `faults` are a spatial scenario's sections (``spatial_scenario.SpatialNoise``,
-    ``SpatialFaults``), None for none."""
+def workspace(robot, n_samples, period, noise=None, faults=None):
+    """The SpatialFaultWorkspace of a run of `n_samples` samples of `period` on a spatial
+    `robot`: `noise` and `faults` are a spatial scenario's sections
+    (``spatial_scenario.SpatialNoise``, ``SpatialFaults``), None for none."""
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     ne = nv - robot.n_rigid
     width = 2 * nv + ne
@@ -81,7 +81,7 @@ def buffers(robot, n_samples, period, noise=None, faults=None):
             flags[FAILURE_SAMPLE] = int(math.ceil(faults.failure_time / period - 1e-9))
             flags[HOLD] = int(faults.failure_mode == "hold")
         flags[INPUT] = int(faults.saturates or flags[FAILED] >= 0 or delay > 0 or flags[SKIP] > 0)
-    return FaultBuffers(
+    return SpatialFaultWorkspace(
         flags=flags, noise=drawn, bias=bias, limits=limits, queue=zeros(delay + 1, nu),
         F=zeros(nu), held=zeros(1), seen=zeros(nq + nv), last_x=zeros(nq + nv),
         last_acc=zeros(ne),
