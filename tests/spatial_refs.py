@@ -48,7 +48,8 @@ def random_rigid_chain(rng, n_links):
 
 
 def random_flexible_chain(rng, torsion=True):
-    """Rigid, flexible (both planes and torsion), flexible, rigid, with arbitrary joints."""
+    """Rigid, flexible (both planes and torsion), flexible (both planes, and torsion of the
+    linear family), rigid, with arbitrary joints."""
     base = SpatialBase(mass=40.0, centre=tuple(rng.normal(size=3) * 0.2),
                        inertia=random_inertia(rng, 30.0))  # fmt: skip
     tor = Torsion(GJ=2e3, inertia=0.3, modes=2) if torsion else None
@@ -60,7 +61,9 @@ def random_flexible_chain(rng, torsion=True):
                     torsion=tor, name="boom 1"),
         SpatialLink(True, 15.0, 4.0, random_joint(rng, True),
                     bending_y=Bending(EI=2e3, modes=2, shapes="clamped-free"),
-                    bending_z=Bending(EI=2e3, modes=2, shapes="orthonormal"), name="boom 2"),
+                    bending_z=Bending(EI=2e3, modes=2, shapes="orthonormal"),
+                    torsion=Torsion(GJ=1.5e3, inertia=0.2, modes=2, shapes="linear")
+                    if torsion else None, name="boom 2"),
         SpatialLink(False, 4.0, 1.0, random_joint(rng, True), centre=(0.5, 0.0, 0.1),
                     inertia=random_inertia(rng, 0.6), name="hand"),
     )  # fmt: skip

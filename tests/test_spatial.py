@@ -236,7 +236,7 @@ def mass_points(robot, q):
                 k += plane.modes
         twist = None
         if lk.torsion:
-            twist = (k, torsion_shapes(lk.torsion.modes, x, lk.length))
+            twist = (k, torsion_shapes(lk.torsion.modes, x, lk.length, 0, lk.torsion.shapes))
         bodies.append(("beam", T[i], w * lk.mass / lk.length, r, lk.torsion, twist, w))
         k0 += lk.n_modes
     return bodies
@@ -424,6 +424,37 @@ def test_clamped_link_frequencies_in_each_plane_and_in_torsion():
     assert np.abs(w - np.sort(exact)).max() < 1e-10 * max(exact)
 
 
+def _shaft_with_a_tip_body(n, family):
+    """Locked frequencies of a shaft (GJ 5e3, j 0.02, L 10) on a held base with a rigid tip
+    body of 0.1 kg m^2 about the shaft's axis, and the exact ones, from beta tan beta =
+    j L / J_tip, w = beta / L sqrt(GJ / j)."""
+    from scipy.optimize import brentq
+
+    GJ, j, L, J_tip = 5e3, 0.02, 10.0, 0.1
+    shaft = SpatialLink(True, 100.0, L, torsion=Torsion(GJ, j, n, family), name="shaft")
+    tip = SpatialLink(False, 1.0, 0.2, centre=(0.1, 0, 0), inertia=(J_tip, 1, 1), name="tip")
+    w = Robot(description=SpatialDescription(SpatialBase(), (shaft, tip))).natural_frequencies()
+    root = lambda b: b * math.tan(b) - j * L / J_tip  # noqa: E731
+    betas = [brentq(root, k * math.pi + 1e-9, (k + 0.5) * math.pi - 1e-9) for k in range(3)]
+    return np.sort(w)[:3], np.array(betas) / L * math.sqrt(GJ / j)
+
+
+def test_torsion_with_a_body_beyond_the_tip_converges_with_the_linear_shape():
+    """The sines all have zero twist rate at the tip, which a tip body's inertia loads: the
+    first frequency converges as 1/n (4e-3 too high at 8 modes). The linear family (x / L,
+    then the sines) frees the tip's twist rate: 1e-6 at 3 modes, and the first three
+    frequencies within 2e-5 at 8. Both from above (Rayleigh-Ritz)."""
+    errors = {}
+    for family in ("sines", "linear"):
+        for n in (3, 8):
+            w, exact = _shaft_with_a_tip_body(n, family)
+            errors[family, n] = (w[:n] - exact[:n]) / exact[:n]
+            assert (errors[family, n] > 0).all()
+    print({k: np.round(v, 9).tolist() for k, v in errors.items()})
+    assert errors["sines", 8][0] > 3e-3 and errors["sines", 8][0] > 0.3 * errors["sines", 3][0]
+    assert errors["linear", 3][0] < 2e-6 and errors["linear", 8].max() < 2e-5
+
+
 def test_quasi_comparison_shapes_give_the_exact_first_two_frequencies_per_plane():
     """The dissertation's functions (Eq. 2.11) hold the clamped-free eigenfunctions 1 and 2
     (its k = 1 and 3), so from N = 3 on the first two frequencies of each plane are the
@@ -495,6 +526,10 @@ BAD = [
     ({"spatial": True, "link": [{"type": "rigid", "mass": 1, "length": 1, "inertia": [1, 1, 1],
                                  "colour": "red"}]}, "unknown key 'colour'"),
     ({"link": []}, "spatial = None"),
+    ({"spatial": True, "link": [{"type": "flexible", "mass": 1, "length": 1,
+                                 "torsion": {"GJ": 1, "inertia": 1, "modes": 2,
+                                             "shapes": "cosines"}}]},
+     "shapes = 'cosines': expected one of 'sines', 'linear'"),
 ]  # fmt: skip
 
 

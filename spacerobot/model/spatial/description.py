@@ -207,18 +207,30 @@ class Bending:
             )
 
 
+#: The torsion shape families (``spatial.model.torsion_shapes``): the clamped-free shaft's
+#: modes, which all have zero twist rate at the tip, or the linear shape x/L and then them.
+TORSION_FAMILIES = ("sines", "linear")
+
+
 @dataclass(frozen=True)
 class Torsion:
-    """Torsion of a flexible link: GJ [N m^2], the polar mass moment per length [kg m], modes."""
+    """Torsion of a flexible link: GJ [N m^2], the polar mass moment per length [kg m], modes,
+    and the shape family (`TORSION_FAMILIES`; docs/spatial.md §3)."""
 
     GJ: float
     inertia: float
     modes: int
+    shapes: str = "sines"
 
     def __post_init__(self):
         object.__setattr__(self, "GJ", number(self.GJ, "GJ"))
         object.__setattr__(self, "inertia", number(self.inertia, "inertia"))
         object.__setattr__(self, "modes", int(check_n_modes(self.modes, "modes")))
+        if self.shapes not in TORSION_FAMILIES:
+            raise ParameterError(
+                f"shapes = {self.shapes!r}: expected one of "
+                + ", ".join(repr(f) for f in TORSION_FAMILIES)
+            )
 
 
 @dataclass(frozen=True, eq=False)

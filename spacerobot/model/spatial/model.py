@@ -101,16 +101,26 @@ Arrays = namedtuple(
 )
 
 
-def torsion_shapes(n_modes, x, L, derivative=0):
-    """The clamped-free shaft's modes ``sin((2k - 1) pi x / 2L)`` (or a derivative), (N, n)."""
+def torsion_shapes(n_modes, x, L, derivative=0, family="sines"):
+    """N torsion shapes at the abscissae x (or their derivative), (N, n).
+
+    ``"sines"``: the clamped-free shaft's modes ``sin((2k - 1) pi x / 2L)``, k = 1..N, each
+    with zero twist rate at the tip; ``"linear"``: ``x / L`` and then the first N - 1 of
+    them, so that the twist rate at the tip is free (a body beyond the tip loads it).
+    """
     x = np.atleast_1d(np.asarray(x, dtype=np.float64))
-    beta = (2 * np.arange(1, n_modes + 1) - 1) * math.pi / (2 * L)
+    sines = n_modes - 1 if family == "linear" else n_modes
+    beta = (2 * np.arange(1, sines + 1) - 1) * math.pi / (2 * L)
     arg = np.outer(beta, x)
     if derivative == 0:
-        return np.sin(arg)
-    if derivative == 1:
-        return beta[:, None] * np.cos(arg)
-    raise ValueError(f"derivative = {derivative!r}: expected 0 or 1")
+        out = np.sin(arg)
+        linear = x[None, :] / L
+    elif derivative == 1:
+        out = beta[:, None] * np.cos(arg)
+        linear = np.full((1, x.size), 1.0 / L)
+    else:
+        raise ValueError(f"derivative = {derivative!r}: expected 0 or 1")
+    return np.vstack([linear, out]) if family == "linear" else out
 
 
 def beam_integrals(link, nodes=QUADRATURE_NODES):
@@ -178,11 +188,11 @@ def beam_integrals(link, nodes=QUADRATURE_NODES):
     if link.torsion is not None:
         tor = link.torsion
         N = tor.modes
-        chi = torsion_shapes(N, x, L)
-        dchi = torsion_shapes(N, x, L, 1)
+        chi = torsion_shapes(N, x, L, 0, tor.shapes)
+        dchi = torsion_shapes(N, x, L, 1, tor.shapes)
         sl = slice(k0, k0 + N)
         mode[sl, 2] = tor.inertia * (chi @ w)
-        tipr[sl, 0] = torsion_shapes(N, L, L)[:, 0]
+        tipr[sl, 0] = torsion_shapes(N, L, L, 0, tor.shapes)[:, 0]
         J = tor.inertia * (chi * w) @ chi.T
         jj[sl, sl] = 0.5 * (J + J.T)
         Kt = tor.GJ * (dchi * w) @ dchi.T
