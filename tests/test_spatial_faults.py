@@ -172,3 +172,23 @@ def test_a_saturated_noisy_run_keeps_its_limits_and_its_seed():
     _, b = run(noisy, robot=robot)
     assert a.success and (a.x == b.x).all() and (a.u == b.u).all()
     assert not np.allclose(a.u, plain.u)
+
+
+def test_a_vibration_design_with_nothing_to_actuate_is_refused(tmp_path):
+    """A robot whose flexible link only twists: torsion has no actuator, so a vibration law
+    would control nothing; the scenario says so in one line (and runs with law "none")."""
+    robot = tmp_path / "shaft.toml"
+    robot.write_text(
+        "spatial = true\n"
+        "[[link]]\n"
+        'type = "flexible"\nmass = 10.0\nlength = 2.0\n'
+        "torsion = { GJ = 5e3, inertia = 0.02, modes = 2 }\n"
+        "[[link]]\n"
+        'type = "rigid"\nmass = 1.0\nlength = 0.2\ninertia = [0.1, 1, 1]\n'
+    )
+    scenario = tmp_path / "twist.toml"
+    scenario.write_text(f'[robot]\ndescription = "{robot}"\n')
+    with pytest.raises(ScenarioError, match="vibration.law = 'modified': the robot.s flexible"):
+        load_spatial_scenario(scenario)
+    scenario.write_text(scenario.read_text() + '[vibration]\nlaw = "none"\n')
+    assert load_spatial_scenario(scenario).vibration.law == "none"

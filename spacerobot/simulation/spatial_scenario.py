@@ -586,6 +586,14 @@ class SpatialScenario(Document):
                         f"(tracking.law = {tr.law!r}, tracking.tip_acceleration = "
                         f"{tr.tip_acceleration!r}): expected 0"
                     )
+        bending = any(p for lk in d.links for p in (lk.bending_y, lk.bending_z))
+        if self.vibration.law != "none" and not bending:
+            raise ScenarioError(
+                f"{at}vibration.law = {self.vibration.law!r}: the robot's flexible links "
+                "bend in no plane, and torsion has no actuator (docs/spatial_control.md §5), "
+                f'so there is no mode to control: expected vibration.law = "none" '
+                f"({self._words()})"
+            )
         flexible = sum(1 for lk in d.links if lk.flexible)
         qw = self.vibration.q_weight
         if qw is not None and len(qw) != 2 * flexible:
