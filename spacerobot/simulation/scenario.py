@@ -641,6 +641,25 @@ class Faults(Section):
             on["skip_every"] = self.skip_every
         return on
 
+    def in_samples(self, robot, period):
+        """The faults as the compiled loops read them, counted in samples of `period` and by
+        input channel (`robot`'s ``input_names()``): {faults (an input fault is on),
+        failed_channel (-1 for none), failure_sample, failure_hold, delay, skip_every, bias,
+        stuck_start, stuck_samples}."""
+        names = robot.input_names()
+        failed = names.index(self.failed_actuator) if self.failed_actuator != "none" else -1
+        return dict(
+            faults=self.saturates or failed >= 0 or self.delay > 0 or self.skip_every > 0,
+            failed_channel=failed,
+            failure_sample=int(math.ceil(self.failure_time / period - 1e-9)),
+            failure_hold=self.failure_mode == "hold",
+            delay=int(self.delay),
+            skip_every=int(self.skip_every),
+            bias=self.biased,
+            stuck_start=int(math.ceil(self.stuck_from / period - 1e-9)),
+            stuck_samples=int(self.stuck_samples),
+        )
+
     def check(self, robot, continuous, at="", words=None):
         """Cross-field checks against the robot and the time base (ScenarioError); `words`
         name the robot in the messages (by default as a planar scenario does)."""

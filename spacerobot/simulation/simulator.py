@@ -8,7 +8,6 @@ chunks of samples; :func:`simulate` runs it to the end and returns a
 
 from __future__ import annotations
 
-import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -203,21 +202,8 @@ def settings_of(scenario: Scenario, tracking_law=None, check_gain=False):
 
 
 def _fault_settings(scenario):
-    """The Settings fields of the scenario's ``[faults]``."""
-    fl, T = scenario.faults, scenario.simulation.period
-    names = scenario.robot.input_names()
-    failed = names.index(fl.failed_actuator) if fl.failed_actuator != "none" else -1
-    return dict(
-        faults=fl.saturates or failed >= 0 or fl.delay > 0 or fl.skip_every > 0,
-        failed_channel=failed,
-        failure_sample=int(math.ceil(fl.failure_time / T - 1e-9)),
-        failure_hold=fl.failure_mode == "hold",
-        delay=int(fl.delay),
-        skip_every=int(fl.skip_every),
-        bias=fl.biased,
-        stuck_start=int(math.ceil(fl.stuck_from / T - 1e-9)),
-        stuck_samples=int(fl.stuck_samples),
-    )
+    """The Settings fields of the scenario's ``[faults]`` (``Faults.in_samples``)."""
+    return scenario.faults.in_samples(scenario.robot, scenario.simulation.period)
 
 
 class Simulator:

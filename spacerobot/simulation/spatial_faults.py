@@ -71,16 +71,15 @@ def workspace(robot, n_samples, period, noise=None, faults=None):
         d = robot.description
         bias[:] = faults.bias_vector(d)
         limits[:] = faults.limit_vector(d)
-        flags[BIAS] = int(faults.biased)
-        flags[STUCK_START] = int(math.ceil(faults.stuck_from / period - 1e-9))
-        flags[STUCK_SAMPLES] = faults.stuck_samples
-        delay = faults.delay
-        flags[DELAY], flags[SKIP] = delay, faults.skip_every
-        if faults.failed_actuator != "none":
-            flags[FAILED] = d.input_names().index(faults.failed_actuator)
-            flags[FAILURE_SAMPLE] = int(math.ceil(faults.failure_time / period - 1e-9))
-            flags[HOLD] = int(faults.failure_mode == "hold")
-        flags[INPUT] = int(faults.saturates or flags[FAILED] >= 0 or delay > 0 or flags[SKIP] > 0)
+        n = faults.in_samples(d, period)  # as the planar loop reads them
+        delay = n["delay"]
+        for flag, key in (
+            (INPUT, "faults"), (BIAS, "bias"), (STUCK_START, "stuck_start"),
+            (STUCK_SAMPLES, "stuck_samples"), (DELAY, "delay"), (SKIP, "skip_every"),
+            (FAILED, "failed_channel"), (FAILURE_SAMPLE, "failure_sample"),
+            (HOLD, "failure_hold"),
+        ):  # fmt: skip
+            flags[flag] = int(n[key])
     return SpatialFaultWorkspace(
         flags=flags, noise=drawn, bias=bias, limits=limits, queue=zeros(delay + 1, nu),
         F=zeros(nu), held=zeros(1), seen=zeros(nq + nv), last_x=zeros(nq + nv),
