@@ -414,6 +414,12 @@ def format_table(doc):
             f"Numba cache {f(o.get('cold_compile_s'), ' s')}, cached start "
             f"{f(o['cached_start_s'], ' s')} ({o['command']})"
         )
+        if o.get("stiffened_first_use"):
+            s = o["stiffened_first_use"]
+            L.append(
+                f"Stiffened robot, N = 5, first use: derive {f(s['derive_s'], ' s')}, compile "
+                f"M, h, C {f(s['compile_s'], ' s')} (python -m benchmarks.first_use 5)"
+            )
     if "modes" in doc:
         L.append("")
         L.append(

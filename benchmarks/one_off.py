@@ -14,6 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchmarks.first_use import first_use
 from benchmarks.sample import SCENARIO
 
 # ---------------------------------------------------------------------------
@@ -68,6 +69,7 @@ def one_off(cfg, log=print):
                 )
                 out["derive_n5_cpu_s"] = timed.cpu
                 log(f"  make derive (N = 5): {out['derive_n5_s']:.1f} s")
+                out["stiffened_first_use"] = first_use(5, log)
             else:
                 out["derive_n5_s"] = None
                 out["derive_note"] = "derive/ not found beside spacerobot/"

@@ -47,12 +47,17 @@ class Kernel:
     args : list of (name, list of Symbol)
         Input arrays and the symbol each entry stands for.
     outputs : list of Output
+    epilogue : list of str
+        Statements run after the outputs are written (calls of the hand-written
+        ``spacerobot.model.shortening`` functions that add to them), and imported from it:
+        ``(import names, statements)``.
     """
 
     name: str
     doc: str
     args: list
     outputs: list
+    epilogue: tuple = ((), ())
     ops: int = field(default=0, init=False)
 
 
@@ -167,10 +172,16 @@ def emit_kernel(kernel: Kernel, max_ops: int = MAX_OPS):
     sig = _signature(kernel)
     body, ops = _body(kernel, items)
     kernel.ops = ops
+    epilogue = [f"    {line}" for line in kernel.epilogue[1]]
+    if epilogue:
+        epilogue.insert(0, "    # terms added by loops over their integrals")
     if ops <= max_ops:
         return (
             "\n".join(
-                ["@njit(cache=True)", f"def {kernel.name}({sig}):"] + _docstring(kernel) + body
+                ["@njit(cache=True)", f"def {kernel.name}({sig}):"]
+                + _docstring(kernel)
+                + body
+                + epilogue
             )
             + "\n"
         )
@@ -195,7 +206,12 @@ def emit_kernel(kernel: Kernel, max_ops: int = MAX_OPS):
         calls.append(f"    {part}({sig})")
     kernel.ops = total
     main = (
-        "\n".join(["@njit(cache=True)", f"def {kernel.name}({sig}):"] + _docstring(kernel) + calls)
+        "\n".join(
+            ["@njit(cache=True)", f"def {kernel.name}({sig}):"]
+            + _docstring(kernel)
+            + calls
+            + epilogue
+        )
         + "\n"
     )
     return "\n\n".join(parts + [main])
@@ -204,6 +220,7 @@ def emit_kernel(kernel: Kernel, max_ops: int = MAX_OPS):
 def emit_module(title, banner, kernels, max_ops: int = MAX_OPS):
     """Source of a module of kernels with its banner."""
     chunks = [emit_kernel(k, max_ops) for k in kernels]
+    imports = sorted({name for k in kernels for name in k.epilogue[0]})
     head = [
         f'"""{title}',
         "",
@@ -213,6 +230,10 @@ def emit_module(title, banner, kernels, max_ops: int = MAX_OPS):
         "",
         "from numba import njit",
         "",
+    ]
+    if imports:
+        head += [f"from spacerobot.model.shortening import {', '.join(imports)}", ""]
+    head += [
         f"__all__ = {[k.name for k in kernels]!r}",
         "",
         "",

@@ -54,7 +54,7 @@ def rigid_body_energy(pd, thd, th, m, S, I):
     return m * rotated_dot(pd, pd) / 2 + thd * rotated_dot(pd, [(th, SKEW * S)]) + I * thd**2 / 2
 
 
-def arm_energy(pd, thd, th, m, S, I, arm, xi, xid):
+def arm_energy(pd, thd, th, m, S, I, arm, xi, xid, quartic=True):
     """Kinetic energy of a flexible arm of Eqs. (2.3)-(2.4) with modal integrals.
 
     ``V = pd + thd SKEW C^T r + C^T rd`` integrated over the arm, with the body-axes
@@ -67,6 +67,10 @@ def arm_energy(pd, thd, th, m, S, I, arm, xi, xid):
       ``int rho u_f wd = -1/2 P_kij xi_i xi_j xid_k`` and
       ``int rho w u_f_dot = -P_kij xi_k xi_i xid_j``;
     - ``int rho |rd|^2 = xid^T E xid + y^T Q y``, ``y = xi (x) xid``.
+
+    ``quartic = False`` leaves out the terms of third and fourth order in the elastic
+    coordinates (those with P and Q): the generated kernels add them by loops over P and
+    Q (``spacerobot.model.shortening``), where SymPy would write out their N^4 products.
     """
     xi, xid = sp.Matrix(xi), sp.Matrix(xid)
     a = (arm.mass.T * xi)[0]  # int rho w dx
@@ -82,11 +86,13 @@ def arm_energy(pd, thd, th, m, S, I, arm, xi, xid):
         afd = -(xi.T * D * xid)[0]
         z = sp.Matrix([xi[i] * xi[j] for i in range(n) for j in range(n)])
         y = sp.Matrix([xi[i] * xid[j] for i in range(n) for j in range(n)])
-        r2 += -(xi.T * arm.shortening_moment * xi)[0] + (z.T * Q * z)[0] / 4
-        uf_wd = -sum((xi.T * P[k] * xi)[0] * xid[k] for k in range(n)) / 2
-        w_ufd = -sum(xi[k] * (xi.T * P[k] * xid)[0] for k in range(n))
-        twist += uf_wd - w_ufd
-        rd2 += (y.T * Q * y)[0]
+        r2 += -(xi.T * arm.shortening_moment * xi)[0]
+        if quartic:
+            r2 += (z.T * Q * z)[0] / 4
+            uf_wd = -sum((xi.T * P[k] * xi)[0] * xid[k] for k in range(n)) / 2
+            w_ufd = -sum(xi[k] * (xi.T * P[k] * xid)[0] for k in range(n))
+            twist += uf_wd - w_ufd
+            rd2 += (y.T * Q * y)[0]
     first = sp.Matrix([S + af, a])  # int rho r dx
     return (
         m * rotated_dot(pd, pd) / 2
@@ -122,8 +128,8 @@ def reference_velocities(s: Symbols, kin: Kinematics):
     return out
 
 
-def kinetic_energy(s: Symbols, kin: Kinematics | None = None):
-    """Total kinetic energy T(q, qd) of Eq. (2.12)."""
+def kinetic_energy(s: Symbols, kin: Kinematics | None = None, quartic=True):
+    """Total kinetic energy T(q, qd) of Eq. (2.12); ``quartic`` as in `arm_energy`."""
     kin = kin or Kinematics(s)
     v = reference_velocities(s, kin)
     S0 = sp.Matrix([s.S0x, s.S0y])
@@ -132,7 +138,8 @@ def kinetic_energy(s: Symbols, kin: Kinematics | None = None):
         th, thd = s.link_angle(i), s.qd[2 + i]
         m, S, I = (s.body[f"{k}{i}"] for k in "mSI")
         if i in s.arms:
-            T += arm_energy(v[i], thd, th, m, S, I, s.arms[i], s.xi[i], s.qd[s.slices[i], :])
+            xi, xid = s.xi[i], s.qd[s.slices[i], :]
+            T += arm_energy(v[i], thd, th, m, S, I, s.arms[i], xi, xid, quartic)
         else:
             T += rigid_body_energy(v[i], thd, th, m, sp.Matrix([S, 0]), I)
     return T

@@ -48,7 +48,8 @@ class SymbolicModel:
     def __init__(self, chain):
         self.s = s = Symbols(chain)
         self.chain = s.chain
-        self.lagrange = Lagrange(s)
+        # the stiffening's cubic and quartic inertia terms: loops, not symbols (_shortening)
+        self.lagrange = Lagrange(s, quartic=False)
         self.splits = Splits(self.lagrange)
         self.p = s.constants()
 
@@ -71,6 +72,25 @@ class SymbolicModel:
         }
         return [(k, table[k]) for k in names]
 
+    def _shortening(self, function, args):
+        """The epilogue adding the stiffening's cubic and quartic inertia terms of every
+        flexible link by `function` of ``spacerobot.model.shortening`` (none without it)."""
+        s = self.s
+        if not s.chain.stiffening:
+            return ((), ())
+        calls = []
+        for i, arm in s.arms.items():
+            n = len(s.xi[i])
+            p_at = self.p.index(arm.shortening_deflection[0][0, 0])
+            q_at = self.p.index(arm.shortening_square[0, 0])
+            # the layout spacerobot.model.shortening unpacks: P_k upper triangles, then Q's
+            assert self.p[p_at : p_at + n * n * (n + 1) // 2] == [
+                P[k, j] for P in arm.shortening_deflection for k in range(n) for j in range(k, n)
+            ]
+            th, at = 2 + i, s.slices[i].start
+            calls.append(f"{function}({args}, {th}, {at}, {n}, {p_at}, {q_at})")
+        return ((function,), tuple(calls))
+
     def dynamics(self):
         lag = self.lagrange
         return [
@@ -79,18 +99,21 @@ class SymbolicModel:
                 "Mass matrix M(q) of Eq. (2.12) (Appendix A, Eq. A.1).",
                 self._args("q", "p"),
                 [Output("M", lag.mass_matrix, symmetric=True)],
+                self._shortening("add_mass_matrix", "q, p, M"),
             ),
             Kernel(
                 "velocity_term",
                 "Velocity term h(q, qd) = C(q, qd) qd of Eq. (2.19).",
                 self._args("q", "qd", "p"),
                 [Output("h", lag.velocity_term)],
+                self._shortening("add_velocity_term", "q, qd, p, h"),
             ),
             Kernel(
                 "coriolis_matrix",
                 "C(q, qd) of Eq. (2.19) in Christoffel form (Mdot - 2C skew).",
                 self._args("q", "qd", "p"),
                 [Output("C", lag.coriolis_matrix)],
+                self._shortening("add_coriolis_matrix", "q, qd, p, C"),
             ),
             Kernel(
                 "stiffness_matrix",

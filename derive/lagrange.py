@@ -27,6 +27,9 @@ class Lagrange:
     Parameters
     ----------
     s : Symbols
+    quartic : bool
+        Keep the stiffening's terms of third and fourth order in the energy (the default);
+        False leaves them to ``spacerobot.model.shortening`` (`energies.arm_energy`).
 
     Notes
     -----
@@ -35,13 +38,14 @@ class Lagrange:
     ``input_matrix``.
     """
 
-    def __init__(self, s: Symbols):
+    def __init__(self, s: Symbols, quartic=True):
         self.s = s
+        self.quartic = quartic
         self.kinematics = Kinematics(s)
 
     @cached_property
     def kinetic_energy(self):
-        return energies.kinetic_energy(self.s, self.kinematics)
+        return energies.kinetic_energy(self.s, self.kinematics, self.quartic)
 
     @cached_property
     def mass_matrix(self):

@@ -71,7 +71,11 @@ class Splits:
     @cached_property
     def C1(self):
         """C1 = df/dqd at the zero-order motion (Eq. B.4)."""
-        return self._at_rigid(self.lag.velocity_term.jacobian(self.s.qd))
+        s = self.s
+        # q_e = 0 before the derivative in qd (they commute): the terms of higher order in
+        # q_e never reach the derivative
+        h = self.lag.velocity_term.xreplace({x: 0 for x in s.q[self.e, :]})
+        return self._at_rigid(h.jacobian(s.qd))
 
     @cached_property
     def K1(self):
@@ -79,7 +83,18 @@ class Splits:
         s = self.s
         rates_zero = {v: 0 for v in s.qd[self.e, :]}
         f = self.rigid_residual.xreplace(rates_zero)
-        return self._at_rigid(f.jacobian(s.q)) + self.lag.stiffness_matrix
+        return self._first_order_jacobian(f) + self.lag.stiffness_matrix
+
+    def _first_order_jacobian(self, f):
+        """df/dq at q_e = 0, from f's part of order 0 and 1 in q_e: the rigid columns by
+        setting q_e = 0 first, the elastic ones from ``d/de f(q_r, e q_e)`` at e = 0 (a
+        single derivative of f instead of one per coordinate)."""
+        s = self.s
+        qe = s.q[self.e, :]
+        rigid = self._at_rigid(f).jacobian(s.q[self.r, :])
+        eps = sp.Symbol("_eps")
+        linear = f.xreplace({x: eps * x for x in qe}).diff(eps).xreplace({eps: 0})
+        return self._at_rigid(rigid.row_join(linear.jacobian(qe)))
 
     @cached_property
     def d(self):

@@ -689,14 +689,14 @@ def _run_sim(sim, argv, capsys):
 
 
 def test_a_first_use_that_derives_says_so_with_an_estimate(capsys, monkeypatch):
-    """The stiffening command's chains: about 4 min for F5-F5-R-GS, 18 min for F8-F8-R-GS
-    (measured 216 s and 1046-1190 s on the project's machine)."""
+    """The stiffening command's chains: about a minute for F5-F5-R-GS, 5 min for F8-F8-R-GS
+    (measured 69 s and 317 s on the project's machine, docs/model.md §11)."""
     from spacerobot.model import build
     from spacerobot.model.description import Description
 
     stiff = [Description.dissertation(n_modes=N).with_stiffening() for N in (5, 8)]
     seconds = [build.derivation_seconds(d.chain) for d in stiff]
-    assert 108 < seconds[0] < 432 and 560 < seconds[1] < 2100
+    assert 34 < seconds[0] < 138 and 158 < seconds[1] < 634
     monkeypatch.setattr(build, "needs_derivation", lambda chain: True)
     common.announce_derivations("stiffening", stiff)
     (line,) = capsys.readouterr().err.splitlines()

@@ -184,6 +184,33 @@ def test_energy_conservation_rk4_order(pair):
     assert_energy_drift_order_4(pair[0])
 
 
+def test_the_loops_over_p_and_q_are_the_symbolic_terms(pair):
+    """The kernels add the cubic and quartic inertia terms by loops over P and Q
+    (spacerobot.model.shortening); SymPy's Lagrange equations of the whole energy, those
+    terms written out, give the same M, h and C to rounding, on both chains of `pair`."""
+    sp = pytest.importorskip("sympy")
+    from derive.lagrange import Lagrange
+    from derive.symbols import Symbols
+
+    stiff, _ = pair
+    s = Symbols(stiff.chain)
+    lag = Lagrange(s, quartic=True)
+    full = sp.lambdify(
+        list(s.q) + list(s.qd) + s.constants(),
+        [lag.mass_matrix, lag.velocity_term, lag.coriolis_matrix],
+        "numpy",
+        cse=True,
+    )
+    rng = np.random.default_rng(14)
+    for _ in range(3):
+        q, qd = robot_state(rng, stiff, xi_scale=0.3, rate_scale=1.0)
+        M, h, C = (np.array(x, dtype=float) for x in full(*q, *qd, *stiff.model.p))
+        for kernel, exact in ((stiff.mass_matrix(q), M), (stiff.coriolis_matrix(q, qd), C)):
+            assert np.abs(kernel - exact).max() <= 1e-14 * np.abs(exact).max()
+        h = h.reshape(-1)
+        assert np.abs(stiff.velocity_term(q, qd) - h).max() <= 1e-14 * np.abs(h).max()
+
+
 # ------------------------------------------------------------------- the spin-up
 
 

@@ -1,0 +1,67 @@
+"""The first use of a stiffened robot: deriving its kernels and compiling them, from empty caches.
+
+``python -m benchmarks.first_use [N ...]`` prints, for the dissertation's robot with N
+modes per arm and the stiffening on (docs/model.md §11), the seconds of its first
+``Robot`` (the derivation into the cache) and of the first calls of ``mass_matrix``,
+``velocity_term`` and ``coriolis_matrix`` (the Numba compilation), each run in a fresh
+subprocess with its own empty cache folder. Part of ``make bench`` at N = 5.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+#: What the subprocess runs: the two phases of a first use, timed apart.
+_SNIPPET = """
+import json, sys, time
+import numpy as np
+from spacerobot import Robot
+from spacerobot.model.description import Description
+t = time.perf_counter()
+robot = Robot(description=Description.dissertation(n_modes={n}).with_stiffening())
+derived = time.perf_counter() - t
+q = np.zeros(robot.n)
+t = time.perf_counter()
+robot.mass_matrix(q), robot.velocity_term(q, q), robot.coriolis_matrix(q, q)
+compiled = time.perf_counter() - t
+print(json.dumps({{"derive_s": derived, "compile_s": compiled}}))
+"""
+
+
+def first_use(n_modes, log=print):
+    """{"derive_s", "compile_s", "total_s"} of a stiffened robot's first use (docstring)."""
+    with tempfile.TemporaryDirectory(prefix="spacerobot-first-use-") as tmp:
+        env = {**os.environ, "XDG_CACHE_HOME": tmp}
+        env.pop("NUMBA_CACHE_DIR", None)
+        p = subprocess.run(
+            [sys.executable, "-c", _SNIPPET.format(n=n_modes)],
+            env=env,
+            capture_output=True,
+            text=True,
+        )
+    if p.returncode != 0:
+        raise RuntimeError(f"first use at N = {n_modes} failed: {p.stderr[-2000:]}")
+    out = json.loads(p.stdout.strip().splitlines()[-1])
+    out["total_s"] = out["derive_s"] + out["compile_s"]
+    log(
+        f"  stiffened robot, N = {n_modes}, first use: derive {out['derive_s']:.1f} s, "
+        f"compile M, h, C {out['compile_s']:.1f} s, total {out['total_s']:.1f} s"
+    )
+    return out
+
+
+def main(argv=None):
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.first_use", description=__doc__)
+    ap.add_argument("modes", type=int, nargs="*", default=[5], help="N (default 5)")
+    for n in ap.parse_args(argv).modes:
+        first_use(n)
+
+
+if __name__ == "__main__":
+    main()
