@@ -143,6 +143,20 @@ def rpy_matrix(rpy):
     return Rz @ Ry @ Rx
 
 
+def matrix_rpy(R):
+    """``(roll, pitch, yaw)`` of a rotation matrix, the inverse of `rpy_matrix`.
+
+    Pitch and yaw come from the first column; roll from what remains of `R` once they are
+    undone, so the angles give back `R` to rounding even near pitch = +-pi/2, where roll
+    and yaw alone are ill-conditioned.
+    """
+    R = np.asarray(R, dtype=float)
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    Rx = rpy_matrix((0.0, pitch, yaw)).T @ R
+    return math.atan2(Rx[2, 1], Rx[1, 1]), pitch, yaw
+
+
 @dataclass(frozen=True, eq=False)
 class SpatialBase:
     """The floating rigid base, body 0: mass, mass centre (base axes) and inertia about it."""
@@ -241,6 +255,7 @@ class SpatialLink:
     ----------
     flexible : bool
     mass, length : float
+        Positive; a rigid link's length may be 0 (its next joint at its own).
     joint : Joint
     centre : tuple or None
         A rigid link's mass centre in its axes (default ``[length / 2, 0, 0]``).
@@ -267,7 +282,9 @@ class SpatialLink:
         who = f"link {self.name!r}" if self.name else "link"
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
         set_("mass", number(self.mass, f"{who}: mass"))
-        set_("length", number(self.length, f"{who}: length"))
+        # a rigid link may be of length 0: a joint body whose next joint sits at its own
+        set_("length", number(self.length, f"{who}: length", positive=self.flexible,
+                              nonnegative=True))  # fmt: skip
         if self.flexible:
             for key in ("centre", "inertia"):
                 if getattr(self, key) is not None:
