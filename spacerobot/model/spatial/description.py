@@ -35,6 +35,9 @@ A spatial description is a TOML file with ``spatial = true``, a ``[base]`` table
     [output]                    # optional: the output point in the last (rigid) link's axes
     position = [2, 0.1, 0]      # default its far end [length, 0, 0]
 
+A robot can also be read from its URDF, with a small TOML overlay making chosen links
+flexible (`spacerobot.model.spatial.urdf`).
+
 Joints are revolute. A joint's ``position`` is in the parent's axes (default: the far end
 ``[length, 0, 0]`` of a rigid parent, the origin of the base); ``rpy`` (default zero) turns
 the joint frame in the parent's axes (roll about x, then pitch about y, then yaw about z,
@@ -82,6 +85,7 @@ __all__ = [
     "SpatialDescription",
     "load_spatial",
     "is_spatial_document",
+    "is_urdf_overlay",
     "SHIPPED_SPATIAL",
 ]
 
@@ -575,7 +579,13 @@ class SpatialDescription:
 
     @classmethod
     def from_document(cls, document, source):
-        """The spatial description of a TOML document read from `source` (a file's path)."""
+        """The spatial description of a TOML document read from `source` (a file's path):
+        a description (``spatial = true``) or a URDF overlay (a top-level ``urdf`` key,
+        `spacerobot.model.spatial.urdf`)."""
+        if is_urdf_overlay(document):
+            from spacerobot.model.spatial.urdf import from_overlay
+
+            return from_overlay(document, source)
         return dataclasses.replace(cls.from_dict(document, source), source=source)
 
     def rigid_limit(self):
@@ -650,9 +660,17 @@ class SpatialDescription:
         return cls(base=base, links=tuple(links), name=name or f"{planar.name} (spatial)")
 
 
+def is_urdf_overlay(document):
+    """Whether a TOML document (a dict) is a URDF overlay (a top-level ``urdf`` key)."""
+    return isinstance(document, dict) and "urdf" in document
+
+
 def is_spatial_document(document):
-    """Whether a TOML document (a dict) is a spatial description (``spatial = true``)."""
-    return isinstance(document, dict) and document.get("spatial") is True
+    """Whether a TOML document (a dict) is a spatial description (``spatial = true``) or a
+    URDF overlay (`is_urdf_overlay`)."""
+    return isinstance(document, dict) and (
+        document.get("spatial") is True or is_urdf_overlay(document)
+    )
 
 
 #: Names of the shipped spatial descriptions (``spacerobot/robots/spatial/<name>.toml``).
