@@ -1,5 +1,5 @@
-"""A spatial robot from its URDF (spacerobot.model.spatial.urdf; docs/spatial.md, "A robot
-from its URDF").
+"""A spatial robot from its URDF (SpatialDescription.from_urdf, spacerobot.model.spatial.urdf;
+docs/spatial.md, "A robot from its URDF").
 
 1. A URDF the project does not ship, example-robot-data's UR5 (fixed joints at both ends):
    its description's mass matrix and forward dynamics equal Pinocchio's own model of the
@@ -22,8 +22,8 @@ from spatial_refs import random_state, to_pinocchio
 
 from spacerobot.errors import ParameterError
 from spacerobot.model.robot import Robot
-from spacerobot.model.spatial.description import load_spatial, matrix_rpy, rpy_matrix
-from spacerobot.model.spatial.urdf import from_urdf
+from spacerobot.model.spatial.description import SpatialDescription, load_spatial
+from spacerobot.model.spatial.rotations import matrix_rpy, rpy_matrix
 
 pin = pytest.importorskip("pinocchio")
 pytest.importorskip("yourdfpy")
@@ -95,7 +95,7 @@ def test_matrix_rpy_inverts_rpy_matrix_near_pitch_90_degrees_too():
 
 def test_ur5_equals_pinocchio():
     path = ur5_path()
-    description = from_urdf(path)
+    description = SpatialDescription.from_urdf(path)
     assert [lk.name for lk in description.links] == [
         "shoulder_link", "upper_arm_link", "forearm_link",
         "wrist_1_link", "wrist_2_link", "wrist_3_link",
@@ -159,7 +159,7 @@ def test_fixed_joints_merge_as_pinocchio_merges_them(tmp_path):
     )
     path = tmp_path / "merged.urdf"
     path.write_text(xml)
-    description = from_urdf(path)
+    description = SpatialDescription.from_urdf(path)
     assert [lk.name for lk in description.links] == ["arm", "hand"]
     assert description.links[0].length == 0.0
     assert description.base.mass == pytest.approx(34.0)
@@ -229,7 +229,7 @@ def test_bad_urdf_is_refused_naming_it(tmp_path, parts, names):
     path = tmp_path / "bad.urdf"
     path.write_text(_urdf(*parts))
     with pytest.raises(ParameterError) as exc:
-        from_urdf(path)
+        SpatialDescription.from_urdf(path)
     message = str(exc.value)
     assert str(path) in message and all(n in message for n in names), message
 

@@ -23,6 +23,7 @@ __all__ = [
     "check_inertia",
     "read_toml",
     "read_description_toml",
+    "vector3",
     "shipped_listing",
     "shipped_names",
     "load_named",
@@ -41,6 +42,13 @@ def number(value, name, positive=True, nonnegative=False):
     if nonnegative and value < 0.0:
         raise ParameterError(f"{name} = {value!r}: expected a number >= 0")
     return value
+
+
+def vector3(value, name):
+    """`value` as three finite numbers (x, y, z); else ParameterError naming `name`."""
+    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__") or len(value) != 3:
+        raise ParameterError(f"{name} = {value!r}: expected three numbers [x, y, z]")
+    return tuple(number(v, f"{name}[{k}]", positive=False) for k, v in enumerate(value))
 
 
 def only(table, keys, where):

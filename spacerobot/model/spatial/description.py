@@ -56,7 +56,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,6 +63,8 @@ import numpy as np
 from spacerobot.errors import ParameterError
 from spacerobot.model.modes import FAMILIES
 from spacerobot.model.parameters import check_n_modes
+from spacerobot.model.spatial.rotations import rpy_matrix
+from spacerobot.model.spatial.urdf import overlay_document, urdf_document
 from spacerobot.model.tables import (
     abscissae,
     link_tables,
@@ -73,6 +74,7 @@ from spacerobot.model.tables import (
     read_description_toml,
     shipped_names,
     table,
+    vector3,
 )
 
 __all__ = [
@@ -93,12 +95,6 @@ _ROBOTS = "spacerobot.robots.spatial"
 
 #: Largest number of links of a spatial chain.
 MAX_SPATIAL_LINKS = 12
-
-
-def _vector3(value, name):
-    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__") or len(value) != 3:
-        raise ParameterError(f"{name} = {value!r}: expected three numbers [x, y, z]")
-    return tuple(number(v, f"{name}[{k}]", positive=False) for k, v in enumerate(value))
 
 
 def _inertia(value, name):
@@ -136,31 +132,6 @@ def _inertia(value, name):
     return I
 
 
-def rpy_matrix(rpy):
-    """``Rz(yaw) Ry(pitch) Rx(roll)`` for ``rpy = (roll, pitch, yaw)`` (URDF's convention)."""
-    r, p, y = rpy
-    cr, sr, cp, sp_, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
-                               math.cos(y), math.sin(y))  # fmt: skip
-    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    Ry = np.array([[cp, 0, sp_], [0, 1, 0], [-sp_, 0, cp]])
-    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
-
-
-def matrix_rpy(R):
-    """``(roll, pitch, yaw)`` of a rotation matrix, the inverse of `rpy_matrix`.
-
-    Pitch and yaw come from the first column; roll from what remains of `R` once they are
-    undone, so the angles give back `R` to rounding even near pitch = +-pi/2, where roll
-    and yaw alone are ill-conditioned.
-    """
-    R = np.asarray(R, dtype=float)
-    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
-    yaw = math.atan2(R[1, 0], R[0, 0])
-    Rx = rpy_matrix((0.0, pitch, yaw)).T @ R
-    return math.atan2(Rx[2, 1], Rx[1, 1]), pitch, yaw
-
-
 @dataclass(frozen=True, eq=False)
 class SpatialBase:
     """The floating rigid base, body 0: mass, mass centre (base axes) and inertia about it."""
@@ -171,7 +142,7 @@ class SpatialBase:
 
     def __post_init__(self):
         object.__setattr__(self, "mass", number(self.mass, "base.mass"))
-        object.__setattr__(self, "centre", _vector3(self.centre, "base.centre"))
+        object.__setattr__(self, "centre", vector3(self.centre, "base.centre"))
         object.__setattr__(self, "inertia", _inertia(self.inertia, "base.inertia"))
 
     def __repr__(self):
@@ -191,15 +162,15 @@ class Joint:
     rpy: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        a = np.array(_vector3(self.axis, "joint.axis"))
+        a = np.array(vector3(self.axis, "joint.axis"))
         scale = float(np.abs(a).max())
         if scale == 0.0:
             raise ParameterError(f"joint.axis = {self.axis!r}: expected a nonzero vector")
         a = a / scale  # first: |a| of [1e200, 0, 0] or [1e-200, 0, 0] over- or underflows
         object.__setattr__(self, "axis", tuple(float(x) for x in a / np.linalg.norm(a)))
         if self.position is not None:
-            object.__setattr__(self, "position", _vector3(self.position, "joint.position"))
-        object.__setattr__(self, "rpy", _vector3(self.rpy, "joint.rpy"))
+            object.__setattr__(self, "position", vector3(self.position, "joint.position"))
+        object.__setattr__(self, "rpy", vector3(self.rpy, "joint.rpy"))
 
     @property
     def rotation(self):
@@ -314,7 +285,7 @@ class SpatialLink:
                         "or make the link flexible"
                     )
             c = (self.length / 2, 0.0, 0.0) if self.centre is None else self.centre
-            set_("centre", _vector3(c, f"{who}: centre"))
+            set_("centre", vector3(c, f"{who}: centre"))
             if self.inertia is None:
                 raise ParameterError(
                     f"{who}: inertia is missing: a rigid link needs its inertia tensor about "
@@ -382,7 +353,7 @@ class SpatialDescription:
                 "fixed to a rigid last link; add a rigid [[link]] after it"
             )
         if self.output is not None:
-            output = _vector3(self.output, "output.position")
+            output = vector3(self.output, "output.position")
             if links[-1].flexible:
                 raise ParameterError(
                     f"output.position = {list(output)!r}: the last link "
@@ -583,10 +554,21 @@ class SpatialDescription:
         a description (``spatial = true``) or a URDF overlay (a top-level ``urdf`` key,
         `spacerobot.model.spatial.urdf`)."""
         if is_urdf_overlay(document):
-            from spacerobot.model.spatial.urdf import from_overlay
-
-            return from_overlay(document, source)
+            document = overlay_document(document, source)
         return dataclasses.replace(cls.from_dict(document, source), source=source)
+
+    @classmethod
+    def from_urdf(cls, path, flexible=None, name=None):
+        """The spatial description of a URDF file, every link rigid but those `flexible`
+        names (``{link name: table}``, each table an overlay's ``[link.NAME]``); the mapping
+        is `spacerobot.model.spatial.urdf`'s docstring.
+
+        Raises
+        ------
+        ParameterError
+            Naming the file, the link or joint and what was expected.
+        """
+        return cls.from_document(urdf_document(path, flexible, name), str(path))
 
     def rigid_limit(self):
         """The same robot with every flexible link rigid: its beam undeformed, mass centre

@@ -1,8 +1,10 @@
 """A spatial description from a robot's URDF, and a TOML overlay that makes links flexible.
 
-``from_urdf(path)`` reads a URDF (parsed by yourdfpy: ``pip install spacerobot[urdf]``) into
-a `SpatialDescription`; ``load_spatial``, ``load_description`` and ``Robot(description=...)``
-read an overlay file (below) as they read a description file.
+``SpatialDescription.from_urdf(path)`` reads a URDF (parsed by yourdfpy:
+``pip install spacerobot[urdf]``) into a spatial description; ``load_spatial``,
+``load_description`` and ``Robot(description=...)`` read an overlay file (below) as they read
+a description file. This module turns either into a description's document
+(`SpatialDescription.from_dict`), which checks it as it checks a TOML file's.
 
 How a URDF becomes a description
 --------------------------------
@@ -64,15 +66,10 @@ from pathlib import Path
 import numpy as np
 
 from spacerobot.errors import ParameterError
-from spacerobot.model.spatial.description import (
-    SpatialDescription,
-    _vector3,
-    matrix_rpy,
-    rpy_matrix,
-)
-from spacerobot.model.tables import number, only
+from spacerobot.model.spatial.rotations import matrix_rpy, rpy_matrix
+from spacerobot.model.tables import number, only, vector3
 
-__all__ = ["from_urdf", "from_overlay"]
+__all__ = ["urdf_document", "overlay_document"]
 
 #: The URDF joint types of the chain's joints; ``fixed`` joints are merged.
 MOVING = ("revolute", "continuous")
@@ -94,8 +91,9 @@ class _Body:
     members: list = dataclasses.field(default_factory=list)  # [(link name, (4, 4) frame)]
 
 
-def from_urdf(path, flexible=None, name=None, source=None) -> SpatialDescription:
-    """The spatial description of a URDF (module docstring).
+def urdf_document(path, flexible=None, name=None, source=None) -> dict:
+    """The spatial description document (`SpatialDescription.from_dict`) of a URDF (module
+    docstring); ``SpatialDescription.from_urdf`` reads it.
 
     Parameters
     ----------
@@ -117,15 +115,13 @@ def from_urdf(path, flexible=None, name=None, source=None) -> SpatialDescription
     source = str(path) if source is None else source
     try:
         robot = _parse(path)
-        document = _document(robot, dict(flexible or {}), name or robot.name)
+        return _document(robot, dict(flexible or {}), name or robot.name)
     except ParameterError as exc:
         raise ParameterError(f"{source}: {exc}") from None
-    description = SpatialDescription.from_dict(document, source)
-    return dataclasses.replace(description, source=source)
 
 
-def from_overlay(document, source) -> SpatialDescription:
-    """The spatial description of an overlay document read from `source` (module docstring)."""
+def overlay_document(document, source) -> dict:
+    """The spatial description document of an overlay read from `source` (module docstring)."""
     try:
         only(document, ("name", "description", "urdf", "link"), "the top level")
         urdf = document["urdf"]
@@ -136,12 +132,12 @@ def from_overlay(document, source) -> SpatialDescription:
             raise ParameterError(
                 f"link = {tables!r}: expected [link.NAME] tables, one per flexible link"
             )
+        path = Path(source).parent / urdf
+        if not path.is_file():
+            raise ParameterError(f"urdf = {urdf!r}: no such file ({path})")
     except ParameterError as exc:
         raise ParameterError(f"{source}: {exc}") from None
-    path = Path(source).parent / urdf
-    if not path.is_file():
-        raise ParameterError(f"{source}: urdf = {urdf!r}: no such file ({path})")
-    return from_urdf(path, tables, document.get("name"), source=source)
+    return urdf_document(path, tables, document.get("name"), source=source)
 
 
 def _parse(path):
@@ -250,7 +246,7 @@ def _beam_axes(name, table):
     if "length" not in table:
         raise ParameterError(f"link {name!r}: length is missing: the beam's length [m]")
     number(table["length"], f"link {name!r}: length")
-    return rpy_matrix(_vector3(table.get("beam_rpy", (0.0, 0.0, 0.0)), f"link {name!r}: beam_rpy"))
+    return rpy_matrix(vector3(table.get("beam_rpy", (0.0, 0.0, 0.0)), f"link {name!r}: beam_rpy"))
 
 
 def _document(robot, flexible, name):
