@@ -35,6 +35,9 @@ A spatial description is a TOML file with ``spatial = true``, a ``[base]`` table
     [output]                    # optional: the output point in the last (rigid) link's axes
     position = [2, 0.1, 0]      # default its far end [length, 0, 0]
 
+A robot can also be read from its URDF, with a small TOML overlay making chosen links
+flexible (`spacerobot.model.spatial.urdf`).
+
 Joints are revolute. A joint's ``position`` is in the parent's axes (default: the far end
 ``[length, 0, 0]`` of a rigid parent, the origin of the base); ``rpy`` (default zero) turns
 the joint frame in the parent's axes (roll about x, then pitch about y, then yaw about z,
@@ -53,7 +56,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,6 +63,8 @@ import numpy as np
 from spacerobot.errors import ParameterError
 from spacerobot.model.modes import FAMILIES
 from spacerobot.model.parameters import check_n_modes
+from spacerobot.model.spatial.rotations import rpy_matrix
+from spacerobot.model.spatial.urdf import overlay_document, urdf_document
 from spacerobot.model.tables import (
     abscissae,
     link_tables,
@@ -70,6 +74,7 @@ from spacerobot.model.tables import (
     read_description_toml,
     shipped_names,
     table,
+    vector3,
 )
 
 __all__ = [
@@ -82,6 +87,7 @@ __all__ = [
     "SpatialDescription",
     "load_spatial",
     "is_spatial_document",
+    "is_urdf_overlay",
     "SHIPPED_SPATIAL",
 ]
 
@@ -89,12 +95,6 @@ _ROBOTS = "spacerobot.robots.spatial"
 
 #: Largest number of links of a spatial chain.
 MAX_SPATIAL_LINKS = 12
-
-
-def _vector3(value, name):
-    if isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__") or len(value) != 3:
-        raise ParameterError(f"{name} = {value!r}: expected three numbers [x, y, z]")
-    return tuple(number(v, f"{name}[{k}]", positive=False) for k, v in enumerate(value))
 
 
 def _inertia(value, name):
@@ -132,17 +132,6 @@ def _inertia(value, name):
     return I
 
 
-def rpy_matrix(rpy):
-    """``Rz(yaw) Ry(pitch) Rx(roll)`` for ``rpy = (roll, pitch, yaw)`` (URDF's convention)."""
-    r, p, y = rpy
-    cr, sr, cp, sp_, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
-                               math.cos(y), math.sin(y))  # fmt: skip
-    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    Ry = np.array([[cp, 0, sp_], [0, 1, 0], [-sp_, 0, cp]])
-    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    return Rz @ Ry @ Rx
-
-
 @dataclass(frozen=True, eq=False)
 class SpatialBase:
     """The floating rigid base, body 0: mass, mass centre (base axes) and inertia about it."""
@@ -153,7 +142,7 @@ class SpatialBase:
 
     def __post_init__(self):
         object.__setattr__(self, "mass", number(self.mass, "base.mass"))
-        object.__setattr__(self, "centre", _vector3(self.centre, "base.centre"))
+        object.__setattr__(self, "centre", vector3(self.centre, "base.centre"))
         object.__setattr__(self, "inertia", _inertia(self.inertia, "base.inertia"))
 
     def __repr__(self):
@@ -173,15 +162,15 @@ class Joint:
     rpy: tuple = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        a = np.array(_vector3(self.axis, "joint.axis"))
+        a = np.array(vector3(self.axis, "joint.axis"))
         scale = float(np.abs(a).max())
         if scale == 0.0:
             raise ParameterError(f"joint.axis = {self.axis!r}: expected a nonzero vector")
         a = a / scale  # first: |a| of [1e200, 0, 0] or [1e-200, 0, 0] over- or underflows
         object.__setattr__(self, "axis", tuple(float(x) for x in a / np.linalg.norm(a)))
         if self.position is not None:
-            object.__setattr__(self, "position", _vector3(self.position, "joint.position"))
-        object.__setattr__(self, "rpy", _vector3(self.rpy, "joint.rpy"))
+            object.__setattr__(self, "position", vector3(self.position, "joint.position"))
+        object.__setattr__(self, "rpy", vector3(self.rpy, "joint.rpy"))
 
     @property
     def rotation(self):
@@ -241,6 +230,7 @@ class SpatialLink:
     ----------
     flexible : bool
     mass, length : float
+        Positive; a rigid link's length may be 0 (its next joint at its own).
     joint : Joint
     centre : tuple or None
         A rigid link's mass centre in its axes (default ``[length / 2, 0, 0]``).
@@ -267,7 +257,9 @@ class SpatialLink:
         who = f"link {self.name!r}" if self.name else "link"
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
         set_("mass", number(self.mass, f"{who}: mass"))
-        set_("length", number(self.length, f"{who}: length"))
+        # a rigid link may be of length 0: a joint body whose next joint sits at its own
+        set_("length", number(self.length, f"{who}: length", positive=self.flexible,
+                              nonnegative=True))  # fmt: skip
         if self.flexible:
             for key in ("centre", "inertia"):
                 if getattr(self, key) is not None:
@@ -293,7 +285,7 @@ class SpatialLink:
                         "or make the link flexible"
                     )
             c = (self.length / 2, 0.0, 0.0) if self.centre is None else self.centre
-            set_("centre", _vector3(c, f"{who}: centre"))
+            set_("centre", vector3(c, f"{who}: centre"))
             if self.inertia is None:
                 raise ParameterError(
                     f"{who}: inertia is missing: a rigid link needs its inertia tensor about "
@@ -361,7 +353,7 @@ class SpatialDescription:
                 "fixed to a rigid last link; add a rigid [[link]] after it"
             )
         if self.output is not None:
-            output = _vector3(self.output, "output.position")
+            output = vector3(self.output, "output.position")
             if links[-1].flexible:
                 raise ParameterError(
                     f"output.position = {list(output)!r}: the last link "
@@ -558,8 +550,25 @@ class SpatialDescription:
 
     @classmethod
     def from_document(cls, document, source):
-        """The spatial description of a TOML document read from `source` (a file's path)."""
+        """The spatial description of a TOML document read from `source` (a file's path):
+        a description (``spatial = true``) or a URDF overlay (a top-level ``urdf`` key,
+        `spacerobot.model.spatial.urdf`)."""
+        if is_urdf_overlay(document):
+            document = overlay_document(document, source)
         return dataclasses.replace(cls.from_dict(document, source), source=source)
+
+    @classmethod
+    def from_urdf(cls, path, flexible=None, name=None):
+        """The spatial description of a URDF file, every link rigid but those `flexible`
+        names (``{link name: table}``, each table an overlay's ``[link.NAME]``); the mapping
+        is `spacerobot.model.spatial.urdf`'s docstring.
+
+        Raises
+        ------
+        ParameterError
+            Naming the file, the link or joint and what was expected.
+        """
+        return cls.from_document(urdf_document(path, flexible, name), str(path))
 
     def rigid_limit(self):
         """The same robot with every flexible link rigid: its beam undeformed, mass centre
@@ -633,9 +642,17 @@ class SpatialDescription:
         return cls(base=base, links=tuple(links), name=name or f"{planar.name} (spatial)")
 
 
+def is_urdf_overlay(document):
+    """Whether a TOML document (a dict) is a URDF overlay (a top-level ``urdf`` key)."""
+    return isinstance(document, dict) and "urdf" in document
+
+
 def is_spatial_document(document):
-    """Whether a TOML document (a dict) is a spatial description (``spatial = true``)."""
-    return isinstance(document, dict) and document.get("spatial") is True
+    """Whether a TOML document (a dict) is a spatial description (``spatial = true``) or a
+    URDF overlay (`is_urdf_overlay`)."""
+    return isinstance(document, dict) and (
+        document.get("spatial") is True or is_urdf_overlay(document)
+    )
 
 
 #: Names of the shipped spatial descriptions (``spacerobot/robots/spatial/<name>.toml``).
