@@ -146,6 +146,18 @@ def _local(q, th, at, n):
 
 
 @njit(cache=True)
+def _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at):
+    """dM_x/dxi of one link, the indices of its ``[th, xi]`` in q and their rates."""
+    P, Q = _unpack(p, n, p_at, q_at)
+    _, dMx = inertia_terms(q[at : at + n], P, Q)
+    index = _local(q, th, at, n)
+    rd = np.empty(n + 1)
+    for a in range(n + 1):
+        rd[a] = qd[index[a]]
+    return dMx, index, rd
+
+
+@njit(cache=True)
 def add_mass_matrix(q, p, M, th, at, n, p_at, q_at):
     """``M += M_x`` of the link whose angle is ``q[th]`` and coordinates ``q[at:at + n]``."""
     P, Q = _unpack(p, n, p_at, q_at)
@@ -159,12 +171,7 @@ def add_mass_matrix(q, p, M, th, at, n, p_at, q_at):
 @njit(cache=True)
 def add_velocity_term(q, qd, p, h, th, at, n, p_at, q_at):
     """``h += Mdot_x r_d - 1/2 r_d^T (dM_x/dr) r_d`` of one link (module docstring)."""
-    P, Q = _unpack(p, n, p_at, q_at)
-    _, dMx = inertia_terms(q[at : at + n], P, Q)
-    index = _local(q, th, at, n)
-    rd = np.empty(n + 1)
-    for a in range(n + 1):
-        rd[a] = qd[index[a]]
+    dMx, index, rd = _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at)
     for a in range(n + 1):
         s = 0.0
         for b in range(n + 1):
@@ -180,12 +187,7 @@ def add_velocity_term(q, qd, p, h, th, at, n, p_at, q_at):
 @njit(cache=True)
 def add_coriolis_matrix(q, qd, p, C, th, at, n, p_at, q_at):
     """``C += `` the Christoffel form of one link's terms (module docstring)."""
-    P, Q = _unpack(p, n, p_at, q_at)
-    _, dMx = inertia_terms(q[at : at + n], P, Q)
-    index = _local(q, th, at, n)
-    rd = np.empty(n + 1)
-    for a in range(n + 1):
-        rd[a] = qd[index[a]]
+    dMx, index, rd = _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at)
     for a in range(n + 1):
         for b in range(n + 1):
             s = 0.0
