@@ -35,7 +35,13 @@ import numpy as np
 
 from spacerobot.cache import njit
 
-__all__ = ["add_mass_matrix", "add_velocity_term", "add_coriolis_matrix", "inertia_terms"]
+__all__ = [
+    "add_mass_matrix",
+    "add_velocity_term",
+    "add_coriolis_matrix",
+    "inertia_matrix",
+    "inertia_terms",
+]
 
 
 @njit(cache=True)
@@ -71,6 +77,29 @@ def _pair(a, n):
         a -= n - i
         i += 1
     return i, i + a
+
+
+@njit(cache=True)
+def inertia_matrix(xi, P, Q):
+    """M_x(xi) of one link over ``[th, xi]`` alone (`inertia_terms` without its derivatives)."""
+    n = xi.shape[0]
+    Mx = np.zeros((n + 1, n + 1))
+    S4 = 0.0
+    for i in range(n):
+        for j in range(n):
+            for k in range(n):
+                for l in range(n):
+                    q = Q[i, j, k, l]
+                    S4 += q * xi[i] * xi[j] * xi[k] * xi[l]
+                    Mx[1 + j, 1 + l] += q * xi[i] * xi[k]
+    Mx[0, 0] = S4 / 4.0
+    for j in range(n):
+        b = 0.0
+        for i in range(n):
+            for k in range(n):
+                b += P[j, i, k] * (-0.5 * xi[i] * xi[k]) + P[i, j, k] * xi[i] * xi[k]
+        Mx[0, 1 + j] = Mx[1 + j, 0] = b
+    return Mx
 
 
 @njit(cache=True)
@@ -161,7 +190,7 @@ def _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at):
 def add_mass_matrix(q, p, M, th, at, n, p_at, q_at):
     """``M += M_x`` of the link whose angle is ``q[th]`` and coordinates ``q[at:at + n]``."""
     P, Q = _unpack(p, n, p_at, q_at)
-    Mx, _ = inertia_terms(q[at : at + n], P, Q)
+    Mx = inertia_matrix(q[at : at + n], P, Q)
     index = _local(q, th, at, n)
     for a in range(n + 1):
         for b in range(n + 1):
