@@ -40,7 +40,7 @@ __all__ = [
     "add_velocity_term",
     "add_coriolis_matrix",
     "inertia_matrix",
-    "inertia_terms",
+    "inertia_derivatives",
 ]
 
 
@@ -81,7 +81,7 @@ def _pair(a, n):
 
 @njit(cache=True)
 def inertia_matrix(xi, P, Q):
-    """M_x(xi) of one link over ``[th, xi]`` alone (`inertia_terms` without its derivatives)."""
+    """M_x(xi) of one link over ``[th, xi]`` (module docstring)."""
     n = xi.shape[0]
     Mx = np.zeros((n + 1, n + 1))
     S4 = 0.0
@@ -103,12 +103,11 @@ def inertia_matrix(xi, P, Q):
 
 
 @njit(cache=True)
-def inertia_terms(xi, P, Q):
-    """M_x(xi) and dM_x/dxi of one link over ``[th, xi]`` (module docstring).
+def inertia_derivatives(xi, P, Q):
+    """dM_x/dxi of one link over ``[th, xi]`` (module docstring; M_x: `inertia_matrix`).
 
     Returns
     -------
-    Mx : (n + 1, n + 1) ndarray
     dMx : (n + 1, n + 1, n) ndarray
         ``dMx[a, b, m] = d Mx[a, b] / d xi_m``.
     """
@@ -125,13 +124,7 @@ def inertia_terms(xi, P, Q):
                     v[i, j] += q * xi[k] * xi[l]
                     B[i, j, l] += q * xi[k]
                     Cq[k, j, l] += q * xi[i]
-    Mx = np.zeros((n + 1, n + 1))
     dMx = np.zeros((n + 1, n + 1, n))
-    S4 = 0.0
-    for i in range(n):
-        for j in range(n):
-            S4 += xi[i] * xi[j] * v[i, j]
-    Mx[0, 0] = S4 / 4.0
     for m in range(n):
         g = 0.0
         for j in range(n):
@@ -140,28 +133,21 @@ def inertia_terms(xi, P, Q):
         dMx[0, 0, m] = 2.0 * g / 4.0
     for j in range(n):
         for l in range(n):
-            a = 0.0
             for m in range(n):
-                a += xi[m] * B[m, j, l]
                 dMx[1 + j, 1 + l, m] = B[m, j, l] + Cq[m, j, l]
-            Mx[1 + j, 1 + l] = a
-    # b_j = -1/2 xi^T P_j xi + sum_k xi_k (P_k xi)_j
+    # d b_j / d xi_m with b_j = -1/2 xi^T P_j xi + sum_k xi_k (P_k xi)_j
     Pxi = np.zeros((n, n))  # Pxi[k, j] = (P_k xi)_j
     for k in range(n):
         for j in range(n):
             for i in range(n):
                 Pxi[k, j] += P[k, j, i] * xi[i]
     for j in range(n):
-        b = 0.0
-        for i in range(n):
-            b += -0.5 * xi[i] * Pxi[j, i] + xi[i] * Pxi[i, j]
-        Mx[0, 1 + j] = Mx[1 + j, 0] = b
         for m in range(n):
             d = -Pxi[j, m] + Pxi[m, j]
             for k in range(n):
                 d += xi[k] * P[k, j, m]
             dMx[0, 1 + j, m] = dMx[1 + j, 0, m] = d
-    return Mx, dMx
+    return dMx
 
 
 @njit(cache=True)
@@ -178,7 +164,7 @@ def _local(q, th, at, n):
 def _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at):
     """dM_x/dxi of one link, the indices of its ``[th, xi]`` in q and their rates."""
     P, Q = _unpack(p, n, p_at, q_at)
-    _, dMx = inertia_terms(q[at : at + n], P, Q)
+    dMx = inertia_derivatives(q[at : at + n], P, Q)
     index = _local(q, th, at, n)
     rd = np.empty(n + 1)
     for a in range(n + 1):
