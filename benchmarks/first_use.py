@@ -4,7 +4,8 @@
 modes per arm and the stiffening on (docs/model.md §11), the seconds of its first
 ``Robot`` (the derivation into the cache) and of the first calls of ``mass_matrix``,
 ``velocity_term`` and ``coriolis_matrix`` (the Numba compilation), each run in a fresh
-subprocess with its own empty cache folder. Part of ``make bench`` at N = 5.
+subprocess with its own empty cache folder, and then the compiled kernels' time per call
+from Python (the best of 7 rounds at a random state). Part of ``make bench`` at N = 5.
 """
 
 from __future__ import annotations
@@ -28,12 +29,29 @@ q = np.zeros(robot.n)
 t = time.perf_counter()
 robot.mass_matrix(q), robot.velocity_term(q, q), robot.coriolis_matrix(q, q)
 compiled = time.perf_counter() - t
-print(json.dumps({{"derive_s": derived, "compile_s": compiled}}))
+rng = np.random.default_rng(0)
+q, qd = 0.1 * rng.standard_normal(robot.n), 0.1 * rng.standard_normal(robot.n)
+k, p = robot.model.kernels, robot.model.p
+M, h = np.zeros((robot.n, robot.n)), np.zeros(robot.n)
+def per_call(f, *args, calls=20000):
+    best = 1e9
+    for _ in range(7):
+        t = time.perf_counter()
+        for _ in range(calls):
+            f(*args)
+        best = min(best, (time.perf_counter() - t) / calls * 1e6)
+    return best
+out = {{"derive_s": derived, "compile_s": compiled}}
+out["mass_matrix_us"] = per_call(k.mass_matrix, q, p, M)
+out["velocity_term_us"] = per_call(k.velocity_term, q, qd, p, h)
+out["coriolis_matrix_us"] = per_call(k.coriolis_matrix, q, qd, p, M)
+print(json.dumps(out))
 """
 
 
 def first_use(n_modes, log=print):
-    """{"derive_s", "compile_s", "total_s"} of a stiffened robot's first use (docstring)."""
+    """{"derive_s", "compile_s", "total_s", "<kernel>_us"} of a stiffened robot's first use
+    and its kernels' times per call (module docstring)."""
     with tempfile.TemporaryDirectory(prefix="spacerobot-first-use-") as tmp:
         env = {**os.environ, "XDG_CACHE_HOME": tmp}
         env.pop("NUMBA_CACHE_DIR", None)
@@ -49,7 +67,9 @@ def first_use(n_modes, log=print):
     out["total_s"] = out["derive_s"] + out["compile_s"]
     log(
         f"  stiffened robot, N = {n_modes}, first use: derive {out['derive_s']:.1f} s, "
-        f"compile M, h, C {out['compile_s']:.1f} s, total {out['total_s']:.1f} s"
+        f"compile M, h, C {out['compile_s']:.1f} s, total {out['total_s']:.1f} s; per call "
+        f"mass_matrix {out['mass_matrix_us']:.2f} us, velocity_term "
+        f"{out['velocity_term_us']:.2f} us, coriolis_matrix {out['coriolis_matrix_us']:.2f} us"
     )
     return out
 

@@ -83,7 +83,7 @@ class SymbolicModel:
             n = len(s.xi[i])
             p_at = self.p.index(arm.shortening_deflection[0][0, 0])
             q_at = self.p.index(arm.shortening_square[0, 0])
-            # the layout spacerobot.model.shortening unpacks: P_k upper triangles, then Q's
+            # the layout spacerobot.model.shortening reads: P_k upper triangles, then Q's
             assert self.p[p_at : p_at + n * n * (n + 1) // 2] == [
                 P[k, j] for P in arm.shortening_deflection for k in range(n) for j in range(k, n)
             ]

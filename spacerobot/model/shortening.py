@@ -36,6 +36,7 @@ import numpy as np
 from spacerobot.cache import njit
 
 __all__ = [
+    "link_layout",
     "add_mass_matrix",
     "add_velocity_term",
     "add_coriolis_matrix",
@@ -44,66 +45,101 @@ __all__ = [
 ]
 
 
+def link_layout(chain, constants):
+    """The arguments ``(th, at, n, p_at, q_at)`` of the ``add_*`` functions for each flexible
+    link of a stiffened `chain` (the generated kernels' epilogues pass the same).
+
+    Parameters
+    ----------
+    chain : Chain
+    constants : sequence of str
+        The names of the constant vector's entries (a chain module's ``constants``).
+    """
+    names = {name: k for k, name in enumerate(constants)}
+    layout, at = [], chain.n_rigid
+    for i, link in enumerate(chain.links, start=1):
+        if link.flexible and chain.stiffening:
+            n = link.n_modes
+            layout.append((2 + i, at, n, names[f"Pf{i}_1_1_1"], names[f"Qf{i}_1_1_1_1"]))
+        at += link.n_modes
+    return layout
+
+
 @njit(cache=True)
-def _unpack(p, n, p_at, q_at):
-    """P[k, i, j] and Q[i, j, k, l] of one link from the constant vector (module docstring)."""
-    P = np.empty((n, n, n))
+def _contractions(xi, p, n, p_at, q_at):
+    """The contractions every term is made of, by one walk over P's and Q's stored entries.
+
+    Returns
+    -------
+    B : (n, n, n) ndarray
+        ``B[m, j, l] = sum_k Q_mjkl xi_k``, symmetric in (m, j).
+    Pxi : (n, n) ndarray
+        ``Pxi[k, j] = (P_k xi)_j``.
+    xiP : (n, n) ndarray
+        ``xiP[j, m] = sum_k xi_k P_k[j, m]``, symmetric.
+    """
+    Pxi = np.zeros((n, n))
+    xiP = np.zeros((n, n))
     at = p_at
     for k in range(n):
         for i in range(n):
             for j in range(i, n):
-                P[k, i, j] = P[k, j, i] = p[at]
+                v = p[at]
                 at += 1
-    Q = np.empty((n, n, n, n))
+                Pxi[k, i] += v * xi[j]
+                xiP[i, j] += v * xi[k]
+                if i != j:
+                    Pxi[k, j] += v * xi[i]
+                    xiP[j, i] += v * xi[k]
+    # Q by the upper triangle over the pairs a = (i, j) <= b = (k, l): the value stands for
+    # Q_ijkl, Q_ijlk and, when a != b, Q_klij, Q_klji (and their first pairs swapped)
+    B = np.zeros((n, n, n))
     at = q_at
-    for a in range(n * (n + 1) // 2):
-        i, j = _pair(a, n)
-        for b in range(a, n * (n + 1) // 2):
-            k, l = _pair(b, n)
-            v = p[at]
-            at += 1
-            for i1, j1 in ((i, j), (j, i)):
-                for k1, l1 in ((k, l), (l, k)):
-                    Q[i1, j1, k1, l1] = v
-                    Q[k1, l1, i1, j1] = v
-    return P, Q
+    for i in range(n):
+        for j in range(i, n):
+            for k in range(i, n):
+                for l in range(j if k == i else k, n):
+                    v = p[at]
+                    at += 1
+                    B[i, j, l] += v * xi[k]
+                    if k != l:
+                        B[i, j, k] += v * xi[l]
+                    if k != i or l != j:
+                        B[k, l, j] += v * xi[i]
+                        if i != j:
+                            B[k, l, i] += v * xi[j]
+    for m in range(n):
+        for j in range(m + 1, n):
+            for l in range(n):
+                B[j, m, l] = B[m, j, l]
+    return B, Pxi, xiP
 
 
 @njit(cache=True)
-def _pair(a, n):
-    """The a-th index pair (i, j), i <= j, in order."""
-    i = 0
-    while a >= n - i:
-        a -= n - i
-        i += 1
-    return i, i + a
-
-
-@njit(cache=True)
-def inertia_matrix(xi, P, Q):
-    """M_x(xi) of one link over ``[th, xi]`` (module docstring)."""
+def inertia_matrix(xi, p, p_at, q_at):
+    """M_x(xi) of one link over ``[th, xi]`` (module docstring), P and Q read from p."""
     n = xi.shape[0]
+    B, Pxi, xiP = _contractions(xi, p, n, p_at, q_at)
     Mx = np.zeros((n + 1, n + 1))
     S4 = 0.0
-    for i in range(n):
-        for j in range(n):
-            for k in range(n):
-                for l in range(n):
-                    q = Q[i, j, k, l]
-                    S4 += q * xi[i] * xi[j] * xi[k] * xi[l]
-                    Mx[1 + j, 1 + l] += q * xi[i] * xi[k]
+    for j in range(n):
+        for l in range(n):
+            A = 0.0  # A_jl = sum_ik Q_ijkl xi_i xi_k
+            for i in range(n):
+                A += xi[i] * B[i, j, l]
+            Mx[1 + j, 1 + l] = A
+            S4 += A * xi[j] * xi[l]
     Mx[0, 0] = S4 / 4.0
     for j in range(n):
         b = 0.0
         for i in range(n):
-            for k in range(n):
-                b += P[j, i, k] * (-0.5 * xi[i] * xi[k]) + P[i, j, k] * xi[i] * xi[k]
+            b += -0.5 * xi[i] * Pxi[j, i] + xi[i] * Pxi[i, j]
         Mx[0, 1 + j] = Mx[1 + j, 0] = b
     return Mx
 
 
 @njit(cache=True)
-def inertia_derivatives(xi, P, Q):
+def inertia_derivatives(xi, p, p_at, q_at):
     """dM_x/dxi of one link over ``[th, xi]`` (module docstring; M_x: `inertia_matrix`).
 
     Returns
@@ -112,81 +148,57 @@ def inertia_derivatives(xi, P, Q):
         ``dMx[a, b, m] = d Mx[a, b] / d xi_m``.
     """
     n = xi.shape[0]
-    # v_ij = sum_kl Q_ijkl xi_k xi_l, B[m,j,l] = sum_k Q_mjkl xi_k, Cq[m,j,l] = sum_i Q_ijml xi_i
-    v = np.zeros((n, n))
-    B = np.zeros((n, n, n))
-    Cq = np.zeros((n, n, n))
-    for i in range(n):
-        for j in range(n):
-            for k in range(n):
-                for l in range(n):
-                    q = Q[i, j, k, l]
-                    v[i, j] += q * xi[k] * xi[l]
-                    B[i, j, l] += q * xi[k]
-                    Cq[k, j, l] += q * xi[i]
-    dMx = np.zeros((n + 1, n + 1, n))
+    B, Pxi, xiP = _contractions(xi, p, n, p_at, q_at)
+    dMx = np.empty((n + 1, n + 1, n))
     for m in range(n):
+        # d(S4 / 4)/d xi_m = sum_jkl Q_mjkl xi_j xi_k xi_l
         g = 0.0
         for j in range(n):
-            g += xi[j] * (v[m, j] + v[j, m])
-        # d(w^T Q w)/d xi_m with w = xi (x) xi and Q symmetric between its pairs
-        dMx[0, 0, m] = 2.0 * g / 4.0
+            for l in range(n):
+                g += B[m, j, l] * xi[j] * xi[l]
+        dMx[0, 0, m] = g
     for j in range(n):
         for l in range(n):
             for m in range(n):
-                dMx[1 + j, 1 + l, m] = B[m, j, l] + Cq[m, j, l]
+                # d A_jl / d xi_m = sum_k Q_mjkl xi_k + sum_i Q_ijml xi_i, Q_ijml = Q_mlij
+                dMx[1 + j, 1 + l, m] = B[m, j, l] + B[m, l, j]
     # d b_j / d xi_m with b_j = -1/2 xi^T P_j xi + sum_k xi_k (P_k xi)_j
-    Pxi = np.zeros((n, n))  # Pxi[k, j] = (P_k xi)_j
-    for k in range(n):
-        for j in range(n):
-            for i in range(n):
-                Pxi[k, j] += P[k, j, i] * xi[i]
     for j in range(n):
         for m in range(n):
-            d = -Pxi[j, m] + Pxi[m, j]
-            for k in range(n):
-                d += xi[k] * P[k, j, m]
+            d = -Pxi[j, m] + Pxi[m, j] + xiP[j, m]
             dMx[0, 1 + j, m] = dMx[1 + j, 0, m] = d
     return dMx
 
 
 @njit(cache=True)
-def _local(q, th, at, n):
-    """The indices of one link's local coordinates ``[th, xi]`` in q."""
-    index = np.empty(n + 1, dtype=np.int64)
-    index[0] = th
-    for k in range(n):
-        index[1 + k] = at + k
-    return index
+def _coordinate(a, th, at):
+    """The index in q of a link's local coordinate ``a`` of ``[th, xi]``."""
+    return th if a == 0 else at + a - 1
 
 
 @njit(cache=True)
 def _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at):
-    """dM_x/dxi of one link, the indices of its ``[th, xi]`` in q and their rates."""
-    P, Q = _unpack(p, n, p_at, q_at)
-    dMx = inertia_derivatives(q[at : at + n], P, Q)
-    index = _local(q, th, at, n)
+    """dM_x/dxi of one link and the rates of its ``[th, xi]``."""
+    dMx = inertia_derivatives(q[at : at + n], p, p_at, q_at)
     rd = np.empty(n + 1)
     for a in range(n + 1):
-        rd[a] = qd[index[a]]
-    return dMx, index, rd
+        rd[a] = qd[_coordinate(a, th, at)]
+    return dMx, rd
 
 
 @njit(cache=True)
 def add_mass_matrix(q, p, M, th, at, n, p_at, q_at):
     """``M += M_x`` of the link whose angle is ``q[th]`` and coordinates ``q[at:at + n]``."""
-    P, Q = _unpack(p, n, p_at, q_at)
-    Mx = inertia_matrix(q[at : at + n], P, Q)
-    index = _local(q, th, at, n)
+    Mx = inertia_matrix(q[at : at + n], p, p_at, q_at)
     for a in range(n + 1):
         for b in range(n + 1):
-            M[index[a], index[b]] += Mx[a, b]
+            M[_coordinate(a, th, at), _coordinate(b, th, at)] += Mx[a, b]
 
 
 @njit(cache=True)
 def add_velocity_term(q, qd, p, h, th, at, n, p_at, q_at):
     """``h += Mdot_x r_d - 1/2 r_d^T (dM_x/dr) r_d`` of one link (module docstring)."""
-    dMx, index, rd = _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at)
+    dMx, rd = _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at)
     for a in range(n + 1):
         s = 0.0
         for b in range(n + 1):
@@ -196,13 +208,13 @@ def add_velocity_term(q, qd, p, h, th, at, n, p_at, q_at):
             for b in range(n + 1):
                 for c in range(n + 1):
                     s -= 0.5 * dMx[b, c, a - 1] * rd[b] * rd[c]
-        h[index[a]] += s
+        h[_coordinate(a, th, at)] += s
 
 
 @njit(cache=True)
 def add_coriolis_matrix(q, qd, p, C, th, at, n, p_at, q_at):
     """``C += `` the Christoffel form of one link's terms (module docstring)."""
-    dMx, index, rd = _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at)
+    dMx, rd = _derivatives_and_rates(q, qd, p, th, at, n, p_at, q_at)
     for a in range(n + 1):
         for b in range(n + 1):
             s = 0.0
@@ -215,4 +227,4 @@ def add_coriolis_matrix(q, qd, p, C, th, at, n, p_at, q_at):
                 if a > 0:
                     g -= dMx[b, c, a - 1]
                 s += 0.5 * g * rd[c]
-            C[index[a], index[b]] += s
+            C[_coordinate(a, th, at), _coordinate(b, th, at)] += s
