@@ -244,6 +244,9 @@ CASES = [
     spinup("spinup-modes-word", ["--modes", "five"], "--modes", "'five'", "integer"),
     spinup("spinup-modes-float", ["--modes", "2.5"], "--modes", "'2.5'", "integer"),
     spinup("spinup-elements-zero", ["--elements", "0"], "--elements = 0", ">= 1"),
+    spinup("spinup-rate-zero", ["--rate", "0"], "--rate", "'0'", "positive number of rad/s"),
+    spinup("spinup-rate-nan", ["--rate", "nan"], "--rate", "'nan'", "positive"),
+    spinup("spinup-rate-word", ["--rate", "six"], "--rate", "'six'", "positive"),
     spinup("spinup-elements-negative", ["--elements", "-3"], "--elements = -3"),
     spinup("spinup-elements-word", ["--elements", "ten"], "--elements", "'ten'"),
     spinup(

@@ -220,9 +220,13 @@ def test_spin_up_stiffened_follows_the_reference_and_linear_diverges():
     ref = spinup.ancf_response(8.0, elements=6, every=4000)
     stiff = spinup.model_response(spinup.hub_beam(n_modes=4), ref.t)
     lin = spinup.model_response(spinup.hub_beam(n_modes=4, stiffening=False), ref.t)
+    first = spinup.model_response(spinup.hub_beam(n_modes=4), ref.t, first_order=True)
     peak = np.abs(ref.tip_deflection).max()
     assert 0.4 < peak < 0.8  # the beam bends back by about half a metre
-    assert np.abs(stiff.tip_deflection - ref.tip_deflection).max() < 1e-2 * peak
+    worst = np.abs(stiff.tip_deflection - ref.tip_deflection).max()
+    assert worst < 1e-2 * peak
+    # without the inertia terms of third and fourth order it is closer still (docs/spinup.md)
+    assert np.abs(first.tip_deflection - ref.tip_deflection).max() < 0.5 * worst
     # the reference also stretches (EA is finite: 1.6e-4 m at 8 s), the model does not
     assert np.abs(stiff.tip_axial - ref.tip_axial).max() < 3e-2 * np.abs(ref.tip_axial).max()
     assert abs(lin.tip_deflection[-1]) > 2.5 * abs(ref.tip_deflection[-1])
@@ -235,6 +239,26 @@ def test_spin_up_bad_input_is_named():
         spinup.model_response(spinup.hub_beam(n_modes=1), [1.0, 0.5])
     with pytest.raises(ParameterError, match="expected a hub and one link"):
         spinup.model_response(Description.dissertation(n_modes=1), [0.0, 0.1])
+    with pytest.raises(ParameterError, match="first_order = True needs the stiffening"):
+        spinup.model_response(
+            spinup.hub_beam(n_modes=1, stiffening=False), [0, 1], first_order=True
+        )
+
+
+def test_the_link_layout_is_the_kernels_own(pair):
+    """`shortening.link_layout` finds the arguments the generated epilogues pass."""
+    import inspect
+    import re
+
+    from spacerobot.model import shortening
+
+    stiff, lin = pair
+    source = inspect.getsource(stiff.model.kernels.mass_matrix.py_func)
+    calls = re.findall(r"add_mass_matrix\(q, p, M, ([\d, ]+)\)", source)
+    assert len(calls) == sum(link.flexible for link in stiff.chain.links) > 0
+    expected = [tuple(int(x) for x in c.split(",")) for c in calls]
+    assert shortening.link_layout(stiff.chain, stiff.model.kernels.constants) == expected
+    assert shortening.link_layout(lin.chain, lin.model.kernels.constants) == []
 
 
 def test_description_helpers_keep_the_option():

@@ -3,6 +3,7 @@ table printed, the table and the figure written (``spacerobot.studies.spinup``).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 from spacerobot.cli.common import (
@@ -12,6 +13,7 @@ from spacerobot.cli.common import (
     count,
     limits_of,
     output_folder,
+    positive_number,
     run_reporting_errors,
 )
 
@@ -31,6 +33,12 @@ def main(argv=None):
     )
     ap.add_argument("--modes", type=count, default=5, help="N of the beam (default 5)")
     ap.add_argument("--elements", type=count, default=10, help="reference elements (default 10)")
+    ap.add_argument(
+        "--rate",
+        type=positive_number("rad/s"),
+        default=None,
+        help="the hub's final rate W [rad/s] (default the case's 6, reached in 15 s)",
+    )
     ap.add_argument(
         "--convergence",
         action="store_true",
@@ -61,11 +69,17 @@ def _main(args):
         "spin-up", [spinup.hub_beam(n_modes=N, stiffening=s) for N in modes for s in (True, False)]
     )
     start = time.perf_counter()
-    study = spinup.spinup_study(n_modes=args.modes, elements=args.elements)
+    case = spinup.KANE_RYAN_BANERJEE
+    if args.rate is not None:
+        case = dataclasses.replace(case, rate=args.rate)
+    study = spinup.spinup_study(n_modes=args.modes, elements=args.elements, case=case)
     worst, peak = study.max_difference()
+    first, _ = study.max_difference("first_order")
     text = (
-        f"{study.table()}\n\nmax |stiffened - reference| = {worst:.2e} m "
-        f"(max |reference| = {peak:.4f} m), N = {args.modes}, {args.elements} elements\n"
+        f"{study.table()}\n\nmax |stiffened - reference| = {worst:.2e} m, "
+        f"max |first order - reference| = {first:.2e} m "
+        f"(max |reference| = {peak:.4f} m), W = {case.rate:g} rad/s, N = {args.modes}, "
+        f"{args.elements} elements\n"
     )
     if args.convergence:
         change, rows = spinup.convergence_rows()

@@ -39,6 +39,7 @@ from numpy.polynomial.legendre import leggauss
 
 from spacerobot.cache import njit
 from spacerobot.errors import ParameterError, SolverError
+from spacerobot.model import shortening
 from spacerobot.model.description import Base, Description, LinkBody
 
 __all__ = [
@@ -138,7 +139,8 @@ def _check_times(t):
     return t
 
 
-def model_response(description, t, case: SpinUp = KANE_RYAN_BANERJEE, rtol=1e-9):
+def model_response(description, t, case: SpinUp = KANE_RYAN_BANERJEE, rtol=1e-9,
+                   first_order=False):  # fmt: skip
     """The assumed-modes model's tip with the hub's motion prescribed.
 
     Parameters
@@ -147,6 +149,10 @@ def model_response(description, t, case: SpinUp = KANE_RYAN_BANERJEE, rtol=1e-9)
         `hub_beam` (with or without the stiffening).
     t : (k,) array_like
         Output times from 0 [s].
+    first_order : bool
+        With the stiffening, leave out the foreshortening's inertia terms of third and
+        fourth order in xi (those of the integrals P and Q, ``spacerobot.model.shortening``):
+        the consistent first-order model, whose energy is of second order in xi.
 
     Returns
     -------
@@ -167,6 +173,12 @@ def model_response(description, t, case: SpinUp = KANE_RYAN_BANERJEE, rtol=1e-9)
         )
     K = robot.model.K[nr:, nr:]
     q, qd, qdd_r = np.zeros(n), np.zeros(n), np.zeros(nr)
+    higher = shortening.link_layout(robot.chain, robot.model.kernels.constants)
+    if first_order and not higher:
+        raise ParameterError(
+            f"robot {description.name!r}: first_order = True needs the stiffening "
+            "(a linear model has no terms of higher order to leave out)"
+        )
 
     def rates(time, state):
         th, thd, thdd = case.hub(time)
@@ -177,6 +189,14 @@ def model_response(description, t, case: SpinUp = KANE_RYAN_BANERJEE, rtol=1e-9)
         q[nr:], qd[nr:] = xi, xid
         M = robot.mass_matrix(q)
         h = robot.velocity_term(q, qd)
+        if first_order:
+            M, h = M.copy(), h.copy()
+            X, x = np.zeros_like(M), np.zeros_like(h)
+            for args in higher:
+                shortening.add_mass_matrix(q, robot.model.p, X, *args)
+                shortening.add_velocity_term(q, qd, robot.model.p, x, *args)
+            M -= X
+            h -= x
         rhs = -(M[nr:, :nr] @ qdd_r + h[nr:] + K @ xi)
         return np.concatenate([xid, np.linalg.solve(M[nr:, nr:], rhs)])
 
@@ -192,6 +212,7 @@ def model_response(description, t, case: SpinUp = KANE_RYAN_BANERJEE, rtol=1e-9)
     else:
         axial = np.zeros(xi.shape[1])
     label = "assumed modes, " + ("stiffened" if description.stiffening else "linear")
+    label += ", first order" if first_order else ""
     return Response(sol.t, arm.tip @ xi, axial, f"{label} (N = {robot.modes[0]})")
 
 
@@ -404,15 +425,20 @@ class SpinUpStudy:
     Attributes
     ----------
     reference, stiffened, linear : Response
+    first_order : Response
+        The stiffened model without its inertia terms of third and fourth order in xi
+        (`model_response`, ``first_order=True``).
     """
 
     reference: Response
     stiffened: Response
     linear: Response
+    first_order: Response
 
-    def max_difference(self):
-        """max |stiffened - reference| of the tip deflection [m], and max |reference|."""
-        d = np.abs(self.stiffened.tip_deflection - self.reference.tip_deflection)
+    def max_difference(self, model="stiffened"):
+        """max |`model` - reference| of the tip deflection [m] (`model` one of the
+        attributes), and max |reference|."""
+        d = np.abs(getattr(self, model).tip_deflection - self.reference.tip_deflection)
         return float(d.max()), float(np.abs(self.reference.tip_deflection).max())
 
     def table(self):
@@ -420,9 +446,9 @@ class SpinUpStudy:
         motion (the reference's foreshortening and stretch, the model's foreshortening)."""
         t = self.reference.t
         rows = [
-            "| t [s] | reference [m] | stiffened [m] | linear [m] | reference axial [m] "
-            "| stiffened axial [m] |",
-            "|---|---|---|---|---|---|",
+            "| t [s] | reference [m] | stiffened [m] | first order [m] | linear [m] "
+            "| reference axial [m] | stiffened axial [m] |",
+            "|---|---|---|---|---|---|---|",
         ]
         for time in TABLE_TIMES:
             k = int(np.argmin(np.abs(t - time)))
@@ -430,7 +456,8 @@ class SpinUpStudy:
                 continue
             rows.append(
                 f"| {time:g} | {self.reference.tip_deflection[k]:.4f} | "
-                f"{self.stiffened.tip_deflection[k]:.4f} | {self.linear.tip_deflection[k]:.4g} | "
+                f"{self.stiffened.tip_deflection[k]:.4f} | "
+                f"{self.first_order.tip_deflection[k]:.4f} | {self.linear.tip_deflection[k]:.4g} | "
                 f"{self.reference.tip_axial[k]:.2e} | {self.stiffened.tip_axial[k]:.2e} |"
             )
         return "\n".join(rows)
@@ -470,12 +497,13 @@ def check_study(n_modes=5, elements=10, duration=20.0, limits=None, names=("n_mo
 
 
 def spinup_study(duration=20.0, n_modes=5, elements=10, case: SpinUp = KANE_RYAN_BANERJEE):
-    """Run the reference and both models (module docstring), sampled every 0.1 s."""
+    """Run the reference and the three models (`SpinUpStudy`), sampled every 0.1 s."""
     reference = ancf_response(duration, case, elements=elements, dt=REFERENCE_STEP, every=4000)
     t = reference.t
     stiffened = model_response(hub_beam(case, n_modes, stiffening=True), t, case)
     linear = model_response(hub_beam(case, n_modes, stiffening=False), t, case)
-    return SpinUpStudy(reference, stiffened, linear)
+    first = model_response(hub_beam(case, n_modes), t, case, first_order=True)
+    return SpinUpStudy(reference, stiffened, linear, first)
 
 
 #: N of the model in `convergence_rows`.
