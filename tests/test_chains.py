@@ -4,10 +4,12 @@ description does not fit a tool."""
 
 import json
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+import spacerobot
 from spacerobot.cli.sim import main
 from spacerobot.control import Law, station_keeping, station_keeping_gains
 from spacerobot.errors import ScenarioError
@@ -102,6 +104,24 @@ def test_scenario_with_a_description_round_trips(tmp_path):
     assert sc.to_dict()["robot"] == {"description": "one-flexible-arm", "n_modes": 4}
     again = Scenario.from_dict(tomllib.loads(sc.to_toml()))
     assert again == sc and again.robot.modes() == (4,)
+
+
+def test_set_robot_description_replaces_the_preset(tmp_path):
+    """``--set robot.description=...`` on a scenario of the preset robot: that robot, its
+    own modes, the stiffening kept (the preset's values were refused before)."""
+    sc = load_scenario("unknown-case2").override("robot.stiffening", True)
+    other = sc.override("robot.description", "heavy-payload")
+    assert other.robot == load_planar("heavy-payload").with_stiffening()
+    robot = tmp_path / "orthonormal.toml"
+    shipped = Path(spacerobot.__file__).parent / "robots" / "dissertation.toml"
+    robot.write_text(
+        shipped.read_text().replace('shapes = "quasi-comparison"', 'shapes = "orthonormal"')
+    )
+    mine = load_scenario("unknown-case2").override("robot.description", str(robot))
+    assert {lk.shapes for lk in mine.robot.links if lk.flexible} == {"orthonormal"}
+    assert not mine.robot.stiffening and mine.robot.modes() == (5, 5)
+    with pytest.raises(ScenarioError, match="robot.m1 = 10.0: with robot.description"):
+        mine.override("robot.m1", 10.0)
 
 
 def test_a_description_file_relative_to_the_scenario(tmp_path):

@@ -827,13 +827,18 @@ class Document:
     def override(self, key, value, source="--set"):
         """A copy with one dotted key ('tracking.beta', 'robot.m1', 'name') set to value.
 
-        Errors begin with `source`, where the change came from (an option, a
-        sweep's axis).
+        ``robot.description`` replaces the robot (the description's own modes; the
+        stiffening kept). Errors begin with `source`, where the change came from (an
+        option, a sweep's axis).
         """
         section, _, name = key.partition(".")
         doc = self.to_dict()
         if not name and section in ("name", "description"):
             doc[section] = value
+        elif key == "robot.description":
+            # another robot: the preset's values do not carry over, its stiffening does
+            kept = {k: v for k, v in doc["robot"].items() if k == "stiffening"}
+            doc["robot"] = {"description": value, **kept}
         elif name and isinstance(doc.get(section), dict):
             doc[section][name] = value
         else:
