@@ -5,7 +5,8 @@ modes per arm and the stiffening on (docs/model.md §11), the seconds of its fir
 ``Robot`` (the derivation into the cache) and of the first calls of ``mass_matrix``,
 ``velocity_term`` and ``coriolis_matrix`` (the Numba compilation), each run in a fresh
 subprocess with its own empty cache folder, and then the compiled kernels' time per call
-from Python (the best of 7 rounds at a random state). Part of ``make bench`` at N = 5.
+from Python (the best of 9 interleaved rounds at a random state). Part of ``make bench``
+at N = 5.
 """
 
 from __future__ import annotations
@@ -33,18 +34,19 @@ rng = np.random.default_rng(0)
 q, qd = 0.1 * rng.standard_normal(robot.n), 0.1 * rng.standard_normal(robot.n)
 k, p = robot.model.kernels, robot.model.p
 M, h = np.zeros((robot.n, robot.n)), np.zeros(robot.n)
-def per_call(f, *args, calls=20000):
-    best = 1e9
-    for _ in range(7):
-        t = time.perf_counter()
-        for _ in range(calls):
-            f(*args)
-        best = min(best, (time.perf_counter() - t) / calls * 1e6)
-    return best
+calls = {{
+    "mass_matrix_us": (k.mass_matrix, (q, p, M)),
+    "velocity_term_us": (k.velocity_term, (q, qd, p, h)),
+    "coriolis_matrix_us": (k.coriolis_matrix, (q, qd, p, M)),
+}}
 out = {{"derive_s": derived, "compile_s": compiled}}
-out["mass_matrix_us"] = per_call(k.mass_matrix, q, p, M)
-out["velocity_term_us"] = per_call(k.velocity_term, q, qd, p, h)
-out["coriolis_matrix_us"] = per_call(k.coriolis_matrix, q, qd, p, M)
+for _ in range(9):  # the rounds interleaved, so that a slow spell of the machine hits all
+    for key, (f, args) in calls.items():
+        t = time.perf_counter()
+        for _ in range(20000):
+            f(*args)
+        us = (time.perf_counter() - t) / 20000 * 1e6
+        out[key] = min(out.get(key, us), us)
 print(json.dumps(out))
 """
 

@@ -47,10 +47,10 @@ class Kernel:
     args : list of (name, list of Symbol)
         Input arrays and the symbol each entry stands for.
     outputs : list of Output
-    epilogue : list of str
-        Statements run after the outputs are written (calls of the hand-written
-        ``spacerobot.model.shortening`` functions that add to them), and imported from it:
-        ``(import names, statements)``.
+    epilogue : (tuple of str, tuple of str)
+        ``(import names, statements)``: statements run after the outputs are written
+        (calls of the hand-written ``spacerobot.model.shortening`` functions that add to
+        them, the names imported from it; ``np.`` imports numpy).
     """
 
     name: str
@@ -173,8 +173,6 @@ def emit_kernel(kernel: Kernel, max_ops: int = MAX_OPS):
     body, ops = _body(kernel, items)
     kernel.ops = ops
     epilogue = [f"    {line}" for line in kernel.epilogue[1]]
-    if epilogue:
-        epilogue.insert(0, "    # terms added by loops over their integrals")
     if ops <= max_ops:
         return (
             "\n".join(
@@ -231,6 +229,8 @@ def emit_module(title, banner, kernels, max_ops: int = MAX_OPS):
         "from numba import njit",
         "",
     ]
+    if any("np." in line for k in kernels for line in k.epilogue[1]):
+        head.insert(head.index("from numba import njit"), "import numpy as np")
     if imports:
         head += [f"from spacerobot.model.shortening import {', '.join(imports)}", ""]
     head += [

@@ -89,7 +89,30 @@ class SymbolicModel:
             ]
             th, at = 2 + i, s.slices[i].start
             calls.append(f"{function}({args}, {th}, {at}, {n}, {p_at}, {q_at})")
-        return ((function,), tuple(calls))
+        return ((function,), ("# terms added by loops over their integrals", *calls))
+
+    def _velocity_term(self):
+        """h = C qd: written out, or with the stiffening as the product of the Coriolis
+        matrix and qd (its h costs as much as C to derive, compile and evaluate, so one
+        of the two is derived)."""
+        doc = "Velocity term h(q, qd) = C(q, qd) qd of Eq. (2.19)."
+        args = self._args("q", "qd", "p")
+        if not self.s.chain.stiffening:
+            return Kernel("velocity_term", doc, args, [Output("h", self.lagrange.velocity_term)])
+        n = self.s.n
+        product = (
+            "# h = C qd",
+            f"C = np.empty(({n}, {n}))",
+            "coriolis_matrix(q, qd, p, C)",
+            "add_product(C, qd, h)",
+        )
+        return Kernel(
+            "velocity_term",
+            doc[:-1] + ", by the Coriolis matrix.",
+            args,
+            [Output("h", sp.zeros(n, 1))],
+            (("add_product",), product),
+        )
 
     def dynamics(self):
         lag = self.lagrange
@@ -101,13 +124,7 @@ class SymbolicModel:
                 [Output("M", lag.mass_matrix, symmetric=True)],
                 self._shortening("add_mass_matrix", "q, p, M"),
             ),
-            Kernel(
-                "velocity_term",
-                "Velocity term h(q, qd) = C(q, qd) qd of Eq. (2.19).",
-                self._args("q", "qd", "p"),
-                [Output("h", lag.velocity_term)],
-                self._shortening("add_velocity_term", "q, qd, p, h"),
-            ),
+            self._velocity_term(),
             Kernel(
                 "coriolis_matrix",
                 "C(q, qd) of Eq. (2.19) in Christoffel form (Mdot - 2C skew).",

@@ -692,8 +692,8 @@ def _run_sim(sim, argv, capsys):
 
 
 def test_a_first_use_that_derives_says_so_with_an_estimate(capsys, monkeypatch):
-    """The stiffening command's chains: about a minute for F5-F5-R-GS, 5 min for F8-F8-R-GS
-    (measured 69 s and 317 s on the project's machine, docs/model.md §11)."""
+    """The stiffening command's chains: about a minute for F5-F5-R-GS, 4 min for F8-F8-R-GS
+    (measured 72 s and 238 s on the project's machine, docs/model.md §11)."""
     from spacerobot.model import build
     from spacerobot.model.description import Description
 

@@ -43,9 +43,9 @@ __all__ = [
 #: Seconds of a derivation on the project's 2-core machine: ``a n^p`` for a chain of n
 #: coordinates, (a, p) without and with the stiffening. Fitted to the builds measured
 #: there (docs/performance.md, docs/model.md §11): F5 1.4 s, R-F3-F4-R 13 s, F5-F5-R 20 s;
-#: F5-GS 3.4 s, F3-F3-R-GS 24 s, F5-F5-R-GS 69 s, F8-F8-R-GS 317 s. An estimate, meant to
+#: F5-GS 3.4 s, F3-F3-R-GS 24 s, F5-F5-R-GS 72 s, F8-F8-R-GS 238 s. An estimate, meant to
 #: tell seconds from minutes from a quarter of an hour.
-_DERIVATION_COST = {False: (3.05e-4, 4.0), True: (2.62e-4, 4.5)}
+_DERIVATION_COST = {False: (3.05e-4, 4.0), True: (2.2e-3, 3.75)}
 
 #: Seconds between the lines a derivation logs while it runs.
 HEARTBEAT = 15.0

@@ -13,8 +13,10 @@ with ``P_k[i, j] = int rho H_ij phi_k dx`` and ``Q_ijkl = int rho H_ij H_kl dx``
 from the modal quadrature, in the constant vector p) and ``thd`` the link's absolute
 angle rate. Written out by SymPy these terms hold most of a stiffened chain's operations
 (N^4 products of the four-index Q), so the derivation leaves them out of the symbolic
-energy and the generated ``mass_matrix``, ``velocity_term`` and ``coriolis_matrix`` add
-them by the functions here, as loops over P and Q.
+energy and the generated ``mass_matrix`` and ``coriolis_matrix`` add them by the
+functions here, as loops over P and Q; a stiffened chain's ``velocity_term`` is ``C qd``
+(`add_product`), its h written out being as costly as C. (`add_velocity_term` gives the
+loops' part of h alone.)
 
 The three terms are ``1/2 r_d^T M_x(xi) r_d`` over the link's local coordinates
 ``r = [th_i, xi_i]``, with ``M_x`` depending on xi only::
@@ -37,12 +39,25 @@ from spacerobot.cache import njit
 
 __all__ = [
     "link_layout",
+    "add_product",
     "add_mass_matrix",
     "add_velocity_term",
     "add_coriolis_matrix",
     "inertia_matrix",
     "inertia_derivatives",
 ]
+
+
+@njit(cache=True)
+def add_product(C, qd, h):
+    """``h += C qd``: a stiffened chain's velocity term from its Coriolis matrix, Eq. (2.19)
+    (``derive.generate``: its h written out costs as much as C)."""
+    n = qd.shape[0]
+    for a in range(n):
+        s = 0.0
+        for b in range(n):
+            s += C[a, b] * qd[b]
+        h[a] += s
 
 
 def link_layout(chain, constants):
