@@ -1,11 +1,12 @@
 """The spatial Chapter 4 loop (``spacerobot.control.pose``): one sample and its parts.
 
 Part of ``python -m benchmarks.bench``; ``python -m benchmarks.spatial_control`` runs it
-alone. For the spatial dissertation robot and ``seven-joint-booms``, at a state of a
-tracking run, each part of a sample is called in a compiled loop (no Python in between) and
-timed per call:
+alone. For the spatial dissertation robot (T = 1 ms, 4 RK4 steps a sample) and
+``seven-joint-booms`` (its shipped ``dock-seven-joint-booms``: T = 0.25 ms, 1 step), at a
+state of a tracking run, each part of a sample is called in a compiled loop (no Python in
+between) and timed per call:
 
-- ``plant``: the plant over one sample (4 RK4 steps of the recursion);
+- ``plant``: the plant over one sample (the RK4 steps of the recursion);
 - ``measurement``: the forward dynamics under the held input (the measured accelerations);
 - ``tracking``: the frames, the pose error (``attitude.pose_error``) and the modified law;
 - ``partitions``: M and h at the rigid motion and the 4 m differences of the inverse
@@ -40,16 +41,16 @@ PARTS = (
 
 
 @njit(cache=True)
-def _repeat(part, n, c, w, A, W, x, u, dt):
-    """`part` (an index into PARTS) n times at state x under input u."""
+def _repeat(part, n, c, w, A, W, x, u, dt, substeps):
+    """`part` (an index into PARTS) n times at state x under input u (period dt)."""
     nq = w.q.shape[0]
     nr = w.tr.M_r.shape[0]
     xs = x.copy()
     for _ in range(n):
         if part == 0:
             xs[:] = x
-            for _ in range(4):
-                _dyn.rk4_step(xs, u, dt / 4, A, W)
+            for _ in range(substeps):
+                _dyn.rk4_step(xs, u, dt / substeps, A, W)
         elif part == 1:
             _dyn.forward(x[:nq], x[nq:], u, A, W, w.vdot)
         elif part == 2:
@@ -82,11 +83,19 @@ def _repeat(part, n, c, w, A, W, x, u, dt):
 
 
 def _scenario(name):
-    """A tracking run of `name`: the robot, its controller and its start."""
+    """A tracking run of `name`: the robot, a function that builds its controller, its
+    start (q0, v0) and its period and RK4 steps per sample. ``seven-joint-booms`` is the shipped
+    ``dock-seven-joint-booms`` (T = 0.25 ms: at 1 ms its loop diverges, the file says why)."""
     from spacerobot import Robot
     from spacerobot.control.pose import PoseController, PoseSettings, SpatialTarget
     from spacerobot.model.spatial.embedding import PlanarEmbedding
+    from spacerobot.simulation.spatial_scenario import load_spatial_scenario
 
+    if name == "seven-joint-booms":
+        sc = load_spatial_scenario("dock-seven-joint-booms")
+        robot, _, q0, v0 = sc.setup()
+        s = sc.simulation
+        return robot, lambda: sc.setup(robot)[1], q0, v0, s.period, s.substeps
     robot = Robot(description=name)
     if name == "spatial-dissertation":
         embed = PlanarEmbedding(Robot(3).description, robot.description)
@@ -111,7 +120,7 @@ def _scenario(name):
             prescribed=("vx", "vy", "vz", "wx", "wy", "wz", "th1d"), beta=2.0, t_s=10.0,
             delta=(0.5,) * 6,
         )  # fmt: skip
-    return robot, PoseController(robot, settings, target), q0
+    return robot, lambda: PoseController(robot, settings, target), q0, None, 1e-3, 4
 
 
 def _time(call, target=0.3):
@@ -132,10 +141,13 @@ def bench_spatial_control(quick=False):
 
     out = {}
     for name in ("spatial-dissertation", "seven-joint-booms"):
-        robot, ctl, q0 = _scenario(name)
+        robot, controller, q0, v0, dt, substeps = _scenario(name)
         duration = 0.05 if quick else 0.3
+        # one sample of a controller of its own first: compiling stays out of the wall time
+        simulate(robot, controller(), dt, q0=q0, v0=v0, dt=dt, substeps=substeps)
+        ctl = controller()
         t0 = time.perf_counter()
-        run = simulate(robot, ctl, duration, q0=q0, substeps=4, chunk=10_000)
+        run = simulate(robot, ctl, duration, q0=q0, v0=v0, dt=dt, substeps=substeps, chunk=10_000)
         wall = time.perf_counter() - t0
         k = len(run.u)
         i = k - 1 if run.success else min(k - 1, 2)  # a diverging run: near its start
@@ -147,7 +159,7 @@ def bench_spatial_control(quick=False):
         _pose.control(c, w, A, W, 0.3, x, u, k == 0, w.tp[: robot.nu])
         w.X_older[:, :] = w.X
         row = {
-            part: 1e6 * _time(lambda n, i=i: _repeat(i, n, c, w, A, W, x, u, 1e-3))  # noqa: B023
+            part: 1e6 * _time(lambda n, i=i: _repeat(i, n, c, w, A, W, x, u, dt, substeps))  # noqa: B023
             for i, part in enumerate(PARTS)
         }  # fmt: skip
         row["sample_us"] = 1e6 * wall / max(k, 1)
