@@ -23,6 +23,7 @@ import sympy as sp
 
 from spacerobot.model.chain import Chain
 from spacerobot.model.derivation import derivation_hash
+from spacerobot.model.shortening import link_layout
 
 from . import kinematics as kin
 from .emit import Kernel, Output, emit_module
@@ -78,16 +79,16 @@ class SymbolicModel:
         s = self.s
         if not s.chain.stiffening:
             return ((), ())
+        names = [x.name for x in self.p]
         calls = []
-        for i, arm in s.arms.items():
-            n = len(s.xi[i])
-            p_at = self.p.index(arm.shortening_deflection[0][0, 0])
-            q_at = self.p.index(arm.shortening_square[0, 0])
+        for i, (th, at, n, p_at, q_at) in zip(s.arms, link_layout(s.chain, names)):
             # the layout spacerobot.model.shortening reads: P_k upper triangles, then Q's
+            P = s.arms[i].shortening_deflection
             assert self.p[p_at : p_at + n * n * (n + 1) // 2] == [
-                P[k, j] for P in arm.shortening_deflection for k in range(n) for j in range(k, n)
+                Pk[k, j] for Pk in P for k in range(n) for j in range(k, n)
             ]
-            th, at = 2 + i, s.slices[i].start
+            assert self.p[q_at] == s.arms[i].shortening_square[0, 0]
+            assert at == s.slices[i].start
             calls.append(f"{function}({args}, {th}, {at}, {n}, {p_at}, {q_at})")
         return ((function,), ("# terms added by loops over their integrals", *calls))
 
