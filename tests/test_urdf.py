@@ -11,6 +11,9 @@ docs/spatial.md, "A robot from its URDF").
    limit is Pinocchio's UR5 with the forearm's inertia the uniform beam's.
 4. Bad input (a prismatic joint, a branch, an overlay naming no link of the URDF, a beam
    whose tip is not the next joint) is refused, naming the joint or link.
+5. The shipped seven-joint-booms is the public SSRMS URDF it cites, number for number and frame
+   for frame, but for the changes its file names (downloaded at the cited commit, or read from
+   SPACEROBOT_SSRMS_URDF; skipped when neither works).
 """
 
 import importlib.metadata
@@ -264,3 +267,92 @@ def test_bad_overlay_is_refused_naming_the_link(tmp_path, table, names):
         load_spatial(overlay)
     message = str(exc.value)
     assert str(overlay) in message and all(n in message for n in names), message
+
+
+# ------------------------------------------------------------------ 5. seven-joint-booms
+
+
+#: The public SSRMS URDF that seven-joint-booms transcribes (its file's [NH94]), pinned to the
+#: commit the file cites. It is GPL-3.0, so the project does not ship it: the test reads it from
+#: SPACEROBOT_SSRMS_URDF or downloads it, and skips if neither works.
+SSRMS_URL = (
+    "https://raw.githubusercontent.com/vyas-shubham/TraceableRobotModels/"
+    "ce00555646cd2e8c600c2c1e0298029b5bc14c37/SSRMS_Canadarm2/SSRMS_Canadarm2.urdf"
+)
+SSRMS_SHA256 = "1d8b1f95b0d1275283576dfffd9baf90f4a8061a7d63c2c88cc5b149acd51453"
+#: The URDF's bodies behind the description's links, in order (B1 is lumped into the base).
+SSRMS_BODIES = ["B2", "B3", "B4", "B5", "B6", "B7", "B8"]
+
+
+@pytest.fixture(scope="module")
+def ssrms_urdf(tmp_path_factory):
+    import hashlib
+    import os
+    import urllib.request
+
+    given = os.environ.get("SPACEROBOT_SSRMS_URDF")
+    if given:
+        text = Path(given).read_bytes()
+    else:
+        try:
+            with urllib.request.urlopen(SSRMS_URL, timeout=20) as response:
+                text = response.read()
+        except OSError as exc:
+            pytest.skip(f"the SSRMS URDF is not reachable ({exc}); set SPACEROBOT_SSRMS_URDF")
+    assert hashlib.sha256(text).hexdigest() == SSRMS_SHA256, "not the URDF of the pinned commit"
+    path = tmp_path_factory.mktemp("ssrms") / "SSRMS_Canadarm2.urdf"
+    path.write_bytes(text)
+    return path
+
+
+def test_seven_joint_booms_transcribes_the_public_ssrms_urdf(ssrms_urdf):
+    """The shipped description's numbers are the URDF's, but for what its file says it changes:
+    B1 lumped into an estimated 6 t base, the 0.475 m elbow offset dropped, the booms uniform
+    beams (their mass and axial moment kept)."""
+    import yourdfpy
+
+    urdf = yourdfpy.URDF.load(ssrms_urdf, load_meshes=False, load_collision_meshes=False)
+    d = load_spatial("seven-joint-booms")
+    links = urdf.link_map
+    for lk, body in zip(d.links, SSRMS_BODIES, strict=True):
+        inertial = links[body].inertial
+        assert lk.mass == inertial.mass, body
+        I = inertial.inertia  # noqa: E741
+        if lk.flexible:  # a boom: uniform, its axial moment per metre the section's rho I_p
+            assert abs(lk.torsion.inertia - I[0, 0] / lk.length) < 5e-4, body
+            continue
+        assert np.array_equal(lk.centre, inertial.origin[:3, 3]), body
+        assert np.array_equal(lk.inertia, I), body
+    # the base: an estimated 6000 kg, 3 m cube with B1 on its +x face (the file's comment)
+    b1 = links["B1"].inertial
+    m = 6000.0 + b1.mass
+    c = b1.mass * 1.5 / m
+    cube = 6000.0 * 9.0 / 6.0
+    inertia = [cube + b1.inertia[0, 0]] + [
+        cube + 6000.0 * c**2 + b1.inertia[k, k] + b1.mass * (1.5 - c) ** 2 for k in (1, 2)
+    ]
+    assert d.base.mass == m and abs(d.base.centre[0] - c) < 1e-5
+    assert np.abs(np.diag(d.base.inertia) - inertia).max() < 5e-3
+    assert not np.any(d.base.inertia - np.diag(np.diag(d.base.inertia)))
+    joint1 = urdf.joint_map["Shoulder_Roll"].origin[:3, 3]
+    assert np.abs(np.array(d.links[0].joint.position) - [1.5, 0, 0] - joint1).max() < 1e-12
+    # the geometry, with the elbow offset dropped as the file says: every joint frame and the
+    # end effector relative to the shoulder roll joint, at random angles, to rounding
+    text = ssrms_urdf.read_text()
+    assert text.count('xyz="7.11 -0.475 0"') == 1
+    no_offset = ssrms_urdf.with_name("no_elbow_offset.urdf")
+    no_offset.write_text(text.replace('xyz="7.11 -0.475 0"', 'xyz="7.11 0 0"'))
+    urdf = yourdfpy.URDF.load(no_offset, load_meshes=False, load_collision_meshes=False)
+    robot = Robot(description=d)
+    frames = [*SSRMS_BODIES, "link_ee"]
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        angles = rng.uniform(-np.pi, np.pi, 7)
+        urdf.update_cfg(angles)
+        q = np.zeros(robot.nq)
+        q[3] = 1.0
+        q[7:14] = angles
+        T = robot.frames(q)
+        ours = np.linalg.inv(T[1]) @ T[1:]
+        theirs = np.array([urdf.get_transform(f, "B2") for f in frames])
+        assert np.abs(ours - theirs).max() < 1e-12
