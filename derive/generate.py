@@ -9,6 +9,11 @@ both call. Layout::
     generated/n{N}/kinematics.py output, Jacobians, Chapter 3 output
     generated/n{N}/perturbation.py   M0, C0, M1, C1, K1, d
     generated/n{N}/partition.py      M_r, C_r, M_e, C_e, K_e, M_re, M_er, C_re, K_re, C_er, d_e
+
+A chain built on first use (``spacerobot.model.build``) derives its `first_modules` at once
+and the others when one of their kernels is first used (``extend_chain``): a stiffened
+chain's perturbation split and partitions (a stiffened chain is mostly a simulated plant,
+which reads its dynamics alone).
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from pathlib import Path
 
 import sympy as sp
 
-from spacerobot.model.chain import Chain
+from spacerobot.model.chain import KERNEL_MODULES, Chain, first_modules
 from spacerobot.model.derivation import derivation_hash
 from spacerobot.model.shortening import link_layout
 
@@ -34,6 +39,7 @@ from .symbols import Symbols
 COMMAND = "make derive  (python -m derive --out generated)"
 ROBOT_COMMAND = "python -m derive --robot FILE --out DIR"
 DEFAULT_MODES = (1, 2, 3, 4, 5, 6, 7, 8)
+MODULES = KERNEL_MODULES
 
 
 class SymbolicModel:
@@ -268,20 +274,17 @@ class SymbolicModel:
             ),
         ]
 
-    def modules(self):
-        """{module name: (title, kernels)}."""
-        return {
-            "dynamics": ("Equations of motion, Eq. (2.19): M, C qd, C, K, G.", self.dynamics()),
-            "kinematics": (
-                "Outputs and Jacobians, Eqs. (3.40)-(3.42), (4.12)-(4.16).",
-                self.kinematics(),
-            ),
-            "perturbation": (
-                "Perturbation split, Eqs. (2.22)-(2.23), Appendix B.",
-                self.perturbation(),
-            ),
-            "partition": ("Direct partitioning, Eqs. (2.26)-(2.27), Appendix C.", self.partition()),
-        }
+    #: Each module's title.
+    TITLES = {
+        "dynamics": "Equations of motion, Eq. (2.19): M, C qd, C, K, G.",
+        "kinematics": "Outputs and Jacobians, Eqs. (3.40)-(3.42), (4.12)-(4.16).",
+        "perturbation": "Perturbation split, Eqs. (2.22)-(2.23), Appendix B.",
+        "partition": "Direct partitioning, Eqs. (2.26)-(2.27), Appendix C.",
+    }
+
+    def modules(self, names=MODULES):
+        """{module name: (title, kernels)} of the modules `names` (by default all)."""
+        return {name: (self.TITLES[name], getattr(self, name)()) for name in names}
 
 
 def source_hash():
@@ -310,7 +313,7 @@ def banner(chain):
     )
 
 
-def _package_init(model: SymbolicModel, kernels_by_module):
+def _package_init(model: SymbolicModel, kernels_by_module, later=()):
     s, chain = model.s, model.chain
     N = None if chain.stiffening else chain.dissertation_modes()
     title = f"N = {N} modes per arm" if N is not None else f"the chain {chain.key}"
@@ -340,6 +343,14 @@ def _package_init(model: SymbolicModel, kernels_by_module):
     for kernels in kernels_by_module.values():
         lines += [f"    {k.name!r}: {k.ops}," for k in kernels]
     lines += ["}", ""]
+    if later:
+        lines += [
+            "#: The kernels of the modules derived when first used (spacerobot.model.build).",
+            "LATER_KERNELS = {",
+            *(f"    {name!r}: {mod!r}," for mod, names in later.items() for name in names),
+            "}",
+            "",
+        ]
     return "\n".join(lines)
 
 
@@ -368,11 +379,17 @@ def _registry(modes):
     )
 
 
-def generate_chain(pkg, chain, log=print):
+def _log_module(log, pkg, mod, kernels):
+    log(f"  {pkg.name}/{mod}.py: " + ", ".join(f"{k.name} {k.ops} ops" for k in kernels))
+
+
+def generate_chain(pkg, chain, log=print, later=False):
     """Write the kernel package of one chain into the folder ``pkg``.
 
     The files are written into a temporary sibling folder that then replaces
     ``pkg``, so an interrupted derivation never leaves a half-written package.
+    With ``later``, only the chain's `first_modules` are derived; the package's
+    ``LATER_KERNELS`` names the kernels of the others, which `extend_chain` adds.
     """
     model = SymbolicModel(chain)
     pkg = Path(pkg)
@@ -380,18 +397,53 @@ def generate_chain(pkg, chain, log=print):
     tmp = Path(tempfile.mkdtemp(prefix=f".{pkg.name}-", dir=pkg.parent))
     try:
         by_module = {}
-        for mod, (title, kernels) in model.modules().items():
+        names = first_modules(model.chain) if later else MODULES
+        for mod, (title, kernels) in model.modules(names).items():
             text = emit_module(title, banner(model.chain), kernels)
             (tmp / f"{mod}.py").write_text(text)
             by_module[mod] = kernels
-            log(f"  {pkg.name}/{mod}.py: " + ", ".join(f"{k.name} {k.ops} ops" for k in kernels))
-        (tmp / "__init__.py").write_text(_package_init(model, by_module))
+            _log_module(log, pkg, mod, kernels)
+        deferred = {m: _KERNEL_NAMES[m] for m in MODULES if m not in names}
+        (tmp / "__init__.py").write_text(_package_init(model, by_module, deferred))
         if pkg.exists():
             shutil.rmtree(pkg)
         os.replace(tmp, pkg)
     finally:
         if tmp.exists():
             shutil.rmtree(tmp)
+    return model
+
+
+#: The kernels of the modules a first use may leave for later, as `SymbolicModel` names
+#: them (checked by tests).
+_KERNEL_NAMES = {
+    "perturbation": ("perturbation_mass", "perturbation_damping", "perturbation_stiffness",
+                     "disturbance"),
+    "partition": ("partition_rigid", "partition_coupling", "partition_elastic",
+                  "elastic_disturbance"),
+}  # fmt: skip
+
+
+def extend_chain(pkg, chain, modules, log=print):
+    """Derive the later `modules` of a package `generate_chain` wrote with ``later`` and
+    write them into ``pkg``, each a temporary file renamed into place (never half-written).
+    Derived together, they share most of the work (the Lagrange equations)."""
+    bad = [m for m in modules if m not in _KERNEL_NAMES]
+    if bad:
+        raise ValueError(f"modules {bad}: expected some of {tuple(_KERNEL_NAMES)}")
+    model = SymbolicModel(chain)
+    pkg = Path(pkg)
+    for module, (title, kernels) in model.modules(tuple(modules)).items():
+        text = emit_module(title, banner(model.chain), kernels)
+        fd, tmp = tempfile.mkstemp(prefix=f".{module}-", suffix=".py", dir=pkg)
+        try:
+            with os.fdopen(fd, "w") as f:
+                f.write(text)
+            os.replace(tmp, pkg / f"{module}.py")
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+        _log_module(log, pkg, module, kernels)
     return model
 
 

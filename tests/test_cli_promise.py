@@ -692,14 +692,15 @@ def _run_sim(sim, argv, capsys):
 
 
 def test_a_first_use_that_derives_says_so_with_an_estimate(capsys, monkeypatch):
-    """The stiffening command's chains: about a minute for F5-F5-R-GS, 4 min for F8-F8-R-GS
-    (measured 72 s and 238 s on the project's machine, docs/model.md §11)."""
+    """The stiffening command's chains: about 40 s for F5-F5-R-GS, 2 min for F8-F8-R-GS (a
+    first use derives 0.57 of the 72 s and 238 s measured on the project's machine,
+    docs/model.md §11)."""
     from spacerobot.model import build
     from spacerobot.model.description import Description
 
     stiff = [Description.dissertation(n_modes=N).with_stiffening() for N in (5, 8)]
     seconds = [build.derivation_seconds(d.chain) for d in stiff]
-    assert 34 < seconds[0] < 138 and 158 < seconds[1] < 634
+    assert 20 < seconds[0] < 80 and 90 < seconds[1] < 360
     monkeypatch.setattr(build, "needs_derivation", lambda chain: True)
     common.announce_derivations("stiffening", stiff)
     (line,) = capsys.readouterr().err.splitlines()
@@ -717,12 +718,17 @@ def test_the_warmup_estimate_includes_a_derivation(monkeypatch):
     stiff = Description.dissertation(n_modes=5).with_stiffening()
     parts = warmup.loop_parts(stiff)
     monkeypatch.setattr(build, "needs_derivation", lambda chain: chain.stiffening)
+    monkeypatch.setattr(build, "needs_later", lambda chain: chain.stiffening)
     monkeypatch.setattr(warmup, "pending", lambda parts: warmup._unique(parts))
     monkeypatch.setattr(warmup, "_run_here", lambda part, result, say: None)
     monkeypatch.setattr(warmup, "_record", lambda times: None)
-    assert warmup.derivations(parts) == {"F5-F5-R-GS": build.derivation_seconds(stiff.chain)}
+    # the controller's kernels: the first use and the partitions it leaves for later
+    both = build.derivation_seconds(stiff.chain) + build.derivation_seconds(stiff.chain, True)
+    assert warmup.derivations(parts) == {"F5-F5-R-GS": both}
+    plant = warmup.plant_parts(stiff, Description.dissertation(n_modes=5))
+    assert warmup.derivations(plant) == {"F5-F5-R-GS": build.derivation_seconds(stiff.chain)}
     seconds, _ = warmup.estimate(parts, 1)
-    assert seconds > build.derivation_seconds(stiff.chain) + warmup.ESTIMATES["loop"] / 2
+    assert seconds > both + warmup.ESTIMATES["loop"] / 2
     said = []
     warmup.ensure(parts, report=said.append, parallel=False)
     assert "(first use; deriving the chain F5-F5-R-GS first; about" in said[0], said

@@ -132,7 +132,8 @@ def test_kernels_are_built_on_first_use_into_the_cache(tmp_path, monkeypatch):
     folder = build.chain_folder(chain)
     assert folder.parent == tmp_path / "spacerobot" / "chains"
     assert folder.name.startswith("F1-R-")
-    assert (folder / "__init__.py").is_file()
+    assert (folder / "__init__.py").is_file() and (folder / "perturbation.py").is_file()
+    assert not hasattr(module, "LATER_KERNELS")  # without the stiffening: all at once
     assert module.CHAIN == "F1-R" and module.N_COORDINATES == 6
     assert len(lines) == 2 and "building the kernels of the chain F1-R" in lines[0]
     assert "built the kernels of the chain F1-R in" in lines[1]
@@ -144,6 +145,45 @@ def test_kernels_are_built_on_first_use_into_the_cache(tmp_path, monkeypatch):
     again = []
     build.chain_module(chain, log=again.append)
     assert again == []
+
+
+def test_later_modules_are_derived_when_first_used_as_a_whole_derivation_writes_them(
+    tmp_path, monkeypatch
+):
+    """A first use derives the dynamics and kinematics; the perturbation split and the
+    partitions are derived into the package when one of their kernels is first used, each
+    file the one a whole derivation writes (python -m derive --robot)."""
+    from derive.generate import _KERNEL_NAMES, MODULES, SymbolicModel, generate_chain
+    from spacerobot.model import kernels as typed
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    monkeypatch.setattr(build, "_LOADED", {})
+    chain = Chain((Link(1), Link(0)), stiffening=True)
+    lines = []
+    module = build.chain_module(chain, log=lines.append)
+    folder = build.chain_folder(chain)
+    assert sorted(p.name for p in folder.glob("*.py")) == [
+        "__init__.py", "dynamics.py", "kinematics.py"
+    ]  # fmt: skip
+    later = ("perturbation", "partition")  # the stiffening leaves the partitions for later
+    for mod in later:
+        kernels = [k.name for k in SymbolicModel(chain).modules((mod,))[mod][1]]
+        assert tuple(kernels) == _KERNEL_NAMES[mod]
+        f = build.later_kernel(chain, module, kernels[0], log=lines.append)
+        assert f.__name__ == kernels[0]
+        assert all((folder / f"{m}.py").is_file() for m in later)  # both, at the first use
+        assert build.later_kernel(chain, module, kernels[-1], log=lines.append) is not None
+    assert sum("building" in line for line in lines) == 2, lines  # the first use, then both
+    assert "building the perturbation and partition kernels of the chain F1-R-GS" in lines[2]
+    monkeypatch.setattr(typed, "_CACHE", {})  # the typed handles find them too
+    assert typed.load_chain(chain).partition_elastic.__name__ == "partition_elastic"
+    assert not list(folder.glob(".*"))  # no temporary file left
+    whole = tmp_path / "whole"
+    generate_chain(whole, chain, log=lambda *a: None)
+    for mod in MODULES:
+        assert (folder / f"{mod}.py").read_text() == (whole / f"{mod}.py").read_text(), mod
+    with pytest.raises(AttributeError, match="no 'nothing'"):
+        build.later_kernel(chain, module, "nothing")
 
 
 def test_the_shipped_kernels_are_not_rebuilt(tmp_path, monkeypatch):

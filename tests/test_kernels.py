@@ -45,7 +45,7 @@ def _random_values(model, robot, rng):
 def test_every_kernel_matches_its_expression(case):
     model, robot, kernels = case
     rng = np.random.default_rng(7)
-    module = robot.model.kernels.module
+    module = robot.model.kernels  # a chain's later modules are derived when first used
     states = [_random_values(model, robot, rng) for _ in range(3)]
     checked = 0
     for kernel in kernels:

@@ -14,6 +14,11 @@ derivation's sources and SymPy version that every generated banner records: a
 change of either builds again, a change of numbers does not. The build writes into a
 temporary folder that replaces the target when complete, under a file lock, so
 concurrent first uses build once and an interrupted build leaves nothing half-written.
+
+A stiffened chain's first use derives its equations of motion and kinematics alone
+(``spacerobot.model.chain.first_modules``); its perturbation split and partitions are
+derived into the same folder when one of their kernels is first used (:func:`later_kernel`),
+so that a stiffened chain used as a simulated plant never derives them.
 """
 
 from __future__ import annotations
@@ -28,14 +33,16 @@ from pathlib import Path
 
 from spacerobot.cache import cache_root
 from spacerobot.errors import ParameterError
-from spacerobot.model.chain import Chain
+from spacerobot.model.chain import KERNEL_MODULES, Chain, first_modules
 from spacerobot.model.derivation import derivation_hash
 
 __all__ = [
     "chain_module",
+    "later_kernel",
     "chain_folder",
     "derivation_hash",
     "needs_derivation",
+    "needs_later",
     "derivation_seconds",
     "HEARTBEAT",
 ]
@@ -46,6 +53,11 @@ __all__ = [
 #: F5-GS 3.4 s, F3-F3-R-GS 24 s, F5-F5-R-GS 72 s, F8-F8-R-GS 238 s. An estimate, meant to
 #: tell seconds from minutes from a quarter of an hour.
 _DERIVATION_COST = {False: (3.05e-4, 4.0), True: (2.2e-3, 3.75)}
+#: (first use, later modules): the shares of that whole derivation a first use and the
+#: later modules take, without and with the stiffening (``chain.first_modules``; F5-F5-R-GS:
+#: 26.2 s, then 33.3 s, against 46.2 s at once, docs/robots.md). Derived apart, the later
+#: modules repeat most of the work, so the two add to more than the whole.
+_SHARES = {False: (1.0, 0.0), True: (0.57, 0.72)}
 
 #: Seconds between the lines a derivation logs while it runs.
 HEARTBEAT = 15.0
@@ -103,33 +115,53 @@ def needs_derivation(chain: Chain) -> bool:
     return not (chain_folder(chain) / "__init__.py").is_file()
 
 
-def derivation_seconds(chain: Chain) -> float:
-    """The estimated seconds of deriving the kernels of `chain` (`_DERIVATION_COST`)."""
+def needs_later(chain: Chain) -> bool:
+    """Whether the first use of a later module of `chain` (a stiffened chain's partitions
+    or perturbation split) derives it: the chain's folder lacks them. Reads the file system
+    only."""
+    if _shipped_modes(chain) is not None:
+        return False
+    later = set(KERNEL_MODULES) - set(first_modules(chain))
+    return any(not (chain_folder(chain) / f"{m}.py").is_file() for m in later)
+
+
+def derivation_seconds(chain: Chain, later=False) -> float:
+    """The estimated seconds of deriving the kernels of `chain` on its first use, or with
+    `later` its later modules (`_DERIVATION_COST`, `_SHARES`)."""
     a, p = _DERIVATION_COST[bool(chain.stiffening)]
-    return a * chain.n**p
+    return a * chain.n**p * _SHARES[bool(chain.stiffening)][bool(later)]
 
 
 def _about(seconds):
     return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
 
 
-def _build(folder: Path, chain: Chain, log):
+def _derive():
+    """``derive.generate``, or a ParameterError saying what to install."""
     try:
-        from derive.generate import generate_chain
+        generate = importlib.import_module("derive.generate")
     except ImportError as exc:  # SymPy missing
         raise ParameterError(
-            f"building the kernels of the chain {chain.key} needs the derivation's "
-            f"dependencies ({exc}): expected SymPy installed (pip install 'spacerobot[derive]')"
+            f"building kernels needs the derivation's dependencies ({exc}): expected SymPy "
+            "installed (pip install 'spacerobot[derive]')"
         ) from None
+    return generate
 
+
+def _build(folder: Path, chain: Chain, log, later=()):
+    """Derive the chain's package into `folder` (its first modules), or the `later` modules
+    into the package, under the folder's lock, logging while it runs."""
+    generate = _derive()
     folder.parent.mkdir(parents=True, exist_ok=True)
     with open(folder.parent / f".{folder.name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if (folder / "__init__.py").is_file():
+        todo = [m for m in later if not (folder / f"{m}.py").is_file()]
+        if (folder / "__init__.py").is_file() and not todo:
             return  # built by another process meanwhile
-        expected = derivation_seconds(chain)
+        expected = derivation_seconds(chain, later=bool(later))
+        what = f"{' and '.join(todo)} kernels" if later else "kernels"
         log(
-            f"building the kernels of the chain {chain.key} (first use, n = {chain.n}; about "
+            f"building the {what} of the chain {chain.key} (first use, n = {chain.n}; about "
             f"{_about(expected)} on a 2-core machine) into {folder} ..."
         )
         t = time.perf_counter()
@@ -144,8 +176,12 @@ def _build(folder: Path, chain: Chain, log):
 
         beat = threading.Thread(target=heartbeat, name="derivation heartbeat", daemon=True)
         beat.start()
+        quiet = lambda *a: None  # noqa: E731
         try:
-            generate_chain(folder, chain, log=lambda *a: None)
+            if later:
+                generate.extend_chain(folder, chain, todo, log=quiet)
+            else:
+                generate.generate_chain(folder, chain, log=quiet, later=True)
         except Exception as exc:
             raise ParameterError(
                 f"the chain {chain.key} could not be derived: {type(exc).__name__}: {exc}"
@@ -153,7 +189,7 @@ def _build(folder: Path, chain: Chain, log):
         finally:
             done.set()
             beat.join()
-        log(f"built the kernels of the chain {chain.key} in {time.perf_counter() - t:.1f} s")
+        log(f"built the {what} of the chain {chain.key} in {time.perf_counter() - t:.1f} s")
 
 
 #: Where a build reports its progress when no `log` is given: the commands render it
@@ -190,3 +226,20 @@ def chain_module(chain: Chain, log=None):
     module = _import(folder, chain)
     _LOADED[chain.key] = module
     return module
+
+
+def later_kernel(chain: Chain, package, name, log=None):
+    """The kernel `name` of a later module of `chain`'s built `package` (`chain_module`),
+    deriving every later module not yet built into the package's folder at the first use
+    of one (derived together, they share the Lagrange equations).
+
+    AttributeError if the package has no such kernel.
+    """
+    later = getattr(package, "LATER_KERNELS", {})
+    if name not in later:
+        raise AttributeError(f"the kernels of the chain {chain.key} have no {name!r}")
+    folder = Path(package.__file__).parent
+    modules = tuple(dict.fromkeys(later.values()))
+    if not all((folder / f"{m}.py").is_file() for m in modules):
+        _build(folder, chain, LOG.info if log is None else log, modules)
+    return getattr(importlib.import_module(f"{package.__name__}.{later[name]}"), name)

@@ -143,3 +143,16 @@ class Chain:
         if len(lk) == 3 and lk[0].flexible and lk[1] == lk[0] and not lk[2].flexible:
             return lk[0].n_modes
         return None
+
+
+#: The modules of a chain's kernel package (``derive.generate``).
+KERNEL_MODULES = ("dynamics", "kinematics", "perturbation", "partition")
+
+
+def first_modules(chain: Chain) -> tuple:
+    """The modules a chain built on first use derives at once (``spacerobot.model.build``):
+    all of them, but for a stiffened chain only the dynamics and kinematics. Derived apart, a
+    module repeats most of the derivation (the Lagrange equations), so only the stiffened
+    chain's two costly ones, which a simulated plant never reads, wait for their first use
+    (docs/robots.md)."""
+    return KERNEL_MODULES[:2] if chain.stiffening else KERNEL_MODULES

@@ -91,12 +91,15 @@ class Kernels:
         loop's first-class functions have, is another key).
         """
         for name in names:
-            getattr(self.module, name).compile(SIGNATURES[name].signature.args)
+            getattr(self, name).compile(SIGNATURES[name].signature.args)
 
     def __getattr__(self, name):
-        if name in SIGNATURES:
+        if name not in SIGNATURES:
+            raise AttributeError(name)
+        try:
             return getattr(self.module, name)
-        raise AttributeError(name)
+        except AttributeError:  # a later module of a built chain (spacerobot.model.build)
+            return build.later_kernel(self.chain, self.module, name)
 
 
 _CACHE = {}

@@ -33,6 +33,7 @@ __all__ = [
     "Part",
     "WarmupResult",
     "loop_parts",
+    "plant_parts",
     "chain_key",
     "ensure",
     "pending",
@@ -143,6 +144,25 @@ def loop_parts(robot):
     ]
 
 
+def plant_parts(plant, robot):
+    """The part a Chapter 4 run adds when its simulated `plant` (a Description) has other
+    equations than the controller's `robot` (the stiffening, ``[plant]``): the plant's mass
+    matrix and velocity term as the loop takes them, the only kernels the loop reads of it
+    (``bound.bind``). None for a plant of the robot's chain (its numbers alone differ)."""
+    chain = chain_key(plant)
+    if chain == chain_key(robot):
+        return []
+    return [
+        Part(
+            f"plant kernels {chain}",
+            "kernels",
+            f"the plant's kernels of the chain {chain}",
+            "spacerobot.simulation.warmup:compile_plant_kernels",
+            (plant, robot),
+        )
+    ]
+
+
 def spatial_parts():
     """The parts of a spatial closed-loop run (``simulation.spatial``): the recursion the
     facade calls and the loop; one compilation serves every spatial robot."""
@@ -239,6 +259,15 @@ def compile_loop_kernels(robot):
     kernels.compile_for_python("end_effector", "jacobian")  # the run's measures call these
 
 
+def compile_plant_kernels(plant, robot):
+    """The plant's kernels the loop calls (`plant_parts`), bound as the loop binds them."""
+    from spacerobot.control.controller import no_law
+    from spacerobot.simulation import bound
+    from spacerobot.simulation.simulator import model_of
+
+    bound.bind(model_of(robot).kernels, no_law, plant=model_of(plant).kernels)
+
+
 # -- stamps and estimates --
 
 
@@ -303,8 +332,11 @@ def derivations(parts):
     for p in _unique(parts):
         if p.kind == "kernels" and p.args and hasattr(p.args[0], "chain"):
             chain = p.args[0].chain
-            if build.needs_derivation(chain):
-                out[chain.key] = build.derivation_seconds(chain)
+            seconds = build.derivation_seconds(chain) if build.needs_derivation(chain) else 0.0
+            if p.target.endswith(":compile_loop_kernels") and build.needs_later(chain):
+                seconds += build.derivation_seconds(chain, later=True)  # its partitions
+            if seconds:
+                out[chain.key] = seconds
     return out
 
 

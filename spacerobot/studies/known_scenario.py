@@ -161,15 +161,16 @@ def load_any(name_or_path):
 def compile_parts_of(scenario):
     """The compiled parts a run of `scenario` needs (``spacerobot.simulation.warmup``):
     Chapter 4's closed loop with the kernels of the controller's robot and, under a
-    ``[plant]`` mismatch, of the plant's, or the known-target study's planner, design and
+    ``[plant]`` with other equations (the stiffening), the plant's mass matrix and velocity
+    term, or the known-target study's planner, design and
     check. Listing them builds nothing."""
     if isinstance(scenario, KnownScenario):
         return compile_parts(scenario)
-    from spacerobot.simulation.warmup import loop_parts
+    from spacerobot.simulation.warmup import loop_parts, plant_parts
 
     parts = loop_parts(scenario.robot)
     if not scenario.plant.matches:
-        parts += loop_parts(scenario.plant.plant_of(scenario.robot))
+        parts += plant_parts(scenario.plant.plant_of(scenario.robot), scenario.robot)
     return parts
 
 
