@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,7 +32,16 @@ from spacerobot.model.modes import (
 from spacerobot.model.protocol import FASTEST_MODE, Described, check_fastest_mode, check_rest_mass
 from spacerobot.model.spatial.description import SpatialDescription, load_spatial
 
-__all__ = ["Arrays", "SpatialModel", "beam_integrals", "torsion_shapes", "FASTEST_MODE"]
+__all__ = [
+    "Arrays",
+    "SpatialModel",
+    "SampledShapes",
+    "LinkShapes",
+    "modal_shapes",
+    "beam_integrals",
+    "torsion_shapes",
+    "FASTEST_MODE",
+]
 
 
 def _given(lk, keys):
@@ -123,8 +133,140 @@ def torsion_shapes(n_modes, x, L, derivative=0, family="sines"):
     return np.vstack([linear, out]) if family == "linear" else out
 
 
-def beam_integrals(link, nodes=QUADRATURE_NODES):
-    """The integrals of one flexible link (docs/spatial.md §3), by Gauss-Legendre quadrature.
+@dataclass(frozen=True, eq=False)
+class SampledShapes:
+    """One set of a flexible link's shapes (a bending plane's or torsion's), sampled.
+
+    Attributes
+    ----------
+    values : (n, p) ndarray
+        phi_k (bending) or chi_k (torsion) at the quadrature abscissae of the `LinkShapes`.
+    derivative : (n, p) ndarray
+        There too: the curvature phi_k'' (bending) or the twist rate chi_k' (torsion), which
+        the strain energy integrates (docs/spatial.md §3).
+    tip : (n,) ndarray
+        phi_k(L) or chi_k(L).
+    tip_slope : (n,) ndarray or None
+        phi_k'(L) (bending; None for torsion).
+    actuators : (n, m) ndarray or None
+        phi_k' at the plane's m actuator abscissae: the piezo columns of G (bending; None
+        for torsion, which has no actuators).
+    """
+
+    values: np.ndarray
+    derivative: np.ndarray
+    tip: np.ndarray
+    tip_slope: np.ndarray | None = None
+    actuators: np.ndarray | None = None
+
+    @property
+    def n(self):
+        """The elastic coordinates of this set."""
+        return self.values.shape[0]
+
+
+@dataclass(frozen=True, eq=False)
+class LinkShapes:
+    """A basis of a flexible link's deformation, sampled for quadrature (docs/spatial.md §3).
+
+    Any basis clamped at the link's root: its modes (`modal_shapes`, what the model uses) or
+    piecewise ones such as beam elements on a composite rule
+    (``spacerobot.studies.spatial_convergence``). `beam_integrals` reads nothing else.
+
+    Attributes
+    ----------
+    x, weights : (p,) ndarray
+        Abscissae on [0, L] [m] and weights [m]: ``int f dx = weights @ f(x)``.
+    bending_y, bending_z, torsion : SampledShapes or None
+        The link's sets, where it has them (its eta lists them in this order).
+    """
+
+    x: np.ndarray
+    weights: np.ndarray
+    bending_y: SampledShapes | None = None
+    bending_z: SampledShapes | None = None
+    torsion: SampledShapes | None = None
+
+    @property
+    def n(self):
+        """The link's elastic coordinates."""
+        return sum(s.n for s in (self.bending_y, self.bending_z, self.torsion) if s is not None)
+
+
+def modal_shapes(link, nodes=QUADRATURE_NODES):
+    """A flexible link's own shapes (`shape_functions`, `torsion_shapes`) on a Gauss rule.
+
+    Parameters
+    ----------
+    link : SpatialLink
+        A flexible link: its planes' modes, families and actuators, its torsion's.
+    nodes : int
+        Gauss-Legendre nodes on [0, L].
+
+    Returns
+    -------
+    LinkShapes
+    """
+    L = link.length
+    t, w = gauss_legendre(int(nodes))
+    x = 0.5 * L * (t + 1.0)
+    w = 0.5 * L * w
+    planes = {}
+    for key in ("bending_y", "bending_z"):
+        plane = getattr(link, key)
+        if plane is None:
+            continue
+        N, fam = plane.modes, plane.shapes
+        xa = (
+            np.array(plane.actuators, dtype=np.float64)
+            if plane.actuators is not None
+            else default_actuators(N, L)
+        )
+        planes[key] = SampledShapes(
+            values=shape_functions(N, x, L, 0, fam),
+            derivative=shape_functions(N, x, L, 2, fam),
+            tip=shape_functions(N, L, L, 0, fam)[:, 0],
+            tip_slope=shape_functions(N, L, L, 1, fam)[:, 0],
+            actuators=shape_functions(N, xa, L, 1, fam),
+        )
+    if link.torsion is not None:
+        N, fam = link.torsion.modes, link.torsion.shapes
+        planes["torsion"] = SampledShapes(
+            values=torsion_shapes(N, x, L, 0, fam),
+            derivative=torsion_shapes(N, x, L, 1, fam),
+            tip=torsion_shapes(N, L, L, 0, fam)[:, 0],
+        )
+    return LinkShapes(x=x, weights=w, **planes)
+
+
+def _check_shapes(link, shapes):
+    """ParameterError unless `shapes` has exactly the link's sets, each sampled at its x."""
+    p = shapes.x.shape[0]
+    for key in ("bending_y", "bending_z", "torsion"):
+        has, given = getattr(link, key) is not None, getattr(shapes, key)
+        if has != (given is not None):
+            raise ParameterError(
+                f"link {link.name!r}: shapes.{key} is {'missing' if has else 'given'}: expected "
+                f"the sets of the link's deformation ({key} {'given' if has else 'absent'})"
+            )
+        if given is not None and not given.values.shape == given.derivative.shape == (given.n, p):
+            raise ParameterError(
+                f"link {link.name!r}: shapes.{key}: values {given.values.shape} and derivative "
+                f"{given.derivative.shape}: expected ({given.n}, {p}), one column per abscissa"
+            )
+
+
+def beam_integrals(link, nodes=QUADRATURE_NODES, shapes=None):
+    """The integrals of one flexible link (docs/spatial.md §3), by quadrature.
+
+    Parameters
+    ----------
+    link : SpatialLink
+        A flexible link (mass, length, EI of each plane, GJ and inertia of its torsion).
+    nodes : int
+        Gauss-Legendre nodes of the link's own shapes (`modal_shapes`).
+    shapes : LinkShapes, optional
+        Another basis (the link's own modes by default), with the link's sets.
 
     Returns
     -------
@@ -134,15 +276,17 @@ def beam_integrals(link, nodes=QUADRATURE_NODES):
     """
     L, m = link.length, link.mass
     rho = m / L
-    t, w = gauss_legendre(int(nodes))
-    x = 0.5 * L * (t + 1.0)
-    w = 0.5 * L * w
-    planes = []  # (direction, values, slopes, curvatures, stiffness, tip, tip slope)
+    if shapes is None:
+        shapes = modal_shapes(link, nodes)
+    else:
+        _check_shapes(link, shapes)
+    x, w = shapes.x, shapes.weights
+    planes = []  # (direction, EI, sampled shapes)
     if link.bending_y is not None:
-        planes.append(("y", link.bending_y))
+        planes.append(("y", link.bending_y.EI, shapes.bending_y))
     if link.bending_z is not None:
-        planes.append(("z", link.bending_z))
-    n = link.n_modes
+        planes.append(("z", link.bending_z.EI, shapes.bending_z))
+    n = shapes.n
     mode = np.zeros((n, 6))
     tipd = np.zeros((n, 3))
     tipr = np.zeros((n, 3))
@@ -152,33 +296,25 @@ def beam_integrals(link, nodes=QUADRATURE_NODES):
     disp = np.zeros((0, x.size))
     act_cols = []
     k0 = 0
-    for tag, plane in planes:
-        N, fam = plane.modes, plane.shapes
-        phi = shape_functions(N, x, L, 0, fam)
-        phi2 = shape_functions(N, x, L, 2, fam)
-        at_tip = shape_functions(N, L, L, 0, fam)[:, 0]
-        slope_tip = shape_functions(N, L, L, 1, fam)[:, 0]
+    for tag, EI, s in planes:
+        N = s.n
+        phi, phi2 = s.values, s.derivative
         e = np.array([0.0, 1.0, 0.0] if tag == "y" else [0.0, 0.0, 1.0])
         sl = slice(k0, k0 + N)
         mode[sl, 0] = rho * (phi @ w)
         mode[sl, 1] = rho * (phi @ (w * x))
         mode[sl, 3:] = e
-        tipd[sl] = np.outer(at_tip, e)
+        tipd[sl] = np.outer(s.tip, e)
         # gamma = [torsion, -w'(L), v'(L)] (derive.spatial.tip_rotation)
         if tag == "y":
-            tipr[sl, 2] = slope_tip
+            tipr[sl, 2] = s.tip_slope
         else:
-            tipr[sl, 1] = -slope_tip
-        Kp = plane.EI * (phi2 * w) @ phi2.T
+            tipr[sl, 1] = -s.tip_slope
+        Kp = EI * (phi2 * w) @ phi2.T
         K[sl, sl] = 0.5 * (Kp + Kp.T)
         disp = np.vstack([disp, phi])
-        xa = (
-            np.array(plane.actuators, dtype=np.float64)
-            if plane.actuators is not None
-            else default_actuators(N, L)
-        )
-        cols = np.zeros((n, N))
-        cols[sl] = shape_functions(N, xa, L, 1, fam)
+        cols = np.zeros((n, s.actuators.shape[1]))
+        cols[sl] = s.actuators
         act_cols.append(cols)
         k0 += N
     nd = k0  # displacement modes first
@@ -186,13 +322,11 @@ def beam_integrals(link, nodes=QUADRATURE_NODES):
         M = rho * (disp * w) @ disp.T
         mu[:nd, :nd] = 0.5 * (M + M.T)
     if link.torsion is not None:
-        tor = link.torsion
-        N = tor.modes
-        chi = torsion_shapes(N, x, L, 0, tor.shapes)
-        dchi = torsion_shapes(N, x, L, 1, tor.shapes)
-        sl = slice(k0, k0 + N)
+        tor, s = link.torsion, shapes.torsion
+        chi, dchi = s.values, s.derivative
+        sl = slice(k0, k0 + s.n)
         mode[sl, 2] = tor.inertia * (chi @ w)
-        tipr[sl, 0] = torsion_shapes(N, L, L, 0, tor.shapes)[:, 0]
+        tipr[sl, 0] = s.tip
         J = tor.inertia * (chi * w) @ chi.T
         jj[sl, sl] = 0.5 * (J + J.T)
         Kt = tor.GJ * (dchi * w) @ dchi.T
@@ -226,6 +360,10 @@ class SpatialModel(Described):
     ----------
     description : SpatialDescription or str
         A description, or the name of a shipped one or a file path.
+    shapes : dict, optional
+        {link index i (1-based): LinkShapes}: another basis of flexible link i than its
+        own modes (`beam_integrals`); the elastic coordinates are then that basis's, and
+        `n_elastic`, `nq`, `nv` and `nu` count them.
 
     Attributes
     ----------
@@ -238,20 +376,27 @@ class SpatialModel(Described):
     G : ndarray (nv, nu)
     """
 
-    def __init__(self, description):
+    def __init__(self, description, shapes=None):
         if not isinstance(description, SpatialDescription):
             description = load_spatial(description)
         try:
-            self._build(description)
+            self._build(description, {} if shapes is None else dict(shapes))
         except ParameterError as exc:  # a derived quantity: the file named first
             where = description.source or description.name
             raise ParameterError(f"{where}: {exc}" if where else str(exc)) from None
 
-    def _build(self, description):
+    def _build(self, description, shapes):
         self.description = d = description
         L = d.n_links
-        self.n_links, self.n_elastic, self.nq, self.nv = L, d.n_elastic, d.nq, d.nv
-        ne = d.n_elastic
+        flexible = [i for i, lk in enumerate(d.links, start=1) if lk.flexible]
+        if not set(shapes) <= set(flexible):
+            raise ParameterError(
+                f"shapes for links {sorted(shapes)}: expected flexible links, of {flexible}"
+            )
+        with np.errstate(all="ignore"):  # refused below, naming the link
+            integrals = {i: beam_integrals(d.links[i - 1], shapes=shapes.get(i)) for i in flexible}
+        ne = sum(B["mode"].shape[0] for B in integrals.values())
+        self.n_links, self.n_elastic, self.nq, self.nv = L, ne, 7 + L + ne, 6 + L + ne
         parent_flexible = np.zeros(L + 2, dtype=np.int64)
         position = np.zeros((L + 2, 3))
         rotation = np.zeros((L + 2, 3, 3))
@@ -286,15 +431,14 @@ class SpatialModel(Described):
             axis[i] = lk.joint.axis
             start[i] = k0
             if lk.flexible:
-                with np.errstate(all="ignore"):  # refused below, naming the link
-                    B = beam_integrals(lk)
+                B = integrals[i]
                 _check_link(lk, i, {
                     "rigid integrals": B["rigid"], "modal integrals": B["mode"],
                     "mass matrix": B["mu"], "torsion inertia": B["jj"], "stiffness": B["K"],
                     "tip values": B["tip_deflection"], "tip rotations": B["tip_rotation"],
                     "actuator columns": B["actuators"],
                 }, B)  # fmt: skip
-                n = lk.n_modes
+                n = B["mode"].shape[0]
                 sl = slice(k0, k0 + n)
                 rigid[i] = B["rigid"]
                 count[i] = n
