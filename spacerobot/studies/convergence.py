@@ -97,7 +97,7 @@ from spacerobot.errors import (
 )
 from spacerobot.lazy import renamed
 from spacerobot.model.chain import MAX_MODES
-from spacerobot.model.description import Description, load_planar
+from spacerobot.model.description import Description, LinkBody, load_planar
 from spacerobot.model.kinds import load_description
 from spacerobot.model.modes import FAMILIES, check_family, shape_functions
 from spacerobot.model.robot import Robot
@@ -128,6 +128,9 @@ __all__ = [
     "modal_case",
     "span_check",
     "study_robot",
+    "check_modes",
+    "check_families",
+    "load_study_description",
     "convergence_study",
     "table_rows",
     "format_table",
@@ -526,6 +529,8 @@ def linear_modes(rest, locked=True):
     Parameters
     ----------
     rest : RestLinearisation
+        Or any object with its ``M``, ``n_rigid`` and ``strain`` (a spatial robot's
+        ``spacerobot.studies.spatial_convergence.SpatialRest``).
     locked : bool, optional
         True: the rigid coordinates locked (``M_s = M_ee``); False: the free
         robot, its rigid coordinates eliminated (``M_s = M_ee - M_er M_rr^-1 M_re``),
@@ -766,10 +771,12 @@ def reference_model(description, elements, angles=None):
     return assemble_rest(description, bases, angles)
 
 
-def richardson(coarse, fine):
-    """The h^4 extrapolation ``fine + (fine - coarse) / 15`` of values at E/2 and E elements."""
+def richardson(coarse, fine, order=4):
+    """The h^p extrapolation ``fine + (fine - coarse) / (2^p - 1)`` of values at E/2 and E
+    elements (p = `order`: 4 for the frequencies of cubic Hermite beam elements, 15 the divisor;
+    2 for linear elements)."""
     fine = np.asarray(fine)
-    return fine + (fine - np.asarray(coarse)) / 15.0
+    return fine + (fine - np.asarray(coarse)) / (2.0**order - 1.0)
 
 
 #: The manoeuvres of the study: the bang-bang torque on joint 1 with steps, and with its
@@ -833,10 +840,20 @@ _REFERENCE_COST = (3.4e-9, 2e-3)
 _REFERENCE_ARRAYS = 8
 
 
+def _per_element(link):
+    """Elastic coordinates per element of a flexible link: w and w' of each bending plane (a
+    planar link's one), and the twist of a spatial link's torsion."""
+    if isinstance(link, LinkBody):
+        return 2
+    planes = (link.bending_y is not None) + (link.bending_z is not None)
+    return 2 * planes + (link.torsion is not None)
+
+
 def _mesh_size(description, elements):
-    """n of the E-element model of `description`: its rigid coordinates, 2 E a flexible link."""
-    flexible = sum(lk.flexible for lk in description.links)
-    return description.n_rigid + 2 * elements * flexible
+    """n of the E-element model of `description` (planar or spatial): its rigid coordinates
+    and `_per_element` coordinates per element of each flexible link."""
+    per = sum(_per_element(lk) for lk in description.links if lk.flexible)
+    return description.n_rigid + elements * per
 
 
 def reference_estimate(description, elements):
@@ -869,12 +886,13 @@ def check_reference(description, elements=None, count=FREQUENCIES, limits=None, 
             f"robot {description.name!r}: no flexible link: expected a robot with a flexible "
             "link for the finite-element reference"
         )
-    if 2 * (E // 4) * flexible < count:
-        least = 4 * math.ceil(count / (2 * flexible))
+    per = _mesh_size(description, 1) - description.n_rigid  # coordinates per element
+    if per * (E // 4) < count:
+        least = 4 * math.ceil(count / per)
         raise ParameterError(
             f"{name} = {E!r}: the coarsest mesh, E/4 = {E // 4} elements on each of the "
             f"{flexible} flexible links of {description.name or 'the robot'!r}, has "
-            f"{2 * (E // 4) * flexible} elastic coordinates, fewer than the {count} "
+            f"{per * (E // 4)} elastic coordinates, fewer than the {count} "
             f"frequencies compared: expected at least {least} elements"
         )
     memory, seconds = reference_estimate(description, E)
@@ -1185,32 +1203,54 @@ def check_study(robots, modes, families, elements=None, limits=None, names=None)
     """
     names = {"robots": "robots", "modes": "modes", "families": "shapes",
              "elements": "elements", **(names or {})}  # fmt: skip
-    modes = tuple(modes)
-    if not modes:
-        raise ParameterError(f"{names['modes']} = (): expected some N in 1..{MAX_MODES}")
-    for N in modes:
-        if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or not 1 <= N <= MAX_MODES:
-            raise ParameterError(f"{names['modes']}: N = {N!r}: expected an int in 1..{MAX_MODES}")
-    families = tuple(check_family(f, names["families"]) for f in families)
-    if not families:
-        raise ParameterError(f"{names['families']} = (): expected some of {', '.join(FAMILIES)}")
+    modes = check_modes(modes, names["modes"])
+    families = check_families(families, names["families"])
     robots = tuple(robots)
     if not robots:
         raise ParameterError(f"{names['robots']} = (): expected at least one robot description")
-    descriptions = tuple(_description(r, names["robots"]) for r in robots)
+    descriptions = tuple(load_study_description(r, names["robots"]) for r in robots)
     E = [check_reference(d, elements, FREQUENCIES, limits, names["elements"]) for d in descriptions]
     return descriptions, modes, families, E[0]
 
 
-def _description(robot, name):
-    """`robot` as a Description (a shipped name or a file), errors opening with `name`."""
-    if isinstance(robot, Description):
-        return robot
-    try:
-        d = load_description(robot)
-    except (ParameterError, ScenarioError) as exc:
-        raise type(exc)(f"{name}: {exc}") from None
-    if not isinstance(d, Description):
+def check_modes(modes, name="modes"):
+    """The N values of a study, a tuple of ints in 1..8; ParameterError naming `name`."""
+    modes = tuple(modes)
+    if not modes:
+        raise ParameterError(f"{name} = (): expected some N in 1..{MAX_MODES}")
+    for N in modes:
+        if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or not 1 <= N <= MAX_MODES:
+            raise ParameterError(f"{name}: N = {N!r}: expected an int in 1..{MAX_MODES}")
+    return modes
+
+
+def check_families(families, name="shapes"):
+    """The shape families of a study, a tuple of `FAMILIES`; ParameterError naming `name`."""
+    families = tuple(check_family(f, name) for f in families)
+    if not families:
+        raise ParameterError(f"{name} = (): expected some of {', '.join(FAMILIES)}")
+    return families
+
+
+def load_study_description(robot, name, spatial=False):
+    """`robot` as a planar Description (or, with `spatial`, a SpatialDescription): a
+    shipped name, a file or a description, errors opening with `name`."""
+    from spacerobot.model.spatial.description import SpatialDescription
+
+    kind = SpatialDescription if spatial else Description
+    if isinstance(robot, (Description, SpatialDescription)):
+        d = robot
+    else:
+        try:
+            d = load_description(robot)
+        except (ParameterError, ScenarioError) as exc:
+            raise type(exc)(f"{name}: {exc}") from None
+    if not isinstance(d, kind):
+        if spatial:
+            raise ParameterError(
+                f"{name}: {robot}: a planar description: expected a spatial robot (the "
+                "spatial study's references are spatial beams)"
+            )
         raise ParameterError(
             f"{name}: {robot}: a spatial description: expected a planar robot (the study's "
             "finite-element references are planar beams)"
