@@ -319,11 +319,23 @@ CASES = [
     ),
     convergence("convergence-robot-unknown", ["--robots", "nope"], "--robots", "'nope'"),
     convergence(
-        "convergence-robot-spatial",
-        ["--robots", "seven-joint-booms"],
+        "convergence-robots-of-two-kinds",
+        ["--robots", "seven-joint-booms", "dissertation"],
         "--robots: seven-joint-booms",
         "spatial",
         "planar",
+    ),
+    convergence(
+        "convergence-spatial-modes-zero",
+        ["--robots", "seven-joint-booms", "--modes", "0"],
+        "--modes: N = 0",
+        "1..8",
+    ),
+    convergence(
+        "convergence-spatial-torsion-unknown",
+        ["--robots", "seven-joint-booms", "--torsion", "cosines"],
+        "--torsion",
+        "'cosines'",
     ),
     convergence(
         "convergence-robot-file-bad",

@@ -1,10 +1,13 @@
 """``python -m spacerobot convergence --out DIR``: the modal convergence study, its tables
 printed and its table, results and figures written (``spacerobot.studies.convergence``,
-docs/convergence.md)."""
+docs/convergence.md). Spatial robots (``--robots seven-joint-booms``) run the spatial study
+(``spacerobot.studies.spatial_convergence``), its tables printed and, with ``--out``, its
+results written."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 
 from spacerobot.cli.common import (
@@ -15,8 +18,10 @@ from spacerobot.cli.common import (
     output_folder,
     run_reporting_errors,
 )
+from spacerobot.errors import ParameterError, ScenarioError
 from spacerobot.model.chain import MAX_MODES
 from spacerobot.model.modes import FAMILIES
+from spacerobot.model.spatial.description import TORSION_FAMILIES
 
 __all__ = ["main"]
 
@@ -25,8 +30,12 @@ OPTIONS = {
     "robots": "--robots",
     "modes": "--modes",
     "families": "--families",
+    "torsion": "--torsion",
     "elements": "--elements",
 }
+
+#: The spatial study's results, written into ``--out`` when it is given.
+SPATIAL_RESULTS = "spatial_convergence_results.json"
 
 
 def _modes_argument(text):
@@ -39,6 +48,7 @@ def _modes_argument(text):
 def main(argv=None):
     """Run the study, print the tables, write the outputs; exit status 2 for bad input."""
     from spacerobot.studies import convergence as cv
+    from spacerobot.studies.spatial_convergence import SPATIAL_ELEMENTS
 
     ap = Parser(
         prog="python -m spacerobot convergence",
@@ -48,9 +58,8 @@ def main(argv=None):
     )
     ap.add_argument(
         "--out",
-        required=True,
         type=output_folder,
-        help="folder for the table, results and figures",
+        help="folder for the table, results and figures (required for planar robots)",
     )
     ap.add_argument(
         "--robots",
@@ -66,10 +75,16 @@ def main(argv=None):
     )
     ap.add_argument("--families", nargs="+", default=list(FAMILIES), help="shape families")
     ap.add_argument(
+        "--torsion",
+        nargs="+",
+        default=list(TORSION_FAMILIES),
+        help="torsion shape families of spatial robots (default: sines linear)",
+    )
+    ap.add_argument(
         "--elements",
         type=count,
-        default=cv.REFERENCE_ELEMENTS,
-        help=f"reference elements per flexible link (default {cv.REFERENCE_ELEMENTS})",
+        help=f"reference elements per flexible link (default {cv.REFERENCE_ELEMENTS} planar, "
+        f"{SPATIAL_ELEMENTS} spatial)",
     )
     add_limits(ap, "the references' matrices")
     ap.add_argument("--debug", action="store_true", help="show tracebacks")
@@ -82,6 +97,13 @@ def _main(args):
     from spacerobot.studies import convergence as cv
 
     limits = limits_of(args)
+    if _spatial(args.robots):
+        return _spatial_main(args)
+    if args.out is None:
+        raise ParameterError(
+            "--out is required for planar robots: expected a folder for the table, results and "
+            "figures"
+        )
     robots, modes, families, E = cv.check_study(
         args.robots, args.modes, args.families, args.elements, limits, OPTIONS
     )
@@ -97,5 +119,49 @@ def _main(args):
     print(cv.format_table(results))
     for path in cv.write_outputs(results, args.out):
         print(f"wrote {path}")
+    print(f"{time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _spatial(robots):
+    """True if the robots are spatial descriptions, False if planar (or unreadable: the
+    planar study's checks name the bad one); ParameterError for both kinds at once."""
+    from spacerobot.model.kinds import load_description
+    from spacerobot.model.spatial.description import SpatialDescription
+
+    kinds = {}
+    for r in robots:
+        try:
+            kinds[r] = isinstance(load_description(r), SpatialDescription)
+        except (ParameterError, ScenarioError):
+            continue
+    spatial = [r for r, k in kinds.items() if k]
+    if spatial and len(spatial) < len(kinds):
+        planar = [r for r, k in kinds.items() if not k]
+        raise ParameterError(
+            f"--robots: {', '.join(spatial)} spatial and {', '.join(planar)} planar: expected "
+            "robots of one kind (the two studies print different tables)"
+        )
+    return bool(spatial)
+
+
+def _spatial_main(args):
+    from spacerobot.simulation.results import write_text
+    from spacerobot.studies import spatial_convergence as sc
+
+    robots, modes, families, torsion, E = sc.check_spatial_study(
+        args.robots, args.modes, args.families, args.torsion, args.elements, OPTIONS
+    )
+    print(
+        f"convergence (spatial): {len(robots)} robots, N = {', '.join(map(str, modes))}, "
+        f"{len(families)} bending and {len(torsion)} torsion families, references of {E} "
+        "elements per flexible link",
+        flush=True,
+    )
+    t0 = time.perf_counter()
+    results = [sc.spatial_study(d, modes, families, torsion, E) for d in robots]
+    print(sc.format_spatial_table(results))
+    if args.out is not None:
+        print(f"wrote {write_text(args.out / SPATIAL_RESULTS, json.dumps(results, indent=1))}")
     print(f"{time.perf_counter() - t0:.1f} s")
     return 0
