@@ -10,6 +10,7 @@
 5. a small study end to end, and the command's refusals of bad input.
 """
 
+import json
 import math
 
 import numpy as np
@@ -173,3 +174,18 @@ def test_the_spatial_command_refuses_bad_input_naming_the_value(argv, words, cap
     assert convergence_cli.main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and all(w in err for w in words), err
+
+
+def test_the_spatial_command_prints_its_tables_and_writes_its_results(tmp_path, capsys):
+    argv = ["--robots", "tilted-arms", "--modes", "3", "--families", "quasi-comparison"]
+    assert convergence_cli.main([*argv, "--elements", "8", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "### tilted-arms (S-R-F3.3-F3.3-R)" in out and "| quasi-comparison | 3 |" in out
+    (r,) = json.loads((tmp_path / convergence_cli.SPATIAL_RESULTS).read_text())
+    assert r["reference"]["elements"] == 8 and r["table"][0]["N"] == 3
+
+
+def test_the_spatial_reference_is_refused_beyond_the_limits(capsys):
+    argv = ["--robots", "seven-joint-booms", "--elements", "40000", "--max-memory", "1"]
+    assert convergence_cli.main(argv) == 2
+    assert "--elements = 40000" in capsys.readouterr().err

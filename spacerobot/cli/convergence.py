@@ -98,7 +98,7 @@ def _main(args):
 
     limits = limits_of(args)
     if _spatial(args.robots):
-        return _spatial_main(args)
+        return _spatial_main(args, limits)
     if args.out is None:
         raise ParameterError(
             "--out is required for planar robots: expected a folder for the table, results and "
@@ -145,12 +145,12 @@ def _spatial(robots):
     return bool(spatial)
 
 
-def _spatial_main(args):
+def _spatial_main(args, limits):
     from spacerobot.simulation.results import write_text
     from spacerobot.studies import spatial_convergence as sc
 
     robots, modes, families, torsion, E = sc.check_spatial_study(
-        args.robots, args.modes, args.families, args.torsion, args.elements, OPTIONS
+        args.robots, args.modes, args.families, args.torsion, args.elements, limits, OPTIONS
     )
     print(
         f"convergence (spatial): {len(robots)} robots, N = {', '.join(map(str, modes))}, "

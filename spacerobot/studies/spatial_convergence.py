@@ -450,10 +450,14 @@ def _own_counts(description):
     }
 
 
-def check_spatial_study(robots, modes, families, torsion_families, elements=None, names=None):
+def check_spatial_study(
+    robots, modes, families, torsion_families, elements=None, limits=None, names=None
+):
     """The spatial study's inputs checked before any work: (descriptions, modes, families,
-    torsion families, E). `names` maps ``"robots"``, ``"modes"``, ``"families"``,
-    ``"torsion"`` and ``"elements"`` to how the messages name them.
+    torsion families, E). Every reference is checked by the planar `check_reference` (E a
+    multiple of 4, enough coordinates, its estimate within `limits`). `names` maps
+    ``"robots"``, ``"modes"``, ``"families"``, ``"torsion"`` and ``"elements"`` to how the
+    messages name them.
 
     Raises
     ------
@@ -478,7 +482,7 @@ def check_spatial_study(robots, modes, families, torsion_families, elements=None
         raise ParameterError(f"{names['robots']} = (): expected at least one robot description")
     descriptions = tuple(load_study_description(r, names["robots"], spatial=True) for r in robots)
     E = SPATIAL_ELEMENTS if elements is None else elements
-    E = [check_reference(d, E, FREQUENCIES, name=names["elements"]) for d in descriptions][0]
+    E = [check_reference(d, E, FREQUENCIES, limits, names["elements"]) for d in descriptions][0]
     return descriptions, modes, families, torsion_families, E
 
 
