@@ -643,7 +643,7 @@ def test_the_piezo_gain_respects_the_sample_period():
     """The sampled loop linearised at rest (base free, zero-order hold at 1 ms) tells the
     piezo gains that work: seven-joint-booms started at its pose with its booms bent loses
     its energy at 0.9 times the largest stable gain and gains it at 1.1 times; the example
-    law's parameters refuse a gain above it, naming the bound (about 708 N m s)."""
+    law's parameters refuse a gain above it, naming the bound (about 1580 N m s)."""
     from spacerobot.simulation.spatial import (
         _with_piezo,
         joint_pd,
@@ -657,9 +657,9 @@ def test_the_piezo_gain_respects_the_sample_period():
     robot = Robot(description=ex.robot)
     params = ex.params(robot)
     c_max = largest_stable_piezo(robot, _with_piezo(params, 1e4))
-    assert 650 < c_max < 750
-    with pytest.raises(ParameterError, match=r"piezo = 1000: .* expected piezo <= 70\d N m s"):
-        ex.params(robot, 1000)
+    assert 1450 < c_max < 1700
+    with pytest.raises(ParameterError, match=r"piezo = 2000: .* expected piezo <= 1\d{3} N m s"):
+        ex.params(robot, 2000)
     q0, v0 = ex.initial_state(robot)
     q0[7 : 7 + robot.model.n_links] = ex.pose
 

@@ -23,11 +23,12 @@ from spacerobot.studies import spatial_convergence as sc
 from spacerobot.studies.convergence import clamped_tip_mass_frequencies
 
 #: Frobenius norms of SpatialModel(name).arrays' mode, tip_deflection, tip_rotation, mu, jj,
-#: K and G before the integrals took any basis (the shipped results must not move).
+#: K and G before the integrals took any basis (the shipped results must not move; the
+#: booms' since their shapes were chosen by the study, docs/convergence.md).
 SHIPPED_NORMS = {
-    "seven-joint-booms": (2503.3768305387302, 6.928203230275509, 5.415801508672279,
-                          1457.8150269495766, 9.055702236726315, 86907207.88167596,
-                          6.800002224056412),
+    "seven-joint-booms": (3091.899652026408, 5.656854249492381, 3.1358723497082135,
+                          1878.3052119251242, 6.037134824484206, 20052521.58006413,
+                          5.276500126832865),  # quasi-comparison shapes, linear torsion
     "spatial-dissertation": (1441.2551852210745, 5.656854249492381, 1.9899993791709278,
                              631.2034469906597, 0.0, 17707.268923627886, 4.0623474075336725),
     "tilted-arms": (1441.2551852210745, 5.656854249492381, 1.9899993791709278,
