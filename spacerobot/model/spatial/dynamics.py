@@ -37,6 +37,8 @@ __all__ = [
     "Workspace",
     "workspace",
     "quaternion_matrix",
+    "relative_motion",
+    "bias",
     "frames",
     "mass_and_bias",
     "forward",
@@ -128,27 +130,35 @@ def _mtv(A, x, out):
 
 
 @njit(cache=True)
-def _propagate(i, q, nu, A, W):
-    """Frame i from its parent i - 1 (docs/spatial.md §4): R, pos, J, kappa and V.
+def relative_motion(i, q, nu, A, W):
+    """Frame i relative to its parent p = i - 1 (docs/spatial.md §4), and its velocity.
 
-    Frame L + 1 is the output: the last link's far end, no joint.
+    Into W: the joint's position ``s`` in the parent's (tip) axes and its rate ``sdot``
+    (``W.vec[0]``, ``W.vec[1]``), the tip's angular velocity ``T gammad`` (``W.vec[2]``),
+    ``T(gamma)`` and ``Tdot gammad`` (``W.T``, ``W.b``), ``Q = E R0 Rot(a, th)`` (parent
+    axes to the child's, ``W.Q``) and ``V_i`` (``W.V[i]``) from ``V_p``:
+
+        w_i = Q^T (w_p + T gammad) + a thd,    v_i = Q^T (v_p + w_p x s + sdot) ,
+
+    with ``w_p x s``, ``Q^T T gammad + a thd`` and ``Q^T (w_p + T gammad)`` left in
+    ``W.vec[4]``, ``W.vec[5]`` and ``W.vec[9]`` for `bias`. Frame L + 1 is the output: the
+    last link's far end, no joint.
     """
     L = A.rigid.shape[0] - 1
     p = i - 1
     E, T, b, Q = W.E, W.T, W.b, W.Q
     v = W.vec
     s, ds, Tg, w, wxs = v[0], v[1], v[2], v[3], v[4]
-    rel, t1, t2, t3, t4 = v[5], v[6], v[7], v[8], v[9]
-    ds[:] = 0.0
-    Tg[:] = 0.0
-    jp = W.J[p]
-    jc = W.J[i]
-    jc[:, :] = 0.0
-    s[:] = A.position[i]
+    rel, t1, t2, t4 = v[5], v[6], v[7], v[9]
+    for a in range(3):  # element by element: a slice's assignment costs more here
+        ds[a] = 0.0
+        Tg[a] = 0.0
+        s[a] = A.position[i, a]
     if A.parent_flexible[i]:
         k0, n = A.start[p], A.count[p]
-        W.gamma[:] = 0.0
-        W.gammad[:] = 0.0
+        for a in range(3):
+            W.gamma[a] = 0.0
+            W.gammad[a] = 0.0
         for k in range(n):
             eta, etad = q[7 + L + k0 + k], nu[6 + L + k0 + k]
             for a in range(3):
@@ -159,10 +169,11 @@ def _propagate(i, q, nu, A, W):
         tip_frame(W.gamma, W.gammad, E, T, b)
         _mv(T, W.gammad, Tg)
     else:
-        E[:, :] = 0.0
         for a in range(3):
+            for c in range(3):
+                E[a, c] = 0.0
             E[a, a] = 1.0
-        b[:] = 0.0
+            b[a] = 0.0
     # Q = E R0 Ra: parent (or tip) axes to the child's
     if i <= L:
         W.th[0] = q[7 + i - 1]
@@ -177,7 +188,6 @@ def _propagate(i, q, nu, A, W):
     _mm(W.Rt, W.Ra, Q)
     wp = W.V[p, 3:]
     vp = W.V[p, :3]
-    # velocities: w_c = Q^T (w_p + T gammad) + a thd, v_c = Q^T (v_p + w_p x s + sdot)
     for a in range(3):
         w[a] = wp[a] + Tg[a]
     _cross(wp, s, wxs)
@@ -189,7 +199,53 @@ def _propagate(i, q, nu, A, W):
         W.V[i, 3 + a] = t4[a] + A.axis[i, a] * thd
         t1[a] = vp[a] + wxs[a] + ds[a]
     _mtv(Q, t1, t2)
-    W.V[i, :3] = t2
+    for a in range(3):
+        W.V[i, a] = t2[a]
+
+
+@njit(cache=True)
+def bias(i, kp, W, out):
+    """Frame i's bias acceleration from its parent's ``kp`` (docs/spatial.md §4), into
+    ``out``, after `relative_motion` (whose values in W it reads):
+
+        kv = Q^T (kv_p + kw_p x s + w_p x (w_p x s) + 2 w_p x sdot) ,
+        kw = Q^T (kw_p + Tdot gammad) - (Q^T T gammad + a thd) x (Q^T (w_p + T gammad)) .
+
+    With ``kp = 0`` it is the part of frame i's acceleration that the parent's motion and
+    the joint's own acceleration do not give (the velocity products).
+    """
+    Q, b = W.Q, W.b
+    v = W.vec
+    s, ds, wxs = v[0], v[1], v[4]
+    rel, t1, t2, t3, t4 = v[5], v[6], v[7], v[8], v[9]
+    wp = W.V[i - 1, 3:]
+    _cross(kp[3:], s, t1)
+    _cross(wp, wxs, t2)
+    _cross(wp, ds, t3)
+    for a in range(3):
+        t1[a] = kp[a] + t1[a] + t2[a] + 2.0 * t3[a]
+    _mtv(Q, t1, t2)
+    for a in range(3):
+        out[a] = t2[a]
+    _cross(rel, t4, t1)
+    for a in range(3):
+        t3[a] = kp[3 + a] + b[a]
+    _mtv(Q, t3, t2)
+    for a in range(3):
+        out[3 + a] = t2[a] - t1[a]
+
+
+@njit(cache=True)
+def _propagate(i, q, nu, A, W):
+    """Frame i from its parent i - 1 (docs/spatial.md §4): R, pos, J, kappa and V."""
+    L = A.rigid.shape[0] - 1
+    p = i - 1
+    relative_motion(i, q, nu, A, W)
+    T, Q = W.T, W.Q
+    s, t1 = W.vec[0], W.vec[6]
+    jp = W.J[p]
+    jc = W.J[i]
+    jc[:, :] = 0.0
     # Jacobian: Jv = Q^T (Jv_p - [s]x Jw_p + Phi_tip), Jw = Q^T (Jw_p + T Psi_tip) + a;
     # only the columns of the base, the joints up to i and the elastic coordinates of
     # the links before i are nonzero
@@ -211,22 +267,7 @@ def _propagate(i, q, nu, A, W):
     if i <= L:
         for a in range(3):
             jc[3 + a, 6 + i - 1] += A.axis[i, a]
-    # bias: kv = Q^T (kv_p + kw_p x s + w_p x (w_p x s) + 2 w_p x sdot)
-    kp = W.kappa[p]
-    _cross(kp[3:], s, t1)
-    _cross(wp, wxs, t2)
-    _cross(wp, ds, t3)
-    for a in range(3):
-        t1[a] = kp[a] + t1[a] + t2[a] + 2.0 * t3[a]
-    _mtv(Q, t1, t2)
-    W.kappa[i, :3] = t2
-    # kw = Q^T (kw_p + Tdot gammad) - rel x (Q^T w)
-    _cross(rel, t4, t1)
-    for a in range(3):
-        t3[a] = kp[3 + a] + b[a]
-    _mtv(Q, t3, t2)
-    for a in range(3):
-        W.kappa[i, 3 + a] = t2[a] - t1[a]
+    bias(i, W.kappa[p], W, W.kappa[i])
     _mm(W.R[p], Q, W.R[i])
     _mv(W.R[p], s, t1)
     for a in range(3):
@@ -275,12 +316,16 @@ def body_terms(bi, q, nu, A, W):
     k0, n = A.start[bi], A.count[bi]
     m = 6 + n
     Mb, gb = W.Mb, W.gb
-    Mb[:m, :m] = 0.0
-    gb[:m] = 0.0
     V = W.V[bi]
     rigid_terms(V, A.rigid[bi], W.M6, W.g6)
-    Mb[:6, :6] += W.M6
-    gb[:6] += W.g6
+    for a in range(m):  # element by element: a slice's assignment costs more here
+        for c in range(m):
+            Mb[a, c] = 0.0
+        gb[a] = 0.0
+    for a in range(6):
+        for c in range(6):
+            Mb[a, c] += W.M6[a, c]
+        gb[a] += W.g6[a]
     x, x4, pp = W.x2, W.x4, W.pp
     for k in range(n):
         x[0] = q[7 + L + k0 + k]
@@ -304,8 +349,9 @@ def body_terms(bi, q, nu, A, W):
             x4[2] = nu[6 + L + k0 + k]
             x4[3] = nu[6 + L + k0 + l]
             pp[0], pp[1] = mu, jj
-            pp[2:5] = A.mode[k0 + k, 3:]
-            pp[5:8] = A.mode[k0 + l, 3:]
+            for a in range(3):
+                pp[2 + a] = A.mode[k0 + k, 3 + a]
+                pp[5 + a] = A.mode[k0 + l, 3 + a]
             pair_terms(w, x4, pp, W.M5, W.g5)  # rows [w, eta_k, eta_l]
             for a in range(5):
                 ia = 3 + a if a < 3 else (6 + k if a == 3 else 6 + l)
