@@ -1,0 +1,368 @@
+"""Forward dynamics of a spatial robot in O(n): the articulated-body algorithm, flexible
+bodies included (docs/spatial.md §4, "The articulated-body recursion").
+
+`spacerobot.model.spatial.dynamics.forward` builds the whole mass matrix (O(n^2)) and
+factors it; this module solves the same equations,
+
+    sum_b J_B^T (M_b ydot_b + g_b) = G u - K q ,      ydot_b = J_B nudot + [kappa_b; 0] ,
+
+body by body with only relative quantities, as Featherstone's articulated-body algorithm
+does for rigid chains. Body b's quasi-velocities are ``y_b = [V_b; etad_b]`` (its twist in
+its axes, v then w, and its own elastic rates), M_b and g_b those of
+`dynamics.body_terms`.
+
+**Kinematics.** Link i (parent p = i - 1) has the local coordinates ``qd_i = [thd_i;
+etad_i]`` (1 + n_i), and
+
+    y_i = Abar_i y_p + S_i qd_i ,       ydot_i = Abar_i ydot_p + S_i qdd_i + cbar_i ,
+
+    Abar_i = [A_i; 0],   A_i = Q^T [[I, -[s]x, Phi_tip], [0, I, T Psi_tip]]  (6 x (6 + n_p)),
+    S_i = [[a_i, 0], [0, I_{n_i}]] ,   cbar_i = [c_i; 0] ,
+
+with Q, s, T of `dynamics.relative_motion` (the joint's frame, its position on the parent's
+tip, the tip's rate map), ``Phi_tip``, ``Psi_tip`` the tip's deflection and rotation per
+unit of the parent's eta (absent for a rigid parent), a_i the joint's axis, and c_i the
+velocity products of `dynamics.bias` (its value for a parent at rest in acceleration).
+The base has ``y_0 = S_0 nu[:6]``, ``S_0 = blockdiag(R^T, I)`` and no bias.
+
+**Backward pass** (i = L .. 1), from ``IA_i = M_i``, ``pA_i = g_i`` and what the children
+added:
+
+    D_i = S_i^T IA_i S_i ,      u_i = tau_i - S_i^T pA_i ,
+    Ia_i = IA_i - IA_i S_i D_i^-1 S_i^T IA_i ,
+    pa_i = pA_i + Ia_i cbar_i + IA_i S_i D_i^-1 u_i ,
+    IA_p += Abar_i^T Ia_i Abar_i ,      pA_p += Abar_i^T pa_i ,
+
+tau_i the rows of ``G u - K q`` of thd_i and etad_i. Abar_i's zero rows leave only the
+first six rows and columns of Ia_i and pa_i to compute; the congruence with A_i is a
+rotation of each 3 x 3 block by Q, a shift by s (cross products) and, for a flexible
+parent, the columns ``[Phi_tip; T Psi_tip]``.
+
+**Base.** ``S_0^T (IA_0 S_0 nudot[:6] + pA_0) = tau_0`` with S_0 orthogonal:
+``IA_0 ydot_0 = S_0 tau_0 - pA_0`` (6 x 6), ``nudot[:6] = S_0^T ydot_0``.
+
+**Forward pass** (i = 1 .. L):
+
+    qdd_i = D_i^-1 (u_i - S_i^T IA_i (Abar_i ydot_p + cbar_i)) ,
+    ydot_i = Abar_i ydot_p + cbar_i + S_i qdd_i .
+
+Each D_i (1 + n_i square) and IA_0 are factored by Cholesky: a pivot that is not positive
+(M not positive definite) makes `forward_articulated` return False, as `dynamics.forward`
+does. The buffers belong to a `Workspace`: a call allocates nothing. The helpers take the
+arrays they use rather than the workspace: handing a compiled function a named tuple of
+many arrays costs more than the arithmetic of a body (tenths of a microsecond a call).
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+
+from spacerobot.cache import njit
+from spacerobot.model.linalg import cholesky, cholesky_solve
+from spacerobot.model.spatial.dynamics import (
+    bias,
+    body_terms,
+    quaternion_matrix,
+    relative_motion,
+)
+
+__all__ = ["Workspace", "workspace", "forward_articulated"]
+
+#: The buffers `dynamics.relative_motion` and `dynamics.bias` read and write (their names
+#: in `dynamics.Workspace`); V (L + 1, 6) is each body's twist, body axes.
+Joint = namedtuple("Joint", ["E", "T", "b", "Ra", "Q", "Rt", "gamma", "gammad", "th", "vec", "V"])
+
+#: The buffers `dynamics.body_terms` reads and writes (V the same array as Joint's).
+Body = namedtuple("Body", ["V", "Mb", "gb", "M6", "g6", "M7", "g7", "M5", "g5", "x2", "x4", "pp"])
+
+#: Buffers of the articulated-body recursion, one set per robot (`workspace`); n is the
+#: largest number of elastic coordinates of a body.
+Workspace = namedtuple(
+    "Workspace",
+    [
+        "joint",  # Joint
+        "body",  # Body
+        "R0",  # (3, 3): the base's axes in inertial axes
+        "rot",  # (L + 1, 3, 3): link i's Q (parent or tip axes to its own)
+        "s",  # (L + 1, 3): joint i's position in the parent's (tip) axes
+        "C",  # (L + 1, 6, n): [Phi_tip; T Psi_tip], the parent's elastic columns of A_i
+        "c",  # (L + 1, 6): the velocity products c_i
+        "zero",  # (6,): a parent's bias taken as zero (c_i = bias(kappa_p = 0))
+        "IA", "pA",  # (L + 1, 6 + n, 6 + n), (L + 1, 6 + n): articulated inertia and bias
+        "U",  # (L + 1, 6, 1 + n): the first six rows of IA_i S_i
+        "DL",  # (L + 1, 1 + n, 1 + n): the Cholesky factor of D_i
+        "ui",  # (L + 1, 1 + n): u_i
+        "D", "sol", "LU",  # (1 + n, 1 + n), (1 + n,), (1 + n, 6): D_i, a solve, L^-1 U^T
+        "Ia", "pa",  # (6, 6), (6,): one body's Ia_i, pa_i (their first six rows)
+        "Y", "YC", "QI",  # (6, 6), (6, n), (3, 3): Ia_i and C in the parent's axes
+        "tau",  # (nv,): G u - K q
+        "L0", "y0",  # (6, 6), (6,): the base's factor and [R^T rddot; omegadot]
+        "acc",  # (L + 1, 6): the first six entries of each ydot_i
+    ],
+)  # fmt: skip
+
+
+def workspace(model):
+    """Buffers for `model` (a `spacerobot.model.spatial.model.SpatialModel`)."""
+    L, nv = model.n_links, model.nv
+    n = max([int(c) for c in model.arrays.count] + [0])
+    m = 6 + n
+    z = np.zeros
+    V = z((L + 1, 6))
+    joint = Joint(z((3, 3)), z((3, 3)), z(3), z((3, 3)), z((3, 3)), z((3, 3)), z(3), z(3),
+                  z(1), z((10, 3)), V)  # fmt: skip
+    body = Body(V, z((m, m)), z(m), z((6, 6)), z(6), z((7, 7)), z(7), z((5, 5)), z(5), z(2),
+                z(4), z(8))  # fmt: skip
+    return Workspace(
+        joint, body,
+        z((3, 3)), z((L + 1, 3, 3)), z((L + 1, 3)), z((L + 1, 6, n)), z((L + 1, 6)), z(6),
+        z((L + 1, m, m)), z((L + 1, m)), z((L + 1, 6, 1 + n)), z((L + 1, 1 + n, 1 + n)),
+        z((L + 1, 1 + n)),
+        z((1 + n, 1 + n)), z(1 + n), z((1 + n, 6)),
+        z((6, 6)), z(6),
+        z((6, 6)), z((6, n)), z((3, 3)),
+        z(nv),
+        z((6, 6)), z(6),
+        z((L + 1, 6)),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def _generalized_forces(q, u, G, K, start, count, tau):
+    """tau = G u - K q, K block diagonal per link (`SpatialModel`)."""
+    L = start.shape[0] - 1
+    for a in range(tau.shape[0]):
+        s = 0.0
+        for c in range(u.shape[0]):
+            s += G[a, c] * u[c]
+        tau[a] = s
+    for bi in range(1, L + 1):
+        k0, n = start[bi], count[bi]
+        for k in range(k0, k0 + n):
+            s = 0.0
+            for c in range(k0, k0 + n):
+                s += K[k, c] * q[7 + L + c]
+            tau[6 + L + k] -= s
+
+
+@njit(cache=True)
+def _bodies(q, nu, A, J, B, R0, rot, s, C, c, zero, IA, pA):
+    """The forward sweep of kinematics: each link's Q, s, A_i's elastic columns C, c_i and
+    twist, and each body's IA = M_b, pA = g_b (`dynamics.body_terms`)."""
+    L = A.rigid.shape[0] - 1
+    quaternion_matrix(q[3:7], R0)
+    V, Q, vec, T, Mb, gb = J.V, J.Q, J.vec, J.T, B.Mb, B.gb
+    for a in range(3):
+        V[0, a] = R0[0, a] * nu[0] + R0[1, a] * nu[1] + R0[2, a] * nu[2]  # v_0 = R^T rdot
+        V[0, 3 + a] = nu[3 + a]
+    for i in range(L + 1):
+        if i > 0:
+            relative_motion(i, q, nu, A, J)
+            for a in range(3):  # element by element: a slice's copy costs more here
+                for e in range(3):
+                    rot[i, a, e] = Q[a, e]
+                s[i, a] = vec[0, a]
+            if A.parent_flexible[i]:
+                k0, n = A.start[i - 1], A.count[i - 1]
+                for k in range(n):
+                    g = A.tip_rotation[k0 + k]
+                    for a in range(3):
+                        C[i, a, k] = A.tip_deflection[k0 + k, a]
+                        C[i, 3 + a, k] = T[a, 0] * g[0] + T[a, 1] * g[1] + T[a, 2] * g[2]
+            bias(i, zero, J, c[i])
+        body_terms(i, q, nu, A, B)
+        m = 6 + A.count[i]
+        for a in range(m):
+            for e in range(m):
+                IA[i, a, e] = Mb[a, e]
+            pA[i, a] = gb[a]
+
+
+@njit(cache=True)
+def _articulate(i, k0, n, ax, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
+    """Body i's U, D_i (factored into DL[i]) and u_i, then the first six rows and columns
+    of Ia_i and pa_i (module docstring, backward pass). False if D_i is not positive
+    definite."""
+    L = IA.shape[0] - 1
+    r = 1 + n
+    for a in range(6):  # U = (IA S)[:6]
+        U[i, a, 0] = IA[i, a, 3] * ax[0] + IA[i, a, 4] * ax[1] + IA[i, a, 5] * ax[2]
+        for k in range(n):
+            U[i, a, 1 + k] = IA[i, a, 6 + k]
+    for j in range(r):  # D = S^T IA S, u = tau_i - S^T pA
+        D[0, j] = ax[0] * U[i, 3, j] + ax[1] * U[i, 4, j] + ax[2] * U[i, 5, j]
+        D[j, 0] = D[0, j]
+    for k in range(n):
+        for l in range(n):  # noqa: E741
+            D[1 + k, 1 + l] = IA[i, 6 + k, 6 + l]
+        ui[i, 1 + k] = tau[6 + L + k0 + k] - pA[i, 6 + k]
+    ui[i, 0] = tau[6 + i - 1] - (ax[0] * pA[i, 3] + ax[1] * pA[i, 4] + ax[2] * pA[i, 5])
+    F = DL[i, :r, :r]
+    if not cholesky(D[:r, :r], F):
+        return False
+    # LU = F^-1 U^T, so that U D^-1 U^T = LU^T LU; sol = D^-1 u
+    for a in range(6):
+        for j in range(r):
+            y = U[i, a, j]
+            for k in range(j):
+                y -= F[j, k] * LU[k, a]
+            LU[j, a] = y / F[j, j]
+    cholesky_solve(F, ui[i, :r], sol[:r])
+    for a in range(6):  # Ia = IA - U D^-1 U^T
+        for e in range(a, 6):
+            y = IA[i, a, e]
+            for j in range(r):
+                y -= LU[j, a] * LU[j, e]
+            Ia[a, e] = y
+            Ia[e, a] = y
+    for a in range(6):  # pa = pA + Ia c + U D^-1 u
+        y = pA[i, a]
+        for e in range(6):
+            y += Ia[a, e] * c[i, e]
+        for j in range(r):
+            y += U[i, a, j] * sol[j]
+        pa[a] = y
+    return True
+
+
+@njit(cache=True)
+def _to_parent(i, n_p, rot, s, C, Ia, pa, IA, pA, Y, YC, QI):
+    """IA_p += A^T Ia A and pA_p += A^T pa for body i's A = Q^T [[I, -[s]x, C_v], [0, I,
+    C_w]] (the first six rows of Abar, C with n_p columns), p = i - 1; pa is overwritten."""
+    p = i - 1
+    # Y = blockdiag(Q, Q) Ia blockdiag(Q, Q)^T, block by block (Y symmetric)
+    for bi, bj in ((0, 0), (0, 3), (3, 3)):
+        for a in range(3):
+            for e in range(3):
+                QI[a, e] = (rot[i, a, 0] * Ia[bi, bj + e] + rot[i, a, 1] * Ia[bi + 1, bj + e]
+                            + rot[i, a, 2] * Ia[bi + 2, bj + e])  # fmt: skip
+        for a in range(3):
+            for e in range(3):
+                y = QI[a, 0] * rot[i, e, 0] + QI[a, 1] * rot[i, e, 1] + QI[a, 2] * rot[i, e, 2]
+                Y[bi + a, bj + e] = y
+                Y[bj + e, bi + a] = y
+    # the elastic columns: Y C, then C^T Y C
+    for a in range(6):
+        for k in range(n_p):
+            y = 0.0
+            for e in range(6):
+                y += Y[a, e] * C[i, e, k]
+            YC[a, k] = y
+    for k in range(n_p):
+        for l in range(n_p):  # noqa: E741
+            y = 0.0
+            for a in range(6):
+                y += C[i, a, k] * YC[a, l]
+            IA[p, 6 + k, 6 + l] += y
+    # the shift X = [[I, -[s]x], [0, I]]: Y X (columns 3..5), then X^T (rows 3..5)
+    s0, s1, s2 = s[i, 0], s[i, 1], s[i, 2]
+    for a in range(6):
+        y0, y1, y2 = Y[a, 0], Y[a, 1], Y[a, 2]
+        Y[a, 3] += s1 * y2 - s2 * y1
+        Y[a, 4] += s2 * y0 - s0 * y2
+        Y[a, 5] += s0 * y1 - s1 * y0
+    for e in range(6):
+        y0, y1, y2 = Y[0, e], Y[1, e], Y[2, e]
+        Y[3, e] += s1 * y2 - s2 * y1
+        Y[4, e] += s2 * y0 - s0 * y2
+        Y[5, e] += s0 * y1 - s1 * y0
+    for k in range(n_p):
+        y0, y1, y2 = YC[0, k], YC[1, k], YC[2, k]
+        YC[3, k] += s1 * y2 - s2 * y1
+        YC[4, k] += s2 * y0 - s0 * y2
+        YC[5, k] += s0 * y1 - s1 * y0
+    for a in range(6):
+        for e in range(6):
+            IA[p, a, e] += Y[a, e]
+        for k in range(n_p):
+            IA[p, a, 6 + k] += YC[a, k]
+            IA[p, 6 + k, a] += YC[a, k]
+    # pA_p += A^T pa = [f_v; f_w + s x f_v; C^T f], f = blockdiag(Q, Q) pa
+    f0, f1, f2, f3, f4, f5 = pa[0], pa[1], pa[2], pa[3], pa[4], pa[5]
+    for a in range(3):
+        pa[a] = rot[i, a, 0] * f0 + rot[i, a, 1] * f1 + rot[i, a, 2] * f2
+        pa[3 + a] = rot[i, a, 0] * f3 + rot[i, a, 1] * f4 + rot[i, a, 2] * f5
+    pA[p, 0] += pa[0]
+    pA[p, 1] += pa[1]
+    pA[p, 2] += pa[2]
+    pA[p, 3] += pa[3] + s1 * pa[2] - s2 * pa[1]
+    pA[p, 4] += pa[4] + s2 * pa[0] - s0 * pa[2]
+    pA[p, 5] += pa[5] + s0 * pa[1] - s1 * pa[0]
+    for k in range(n_p):
+        y = 0.0
+        for a in range(6):
+            y += C[i, a, k] * pa[a]
+        pA[p, 6 + k] += y
+
+
+@njit(cache=True)
+def _accelerate(i, k0, n, n_p, kp, ax, rot, s, C, c, U, DL, ui, sol, t, acc, nudot):
+    """Body i's qdd_i into nudot and ydot_i's first six into acc[i] (forward pass); kp is
+    the parent's first elastic coordinate, t a buffer of 6."""
+    L = acc.shape[0] - 1
+    p = i - 1
+    r = 1 + n
+    # t = the parent's motion at the joint, parent axes: a_p - s x wdot_p + Phi etadd_p and
+    # wdot_p + T Psi etadd_p
+    s0, s1, s2 = s[i, 0], s[i, 1], s[i, 2]
+    t[0] = acc[p, 0] - (s1 * acc[p, 5] - s2 * acc[p, 4])
+    t[1] = acc[p, 1] - (s2 * acc[p, 3] - s0 * acc[p, 5])
+    t[2] = acc[p, 2] - (s0 * acc[p, 4] - s1 * acc[p, 3])
+    t[3], t[4], t[5] = acc[p, 3], acc[p, 4], acc[p, 5]
+    for k in range(n_p):
+        e = nudot[6 + L + kp + k]
+        for a in range(6):
+            t[a] += C[i, a, k] * e
+    for a in range(3):  # x = A_i ydot_p + c_i
+        acc[i, a] = rot[i, 0, a] * t[0] + rot[i, 1, a] * t[1] + rot[i, 2, a] * t[2] + c[i, a]
+        acc[i, 3 + a] = (rot[i, 0, a] * t[3] + rot[i, 1, a] * t[4] + rot[i, 2, a] * t[5]
+                         + c[i, 3 + a])  # fmt: skip
+    for j in range(r):  # qdd = D^-1 (u - U^T x)
+        y = ui[i, j]
+        for a in range(6):
+            y -= U[i, a, j] * acc[i, a]
+        sol[j] = y
+    cholesky_solve(DL[i, :r, :r], sol[:r], sol[:r])
+    nudot[6 + i - 1] = sol[0]
+    for k in range(n):
+        nudot[6 + L + k0 + k] = sol[1 + k]
+    for a in range(3):
+        acc[i, 3 + a] += ax[a] * sol[0]
+
+
+@njit(cache=True)
+def forward_articulated(q, nu, u, A, W, nudot):
+    """nudot of `dynamics.forward` in O(n) (module docstring). False if a pivot (of D_i or
+    of the base's articulated inertia) is not positive."""
+    L = A.rigid.shape[0] - 1
+    start, count, axis, pf = A.start, A.count, A.axis, A.parent_flexible
+    R0, rot, s, C, c, IA, pA = W.R0, W.rot, W.s, W.C, W.c, W.IA, W.pA
+    U, DL, ui, sol, pa, tau, acc = W.U, W.DL, W.ui, W.sol, W.pa, W.tau, W.acc
+    _generalized_forces(q, u, A.G, A.K, start, count, tau)
+    _bodies(q, nu, A, W.joint, W.body, R0, rot, s, C, c, W.zero, IA, pA)
+    D, LU, Ia, Y, YC, QI = W.D, W.LU, W.Ia, W.Y, W.YC, W.QI
+    for i in range(L, 0, -1):
+        if not _articulate(i, start[i], count[i], axis[i], tau, IA, pA, c, U, DL, ui, D, LU,
+                           sol, Ia, pa):  # fmt: skip
+            return False
+        _to_parent(i, count[i - 1] if pf[i] else 0, rot, s, C, Ia, pa, IA, pA, Y, YC, QI)
+    # the base: IA_0 ydot_0 = S_0 tau_0 - pA_0
+    y0 = W.y0
+    for a in range(3):
+        y0[a] = R0[0, a] * tau[0] + R0[1, a] * tau[1] + R0[2, a] * tau[2] - pA[0, a]
+        y0[3 + a] = tau[3 + a] - pA[0, 3 + a]
+    if not cholesky(IA[0, :6, :6], W.L0):
+        return False
+    cholesky_solve(W.L0, y0, y0)
+    for a in range(3):
+        acc[0, a] = y0[a]
+        acc[0, 3 + a] = y0[3 + a]
+        nudot[a] = R0[a, 0] * y0[0] + R0[a, 1] * y0[1] + R0[a, 2] * y0[2]
+        nudot[3 + a] = y0[3 + a]
+    for i in range(1, L + 1):
+        n_p = count[i - 1] if pf[i] else 0
+        _accelerate(i, start[i], count[i], n_p, start[i - 1], axis[i], rot, s, C, c, U, DL,
+                    ui, sol, pa, acc, nudot)  # fmt: skip
+    return True

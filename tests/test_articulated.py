@@ -1,0 +1,84 @@
+"""The articulated-body forward dynamics (`spacerobot.model.spatial.articulated`) against the
+mass matrix's (`dynamics.forward`), docs/spatial.md §4."""
+
+import numpy as np
+import pytest
+from spatial_refs import random_flexible_chain, random_rigid_chain, random_state
+
+from spacerobot.model.robot import Robot
+from spacerobot.model.spatial import articulated, dynamics
+
+
+def rel(a, b):
+    return np.abs(a - b).max() / np.abs(b).max()
+
+
+def both(robot, q, nu, u):
+    """(dynamics.forward, forward_articulated) at (q, nu, u), each True."""
+    A = robot.model.arrays
+    a, b = np.empty(robot.nv), np.empty(robot.nv)
+    assert dynamics.forward(q, nu, u, A, dynamics.workspace(robot.model), a)
+    assert articulated.forward_articulated(q, nu, u, A, articulated.workspace(robot.model), b)
+    return a, b
+
+
+def check(robot, rng, tol, states=3):
+    """forward_articulated equals forward to `tol` relative at random states with every
+    rate, deflection and input nonzero, and each of the three moves nudot far beyond `tol`
+    (so that a velocity product, K q or G u dropped or wrong in the recursion shows).
+    Returns the worst difference."""
+    L = robot.model.n_links
+    worst = 0.0
+    for _ in range(states):
+        q, nu = random_state(rng, robot, rate=0.7, deflection=0.05)
+        u = rng.normal(size=robot.nu) * 5.0
+        a, b = both(robot, q, nu, u)
+        worst = max(worst, rel(b, a))
+        without = [(q, 0.0 * nu, u), (q, nu, 0.0 * u)]
+        if robot.model.n_elastic:
+            q0 = q.copy()
+            q0[7 + L :] = 0.0
+            without.append((q0, nu, u))
+        for state in without:
+            assert rel(both(robot, *state)[1], a) > 1e6 * tol
+    assert worst < tol, worst
+    return worst
+
+
+@pytest.mark.parametrize("n_links", [1, 3, 7])
+def test_equals_forward_on_random_rigid_chains(n_links):
+    rng = np.random.default_rng(40 + n_links)
+    robot = Robot(description=random_rigid_chain(rng, n_links))
+    print(n_links, "links:", check(robot, rng, 1e-12))
+
+
+@pytest.mark.parametrize("torsion", [True, False])
+def test_equals_forward_on_random_flexible_chains_and_their_rigid_limits(torsion):
+    rng = np.random.default_rng(50 + torsion)
+    description = random_flexible_chain(rng, torsion)
+    print("flexible:", check(Robot(description=description), rng, 1e-12))
+    print("rigid limit:", check(Robot(description=description.rigid_limit()), rng, 1e-12))
+
+
+# M's condition number is about 1e6 on the two with light bodies on flexible tips: the
+# mass matrix's Cholesky solve is itself 1e-12 to 2.5e-12 from the exact solution of its
+# own M, so the two agree to a few 1e-12 there
+@pytest.mark.parametrize(
+    "name, tol",
+    [("spatial-dissertation", 1e-12), ("seven-joint-booms", 1e-11), ("tilted-arms", 1e-11)],
+)
+def test_equals_forward_on_the_shipped_robots_and_their_rigid_limits(name, tol):
+    rng = np.random.default_rng(60)
+    robot = Robot(description=name)
+    print(name, check(robot, rng, tol))
+    print("rigid limit:", check(Robot(description=robot.description.rigid_limit()), rng, 1e-12))
+
+
+def test_a_state_without_a_positive_pivot_is_refused():
+    robot = Robot(description="spatial-dissertation")
+    q, nu = random_state(np.random.default_rng(1), robot)
+    q[7] = np.nan
+    out = np.empty(robot.nv)
+    W = articulated.workspace(robot.model)
+    assert not articulated.forward_articulated(q, nu, np.zeros(robot.nu), robot.model.arrays, W,
+                                               out)  # fmt: skip
