@@ -46,11 +46,13 @@ parent, the columns ``[Phi_tip; T Psi_tip]``.
     qdd_i = D_i^-1 (u_i - S_i^T IA_i (Abar_i ydot_p + cbar_i)) ,
     ydot_i = Abar_i ydot_p + cbar_i + S_i qdd_i .
 
-Each D_i (1 + n_i square) and IA_0 are factored by Cholesky: a pivot that is not positive
-(M not positive definite) makes `forward_articulated` return False, as `dynamics.forward`
-does. The buffers belong to a `Workspace`: a call allocates nothing. The helpers take the
-arrays they use rather than the workspace: handing a compiled function a named tuple of
-many arrays costs more than the arithmetic of a body (tenths of a microsecond a call).
+Each D_i (1 + n_i square) and IA_0 are factored by Cholesky (`_factor`: the rule of
+``spacerobot.model.linalg.cholesky`` on a leading block, which takes no slice): a pivot that
+is not positive (M not positive definite) makes `forward_articulated` return False, as
+`dynamics.forward` does. The buffers belong to a `Workspace`: a call allocates nothing.
+The helpers take the arrays they use, indexed, rather than the workspace or slices of it:
+every array taken from a named tuple or sliced is counted in and out of use, which costs
+more than a rigid body's arithmetic.
 """
 
 from __future__ import annotations
@@ -60,7 +62,6 @@ from collections import namedtuple
 import numpy as np
 
 from spacerobot.cache import njit
-from spacerobot.model.linalg import cholesky, cholesky_solve
 from spacerobot.model.spatial.dynamics import (
     bias,
     body_terms,
@@ -130,6 +131,41 @@ def workspace(model):
 
 
 @njit(cache=True)
+def _factor(D, F, r):
+    """The lower Cholesky factor of D's leading r x r block into F's. False if a pivot is
+    not positive."""
+    for j in range(r):
+        y = D[j, j]
+        for k in range(j):
+            y -= F[j, k] * F[j, k]
+        if not y > 0.0:
+            return False
+        d = np.sqrt(y)
+        F[j, j] = d
+        for a in range(j + 1, r):
+            y = D[a, j]
+            for k in range(j):
+                y -= F[a, k] * F[j, k]
+            F[a, j] = y / d
+    return True
+
+
+@njit(cache=True)
+def _solve(F, r, x):
+    """x[:r] = D^-1 x[:r], F the Cholesky factor of D (`_factor`)."""
+    for a in range(r):
+        y = x[a]
+        for k in range(a):
+            y -= F[a, k] * x[k]
+        x[a] = y / F[a, a]
+    for a in range(r - 1, -1, -1):
+        y = x[a]
+        for k in range(a + 1, r):
+            y -= F[k, a] * x[k]
+        x[a] = y / F[a, a]
+
+
+@njit(cache=True)
 def _generalized_forces(q, u, G, K, start, count, tau):
     """tau = G u - K q, K block diagonal per link (`SpatialModel`)."""
     L = start.shape[0] - 1
@@ -181,26 +217,27 @@ def _bodies(q, nu, A, J, B, R0, rot, s, C, c, zero, IA, pA):
 
 
 @njit(cache=True)
-def _articulate(i, k0, n, ax, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
+def _articulate(i, k0, n, axis, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
     """Body i's U, D_i (factored into DL[i]) and u_i, then the first six rows and columns
     of Ia_i and pa_i (module docstring, backward pass). False if D_i is not positive
     definite."""
     L = IA.shape[0] - 1
     r = 1 + n
+    ax0, ax1, ax2 = axis[i, 0], axis[i, 1], axis[i, 2]
     for a in range(6):  # U = (IA S)[:6]
-        U[i, a, 0] = IA[i, a, 3] * ax[0] + IA[i, a, 4] * ax[1] + IA[i, a, 5] * ax[2]
+        U[i, a, 0] = IA[i, a, 3] * ax0 + IA[i, a, 4] * ax1 + IA[i, a, 5] * ax2
         for k in range(n):
             U[i, a, 1 + k] = IA[i, a, 6 + k]
     for j in range(r):  # D = S^T IA S, u = tau_i - S^T pA
-        D[0, j] = ax[0] * U[i, 3, j] + ax[1] * U[i, 4, j] + ax[2] * U[i, 5, j]
+        D[0, j] = ax0 * U[i, 3, j] + ax1 * U[i, 4, j] + ax2 * U[i, 5, j]
         D[j, 0] = D[0, j]
     for k in range(n):
         for l in range(n):  # noqa: E741
             D[1 + k, 1 + l] = IA[i, 6 + k, 6 + l]
         ui[i, 1 + k] = tau[6 + L + k0 + k] - pA[i, 6 + k]
-    ui[i, 0] = tau[6 + i - 1] - (ax[0] * pA[i, 3] + ax[1] * pA[i, 4] + ax[2] * pA[i, 5])
-    F = DL[i, :r, :r]
-    if not cholesky(D[:r, :r], F):
+    ui[i, 0] = tau[6 + i - 1] - (ax0 * pA[i, 3] + ax1 * pA[i, 4] + ax2 * pA[i, 5])
+    F = DL[i]
+    if not _factor(D, F, r):
         return False
     # LU = F^-1 U^T, so that U D^-1 U^T = LU^T LU; sol = D^-1 u
     for a in range(6):
@@ -209,7 +246,9 @@ def _articulate(i, k0, n, ax, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
             for k in range(j):
                 y -= F[j, k] * LU[k, a]
             LU[j, a] = y / F[j, j]
-    cholesky_solve(F, ui[i, :r], sol[:r])
+    for j in range(r):
+        sol[j] = ui[i, j]
+    _solve(F, r, sol)
     for a in range(6):  # Ia = IA - U D^-1 U^T
         for e in range(a, 6):
             y = IA[i, a, e]
@@ -298,7 +337,7 @@ def _to_parent(i, n_p, rot, s, C, Ia, pa, IA, pA, Y, YC, QI):
 
 
 @njit(cache=True)
-def _accelerate(i, k0, n, n_p, kp, ax, rot, s, C, c, U, DL, ui, sol, t, acc, nudot):
+def _accelerate(i, k0, n, n_p, kp, axis, rot, s, C, c, U, DL, ui, sol, t, acc, nudot):
     """Body i's qdd_i into nudot and ydot_i's first six into acc[i] (forward pass); kp is
     the parent's first elastic coordinate, t a buffer of 6."""
     L = acc.shape[0] - 1
@@ -324,12 +363,12 @@ def _accelerate(i, k0, n, n_p, kp, ax, rot, s, C, c, U, DL, ui, sol, t, acc, nud
         for a in range(6):
             y -= U[i, a, j] * acc[i, a]
         sol[j] = y
-    cholesky_solve(DL[i, :r, :r], sol[:r], sol[:r])
+    _solve(DL[i], r, sol)
     nudot[6 + i - 1] = sol[0]
     for k in range(n):
         nudot[6 + L + k0 + k] = sol[1 + k]
     for a in range(3):
-        acc[i, 3 + a] += ax[a] * sol[0]
+        acc[i, 3 + a] += axis[i, a] * sol[0]
 
 
 @njit(cache=True)
@@ -344,7 +383,7 @@ def forward_articulated(q, nu, u, A, W, nudot):
     _bodies(q, nu, A, W.joint, W.body, R0, rot, s, C, c, W.zero, IA, pA)
     D, LU, Ia, Y, YC, QI = W.D, W.LU, W.Ia, W.Y, W.YC, W.QI
     for i in range(L, 0, -1):
-        if not _articulate(i, start[i], count[i], axis[i], tau, IA, pA, c, U, DL, ui, D, LU,
+        if not _articulate(i, start[i], count[i], axis, tau, IA, pA, c, U, DL, ui, D, LU,
                            sol, Ia, pa):  # fmt: skip
             return False
         _to_parent(i, count[i - 1] if pf[i] else 0, rot, s, C, Ia, pa, IA, pA, Y, YC, QI)
@@ -353,9 +392,9 @@ def forward_articulated(q, nu, u, A, W, nudot):
     for a in range(3):
         y0[a] = R0[0, a] * tau[0] + R0[1, a] * tau[1] + R0[2, a] * tau[2] - pA[0, a]
         y0[3 + a] = tau[3 + a] - pA[0, 3 + a]
-    if not cholesky(IA[0, :6, :6], W.L0):
+    if not _factor(IA[0], W.L0, 6):
         return False
-    cholesky_solve(W.L0, y0, y0)
+    _solve(W.L0, 6, y0)
     for a in range(3):
         acc[0, a] = y0[a]
         acc[0, 3 + a] = y0[3 + a]
@@ -363,6 +402,6 @@ def forward_articulated(q, nu, u, A, W, nudot):
         nudot[3 + a] = y0[3 + a]
     for i in range(1, L + 1):
         n_p = count[i - 1] if pf[i] else 0
-        _accelerate(i, start[i], count[i], n_p, start[i - 1], axis[i], rot, s, C, c, U, DL,
+        _accelerate(i, start[i], count[i], n_p, start[i - 1], axis, rot, s, C, c, U, DL,
                     ui, sol, pa, acc, nudot)  # fmt: skip
     return True

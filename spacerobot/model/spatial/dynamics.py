@@ -146,7 +146,7 @@ def relative_motion(i, q, nu, A, W):
     """
     L = A.rigid.shape[0] - 1
     p = i - 1
-    E, T, b, Q = W.E, W.T, W.b, W.Q
+    E, b, Q = W.E, W.b, W.Q
     v = W.vec
     s, ds, Tg, w, wxs = v[0], v[1], v[2], v[3], v[4]
     rel, t1, t2, t4 = v[5], v[6], v[7], v[9]
@@ -155,19 +155,7 @@ def relative_motion(i, q, nu, A, W):
         Tg[a] = 0.0
         s[a] = A.position[i, a]
     if A.parent_flexible[i]:
-        k0, n = A.start[p], A.count[p]
-        for a in range(3):
-            W.gamma[a] = 0.0
-            W.gammad[a] = 0.0
-        for k in range(n):
-            eta, etad = q[7 + L + k0 + k], nu[6 + L + k0 + k]
-            for a in range(3):
-                s[a] += A.tip_deflection[k0 + k, a] * eta
-                ds[a] += A.tip_deflection[k0 + k, a] * etad
-                W.gamma[a] += A.tip_rotation[k0 + k, a] * eta
-                W.gammad[a] += A.tip_rotation[k0 + k, a] * etad
-        tip_frame(W.gamma, W.gammad, E, T, b)
-        _mv(T, W.gammad, Tg)
+        _tip_motion(p, q, nu, A, W)
     else:
         for a in range(3):
             for c in range(3):
@@ -201,6 +189,29 @@ def relative_motion(i, q, nu, A, W):
     _mtv(Q, t1, t2)
     for a in range(3):
         W.V[i, a] = t2[a]
+
+
+@njit(cache=True)
+def _tip_motion(p, q, nu, A, W):
+    """A flexible parent p's tip: s and sdot (``W.vec[0]``, ``W.vec[1]``, s holding the
+    joint's position), gamma, gammad, E(gamma), T(gamma), Tdot gammad and T gammad
+    (``W.vec[2]``). Its own function: a rigid parent's joint is then cheaper to compile
+    code for and to call."""
+    L = A.rigid.shape[0] - 1
+    s, ds, Tg = W.vec[0], W.vec[1], W.vec[2]
+    k0, n = A.start[p], A.count[p]
+    for a in range(3):
+        W.gamma[a] = 0.0
+        W.gammad[a] = 0.0
+    for k in range(n):
+        eta, etad = q[7 + L + k0 + k], nu[6 + L + k0 + k]
+        for a in range(3):
+            s[a] += A.tip_deflection[k0 + k, a] * eta
+            ds[a] += A.tip_deflection[k0 + k, a] * etad
+            W.gamma[a] += A.tip_rotation[k0 + k, a] * eta
+            W.gammad[a] += A.tip_rotation[k0 + k, a] * etad
+    tip_frame(W.gamma, W.gammad, W.E, W.T, W.b)
+    _mv(W.T, W.gammad, Tg)
 
 
 @njit(cache=True)
@@ -312,8 +323,7 @@ def frames(q, nu, A, W):
 def body_terms(bi, q, nu, A, W):
     """M_b and g_b of body bi in its quasi-velocities [v, w, etad_b] (derive.spatial), into
     ``W.Mb[:6 + n, :6 + n]`` and ``W.gb[:6 + n]``."""
-    L = A.rigid.shape[0] - 1
-    k0, n = A.start[bi], A.count[bi]
+    n = A.count[bi]
     m = 6 + n
     Mb, gb = W.Mb, W.gb
     V = W.V[bi]
@@ -326,6 +336,19 @@ def body_terms(bi, q, nu, A, W):
         for c in range(6):
             Mb[a, c] += W.M6[a, c]
         gb[a] += W.g6[a]
+    if n:
+        _elastic_terms(bi, q, nu, A, W)
+
+
+@njit(cache=True)
+def _elastic_terms(bi, q, nu, A, W):
+    """The elastic coordinates' shares of body bi's M_b and g_b (`body_terms`), added to
+    W.Mb and W.gb. Its own function: a rigid body's terms are then cheaper to compile code
+    for and to call."""
+    L = A.rigid.shape[0] - 1
+    k0, n = A.start[bi], A.count[bi]
+    Mb, gb = W.Mb, W.gb
+    V = W.V[bi]
     x, x4, pp = W.x2, W.x4, W.pp
     for k in range(n):
         x[0] = q[7 + L + k0 + k]
