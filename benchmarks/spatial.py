@@ -4,11 +4,13 @@
 Part of ``python -m benchmarks.bench``; ``python -m benchmarks.spatial`` runs it alone.
 For each shipped example (``spacerobot.studies.spatial``):
 
-- ``forward_us``: `spacerobot.model.spatial.dynamics.forward` called in a compiled loop (no
-  Python in between), and ``forward_python_us``: called from Python
-  (`Robot.forward_dynamics`, with its checks);
-- ``rigid_forward_us``: our forward dynamics of the rigid limit (every flexible link rigid,
-  ``SpatialDescription.rigid_limit``), in the compiled loop;
+- ``forward_us``: `spacerobot.model.spatial.dynamics.forward` (the mass matrix, O(n^2), and
+  its Cholesky factor) called in a compiled loop (no Python in between), and
+  ``forward_python_us``: called from Python (`Robot.forward_dynamics`, with its checks);
+- ``articulated_us``: `spacerobot.model.spatial.articulated.forward_articulated` (the
+  articulated-body algorithm, O(n)) in the compiled loop;
+- ``rigid_forward_us`` and ``rigid_articulated_us``: the two on the rigid limit (every
+  flexible link rigid, ``SpatialDescription.rigid_limit``), in the compiled loop;
 - ``pinocchio_aba_us``: ``pinocchio.aba`` on Pinocchio's model of that rigid limit, called
   from Python (Pinocchio's Python binding has no loop of its own);
 - ``per_simulated_second_s``: the example's closed loop (1 ms samples, one RK4 step each,
@@ -23,6 +25,8 @@ import time
 import numpy as np
 
 from spacerobot.cache import njit
+from spacerobot.model.spatial import articulated
+from spacerobot.model.spatial.articulated import forward_articulated
 from spacerobot.model.spatial.dynamics import forward
 
 __all__ = ["bench_spatial", "main"]
@@ -48,17 +52,26 @@ def _median_time(call, target=0.2, repeats=5):
     return float(np.median(times))
 
 
-def _compiled_forward_us(robot, q, nu, u, count=2000, repeats=5):
+def _compiled_us(loop, robot, W, q, nu, u, count=2000, repeats=5):
+    """Median time of one call in `loop` (`_loop_forward` or `_loop_articulated`), us."""
     out = np.empty(robot.nv)
-    A, W = robot.model.arrays, robot.data
-    forward(q, nu, u, A, W, out)
-    _loop_forward(q, nu.copy(), u, A, W, out, 10)
+    A = robot.model.arrays
+    loop(q, nu.copy(), u, A, W, out, 10)
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        _loop_forward(q, nu.copy(), u, A, W, out, count)
+        loop(q, nu.copy(), u, A, W, out, count)
         times.append((time.perf_counter() - t0) / count)
     return 1e6 * float(np.median(times))
+
+
+def _compiled_pair_us(robot, q, nu, u, count):
+    """(forward, forward_articulated) in their compiled loops, us."""
+    return (
+        _compiled_us(_loop_forward, robot, robot.data, q, nu, u, count),
+        _compiled_us(_loop_articulated, robot, articulated.workspace(robot.model), q, nu, u,
+                     count),
+    )  # fmt: skip
 
 
 @njit(cache=True)
@@ -66,6 +79,14 @@ def _loop_forward(q, nu, u, A, W, out, count):
     ok = True
     for _ in range(count):
         ok = forward(q, nu, u, A, W, out) and ok
+    return ok
+
+
+@njit(cache=True)
+def _loop_articulated(q, nu, u, A, W, out, count):
+    ok = True
+    for _ in range(count):
+        ok = forward_articulated(q, nu, u, A, W, out) and ok
     return ok
 
 
@@ -86,7 +107,7 @@ def bench_spatial(quick=False):
         u = np.zeros(robot.nu)
         count = 200 if quick else 3000
         row = {"key": robot.description.key, "nq": robot.nq, "nv": robot.nv}
-        row["forward_us"] = _compiled_forward_us(robot, q, nu, u, count)
+        row["forward_us"], row["articulated_us"] = _compiled_pair_us(robot, q, nu, u, count)
         row["forward_python_us"] = 1e6 * _median_time(
             lambda r=robot, q=q, nu=nu, u=u: r.forward_dynamics(q, nu, u),
             target=0.02 if quick else 0.2,
@@ -95,7 +116,9 @@ def bench_spatial(quick=False):
         qr, nur = q[: rigid.nq].copy(), nu[: rigid.nv].copy()
         ur = np.zeros(rigid.nu)
         row["rigid_nv"] = rigid.nv
-        row["rigid_forward_us"] = _compiled_forward_us(rigid, qr, nur, ur, count)
+        row["rigid_forward_us"], row["rigid_articulated_us"] = _compiled_pair_us(
+            rigid, qr, nur, ur, count
+        )
         model = rigid_model(rigid.description)
         data = model.createData()
         qp, vp, _ = to_pinocchio(qr, nur)
@@ -116,14 +139,17 @@ def bench_spatial(quick=False):
 
 def table(rows):
     lines = [
-        "Spatial robots           nq  nv  forward [us]  from Python [us]  rigid limit: nv  "
-        "ours [us]  Pinocchio aba [us]  wall per simulated s [s]"
+        "Spatial robots           nq  nv  forward [us]  articulated [us]  from Python [us]  "
+        "rigid limit: nv  forward [us]  articulated [us]  Pinocchio aba [us]  "
+        "wall per simulated s [s]"
     ]
     for name, r in rows.items():
         lines.append(
             f"  {name:<22} {r['nq']:>3} {r['nv']:>3}  {r['forward_us']:>12.1f}  "
-            f"{r['forward_python_us']:>16.1f}  {r['rigid_nv']:>15}  {r['rigid_forward_us']:>9.1f}"
-            f"  {r['pinocchio_aba_us']:>18.2f}  {r['per_simulated_second_s']:>24.3f}"
+            f"{r['articulated_us']:>16.1f}  {r['forward_python_us']:>16.1f}  "
+            f"{r['rigid_nv']:>15}  {r['rigid_forward_us']:>12.1f}  "
+            f"{r['rigid_articulated_us']:>16.1f}  {r['pinocchio_aba_us']:>18.2f}  "
+            f"{r['per_simulated_second_s']:>24.3f}"
         )
     return "\n".join(lines)
 
