@@ -155,8 +155,13 @@ def table(rows):
 
 
 def main(argv=None):
-    quick = "--quick" in (argv if argv is not None else sys.argv[1:])
-    print(table(bench_spatial(quick)))
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.spatial", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap.add_argument("--quick", action="store_true", help="fewer calls and a shorter run")
+    args = ap.parse_args(argv)
+    print(table(bench_spatial(args.quick)))
     return 0
 
 
