@@ -62,6 +62,7 @@ from collections import namedtuple
 import numpy as np
 
 from spacerobot.cache import njit
+from spacerobot.generated.spatial import axis_rotation, rigid_terms
 from spacerobot.model.spatial.dynamics import (
     bias,
     body_terms,
@@ -184,36 +185,103 @@ def _generalized_forces(q, u, G, K, start, count, tau):
 
 
 @njit(cache=True)
+def _rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c):
+    """Link i below a rigid parent p = i - 1: rot[i] = Q = E_i Rot(a, th) (E_i the joint's
+    fixed rotation), s[i], V[i] and c[i], as `dynamics.relative_motion` and `dynamics.bias`
+    give them when the tip terms vanish:
+
+        w_i = Q^T w_p + a thd,   v_i = Q^T (v_p + w_p x s),
+        c_v = Q^T (w_p x (w_p x s)),   c_w = -(a thd) x w_i' ,   w_i' = Q^T w_p .
+
+    The arrays alone are passed, so that no named tuple is copied into the call."""
+    p = i - 1
+    th[0] = q[7 + i - 1]
+    thd = nu[6 + i - 1]
+    axis_rotation(axis[i], th, Ra)
+    for a in range(3):
+        r0, r1, r2 = rotation[i, a, 0], rotation[i, a, 1], rotation[i, a, 2]
+        for e in range(3):
+            rot[i, a, e] = r0 * Ra[0, e] + r1 * Ra[1, e] + r2 * Ra[2, e]
+    s0, s1, s2 = position[i, 0], position[i, 1], position[i, 2]
+    s[i, 0], s[i, 1], s[i, 2] = s0, s1, s2
+    v0, v1, v2 = V[p, 0], V[p, 1], V[p, 2]
+    w0, w1, w2 = V[p, 3], V[p, 4], V[p, 5]
+    x0 = w1 * s2 - w2 * s1  # w_p x s
+    x1 = w2 * s0 - w0 * s2
+    x2 = w0 * s1 - w1 * s0
+    t0, t1, t2 = v0 + x0, v1 + x1, v2 + x2
+    k0 = w1 * x2 - w2 * x1  # w_p x (w_p x s)
+    k1 = w2 * x0 - w0 * x2
+    k2 = w0 * x1 - w1 * x0
+    a0, a1, a2 = axis[i, 0] * thd, axis[i, 1] * thd, axis[i, 2] * thd
+    u0 = rot[i, 0, 0] * w0 + rot[i, 1, 0] * w1 + rot[i, 2, 0] * w2  # Q^T w_p
+    u1 = rot[i, 0, 1] * w0 + rot[i, 1, 1] * w1 + rot[i, 2, 1] * w2
+    u2 = rot[i, 0, 2] * w0 + rot[i, 1, 2] * w1 + rot[i, 2, 2] * w2
+    for a in range(3):
+        V[i, a] = rot[i, 0, a] * t0 + rot[i, 1, a] * t1 + rot[i, 2, a] * t2
+        c[i, a] = rot[i, 0, a] * k0 + rot[i, 1, a] * k1 + rot[i, 2, a] * k2
+    V[i, 3], V[i, 4], V[i, 5] = u0 + a0, u1 + a1, u2 + a2
+    c[i, 3] = -(a1 * u2 - a2 * u1)
+    c[i, 4] = -(a2 * u0 - a0 * u2)
+    c[i, 5] = -(a0 * u1 - a1 * u0)
+
+
+@njit(cache=True)
+def _flexible_joint(i, q, nu, A, J, rot, s, C, c, zero):
+    """Link i below a flexible parent: `dynamics.relative_motion` and `dynamics.bias`, and
+    A_i's elastic columns C[i]."""
+    relative_motion(i, q, nu, A, J)
+    Q, vec, T = J.Q, J.vec, J.T
+    for a in range(3):  # element by element: a slice's copy costs more here
+        for e in range(3):
+            rot[i, a, e] = Q[a, e]
+        s[i, a] = vec[0, a]
+    k0, n = A.start[i - 1], A.count[i - 1]
+    for k in range(n):
+        g = A.tip_rotation[k0 + k]
+        for a in range(3):
+            C[i, a, k] = A.tip_deflection[k0 + k, a]
+            C[i, 3 + a, k] = T[a, 0] * g[0] + T[a, 1] * g[1] + T[a, 2] * g[2]
+    bias(i, zero, J, c[i])
+
+
+@njit(cache=True)
+def _flexible_body(i, q, nu, A, B, IA, pA):
+    """A flexible body's IA = M_b, pA = g_b (`dynamics.body_terms`)."""
+    body_terms(i, q, nu, A, B)
+    Mb, gb = B.Mb, B.gb
+    m = 6 + A.count[i]
+    for a in range(m):
+        for e in range(m):
+            IA[i, a, e] = Mb[a, e]
+        pA[i, a] = gb[a]
+
+
+@njit(cache=True)
 def _bodies(q, nu, A, J, B, R0, rot, s, C, c, zero, IA, pA):
     """The forward sweep of kinematics: each link's Q, s, A_i's elastic columns C, c_i and
-    twist, and each body's IA = M_b, pA = g_b (`dynamics.body_terms`)."""
+    twist, and each body's IA = M_b, pA = g_b (`dynamics.body_terms`). A rigid parent's
+    joint and a rigid body's terms take only the arrays they use (`_rigid_joint`,
+    ``rigid_terms``); the flexible ones the named tuples of `dynamics`."""
     L = A.rigid.shape[0] - 1
     quaternion_matrix(q[3:7], R0)
-    V, Q, vec, T, Mb, gb = J.V, J.Q, J.vec, J.T, B.Mb, B.gb
+    V = J.V
     for a in range(3):
         V[0, a] = R0[0, a] * nu[0] + R0[1, a] * nu[1] + R0[2, a] * nu[2]  # v_0 = R^T rdot
         V[0, 3 + a] = nu[3 + a]
+    position, rotation, axis, rigid = A.position, A.rotation, A.axis, A.rigid
+    count, pf = A.count, A.parent_flexible
+    th, Ra = J.th, J.Ra
     for i in range(L + 1):
         if i > 0:
-            relative_motion(i, q, nu, A, J)
-            for a in range(3):  # element by element: a slice's copy costs more here
-                for e in range(3):
-                    rot[i, a, e] = Q[a, e]
-                s[i, a] = vec[0, a]
-            if A.parent_flexible[i]:
-                k0, n = A.start[i - 1], A.count[i - 1]
-                for k in range(n):
-                    g = A.tip_rotation[k0 + k]
-                    for a in range(3):
-                        C[i, a, k] = A.tip_deflection[k0 + k, a]
-                        C[i, 3 + a, k] = T[a, 0] * g[0] + T[a, 1] * g[1] + T[a, 2] * g[2]
-            bias(i, zero, J, c[i])
-        body_terms(i, q, nu, A, B)
-        m = 6 + A.count[i]
-        for a in range(m):
-            for e in range(m):
-                IA[i, a, e] = Mb[a, e]
-            pA[i, a] = gb[a]
+            if pf[i]:
+                _flexible_joint(i, q, nu, A, J, rot, s, C, c, zero)
+            else:
+                _rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c)
+        if count[i]:
+            _flexible_body(i, q, nu, A, B, IA, pA)
+        else:
+            rigid_terms(V[i], rigid[i], IA[i], pA[i])
 
 
 @njit(cache=True)
