@@ -335,6 +335,37 @@ def _articulate(i, k0, n, axis, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
 
 
 @njit(cache=True)
+def _articulate_rigid(i, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y, YC, QI):
+    """`_articulate` then `_to_parent` for a rigid body below a rigid parent: D_i is the
+    scalar a^T IA_i[3:, 3:] a, and Ia_i = IA_i - U U^T / D_i a rank-one update. False if
+    D_i is not positive."""
+    ax0, ax1, ax2 = axis[i, 0], axis[i, 1], axis[i, 2]
+    for a in range(6):  # U = (IA S)[:6]
+        U[i, a, 0] = IA[i, a, 3] * ax0 + IA[i, a, 4] * ax1 + IA[i, a, 5] * ax2
+    d = ax0 * U[i, 3, 0] + ax1 * U[i, 4, 0] + ax2 * U[i, 5, 0]
+    if not d > 0.0:
+        return False
+    DL[i, 0, 0] = np.sqrt(d)
+    u = tau[6 + i - 1] - (ax0 * pA[i, 3] + ax1 * pA[i, 4] + ax2 * pA[i, 5])
+    ui[i, 0] = u
+    inv = 1.0 / d
+    for a in range(6):  # Ia = IA - U U^T / D
+        ua = U[i, a, 0] * inv
+        for e in range(a, 6):
+            y = IA[i, a, e] - ua * U[i, e, 0]
+            Ia[a, e] = y
+            Ia[e, a] = y
+    ud = u * inv
+    for a in range(6):  # pa = pA + Ia c + U u / D
+        y = pA[i, a] + U[i, a, 0] * ud
+        for e in range(6):
+            y += Ia[a, e] * c[i, e]
+        pa[a] = y
+    _to_parent(i, 0, rot, s, C, Ia, pa, IA, pA, Y, YC, QI)
+    return True
+
+
+@njit(cache=True)
 def _to_parent(i, n_p, rot, s, C, Ia, pa, IA, pA, Y, YC, QI):
     """IA_p += A^T Ia A and pA_p += A^T pa for body i's A = Q^T [[I, -[s]x, C_v], [0, I,
     C_w]] (the first six rows of Abar, C with n_p columns), p = i - 1; pa is overwritten."""
@@ -451,6 +482,11 @@ def forward_articulated(q, nu, u, A, W, nudot):
     _bodies(q, nu, A, W.joint, W.body, R0, rot, s, C, c, W.zero, IA, pA)
     D, LU, Ia, Y, YC, QI = W.D, W.LU, W.Ia, W.Y, W.YC, W.QI
     for i in range(L, 0, -1):
+        if count[i] == 0 and not pf[i]:
+            if not _articulate_rigid(i, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y,
+                                     YC, QI):  # fmt: skip
+                return False
+            continue
         if not _articulate(i, start[i], count[i], axis, tau, IA, pA, c, U, DL, ui, D, LU,
                            sol, Ia, pa):  # fmt: skip
             return False
