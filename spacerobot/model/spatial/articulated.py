@@ -377,7 +377,7 @@ def _to_parent(i, n_p, rot, s, C, Ia, pa, IA, pA, Y, YC, QI):
                 QI[a, e] = (rot[i, a, 0] * Ia[bi, bj + e] + rot[i, a, 1] * Ia[bi + 1, bj + e]
                             + rot[i, a, 2] * Ia[bi + 2, bj + e])  # fmt: skip
         for a in range(3):
-            for e in range(3):
+            for e in range(a if bi == bj else 0, 3):  # a diagonal block: its upper triangle
                 y = QI[a, 0] * rot[i, e, 0] + QI[a, 1] * rot[i, e, 1] + QI[a, 2] * rot[i, e, 2]
                 Y[bi + a, bj + e] = y
                 Y[bj + e, bi + a] = y
@@ -471,6 +471,31 @@ def _accelerate(i, k0, n, n_p, kp, axis, rot, s, C, c, U, DL, ui, sol, t, acc, n
 
 
 @njit(cache=True)
+def _accelerate_rigid(i, axis, rot, s, c, U, DL, ui, acc, nudot):
+    """`_accelerate` for a rigid body below a rigid parent (D_i a scalar)."""
+    p = i - 1
+    s0, s1, s2 = s[i, 0], s[i, 1], s[i, 2]
+    b3, b4, b5 = acc[p, 3], acc[p, 4], acc[p, 5]
+    t0 = acc[p, 0] - (s1 * b5 - s2 * b4)
+    t1 = acc[p, 1] - (s2 * b3 - s0 * b5)
+    t2 = acc[p, 2] - (s0 * b4 - s1 * b3)
+    y = ui[i, 0]
+    for a in range(3):  # x = A_i ydot_p + c_i
+        x = rot[i, 0, a] * t0 + rot[i, 1, a] * t1 + rot[i, 2, a] * t2 + c[i, a]
+        acc[i, a] = x
+        y -= U[i, a, 0] * x
+    for a in range(3):
+        x = rot[i, 0, a] * b3 + rot[i, 1, a] * b4 + rot[i, 2, a] * b5 + c[i, 3 + a]
+        acc[i, 3 + a] = x
+        y -= U[i, 3 + a, 0] * x
+    f = DL[i, 0, 0]
+    qdd = y / f / f
+    nudot[6 + i - 1] = qdd
+    for a in range(3):
+        acc[i, 3 + a] += axis[i, a] * qdd
+
+
+@njit(cache=True)
 def forward_articulated(q, nu, u, A, W, nudot):
     """nudot of `dynamics.forward` in O(n) (module docstring). False if a pivot (of D_i or
     of the base's articulated inertia) is not positive."""
@@ -505,6 +530,9 @@ def forward_articulated(q, nu, u, A, W, nudot):
         nudot[a] = R0[a, 0] * y0[0] + R0[a, 1] * y0[1] + R0[a, 2] * y0[2]
         nudot[3 + a] = y0[3 + a]
     for i in range(1, L + 1):
+        if count[i] == 0 and not pf[i]:
+            _accelerate_rigid(i, axis, rot, s, c, U, DL, ui, acc, nudot)
+            continue
         n_p = count[i - 1] if pf[i] else 0
         _accelerate(i, start[i], count[i], n_p, start[i - 1], axis, rot, s, C, c, U, DL,
                     ui, sol, pa, acc, nudot)  # fmt: skip
