@@ -11,6 +11,9 @@ For each shipped example (``spacerobot.studies.spatial``):
   articulated-body algorithm, O(n)) in the compiled loop;
 - ``rigid_forward_us`` and ``rigid_articulated_us``: the two on the rigid limit (every
   flexible link rigid, ``SpatialDescription.rigid_limit``), in the compiled loop;
+- ``rk4_forward_us`` and ``rk4_articulated_us``: one RK4 step (four stages, 1 ms, u held)
+  of the example with each forward dynamics, in a compiled loop (what switching the plant's
+  forward dynamics would give; the plant, `dynamics.rk4_step`, uses `forward`);
 - ``pinocchio_aba_us``: ``pinocchio.aba`` on Pinocchio's model of that rigid limit, called
   from Python (Pinocchio's Python binding has no loop of its own);
 - ``per_simulated_second_s``: the example's closed loop (1 ms samples, one RK4 step each,
@@ -27,7 +30,7 @@ import numpy as np
 from spacerobot.cache import njit
 from spacerobot.model.spatial import articulated
 from spacerobot.model.spatial.articulated import forward_articulated
-from spacerobot.model.spatial.dynamics import forward
+from spacerobot.model.spatial.dynamics import forward, rk4_step
 
 __all__ = ["bench_spatial", "main"]
 
@@ -90,6 +93,84 @@ def _loop_articulated(q, nu, u, A, W, out, count):
     return ok
 
 
+@njit(cache=True)
+def _derivative_articulated(x, u, A, W, xdot):
+    """`dynamics.state_derivative` with `forward_articulated`."""
+    nv = A.G.shape[0]
+    nq = x.shape[0] - nv
+    q, nu = x[:nq], x[nq:]
+    xdot[:3] = nu[:3]
+    qw, qx, qy, qz = q[3], q[4], q[5], q[6]
+    wx, wy, wz = nu[3], nu[4], nu[5]
+    xdot[3] = 0.5 * (-qx * wx - qy * wy - qz * wz)
+    xdot[4] = 0.5 * (qw * wx + qy * wz - qz * wy)
+    xdot[5] = 0.5 * (qw * wy + qz * wx - qx * wz)
+    xdot[6] = 0.5 * (qw * wz + qx * wy - qy * wx)
+    xdot[7:nq] = nu[6:]
+    return forward_articulated(q, nu, u, A, W, xdot[nq:])
+
+
+@njit(cache=True)
+def _rk4_articulated(x, u, dt, A, W, k, xs):
+    """`dynamics.rk4_step` with `forward_articulated` (k (4, nx), xs (nx,) its stages)."""
+    if not _derivative_articulated(x, u, A, W, k[0]):
+        return False
+    xs[:] = x + 0.5 * dt * k[0]
+    if not _derivative_articulated(xs, u, A, W, k[1]):
+        return False
+    xs[:] = x + 0.5 * dt * k[1]
+    if not _derivative_articulated(xs, u, A, W, k[2]):
+        return False
+    xs[:] = x + dt * k[2]
+    if not _derivative_articulated(xs, u, A, W, k[3]):
+        return False
+    x += dt / 6.0 * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
+    norm = np.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
+    x[3:7] /= norm
+    return True
+
+
+@njit(cache=True)
+def _loop_rk4_forward(x0, u, A, W, x, count):
+    ok = True
+    for _ in range(count):
+        x[:] = x0
+        ok = rk4_step(x, u, 1e-3, A, W) and ok
+    return ok
+
+
+@njit(cache=True)
+def _loop_rk4_articulated(x0, u, A, W, x, count, k, xs):
+    ok = True
+    for _ in range(count):
+        x[:] = x0
+        ok = _rk4_articulated(x, u, 1e-3, A, W, k, xs) and ok
+    return ok
+
+
+def _rk4_pair_us(robot, q, nu, u, count, repeats=5):
+    """One RK4 step with (forward, forward_articulated) in compiled loops, us (median)."""
+    A = robot.model.arrays
+    x0 = np.concatenate([q, nu])
+    x = x0.copy()
+    Wa = articulated.workspace(robot.model)
+    k, xs = np.empty((4, x0.size)), np.empty(x0.size)
+    calls = (
+        lambda n: _loop_rk4_forward(x0, u, A, robot.data, x, n),
+        lambda n: _loop_rk4_articulated(x0, u, A, Wa, x, n, k, xs),
+    )
+    out = []
+    for call in calls:
+        call(10)
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            call(count)
+            times.append((time.perf_counter() - t0) / count)
+        out.append(1e6 * float(np.median(times)))
+    return tuple(out)
+
+
 def bench_spatial(quick=False):
     """{example: figures} (module docstring)."""
     import pinocchio as pin
@@ -108,6 +189,9 @@ def bench_spatial(quick=False):
         count = 200 if quick else 3000
         row = {"key": robot.description.key, "nq": robot.nq, "nv": robot.nv}
         row["forward_us"], row["articulated_us"] = _compiled_pair_us(robot, q, nu, u, count)
+        row["rk4_forward_us"], row["rk4_articulated_us"] = _rk4_pair_us(
+            robot, q, nu, u, max(count // 4, 50)
+        )
         row["forward_python_us"] = 1e6 * _median_time(
             lambda r=robot, q=q, nu=nu, u=u: r.forward_dynamics(q, nu, u),
             target=0.02 if quick else 0.2,
@@ -141,7 +225,7 @@ def table(rows):
     lines = [
         "Spatial robots           nq  nv  forward [us]  articulated [us]  from Python [us]  "
         "rigid limit: nv  forward [us]  articulated [us]  Pinocchio aba [us]  "
-        "wall per simulated s [s]"
+        "wall per simulated s [s]  RK4 step: forward [us]  articulated [us]"
     ]
     for name, r in rows.items():
         lines.append(
@@ -149,7 +233,8 @@ def table(rows):
             f"{r['articulated_us']:>16.1f}  {r['forward_python_us']:>16.1f}  "
             f"{r['rigid_nv']:>15}  {r['rigid_forward_us']:>12.1f}  "
             f"{r['rigid_articulated_us']:>16.1f}  {r['pinocchio_aba_us']:>18.2f}  "
-            f"{r['per_simulated_second_s']:>24.3f}"
+            f"{r['per_simulated_second_s']:>24.3f}  {r['rk4_forward_us']:>23.1f}  "
+            f"{r['rk4_articulated_us']:>16.1f}"
         )
     return "\n".join(lines)
 
