@@ -184,7 +184,7 @@ def _generalized_forces(q, u, G, K, start, count, tau):
             tau[6 + L + k] -= s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c):
     """Link i below a rigid parent p = i - 1: rot[i] = Q = E_i Rot(a, th) (E_i the joint's
     fixed rotation), s[i], V[i] and c[i], as `dynamics.relative_motion` and `dynamics.bias`
@@ -334,7 +334,7 @@ def _articulate(i, k0, n, axis, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _articulate_rigid(i, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y, YC, QI):
     """`_articulate` then `_to_parent` for a rigid body below a rigid parent: D_i is the
     scalar a^T IA_i[3:, 3:] a, and Ia_i = IA_i - U U^T / D_i a rank-one update. False if
@@ -470,7 +470,7 @@ def _accelerate(i, k0, n, n_p, kp, axis, rot, s, C, c, U, DL, ui, sol, t, acc, n
         acc[i, 3 + a] += axis[i, a] * sol[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _accelerate_rigid(i, axis, rot, s, c, U, DL, ui, acc, nudot):
     """`_accelerate` for a rigid body below a rigid parent (D_i a scalar)."""
     p = i - 1
