@@ -226,7 +226,7 @@ def _rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c):
     c[i, 5] = -(a0 * u1 - a1 * u0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _flexible_joint(i, q, nu, A, J, rot, s, C, c, zero):
     """Link i below a flexible parent: `dynamics.relative_motion` and `dynamics.bias`, and
     A_i's elastic columns C[i]."""
@@ -245,7 +245,7 @@ def _flexible_joint(i, q, nu, A, J, rot, s, C, c, zero):
     bias(i, zero, J, c[i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _flexible_body(i, q, nu, A, B, IA, pA):
     """A flexible body's IA = M_b, pA = g_b (`dynamics.body_terms`)."""
     body_terms(i, q, nu, A, B)
@@ -257,7 +257,7 @@ def _flexible_body(i, q, nu, A, B, IA, pA):
         pA[i, a] = gb[a]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _bodies(q, nu, A, J, B, R0, rot, s, C, c, zero, IA, pA):
     """The forward sweep of kinematics: each link's Q, s, A_i's elastic columns C, c_i and
     twist, and each body's IA = M_b, pA = g_b (`dynamics.body_terms`). A rigid parent's
@@ -365,7 +365,7 @@ def _articulate_rigid(i, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y, 
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _to_parent(i, n_p, rot, s, C, Ia, pa, IA, pA, Y, YC, QI):
     """IA_p += A^T Ia A and pA_p += A^T pa for body i's A = Q^T [[I, -[s]x, C_v], [0, I,
     C_w]] (the first six rows of Abar, C with n_p columns), p = i - 1; pa is overwritten."""
