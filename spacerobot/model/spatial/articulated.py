@@ -50,9 +50,13 @@ Each D_i (1 + n_i square) and IA_0 are factored by Cholesky (`_factor`: the rule
 ``spacerobot.model.linalg.cholesky`` on a leading block, which takes no slice): a pivot that
 is not positive (M not positive definite) makes `forward_articulated` return False, as
 `dynamics.forward` does. The buffers belong to a `Workspace`: a call allocates nothing.
-The helpers take the arrays they use, indexed, rather than the workspace or slices of it:
-every array taken from a named tuple or sliced is counted in and out of use, which costs
-more than a rigid body's arithmetic.
+The helpers take the arrays they use, indexed, rather than the workspace or slices of it,
+and are inlined (``inline="always"``): a compiled function that is not inlined receives a
+named tuple of arrays by value, every array's structure copied, which costs more than a
+rigid body's arithmetic. A rigid body below a rigid parent (`_rigid_joint`,
+`_articulate_rigid`, `_accelerate_rigid`) uses no function of `dynamics` but the generated
+kernels, and its D_i is a scalar; a flexible body or parent goes through
+`dynamics.relative_motion`, `dynamics.bias` and `dynamics.body_terms`.
 """
 
 from __future__ import annotations
