@@ -67,14 +67,21 @@ import numpy as np
 
 from spacerobot.cache import njit
 from spacerobot.generated.spatial import axis_rotation, rigid_terms
+from spacerobot.model.spatial.dynamics import _elastic_terms as elastic_terms
 from spacerobot.model.spatial.dynamics import (
     bias,
-    body_terms,
     quaternion_matrix,
     relative_motion,
 )
 
 __all__ = ["Workspace", "workspace", "forward_articulated"]
+
+# dynamics' kinematics and elastic terms, compiled again to be inlined here: the same code,
+# without the named tuples' copy into each call (module docstring); not cached on their
+# own, as they are never compiled on their own
+_relative_motion = njit(inline="always")(relative_motion.py_func)
+_bias = njit(inline="always")(bias.py_func)
+_elastic_terms = njit(inline="always")(elastic_terms.py_func)
 
 #: The buffers `dynamics.relative_motion` and `dynamics.bias` read and write (their names
 #: in `dynamics.Workspace`); V (L + 1, 6) is each body's twist, body axes.
@@ -234,7 +241,7 @@ def _rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c):
 def _flexible_joint(i, q, nu, A, J, rot, s, C, c, zero):
     """Link i below a flexible parent: `dynamics.relative_motion` and `dynamics.bias`, and
     A_i's elastic columns C[i]."""
-    relative_motion(i, q, nu, A, J)
+    _relative_motion(i, q, nu, A, J)
     Q, vec, T = J.Q, J.vec, J.T
     for a in range(3):  # element by element: a slice's copy costs more here
         for e in range(3):
@@ -246,15 +253,24 @@ def _flexible_joint(i, q, nu, A, J, rot, s, C, c, zero):
         for a in range(3):
             C[i, a, k] = A.tip_deflection[k0 + k, a]
             C[i, 3 + a, k] = T[a, 0] * g[0] + T[a, 1] * g[1] + T[a, 2] * g[2]
-    bias(i, zero, J, c[i])
+    _bias(i, zero, J, c[i])
 
 
 @njit(cache=True, inline="always")
 def _flexible_body(i, q, nu, A, B, IA, pA):
-    """A flexible body's IA = M_b, pA = g_b (`dynamics.body_terms`)."""
-    body_terms(i, q, nu, A, B)
-    Mb, gb = B.Mb, B.gb
+    """A flexible body's IA = M_b, pA = g_b, as `dynamics.body_terms` gives them."""
+    Mb, gb, M6, g6 = B.Mb, B.gb, B.M6, B.g6
     m = 6 + A.count[i]
+    rigid_terms(B.V[i], A.rigid[i], M6, g6)
+    for a in range(m):
+        for e in range(m):
+            Mb[a, e] = 0.0
+        gb[a] = 0.0
+    for a in range(6):
+        for e in range(6):
+            Mb[a, e] += M6[a, e]
+        gb[a] += g6[a]
+    _elastic_terms(i, q, nu, A, B)
     for a in range(m):
         for e in range(m):
             IA[i, a, e] = Mb[a, e]
