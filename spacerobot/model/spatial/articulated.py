@@ -55,8 +55,9 @@ and are inlined (``inline="always"``): a compiled function that is not inlined r
 named tuple of arrays by value, every array's structure copied, which costs more than a
 rigid body's arithmetic. A rigid body below a rigid parent (`_rigid_joint`,
 `_articulate_rigid`, `_accelerate_rigid`) uses no function of `dynamics` but the generated
-kernels, and its D_i is a scalar; a flexible body or parent goes through
-`dynamics.relative_motion`, `dynamics.bias` and `dynamics.body_terms`.
+kernels, and its D_i is a scalar; a flexible body or parent goes through copies of
+`dynamics.relative_motion`, `dynamics.bias` and the elastic terms of `dynamics.body_terms`
+compiled to be inlined (the same Python functions, so the same arithmetic).
 """
 
 from __future__ import annotations
