@@ -60,9 +60,9 @@ def test_equals_forward_on_random_flexible_chains_and_their_rigid_limits(torsion
     print("rigid limit:", check(Robot(description=description.rigid_limit()), rng, 1e-12))
 
 
-# M's condition number is about 1e6 on the two with light bodies on flexible tips: the
-# mass matrix's Cholesky solve is itself 1e-12 to 2.5e-12 from the exact solution of its
-# own M, so the two agree to a few 1e-12 there
+# light bodies on flexible tips make M ill-conditioned (about 1e6 with the booms' earlier
+# clamped-free shapes, where the mass matrix's Cholesky solve was itself 1e-12 to 2.5e-12
+# from the exact solution of its own M): the two agree to a few 1e-12 there at worst
 @pytest.mark.parametrize(
     "name, tol",
     [("spatial-dissertation", 1e-12), ("seven-joint-booms", 1e-11), ("tilted-arms", 1e-11)],
