@@ -30,7 +30,7 @@ import numpy as np
 from spacerobot.cache import njit
 from spacerobot.model.spatial import articulated
 from spacerobot.model.spatial.articulated import forward_articulated
-from spacerobot.model.spatial.dynamics import forward, rk4_step
+from spacerobot.model.spatial.dynamics import configuration_rate, forward, rk4_step
 
 __all__ = ["bench_spatial", "main"]
 
@@ -99,14 +99,7 @@ def _derivative_articulated(x, u, A, W, xdot):
     nv = A.G.shape[0]
     nq = x.shape[0] - nv
     q, nu = x[:nq], x[nq:]
-    xdot[:3] = nu[:3]
-    qw, qx, qy, qz = q[3], q[4], q[5], q[6]
-    wx, wy, wz = nu[3], nu[4], nu[5]
-    xdot[3] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-    xdot[4] = 0.5 * (qw * wx + qy * wz - qz * wy)
-    xdot[5] = 0.5 * (qw * wy + qz * wx - qx * wz)
-    xdot[6] = 0.5 * (qw * wz + qx * wy - qy * wx)
-    xdot[7:nq] = nu[6:]
+    configuration_rate(q, nu, xdot)
     return forward_articulated(q, nu, u, A, W, xdot[nq:])
 
 

@@ -64,4 +64,4 @@ def test_the_readme_python_runs():
     assert namespace["result"].q.shape[1] == 6 + 2 * 3  # N = 3: [x0 .. th3, xi1, xi2]
     assert namespace["robot"].chain.key == "R-F3-R"
     assert type(namespace["arm"]) is namespace["spacerobot"].Robot and namespace["arm"].spatial
-    assert np.allclose(namespace["hz"], [0.437, 0.438], atol=5e-4)
+    assert np.allclose(namespace["hz"], [0.4265, 0.4279], atol=5e-5)

@@ -137,21 +137,22 @@ def _about(seconds):
 
 
 def _derive():
-    """``derive.generate``, or a ParameterError saying what to install."""
+    """(generate_chain, extend_chain) of ``derive.generate``, or a ParameterError saying what
+    to install."""
     try:
-        generate = importlib.import_module("derive.generate")
+        from derive.generate import extend_chain, generate_chain
     except ImportError as exc:  # SymPy missing
         raise ParameterError(
             f"building kernels needs the derivation's dependencies ({exc}): expected SymPy "
             "installed (pip install 'spacerobot[derive]')"
         ) from None
-    return generate
+    return generate_chain, extend_chain
 
 
 def _build(folder: Path, chain: Chain, log, later=()):
     """Derive the chain's package into `folder` (its first modules), or the `later` modules
     into the package, under the folder's lock, logging while it runs."""
-    generate = _derive()
+    generate_chain, extend_chain = _derive()
     folder.parent.mkdir(parents=True, exist_ok=True)
     with open(folder.parent / f".{folder.name}.lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -179,9 +180,9 @@ def _build(folder: Path, chain: Chain, log, later=()):
         quiet = lambda *a: None  # noqa: E731
         try:
             if later:
-                generate.extend_chain(folder, chain, todo, log=quiet)
+                extend_chain(folder, chain, todo, log=quiet)
             else:
-                generate.generate_chain(folder, chain, log=quiet, later=True)
+                generate_chain(folder, chain, log=quiet, later=True)
         except Exception as exc:
             raise ParameterError(
                 f"the chain {chain.key} could not be derived: {type(exc).__name__}: {exc}"

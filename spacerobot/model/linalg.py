@@ -19,7 +19,9 @@ __all__ = [
     "zeros",
     "int_zeros",
     "cholesky",
+    "cholesky_leading",
     "cholesky_solve",
+    "cholesky_solve_leading",
     "lu_factor",
     "lu_solve",
     "lu_solve_many",
@@ -43,12 +45,12 @@ def int_zeros(*shape):
 
 
 @njit(cache=True)
-def cholesky(A, L):
-    """Lower Cholesky factor L of a symmetric positive definite A (L L^T = A).
+def cholesky_leading(A, L, n):
+    """Lower Cholesky factor of A's leading n x n block (symmetric positive definite) into
+    L's, L's upper triangle left as it is.
 
-    Returns False, leaving L partly written, if A is not positive definite.
+    Returns False, leaving L partly written, if that block is not positive definite.
     """
-    n = A.shape[0]
     for j in range(n):
         s = A[j, j]
         for k in range(j):
@@ -62,15 +64,28 @@ def cholesky(A, L):
             for k in range(j):
                 s -= L[i, k] * L[j, k]
             L[i, j] = s / d
+    return True
+
+
+@njit(cache=True)
+def cholesky(A, L):
+    """Lower Cholesky factor L of a symmetric positive definite A (L L^T = A).
+
+    Returns False, leaving L partly written, if A is not positive definite.
+    """
+    n = A.shape[0]
+    if not cholesky_leading(A, L, n):
+        return False
+    for j in range(n):
         for i in range(j):
             L[i, j] = 0.0
     return True
 
 
 @njit(cache=True)
-def cholesky_solve(L, b, x):
-    """Solve L L^T x = b given the Cholesky factor L (x may alias b)."""
-    n = L.shape[0]
+def cholesky_solve_leading(L, b, x, n):
+    """Solve L L^T x = b on the leading n entries, L the factor of `cholesky_leading`
+    (x may alias b)."""
     for i in range(n):
         s = b[i]
         for k in range(i):
@@ -81,6 +96,12 @@ def cholesky_solve(L, b, x):
         for k in range(i + 1, n):
             s -= L[k, i] * x[k]
         x[i] = s / L[i, i]
+
+
+@njit(cache=True)
+def cholesky_solve(L, b, x):
+    """Solve L L^T x = b given the Cholesky factor L (x may alias b)."""
+    cholesky_solve_leading(L, b, x, L.shape[0])
 
 
 @njit(cache=True)

@@ -1326,7 +1326,7 @@ def convergence_study(
 # ---------------------------------------------------------------------- outputs
 
 
-def _e(v):
+def short_e(v):
     return "-" if v is None else f"{v:.1e}"
 
 
@@ -1335,7 +1335,7 @@ def _links(robot):
     return sorted(first["tip_max"], key=int)
 
 
-def _markdown(head, rows, out):
+def markdown_table(head, rows, out):
     print("| " + " | ".join(head) + " |", file=out)
     print("|---" * len(head) + "|", file=out)
     for row in rows:
@@ -1356,7 +1356,8 @@ def format_table(results):
         for key in ("locked", "free"):
             rows.append([f"{key} [rad/s]"] + [f"{v:.10g}" for v in ref[key]])
             rows.append(
-                [f"{key}: estimated relative error"] + [_e(v) for v in ref[f"{key}_error_estimate"]]
+                [f"{key}: estimated relative error"]
+                + [short_e(v) for v in ref[f"{key}_error_estimate"]]
             )
         if "exact_tip_mass" in r:
             ex = r["exact_tip_mass"]
@@ -1365,9 +1366,10 @@ def format_table(results):
                 + [f"{v:.10g}" for v in ex["locked"]]
             )
             rows.append(
-                ["locked: reference - exact, relative"] + [_e(v) for v in ex["reference_error"]]
+                ["locked: reference - exact, relative"]
+                + [short_e(v) for v in ex["reference_error"]]
             )
-        _markdown([""] + [f"omega_{j + 1}" for j in range(k)], rows, out)
+        markdown_table([""] + [f"omega_{j + 1}" for j in range(k)], rows, out)
         print("", file=out)
         rows = []
         for label in labels:
@@ -1377,12 +1379,12 @@ def format_table(results):
                 + [f"{x['tip_max'][i]:.4g}" for i in links]
                 + [f"{x['output_max']:.4g}"]
                 + [
-                    f"{_e(x['change_coarse']['tips'][i])}, {_e(x['change']['tips'][i])}"
+                    f"{short_e(x['change_coarse']['tips'][i])}, {short_e(x['change']['tips'][i])}"
                     for i in links
                 ]
-                + [f"{_e(x['change_coarse']['output'])}, {_e(x['change']['output'])}"]
+                + [f"{short_e(x['change_coarse']['output'])}, {short_e(x['change']['output'])}"]
             )
-        _markdown(
+        markdown_table(
             ["reference response"]
             + [f"max abs u_{i} [m]" for i in links]
             + ["max abs p [m]"]
@@ -1394,11 +1396,11 @@ def format_table(results):
         print("\nFrequencies: relative error against the reference.\n", file=out)
         rows = [
             [m["family"], str(m["N"])]
-            + [_e(v) for v in m["locked_error"]]
-            + [_e(v) for v in m["free_error"]]
+            + [short_e(v) for v in m["locked_error"]]
+            + [short_e(v) for v in m["free_error"]]
             for m in r["models"]
         ]
-        _markdown(
+        markdown_table(
             ["family", "N"]
             + [f"locked {j + 1}" for j in range(k)]
             + [f"free {j + 1}" for j in range(k)],
@@ -1411,12 +1413,12 @@ def format_table(results):
             row = [m["family"], str(m["N"])]
             for label in labels:
                 x = m["response"][label]
-                row += [_e(x["tips"][i]) for i in links] + [_e(x["output"])]
-            rows.append(row + [_e(m["cond_E"]), _e(m["cond_Me"]), _e(m["cond_M"])])
+                row += [short_e(x["tips"][i]) for i in links] + [short_e(x["output"])]
+            rows.append(row + [short_e(m["cond_E"]), short_e(m["cond_Me"]), short_e(m["cond_M"])])
         head = ["family", "N"]
         for label in labels:
             head += [f"u_{i}, {label}" for i in links] + [f"p, {label}"]
-        _markdown(head + ["cond E", "cond M_e", "cond M"], rows, out)
+        markdown_table(head + ["cond E", "cond M_e", "cond M"], rows, out)
         if r["span"]:
             print(
                 "\nQuasi-comparison against orthonormal (the same span): largest relative "
@@ -1427,15 +1429,15 @@ def format_table(results):
             for s in r["span"]:
                 row = [
                     str(s["N"]),
-                    f"{_e(s['locked'])} ({s['locked_mode']})",
-                    _e(s["locked_low"]),
-                    f"{_e(s['free'])} ({s['free_mode']})",
-                    _e(s["free_low"]),
+                    f"{short_e(s['locked'])} ({s['locked_mode']})",
+                    short_e(s["locked_low"]),
+                    f"{short_e(s['free'])} ({s['free_mode']})",
+                    short_e(s["free_low"]),
                 ]
                 for label in labels:
-                    row.append(_e(max(s["response"][label]["tips"].values())))
-                rows.append(row + [_e(s["locked_top_error"]), _e(s["free_top_error"])])
-            _markdown(
+                    row.append(short_e(max(s["response"][label]["tips"].values())))
+                rows.append(row + [short_e(s["locked_top_error"]), short_e(s["free_top_error"])])
+            markdown_table(
                 [
                     "N",
                     "locked, all (mode)",

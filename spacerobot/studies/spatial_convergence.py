@@ -65,15 +65,15 @@ from spacerobot.model.modes import FAMILIES
 from spacerobot.model.spatial.description import TORSION_FAMILIES
 from spacerobot.model.spatial.model import LinkShapes, SampledShapes, SpatialModel, modal_shapes
 from spacerobot.studies.convergence import (
-    _e,
-    _markdown,
     check_families,
     check_modes,
     check_reference,
     hermite_basis,
     linear_modes,
     load_study_description,
+    markdown_table,
     richardson,
+    short_e,
 )
 
 __all__ = [
@@ -589,20 +589,20 @@ def format_spatial_table(results):
         for key in ("held", "free"):
             rows.append([f"{key} [Hz]"] + [f"{v:.7g}" for v in ref[key]])
             rows.append([f"{key}: estimated relative error"]
-                        + [_e(v) for v in ref[f"{key}_error_estimate"]])  # fmt: skip
-        _markdown([""] + [f"f_{j + 1}" for j in range(k)], rows, out)
+                        + [short_e(v) for v in ref[f"{key}_error_estimate"]])  # fmt: skip
+        markdown_table([""] + [f"f_{j + 1}" for j in range(k)], rows, out)
         head = ["bending", "N", "torsion", "N_t"]
         head += [f"held {j + 1}" for j in range(k)] + [f"free {j + 1}" for j in range(k)]
 
         def row(c):
             return (
                 [c["family"], str(c["N"]), c["torsion"] or "-", str(c["N_torsion"] or "-")]
-                + [_e(v) for v in c["held_error"]]
-                + [_e(v) for v in c["free_error"]]
+                + [short_e(v) for v in c["held_error"]]
+                + [short_e(v) for v in c["free_error"]]
             )
 
         print("\nAs described (today's counts): relative error against the reference.\n", file=out)
-        _markdown(head, [row(r["own"])], out)
+        markdown_table(head, [row(r["own"])], out)
         print(
             f"\nThe smallest counts (per link) whose first {k} free frequencies are within "
             f"{r['tolerance']:.0%} (N, N_t in 1..{MAX_MODES}; fewest coordinates a link).\n",
@@ -613,7 +613,7 @@ def format_spatial_table(results):
             else [s["family"], "none", s["torsion"] or "-", "-"] + [""] * (2 * k)
             for s in r["smallest"]
         ]  # fmt: skip
-        _markdown(head, rows, out)
+        markdown_table(head, rows, out)
         print("\nFrequencies: relative error against the reference.\n", file=out)
-        _markdown(head, [row(c) for c in r["table"]], out)
+        markdown_table(head, [row(c) for c in r["table"]], out)
     return out.getvalue()

@@ -46,8 +46,8 @@ parent, the columns ``[Phi_tip; T Psi_tip]``.
     qdd_i = D_i^-1 (u_i - S_i^T IA_i (Abar_i ydot_p + cbar_i)) ,
     ydot_i = Abar_i ydot_p + cbar_i + S_i qdd_i .
 
-Each D_i (1 + n_i square) and IA_0 are factored by Cholesky (`_factor`: the rule of
-``spacerobot.model.linalg.cholesky`` on a leading block, which takes no slice): a pivot that
+Each D_i (1 + n_i square) and IA_0 are factored by Cholesky on a leading block of a buffer
+(``spacerobot.model.linalg.cholesky_leading``, which takes no slice): a pivot that
 is not positive (M not positive definite) makes `forward_articulated` return False, as
 `dynamics.forward` does. The buffers belong to a `Workspace`: a call allocates nothing.
 The helpers take the arrays they use, indexed, rather than the workspace or slices of it,
@@ -68,9 +68,10 @@ import numpy as np
 
 from spacerobot.cache import njit
 from spacerobot.generated.spatial import axis_rotation, rigid_terms
-from spacerobot.model.spatial.dynamics import _elastic_terms as elastic_terms
+from spacerobot.model.linalg import cholesky_leading, cholesky_solve_leading
 from spacerobot.model.spatial.dynamics import (
     bias,
+    elastic_terms,
     quaternion_matrix,
     relative_motion,
 )
@@ -141,41 +142,6 @@ def workspace(model):
         z((6, 6)), z(6),
         z((L + 1, 6)),
     )  # fmt: skip
-
-
-@njit(cache=True)
-def _factor(D, F, r):
-    """The lower Cholesky factor of D's leading r x r block into F's. False if a pivot is
-    not positive."""
-    for j in range(r):
-        y = D[j, j]
-        for k in range(j):
-            y -= F[j, k] * F[j, k]
-        if not y > 0.0:
-            return False
-        d = np.sqrt(y)
-        F[j, j] = d
-        for a in range(j + 1, r):
-            y = D[a, j]
-            for k in range(j):
-                y -= F[a, k] * F[j, k]
-            F[a, j] = y / d
-    return True
-
-
-@njit(cache=True)
-def _solve(F, r, x):
-    """x[:r] = D^-1 x[:r], F the Cholesky factor of D (`_factor`)."""
-    for a in range(r):
-        y = x[a]
-        for k in range(a):
-            y -= F[a, k] * x[k]
-        x[a] = y / F[a, a]
-    for a in range(r - 1, -1, -1):
-        y = x[a]
-        for k in range(a + 1, r):
-            y -= F[k, a] * x[k]
-        x[a] = y / F[a, a]
 
 
 @njit(cache=True)
@@ -326,7 +292,7 @@ def _articulate(i, k0, n, axis, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
         ui[i, 1 + k] = tau[6 + L + k0 + k] - pA[i, 6 + k]
     ui[i, 0] = tau[6 + i - 1] - (ax0 * pA[i, 3] + ax1 * pA[i, 4] + ax2 * pA[i, 5])
     F = DL[i]
-    if not _factor(D, F, r):
+    if not cholesky_leading(D, F, r):
         return False
     # LU = F^-1 U^T, so that U D^-1 U^T = LU^T LU; sol = D^-1 u
     for a in range(6):
@@ -337,7 +303,7 @@ def _articulate(i, k0, n, axis, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
             LU[j, a] = y / F[j, j]
     for j in range(r):
         sol[j] = ui[i, j]
-    _solve(F, r, sol)
+    cholesky_solve_leading(F, sol, sol, r)
     for a in range(6):  # Ia = IA - U D^-1 U^T
         for e in range(a, 6):
             y = IA[i, a, e]
@@ -483,7 +449,7 @@ def _accelerate(i, k0, n, n_p, kp, axis, rot, s, C, c, U, DL, ui, sol, t, acc, n
         for a in range(6):
             y -= U[i, a, j] * acc[i, a]
         sol[j] = y
-    _solve(DL[i], r, sol)
+    cholesky_solve_leading(DL[i], sol, sol, r)
     nudot[6 + i - 1] = sol[0]
     for k in range(n):
         nudot[6 + L + k0 + k] = sol[1 + k]
@@ -542,9 +508,9 @@ def forward_articulated(q, nu, u, A, W, nudot):
     for a in range(3):
         y0[a] = R0[0, a] * tau[0] + R0[1, a] * tau[1] + R0[2, a] * tau[2] - pA[0, a]
         y0[3 + a] = tau[3 + a] - pA[0, 3 + a]
-    if not _factor(IA[0], W.L0, 6):
+    if not cholesky_leading(IA[0], W.L0, 6):
         return False
-    _solve(W.L0, 6, y0)
+    cholesky_solve_leading(W.L0, y0, y0, 6)
     for a in range(3):
         acc[0, a] = y0[a]
         acc[0, 3 + a] = y0[3 + a]

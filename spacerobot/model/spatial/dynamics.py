@@ -42,6 +42,8 @@ __all__ = [
     "frames",
     "mass_and_bias",
     "forward",
+    "configuration_rate",
+    "elastic_terms",
     "inverse_dynamics",
     "rk4_step",
     "rk4_run",
@@ -337,11 +339,11 @@ def body_terms(bi, q, nu, A, W):
             Mb[a, c] += W.M6[a, c]
         gb[a] += W.g6[a]
     if n:
-        _elastic_terms(bi, q, nu, A, W)
+        elastic_terms(bi, q, nu, A, W)
 
 
 @njit(cache=True)
-def _elastic_terms(bi, q, nu, A, W):
+def elastic_terms(bi, q, nu, A, W):
     """The elastic coordinates' shares of body bi's M_b and g_b (`body_terms`), added to
     W.Mb and W.gb. Its own function: a rigid body's terms are then cheaper to compile code
     for and to call."""
@@ -518,19 +520,25 @@ def forward(q, nu, u, A, W, nudot):
 
 
 @njit(cache=True)
+def configuration_rate(q, nu, qdot):
+    """dq/dt: rdot, the quaternion's 1/2 quat (x) [0, w], then the joint and elastic rates."""
+    qdot[:3] = nu[:3]
+    qw, qx, qy, qz = q[3], q[4], q[5], q[6]
+    wx, wy, wz = nu[3], nu[4], nu[5]
+    qdot[3] = 0.5 * (-qx * wx - qy * wy - qz * wz)
+    qdot[4] = 0.5 * (qw * wx + qy * wz - qz * wy)
+    qdot[5] = 0.5 * (qw * wy + qz * wx - qx * wz)
+    qdot[6] = 0.5 * (qw * wz + qx * wy - qy * wx)
+    qdot[7 : q.shape[0]] = nu[6:]
+
+
+@njit(cache=True)
 def state_derivative(x, u, A, W, xdot):
-    """d/dt [q; nu]: rdot, the quaternion's 1/2 quat (x) [0, w], the rates, then nudot."""
+    """d/dt [q; nu]: `configuration_rate`, then nudot."""
     nv = A.G.shape[0]
     nq = x.shape[0] - nv
     q, nu = x[:nq], x[nq:]
-    xdot[:3] = nu[:3]
-    qw, qx, qy, qz = q[3], q[4], q[5], q[6]
-    wx, wy, wz = nu[3], nu[4], nu[5]
-    xdot[3] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-    xdot[4] = 0.5 * (qw * wx + qy * wz - qz * wy)
-    xdot[5] = 0.5 * (qw * wy + qz * wx - qx * wz)
-    xdot[6] = 0.5 * (qw * wz + qx * wy - qy * wx)
-    xdot[7:nq] = nu[6:]
+    configuration_rate(q, nu, xdot)
     return forward(q, nu, u, A, W, xdot[nq:])
 
 
