@@ -177,6 +177,7 @@ def test_later_modules_are_derived_when_first_used_as_a_whole_derivation_writes_
     assert "building the perturbation and partition kernels of the chain F1-R-GS" in lines[2]
     monkeypatch.setattr(typed, "_CACHE", {})  # the typed handles find them too
     assert typed.load_chain(chain).partition_elastic.__name__ == "partition_elastic"
+    assert module.partition_elastic is typed.load_chain(chain).partition_elastic  # bound once
     assert not list(folder.glob(".*"))  # no temporary file left
     whole = tmp_path / "whole"
     generate_chain(whole, chain, log=lambda *a: None)

@@ -232,7 +232,9 @@ def chain_module(chain: Chain, log=None):
 def later_kernel(chain: Chain, package, name, log=None):
     """The kernel `name` of a later module of `chain`'s built `package` (`chain_module`),
     deriving every later module not yet built into the package's folder at the first use
-    of one (derived together, they share the Lagrange equations).
+    of one (derived together, they share the Lagrange equations). The module's kernels are
+    then bound to the package, so that later lookups (the planner's, once a sample) are
+    plain attribute reads, not file checks.
 
     AttributeError if the package has no such kernel.
     """
@@ -243,4 +245,8 @@ def later_kernel(chain: Chain, package, name, log=None):
     modules = tuple(dict.fromkeys(later.values()))
     if not all((folder / f"{m}.py").is_file() for m in modules):
         _build(folder, chain, LOG.info if log is None else log, modules)
-    return getattr(importlib.import_module(f"{package.__name__}.{later[name]}"), name)
+    module = importlib.import_module(f"{package.__name__}.{later[name]}")
+    for kernel, where in later.items():  # found as the package's own names from now on
+        if where == later[name]:
+            setattr(package, kernel, getattr(module, kernel))
+    return getattr(module, name)
