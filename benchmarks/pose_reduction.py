@@ -1,7 +1,7 @@
 """``python -m benchmarks.pose_reduction [--duration S] [--law L] [--off-plane]``: the
 spatial Chapter 4 scheme against the planar one in the plane (docs/spatial_control.md §6).
 
-Runs Sec. 4.3 case 1 at N = 3 on the planar robot and on the spatial dissertation robot (3
+Runs Sec. 4.3 case 1 at N = 4 on the planar robot and on the spatial dissertation robot (4
 bending modes per plane) with the same law, and prints the largest in-plane difference of
 the errors, the first sample at which it passes 1e-12, 1e-10 and 1e-8, the largest
 out-of-plane error, and the wall time of each run.
@@ -35,12 +35,13 @@ def main(argv=None):
     from spacerobot.simulation import load_scenario, simulate
     from spacerobot.simulation.spatial import simulate as simulate_spatial
 
-    sc = load_scenario("unknown-case1").override("robot.n_modes", 3)
+    robot = Robot(description="spatial-dissertation")
+    n = robot.description.links[0].bending_y.modes  # 4 per plane: the planar N
+    sc = load_scenario("unknown-case1").override("robot.n_modes", n)
     sc = sc.override("tracking.law", args.law).override("simulation.duration", args.duration)
     t = time.perf_counter()
     planar = simulate(sc)
     t_planar = time.perf_counter() - t
-    robot = Robot(description="spatial-dissertation")
     settings, target, q0 = from_planar_scenario(sc, robot)
     t = time.perf_counter()
     spatial = simulate_spatial(
@@ -51,7 +52,7 @@ def main(argv=None):
     e = spatial.logs["e"]
     k = min(len(e), len(planar.e))
     d = np.abs(e[:k, [0, 1, 5]] - planar.e[:k]).max(axis=1)
-    print(f"case 1, N = 3, {args.law} law, {args.duration:g} s: planar {planar.message}; "
+    print(f"case 1, N = {n}, {args.law} law, {args.duration:g} s: planar {planar.message}; "
           f"spatial {spatial.message}")  # fmt: skip
     print(f"largest in-plane difference of the errors: {d.max():.2e}")
     for threshold in (1e-12, 1e-10, 1e-8):
@@ -73,8 +74,11 @@ def off_plane(duration):
     from spacerobot.simulation.spatial import simulate
 
     robot = Robot(description="spatial-dissertation")
-    embed = PlanarEmbedding(Robot(3).description, robot.description)
-    q0 = embed.configuration(np.r_[0.0, -15.0, 0.0, 0.5 * math.pi, 1.5, 0.25 * math.pi, [0.01] * 6])
+    n = robot.description.links[0].bending_y.modes  # 4 per plane: the planar N
+    embed = PlanarEmbedding(Robot(n).description, robot.description)
+    q0 = embed.configuration(
+        np.r_[0.0, -15.0, 0.0, 0.5 * math.pi, 1.5, 0.25 * math.pi, [0.01] * 2 * n]
+    )
     names = robot.coordinate_names()
     for i, name in enumerate(names):
         if name.startswith("eta") and "z_" in name:

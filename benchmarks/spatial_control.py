@@ -98,9 +98,10 @@ def _scenario(name):
         return robot, lambda: sc.setup(robot)[1], q0, v0, s.period, s.substeps
     robot = Robot(description=name)
     if name == "spatial-dissertation":
-        embed = PlanarEmbedding(Robot(3).description, robot.description)
+        n = robot.description.links[0].bending_y.modes  # 4 per plane: the planar N
+        embed = PlanarEmbedding(Robot(n).description, robot.description)
         q0 = embed.configuration(
-            np.r_[0.0, -15.0, 0.0, 0.5 * math.pi, 1.5, 0.25 * math.pi, [0.01] * 6]
+            np.r_[0.0, -15.0, 0.0, 0.5 * math.pi, 1.5, 0.25 * math.pi, [0.01] * 2 * n]
         )
         target = SpatialTarget(
             offset=(0.0, 10.0, 0.0), amplitude=(10.0, 10.0, 1.0),

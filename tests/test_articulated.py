@@ -62,10 +62,11 @@ def test_equals_forward_on_random_flexible_chains_and_their_rigid_limits(torsion
 
 # light bodies on flexible tips make M ill-conditioned (about 1e6 with the booms' earlier
 # clamped-free shapes, where the mass matrix's Cholesky solve was itself 1e-12 to 2.5e-12
-# from the exact solution of its own M): the two agree to a few 1e-12 there at worst
+# from the exact solution of its own M): the two agree to a few 1e-12 there at worst; so do
+# the dissertation's arms at 4 shapes per plane (cond M 2.0e6 at rest, 4.6e5 at 3 shapes)
 @pytest.mark.parametrize(
     "name, tol",
-    [("spatial-dissertation", 1e-12), ("seven-joint-booms", 1e-11), ("tilted-arms", 1e-11)],
+    [("spatial-dissertation", 1e-11), ("seven-joint-booms", 1e-11), ("tilted-arms", 1e-11)],
 )
 def test_equals_forward_on_the_shipped_robots_and_their_rigid_limits(name, tol):
     rng = np.random.default_rng(60)

@@ -251,6 +251,6 @@ def test_the_model_summary_answers_for_a_spatial_robot(capsys):
 
     assert summary.main(["--robot", SPATIAL]) == 0
     out = capsys.readouterr().out
-    assert "spatial chain S-F3.3-F3.3-R, nq = 22, nv = 21" in out
+    assert "spatial chain S-F4.4-F4.4-R, nq = 26, nv = 25" in out
     assert "natural frequencies, free [rad/s]" in out
     assert summary.main(["--robot", SPATIAL, "--modes", "2"]) == 2  # a spatial robot's own

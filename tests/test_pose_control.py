@@ -22,17 +22,22 @@ from spacerobot.simulation.spatial import simulate
 #: (docs/spatial_control.md gives the 5 s figures and their command).
 DURATION = 0.2
 
+#: The spatial dissertation robot's modes per bending plane (its file; docs/convergence.md,
+#: "Spatial robots"): the planar N whose robot its in-plane motion is.
+N = 4
+
 
 def _case1(law, delta):
-    """Sec. 4.3 case 1 at N = 3 per plane, planar and spatial, with the same law."""
+    """Sec. 4.3 case 1 at N = 4 per plane, planar and spatial, with the same law."""
     sc = load_scenario("unknown-case1")
     for key, value in (
-        ("robot.n_modes", 3), ("tracking.law", law), ("tracking.delta", [delta] * 3),
+        ("robot.n_modes", N), ("tracking.law", law), ("tracking.delta", [delta] * 3),
         ("simulation.duration", DURATION),
     ):  # fmt: skip
         sc = sc.override(key, value)
     planar = simulate_planar(sc)
     robot = Robot(description="spatial-dissertation")
+    assert robot.description.links[0].bending_y.modes == N
     embed = PlanarEmbedding(sc.robot, robot.description)
     settings, target, q0 = from_planar_scenario(sc, robot)
     spatial = simulate(
@@ -61,7 +66,9 @@ def test_in_the_plane_the_spatial_scheme_is_the_planar_one(law, delta):
     relative = np.abs(spatial.u - inputs).max(axis=0) / peak
     print(f"{law}: inputs differ by {relative.max():.2e} of their peaks")
     assert relative.max() < 1e-8
-    out_of_plane = [2, 3, 4] + [9 + 6 * i + j for i in range(2) for j in (3, 4, 5)]
+    names = Robot(description="spatial-dissertation").input_names()
+    out_of_plane = [2, 3, 4] + [i for i, n in enumerate(names) if "z_" in n]
+    assert len(out_of_plane) == 3 + 2 * N
     assert np.all(spatial.u[:, out_of_plane] == 0.0)
 
 
@@ -70,8 +77,10 @@ def test_off_the_plane_the_gain_is_within_1e_6_of_a_converged_solution_at_every_
     a tilted axis: at every sample the gain applied is within 1e-6 (relative) of the gain
     of a fully converged DARE solution (the planar loop's contract)."""
     robot = Robot(description="spatial-dissertation")
-    embed = PlanarEmbedding(Robot(3).description, robot.description)
-    q0 = embed.configuration(np.r_[0.0, -15.0, 0.0, 0.5 * math.pi, 1.5, 0.25 * math.pi, [0.01] * 6])
+    embed = PlanarEmbedding(Robot(N).description, robot.description)
+    q0 = embed.configuration(
+        np.r_[0.0, -15.0, 0.0, 0.5 * math.pi, 1.5, 0.25 * math.pi, [0.01] * 2 * N]
+    )
     target = SpatialTarget(
         offset=(0.0, 10.0, 0.0), amplitude=(10.0, 10.0, 1.0), frequency=(math.pi / 10,) * 3,
         phase=(0.0, 0.0, 0.5 * math.pi),
@@ -112,7 +121,7 @@ def test_in_a_vertical_plane_the_spatial_scheme_is_the_planar_one_turned():
     turned, to 1e-10, and the out-of-plane ones 0."""
     import dataclasses
 
-    sc = load_scenario("unknown-case1").override("robot.n_modes", 3)
+    sc = load_scenario("unknown-case1").override("robot.n_modes", N)
     sc = sc.override("simulation.duration", DURATION)
     planar = simulate_planar(sc)
     flat = Robot(description="spatial-dissertation")

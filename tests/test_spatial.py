@@ -491,12 +491,12 @@ def test_robot_on_a_spatial_description_is_one_robot_whatever_the_file_name(tmp_
 
     robot = spacerobot.Robot(description="spatial-dissertation")
     assert type(robot) is spacerobot.Robot and robot.spatial
-    assert robot.description.key == "S-F3.3-F3.3-R"
+    assert robot.description.key == "S-F4.4-F4.4-R"
     text = (ROOT / "spacerobot/robots/spatial/spatial-dissertation.toml").read_text()
     for name in ("mine.toml", "mine.robot"):  # the kind is read from the content
         (tmp_path / name).write_text(text)
         assert Robot.from_toml(tmp_path / name).spatial
-        assert Robot(description=tmp_path / name).key == "S-F3.3-F3.3-R"
+        assert Robot(description=tmp_path / name).key == "S-F4.4-F4.4-R"
     assert Robot(description=load_spatial(tmp_path / "mine.toml")).spatial
     with pytest.raises(ParameterError, match="n_modes"):
         Robot(description="spatial-dissertation", n_modes=3)
@@ -544,8 +544,8 @@ def test_bad_states_are_refused_naming_the_value():
     q = robot.zero_configuration()
     with pytest.raises(ParameterError, match="unit quaternion"):
         robot.mass_matrix(np.concatenate([q[:3], [2.0, 0, 0, 0], q[7:]]))
-    with pytest.raises(ValueError, match=r"expected shape \(21,\)"):
-        robot.velocity_term(q, np.zeros(20))
+    with pytest.raises(ValueError, match=r"expected shape \(25,\)"):
+        robot.velocity_term(q, np.zeros(24))
     with pytest.raises(ScenarioError, match="spatial robot 'nowhere'"):
         load_spatial("nowhere")
 

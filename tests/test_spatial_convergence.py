@@ -23,16 +23,19 @@ from spacerobot.studies import spatial_convergence as sc
 from spacerobot.studies.convergence import clamped_tip_mass_frequencies
 
 #: Frobenius norms of SpatialModel(name).arrays' mode, tip_deflection, tip_rotation, mu, jj,
-#: K and G before the integrals took any basis (the shipped results must not move; the
-#: booms' since their shapes were chosen by the study, docs/convergence.md).
+#: K and G before the integrals took any basis (the shipped results must not move; since
+#: the study chose their counts, docs/convergence.md: the booms' shapes, the other two's 4
+#: per plane).
 SHIPPED_NORMS = {
     "seven-joint-booms": (3091.899652026408, 5.656854249492381, 3.1358723497082135,
                           1878.3052119251242, 6.037134824484206, 20052521.58006413,
                           5.276500126832865),  # quasi-comparison shapes, linear torsion
-    "spatial-dissertation": (1441.2551852210745, 5.656854249492381, 1.9899993791709278,
-                             631.2034469906597, 0.0, 17707.268923627886, 4.0623474075336725),
-    "tilted-arms": (1441.2551852210745, 5.656854249492381, 1.9899993791709278,
-                    631.2034469906597, 0.0, 17707.268923627886, 4.183618823398655),
+    "spatial-dissertation": (1490.5166134787758, 5.656854249492381, 1.9899993791709278,
+                             717.8239131375882, 0.0, 78167.80957247992,
+                             4.971198088494019),  # 4 quasi-comparison shapes per plane
+    "tilted-arms": (1490.5166134787758, 5.656854249492381, 1.9899993791709278,
+                    717.8239131375882, 0.0, 78167.80957247992,
+                    5.07078006178996),  # 4 quasi-comparison shapes per plane
 }  # fmt: skip
 
 ARRAYS = ("mode", "tip_deflection", "tip_rotation", "mu", "jj", "K", "G")
@@ -151,9 +154,9 @@ def test_the_linear_torsion_family_beats_the_sines_with_a_tip_body():
 
 def test_a_small_study_end_to_end():
     d = load_spatial("tilted-arms")
-    r = sc.spatial_study(d, (2, 3), ("quasi-comparison",), elements=8)
-    assert [c["N"] for c in r["table"]] == [2, 3] and r["table"][0]["torsion"] is None
-    assert r["own"]["N"] == 3 and r["own"]["free_error"] == r["table"][1]["free_error"]
+    r = sc.spatial_study(d, (3, 4), ("quasi-comparison",), elements=8)
+    assert [c["N"] for c in r["table"]] == [3, 4] and r["table"][0]["torsion"] is None
+    assert r["own"]["N"] == 4 and r["own"]["free_error"] == r["table"][1]["free_error"]
     best = r["smallest"][0]["case"]
     assert best is not None and max(abs(v) for v in best["free_error"]) <= sc.TOLERANCE
     text = sc.format_spatial_table([r])
@@ -181,7 +184,7 @@ def test_the_spatial_command_prints_its_tables_and_writes_its_results(tmp_path, 
     argv = ["--robots", "tilted-arms", "--modes", "3", "--families", "quasi-comparison"]
     assert convergence_cli.main([*argv, "--elements", "8", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "### tilted-arms (S-R-F3.3-F3.3-R)" in out and "| quasi-comparison | 3 |" in out
+    assert "### tilted-arms (S-R-F4.4-F4.4-R)" in out and "| quasi-comparison | 3 |" in out
     (r,) = json.loads((tmp_path / convergence_cli.SPATIAL_RESULTS).read_text())
     assert r["reference"]["elements"] == 8 and r["table"][0]["N"] == 3
 

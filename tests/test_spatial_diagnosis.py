@@ -135,9 +135,9 @@ def _in_plane(names):
 
 @pytest.fixture(scope="module")
 def case1():
-    """Case 1 on the spatial robot and on the planar robot at N = 3 (the spatial robot's
+    """Case 1 on the spatial robot and on the planar robot at N = 4 (the spatial robot's
     in-plane modes), at the first sample and at 0.3 s."""
-    planar = load_scenario("unknown-case1").override("robot.n_modes", 3)
+    planar = load_scenario("unknown-case1").override("robot.n_modes", 4)
     spatial = load_spatial_scenario("spatial-case1")
     return (
         diagnosis.loop_spectrum(planar.override("simulation.duration", 0.31), [1e-3, 0.3]),
@@ -158,7 +158,7 @@ def test_case1_in_the_plane_is_the_planar_loop(case1):
         assert p.success and s.success, (p.message, s.message)
         assert p.sample == s.sample
         inside = _in_plane(s.coordinates)
-        assert inside.sum() == 2 * 12 + 12  # [q; v] of x, y, th0, 3 joints, 6 modes; 12 inputs
+        assert inside.sum() == 2 * 14 + 14  # [q; v] of x, y, th0, 3 joints, 8 modes; 14 inputs
         J = s.jacobian
         assert np.abs(J[np.ix_(inside, ~inside)]).max() == 0.0
         assert np.abs(J[np.ix_(~inside, inside)]).max() == 0.0
@@ -176,10 +176,10 @@ def test_case1_in_the_plane_is_the_planar_loop(case1):
 
 def test_case1_starts_with_an_out_of_plane_mode_above_the_planar_loop(case1):
     """At the first sample the in-plane eigenvalues near one are the planar ones (within
-    1e-5), but the spatial loop leads with an out-of-plane eigenvalue above them, which
-    the measured tip accelerations of Eq. (4.30) make: with them taken as zero (Eq. 4.27)
-    the out-of-plane loop stays within 1e-3 of one. The run itself stays in the plane, so
-    nothing excites that mode."""
+    1e-4: measured 2.0e-5 at 4 shapes per plane, 4.0e-6 at 3), but the spatial loop leads
+    with an out-of-plane eigenvalue above them, which the measured tip accelerations of
+    Eq. (4.30) make: with them taken as zero (Eq. 4.27) the out-of-plane loop stays within
+    1e-3 of one. The run itself stays in the plane, so nothing excites that mode."""
     p, s = case1[0][0], case1[1][0]
     inside = _in_plane(s.coordinates)
 
@@ -191,7 +191,7 @@ def test_case1_starts_with_an_out_of_plane_mode_above_the_planar_loop(case1):
 
     ours = np.linalg.eigvals(s.jacobian[np.ix_(inside, inside)])
     top = [lam for lam in p.eigenvalues if abs(lam) > 0.999]
-    assert max(np.abs(ours - lam).min() for lam in top) < 1e-5
+    assert max(np.abs(ours - lam).min() for lam in top) < 1e-4
     zero = spatial_loop_spectrum(
         load_spatial_scenario("spatial-case1").override("tracking.tip_acceleration", "none"),
         [0.0],

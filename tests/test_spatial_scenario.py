@@ -38,9 +38,9 @@ def robot():
 
 def test_the_shipped_scenario_is_the_planar_case_1_on_the_spatial_robot(robot):
     """Its initial state, settings and target are those ``from_planar_scenario`` makes of
-    unknown-case1 at N = 3 (the spatial robot's modes per plane)."""
+    unknown-case1 at N = 4 (the spatial robot's modes per plane)."""
     sc = load_spatial_scenario("spatial-case1")
-    planar = load_scenario("unknown-case1").override("robot.n_modes", 3)
+    planar = load_scenario("unknown-case1").override("robot.n_modes", 4)
     settings, target, q0 = from_planar_scenario(planar, robot)
     q, v = sc.initial_state(robot)
     assert np.abs(q - q0).max() <= 1e-15
@@ -232,7 +232,7 @@ def test_a_short_run_writes_results_and_summary(tmp_path, capsys):
     assert set(summary["peak_inputs"]) == groups
     assert all(v > 0 for v in summary["peak_inputs"].values())
     with np.load(out / "results.npz") as data:
-        assert data["e"].shape == (50, 6) and data["u"].shape == (50, 21)
+        assert data["e"].shape == (50, 6) and data["u"].shape == (50, 25)  # nu of S-F4.4-F4.4-R
         assert abs(np.linalg.norm(data["e"][-1, :3]) - summary["final_position_error"]) < 1e-12
     again = load_spatial_scenario(out / "scenario.toml")
     assert again == load_spatial_scenario("spatial-case1").override("simulation.duration", 0.05)

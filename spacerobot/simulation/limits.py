@@ -147,8 +147,8 @@ def check_budget(memory, seconds, limits: RunLimits | None = None, memory_of="",
 
 
 #: Seconds of one RK4 step of a spatial robot: c nv^2 (the recursion's four evaluations),
-#: measured on the project's 2-core machine (spatial-dissertation, nv = 21: 93 us;
-#: seven-joint-booms, nv = 27: 165 us).
+#: measured on the project's 2-core machine (spatial-dissertation with its earlier 3 modes
+#: a plane, nv = 21: 93 us; seven-joint-booms, nv = 27: 165 us).
 _C_SPATIAL = 2.3e-7
 
 
