@@ -30,6 +30,9 @@ median over repeated runs after a warm-up call (JIT compilation, caches):
    spatial controller and its parts (plant, measurement, tracking, partitions, M*/C*/K*,
    discretisation, Riccati, gain), on the spatial dissertation robot and
    ``seven-joint-booms``.
+8. **Spatial modes** (``benchmarks.spatial_modes``): the largest relative error of each
+   shipped spatial robot's first five free and held frequencies against the converged
+   finite-element reference of the spatial convergence study.
 
 BLAS runs single-threaded (set in-process for numpy's and scipy's OpenBLAS,
 and through OPENBLAS_NUM_THREADS for subprocesses): the matrices are 30 x 30
@@ -80,6 +83,8 @@ from benchmarks.spatial import bench_spatial
 from benchmarks.spatial import table as spatial_table
 from benchmarks.spatial_control import bench_spatial_control
 from benchmarks.spatial_control import table as spatial_control_table
+from benchmarks.spatial_modes import bench_spatial_modes
+from benchmarks.spatial_modes import table as spatial_modes_table
 from benchmarks.timing import CLOCK, CLOCKS, FULL, QUICK, limit_blas_threads, load, ratio
 from spacerobot.simulation.results import atomic_write, versions
 
@@ -255,6 +260,8 @@ def _run(cfg, quick, blas, log, with_modes, with_one_off):
     doc["spatial"] = bench_spatial(quick)
     log("the spatial Chapter 4 sample:")
     doc["spatial_control"] = bench_spatial_control(quick)
+    log("the shipped spatial robots' modes against the converged reference:")
+    doc["spatial_modes"] = bench_spatial_modes(quick)
 
     if with_one_off:
         log("one-off costs:")
@@ -400,6 +407,9 @@ def format_table(doc):
         L.append("")
         L.append("The spatial Chapter 4 sample and its parts:")
         L.append(spatial_control_table(doc["spatial_control"]))
+    if "spatial_modes" in doc:
+        L.append("")
+        L.append(spatial_modes_table(doc["spatial_modes"]))
     pl = doc["plan"]
     L.append(
         f"One plan, case 2, homotopy, warm: {f(pl['plan_ms'])} ms ({pl['nfev']} F / "

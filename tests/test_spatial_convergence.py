@@ -193,3 +193,26 @@ def test_the_spatial_reference_is_refused_beyond_the_limits(capsys):
     argv = ["--robots", "seven-joint-booms", "--elements", "40000", "--max-memory", "1"]
     assert convergence_cli.main(argv) == 2
     assert "--elements = 40000" in capsys.readouterr().err
+
+
+def test_every_shipped_spatial_robot_is_within_one_percent_of_converged():
+    """The first five free frequencies of each shipped spatial robot, as described, within
+    1 % of the reference (docs/convergence.md, "Spatial robots": the counts were chosen so),
+    as ``benchmarks.spatial_modes`` reports them; its coarse reference (16 elements) is
+    itself within 2e-4 of converged."""
+    from benchmarks.spatial_modes import bench_spatial_modes, shipped_spatial_robots
+
+    rows = bench_spatial_modes(quick=True)
+    assert (
+        set(rows)
+        == set(shipped_spatial_robots())
+        >= {
+            "seven-joint-booms",
+            "spatial-dissertation",
+            "tilted-arms",
+        }
+    )
+    for name, row in rows.items():
+        assert row["reference_error"] < 2e-4, name
+        assert 0 < row["free_error"] < sc.TOLERANCE - row["reference_error"], (name, row)
+        assert 0 < row["held_error"] < sc.TOLERANCE, (name, row)
