@@ -81,3 +81,20 @@ def test_cli_known_target(tmp_path):
         "fig3_4.png",
         "fig3_5d.png",
     } <= names
+
+
+def test_known_target_figures_drawn_by_the_figure_writer_are_those_drawn_in_place(tmp_path):
+    """The sim CLI draws a known-target run's figures in its FigureWriter's workers while
+    the next runs simulate: the same files, byte for byte, as drawn in this process."""
+    from spacerobot.plots.run import FigureWriter
+    from spacerobot.studies.known_target import solve_known_target, write_known_target
+
+    result = solve_known_target(_small())
+    write_known_target(result, tmp_path / "here", plots=True)
+    with FigureWriter(workers=1) as writer:
+        write_known_target(result, tmp_path / "there", plots=True, figures=writer)
+        paths = writer.wait()
+    here = sorted(p.name for p in (tmp_path / "here").glob("fig3_*.png"))
+    assert len(here) == 13 and sorted(p.name for p in paths) == here
+    for name in here:
+        assert (tmp_path / "there" / name).read_bytes() == (tmp_path / "here" / name).read_bytes()

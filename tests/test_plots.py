@@ -417,12 +417,16 @@ def test_figure_writer_draws_in_its_workers_what_drawing_in_place_draws(tmp_path
     description = load_scenario("unknown-case1").override("robot.n_modes", N).robot
     res = synthetic_results(description.to_parameters())
     here = write_run_figures(res, description, tmp_path / "here", 2)
+    from spacerobot.plots.run import write_force_comparison
+
     with FigureWriter(workers=2) as writer:
         writer.submit(res, description, tmp_path / "a", 2)
         writer.submit(res, description, tmp_path / "b", 1)
+        writer.submit_call(write_force_comparison, res, res, tmp_path / "fig4_1.png")
         paths = writer.wait()
     assert [p.name for p in paths[: len(here)]] == [p.name for p in here]
-    assert len(paths) == 2 * len(here)
+    assert len(paths) == 2 * len(here) + 1 and paths[-1] == tmp_path / "fig4_1.png"
+    assert (tmp_path / "fig4_1.png").read_bytes().startswith(PNG_SIGNATURE)
     for p in here:
         assert (tmp_path / "a" / p.name).read_bytes() == p.read_bytes()
     with FigureWriter(workers=1) as writer:

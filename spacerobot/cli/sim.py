@@ -36,7 +36,7 @@ from spacerobot.cli.common import (
 )
 from spacerobot.cli.progress import Compiling, Progress
 from spacerobot.errors import ParameterError, ScenarioError, SolverError
-from spacerobot.plots.run import FigureWriter
+from spacerobot.plots.run import FigureWriter, write_force_comparison
 from spacerobot.studies import reproduction
 from spacerobot.studies.known_scenario import KnownScenario, load_any
 
@@ -625,11 +625,11 @@ def _spatial_table(label, s):
     )
 
 
-def run_known_target(sc, out_dir, plots=True):
+def run_known_target(sc, out_dir, plots=True, figures=None):
     """``spacerobot.studies.known_target.run_known_target`` (imported when a run needs it)."""
     from spacerobot.studies.known_target import run_known_target as run
 
-    return run(sc, out_dir, plots=plots)
+    return run(sc, out_dir, plots=plots, figures=figures)
 
 
 def warm_up(runs, compiling):
@@ -682,20 +682,19 @@ def _run_all(args, runs, reproducing, case, limits, out_root, prepared):
     holds the runs already prepared (``spacerobot.simulation.run.prepare``) by label."""
     if args.diagnose:
         return _diagnose(runs, args.diagnose)
-    drawing = not args.no_plots and sum(not isinstance(r[1], KnownScenario) for r in runs) > 1
+    drawing = not args.no_plots and len(runs) > 1
     with FigureWriter() if drawing else contextlib.nullcontext() as figures:
         rows, results, judged, extra = _run_each(
             args, runs, reproducing, case, limits, prepared, figures
         )
+        if not args.no_plots and {"original-discrete", "original-continuous"} <= results.keys():
+            both = (results["original-continuous"].arrays(), results["original-discrete"].arrays())
+            if figures is None:
+                write_force_comparison(*both, out_root / "fig4_1.png")
+            else:
+                figures.submit_call(write_force_comparison, *both, out_root / "fig4_1.png")
         if figures is not None:
             figures.wait()
-    if not args.no_plots and {"original-discrete", "original-continuous"} <= results.keys():
-        from spacerobot import plots as P
-
-        fig = P.force_comparison(
-            results["original-continuous"].arrays(), results["original-discrete"].arrays()
-        )
-        P.write_figure(fig, out_root / "fig4_1.png")
     print()
     if reproducing:
         print(reproduction.format_table(judged, extra))
@@ -723,7 +722,7 @@ def _run_each(args, runs, reproducing, case, limits, prepared, figures):
     rows, results, judged, extra = [], {}, [], {}
     for label, sc, out, variant in runs:
         if isinstance(sc, KnownScenario):
-            summary = run_known_target(sc, out, plots=not args.no_plots).summary
+            summary = run_known_target(sc, out, plots=not args.no_plots, figures=figures).summary
             _print_known(summary)
             rows.append((label, summary))
             judged.append(reproduction.judge_known(summary))

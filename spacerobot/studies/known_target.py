@@ -48,6 +48,7 @@ __all__ = [
     "KnownTargetResult",
     "solve_known_target",
     "write_known_target",
+    "write_known_figures",
     "run_known_target",
     "open_loop_law",
     "load_any",
@@ -280,21 +281,33 @@ def solve_known_target(sc: KnownScenario) -> KnownTargetResult:
     )
 
 
-def write_known_target(result: KnownTargetResult, out_dir, plots=True):
-    """Write results.npz, summary.json, scenario.toml (and fig3_*.png) of a run into out_dir."""
+def write_known_target(result: KnownTargetResult, out_dir, plots=True, figures=None):
+    """Write results.npz, summary.json, scenario.toml (and fig3_*.png) of a run into out_dir;
+    the figures by `figures` (a ``spacerobot.plots.run.FigureWriter``) when given, else in
+    place."""
     sc = result.scenario
     out = Path(out_dir)
     atomic_write(out / "results.npz", lambda tmp: np.savez_compressed(tmp, **result.arrays))
     write_text(out / "summary.json", json.dumps(result.summary, indent=2, default=list) + "\n")
     write_text(out / "scenario.toml", sc.to_toml())
     if plots and result.figures is not None:
-        if not sc.robot.fits_parameters():
-            _write_chain_figures(result.figures, sc.robot, out)
-            return
-        from spacerobot import plots as P
-
         case = 2 if np.allclose(sc.plan.c, planning.CASES[2], atol=1e-3) else 1
-        P.write_chapter3_figures(result.figures, sc.robot.to_parameters(), out, case)
+        if figures is None:
+            write_known_figures(result.figures, sc.robot, out, case)
+        else:
+            figures.submit_call(write_known_figures, result.figures, sc.robot, out, case)
+
+
+def write_known_figures(figures, description, out_dir, case):
+    """The figures of a known-target run: Figs. 3.1-3.5 for the dissertation's robot
+    (``spacerobot.plots.write_chapter3_figures``, case 1 or 2), a chain's own otherwise;
+    the list of files written."""
+    out = Path(out_dir)
+    if not description.fits_parameters():
+        return _write_chain_figures(figures, description, out)
+    from spacerobot import plots as P
+
+    return list(P.write_chapter3_figures(figures, description.to_parameters(), out, case))
 
 
 def _write_chain_figures(figures, description, out):
@@ -319,19 +332,21 @@ def _write_chain_figures(figures, description, out):
         ("forces_rejection.png", chain_forces(first, description, "F_rejection")),
         ("forces_lqr.png", chain_forces(first, description, "F_lqr")),
     ]
-    for name, fig in drawn:
-        write_figure(fig, out / name)
+    return [write_figure(fig, out / name) for name, fig in drawn]
 
 
-def run_known_target(sc: KnownScenario, out_dir=None, plots=True) -> KnownTargetResult:
-    """:func:`solve_known_target`, then :func:`write_known_target` into out_dir if given.
+def run_known_target(
+    sc: KnownScenario, out_dir=None, plots=True, figures=None
+) -> KnownTargetResult:
+    """:func:`solve_known_target`, then :func:`write_known_target` into out_dir if given
+    (its figures by `figures`, a ``spacerobot.plots.run.FigureWriter``, when given).
 
     The outputs are written whether or not the plan succeeded (the partial
     arrays of a failed plan are kept).
     """
     result = solve_known_target(sc)
     if out_dir is not None:
-        write_known_target(result, out_dir, plots)
+        write_known_target(result, out_dir, plots, figures)
     return result
 
 
