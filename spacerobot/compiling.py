@@ -47,6 +47,15 @@ class Compilation:
     depth: int
 
 
+def _lifted(dispatcher):
+    """Whether `dispatcher` is a block Numba lifted out of a compiled function (a ``with
+    numba.objmode`` block): it compiles at its function's first call in every process,
+    never from the cache, in milliseconds, so it is recorded but not reported."""
+    from numba.core.dispatcher import LiftedCode
+
+    return isinstance(dispatcher, LiftedCode)
+
+
 def _name(dispatcher):
     f = getattr(dispatcher, "py_func", None)
     if f is None:
@@ -91,11 +100,12 @@ class CompileLog:
 
     def _on_start(self, event):
         now = time.perf_counter()
-        name = _name(event.data["dispatcher"])
+        dispatcher = event.data["dispatcher"]
+        name, quiet = _name(dispatcher), _lifted(dispatcher)
         with self._lock:
-            self._stack.append([name, now, 0.0, str(event.data.get("args", ""))])
+            self._stack.append([name, now, 0.0, str(event.data.get("args", "")), quiet])
             top = len(self._stack) == 1
-        if top:
+        if top and not quiet:
             self._say(f"compiling {name} ...")
 
     def _on_end(self, event):
@@ -103,13 +113,13 @@ class CompileLog:
         with self._lock:
             if not self._stack:
                 return
-            name, start, children, sig = self._stack.pop()
+            name, start, children, sig, quiet = self._stack.pop()
             inclusive = now - start
             if self._stack:
                 self._stack[-1][2] += inclusive
             depth = len(self._stack)
             self.compilations.append(Compilation(name, sig, inclusive, inclusive - children, depth))
-        if depth == 0:
+        if depth == 0 and not quiet:
             self._say(f"compiled {name} in {inclusive:.1f} s")
 
     def _say(self, line):

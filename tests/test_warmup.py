@@ -5,6 +5,7 @@ machinery (parallel worker processes, stamps, failures, the heartbeat) take seco
 The real parts are compiled by every run of the suite through the commands.
 """
 
+import os
 import time
 
 import pytest
@@ -116,6 +117,37 @@ def test_the_compile_log_records_and_reports_compilations():
     with CompileLog() as again:
         f(2.0)
     assert again.compilations == []
+
+
+def test_a_cached_function_with_an_objmode_block_reports_no_compiling(tmp_path):
+    """A ``with numba.objmode`` block compiles at its function's first call in every
+    process, never from the cache (a cached run said "compiling ... scipy_fallback" every
+    time): once its function is cached, a log records that block but says nothing."""
+    import subprocess
+    import sys
+
+    (tmp_path / "lifted.py").write_text(
+        "import numba\n\n\n@numba.njit(cache=True)\ndef outer(x):\n"
+        '    with numba.objmode(y="float64"):\n        y = float(x) + 1.0\n    return y\n'
+    )
+    script = (
+        "from spacerobot.compiling import CompileLog\n"
+        "with CompileLog(report=print) as log:\n"
+        "    from lifted import outer\n"
+        "    assert outer(1.0) == 2.0\n"
+        "print('recorded', len(log.compilations))\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(tmp_path)}
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True
+        )
+        for _ in range(2)
+    ]
+    assert all(r.returncode == 0 for r in runs), [r.stderr for r in runs]
+    assert "compiling lifted.outer" in runs[0].stdout  # the first run compiles it
+    assert "compiling" not in runs[1].stdout and "compiled" not in runs[1].stdout
+    assert "recorded 1" in runs[1].stdout  # the block, recorded all the same
 
 
 def test_every_run_lists_its_parts():
