@@ -52,10 +52,11 @@ def write_run_figures(arrays, description, out_dir, case=1, animate=False):
 
 def write_force_comparison(continuous, discrete, path):
     """Write Fig. 4.1, the original law's forces with and without the discretisation
-    (`spacerobot.plots.force_comparison` of the two runs' ``Result.arrays()``), to `path`."""
+    (`spacerobot.plots.force_comparison` of the two runs' ``Result.arrays()``), to `path`;
+    the list of the file written, as the other writers return."""
     from spacerobot import plots as P
 
-    return P.write_figure(P.force_comparison(continuous, discrete), path)
+    return [P.write_figure(P.force_comparison(continuous, discrete), path)]
 
 
 def _ready():
@@ -95,7 +96,7 @@ class FigureWriter:
 
     def submit_call(self, function, *args):
         """Queue ``function(*args)``, a module-level function that writes figures and returns
-        the list of their paths (or one path)."""
+        the list of their paths."""
         self._pending.append(self._pool.submit(function, *args))
 
     def wait(self):
@@ -103,8 +104,7 @@ class FigureWriter:
         drawing's error raised."""
         paths = []
         for future in self._pending:
-            written = future.result()
-            paths += written if isinstance(written, list) else [written]
+            paths += future.result()
         self._pending = []
         return paths
 

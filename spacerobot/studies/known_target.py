@@ -307,7 +307,7 @@ def write_known_figures(figures, description, out_dir, case):
         return _write_chain_figures(figures, description, out)
     from spacerobot import plots as P
 
-    return list(P.write_chapter3_figures(figures, description.to_parameters(), out, case))
+    return P.write_chapter3_figures(figures, description.to_parameters(), out, case)
 
 
 def _write_chain_figures(figures, description, out):
