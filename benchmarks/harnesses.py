@@ -194,7 +194,7 @@ def harness_control_impl(kern, h, lc, x, Q_prev, warm, have_older, t, count):
         st.have_X[0] = 1
         st.have_X_older[0] = have_older
         loop.measure(kern, h, x, Q_prev)
-        code = lc.control(kern, h, t, x, True, False)
+        code = lc.control(kern, h, lc.gain, t, x, True, False)
         s += w.state.Q[0] + code
     return s
 

@@ -30,6 +30,7 @@ import numpy as np
 from spacerobot.cache import njit
 from spacerobot.control import attitude, riccati, tracking, vibration, zoh
 from spacerobot.control import pose as _pose
+from spacerobot.model.linalg import COUNTS
 from spacerobot.model.spatial import dynamics as _dyn
 
 __all__ = ["bench_spatial_control", "table", "main"]
@@ -70,10 +71,11 @@ def _repeat(part, n, c, w, A, W, x, u, dt, substeps):
             zoh.discretize(w.vb.A, w.vb.B, c.period, w.Ad, w.Bd, w.disc)
         elif part == 6:
             w.X[:, :] = w.X_older  # the last sample's solution, as the loop has it
+            steps = COUNTS[_pose.WARM_NEWTON_STEPS]  # as pose.control passes it
             riccati.warm_dare(
                 w.Ad, w.Bd, c.Qw, c.Rw, w.X, w.X_ref, w.Ad_of_X, w.Ad_of_X_older, w.X_swap,
                 w.have_X, w.have_X_older, w.cold_start, w.iterations, w.ric, True,
-                c.newton_tol, _pose.WARM_NEWTON_STEPS, c.riccati_tol, c.riccati_max_iter,
+                c.newton_tol, steps, c.riccati_tol, c.riccati_max_iter,
                 c.residual_tol,
             )  # fmt: skip
         elif part == 7:

@@ -151,12 +151,12 @@ def test_a_cached_function_with_an_objmode_block_reports_no_compiling(tmp_path):
 
 
 def test_every_run_lists_its_parts():
-    """A Chapter 4 run needs the loop, the controller, the held workspace and its chain's
-    kernels; a known-target run the planner and the perturbation kernels too."""
+    """A Chapter 4 run needs the loop, the controller and its gain update, the held workspace
+    and its chain's kernels; a known-target run the planner and the perturbation kernels too."""
     from spacerobot.studies.known_scenario import compile_parts_of, load_any
 
     ch4 = {p.key for p in compile_parts_of(load_any("unknown-case1"))}
-    assert ch4 == {"loop", "control", "hold", "kernels F5-F5-R"}
+    assert ch4 == {"loop", "control", "gain", "hold", "kernels F5-F5-R"}
     known = {p.key for p in compile_parts_of(load_any("known-case1"))}
     assert ch4 < known and {"perturbation F5-F5-R", "planner n=5 homotopy euler"} < known
     chain = {

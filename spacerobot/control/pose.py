@@ -39,7 +39,7 @@ from spacerobot.control.riccati import RiccatiWorkspace
 from spacerobot.control.tracking import TrackingWorkspace
 from spacerobot.control.vibration import VibrationWorkspace
 from spacerobot.control.zoh import DiscretizeWorkspace
-from spacerobot.model.linalg import cholesky, int_zeros, zeros
+from spacerobot.model.linalg import COUNTS, cholesky, int_zeros, zeros
 from spacerobot.model.spatial import dynamics as dyn
 
 __all__ = [
@@ -237,13 +237,13 @@ def partitions(c, w, A, W, qdd_star, nr):
         w.a_star[a] = qdd_star[a] if a < nr else 0.0
     for j in range(m):
         # C1 column: h(v0 + s D e) - h(v0 - s D e) = 2 s dh/dv D e (h quadratic in v)
-        _central_difference(w, A, W, D, w.v0, 6, d[j], STEP_V, w.zero)
+        _central_difference(w, A, W, D, w.v0, COUNTS[6], d[j], STEP_V, w.zero)
         for i in range(nr):
             vb.C_re[i, j] = w.tp[i]
         for i in range(m):
             vb.C_e[i, j] = _along(D, d[i], w.tp)
         # K1 column: the derivative of M(q)[:, r] qdd* + h(q, v0) along D e
-        _central_difference(w, A, W, D, w.q0, 7, d[j], STEP_Q, w.a_star)
+        _central_difference(w, A, W, D, w.q0, COUNTS[7], d[j], STEP_Q, w.a_star)
         for i in range(nr):
             vb.K_re[i, j] = w.tp[i]
         for i in range(m):
@@ -346,7 +346,6 @@ def measure(c, w, A, W, x, u_held):
     return True
 
 
-@njit(cache=True)
 def command(c, w, A, W, t, x, first, u):
     """The inputs u at time t from the state the controller sees, x, and the accelerations
     measured in ``w.vdot`` (:func:`measure`): the rest of :func:`control`. With
@@ -371,8 +370,8 @@ def command(c, w, A, W, t, x, first, u):
     w.q0[:] = w.q
     w.v0[:] = w.v
     for k in range(ne):  # less D [eta; etad]: the elastic entries to zero, the joints' kept
-        _shift(w.q0, 7, D, k, -w.q[7 + L + k])
-        _shift(w.v0, 6, D, k, -w.v[nr + k])
+        _shift(w.q0, COUNTS[7], D, k, -w.q[7 + L + k])
+        _shift(w.v0, COUNTS[6], D, k, -w.v[nr + k])
     # measured elastic accelerations (Eq. 4.30; zero: Eq. 4.27)
     for k in range(ne):
         w.udd[k] = w.vdot[nr + k] if c.tip_acceleration == 1 else 0.0
@@ -459,7 +458,8 @@ def command(c, w, A, W, t, x, first, u):
         if not riccati.warm_dare(
             w.Ad, w.Bd, c.Qw, c.Rw, w.X, w.X_older, w.Ad_of_X, w.Ad_of_X_older, w.X_swap,
             w.have_X, w.have_X_older, w.cold_start, w.iterations, w.ric, c.warm_start == 1,
-            c.newton_tol, WARM_NEWTON_STEPS, c.riccati_tol, c.riccati_max_iter, c.residual_tol,
+            c.newton_tol, COUNTS[WARM_NEWTON_STEPS], c.riccati_tol, c.riccati_max_iter,
+            c.residual_tol,
         ):  # fmt: skip
             return RICCATI_FAILED
         if not riccati.dare_gain(w.Ad, w.Bd, c.Rw, w.X, w.Kd, w.ric):

@@ -51,7 +51,16 @@ import numpy as np
 
 from spacerobot.cache import njit
 from spacerobot.errors import ParameterError, SolverError, check_matrix
-from spacerobot.model.linalg import add_into, copy_into, lu_factor, lu_solve_many, norm1, symmetrize
+from spacerobot.model.linalg import (
+    COUNTS,
+    NO,
+    add_into,
+    copy_into,
+    lu_factor,
+    lu_solve_many,
+    norm1,
+    symmetrize,
+)
 
 __all__ = [
     "RiccatiWorkspace",
@@ -199,7 +208,10 @@ def swap_solutions(X, X_older, Ad_of_X, Ad_of_X_older, swap):
     copy_into(swap, Ad_of_X_older)
 
 
-@njit(cache=True)
+# inline="always": one call site in each library that uses it (the planar and the spatial
+# gain updates), so it is inlined at Numba's level rather than compiled as a library of its
+# own, which every caller's library would link and optimise again (docs/performance.md)
+@njit(cache=True, inline="always")
 def warm_dare(
     Ad, Bd, Q, R, X, X_older, Ad_of_X, Ad_of_X_older, swap, have_X, have_X_older,
     cold_start, iterations, work, warm_start, newton_tol, newton_steps, tol, max_iter,
@@ -239,7 +251,7 @@ def warm_dare(
     cold_start[0] = 1
     if ok:
         # every argument given, as in the other call: one compiled specialisation
-        _, _, stein, change = newton_dare(Ad, Bd, Q, R, X, work, tol, 1, tol, max_iter, 0.0)
+        _, _, stein, change = newton_dare(Ad, Bd, Q, R, X, work, tol, COUNTS[1], tol, max_iter, 0.0)
         iterations[0] += stein
         ok = math.isfinite(change)
     if ok:
@@ -253,7 +265,7 @@ def gain_error(Ad, Bd, Q, R, X_ref, K, K_ref, work, tol, max_iter):
     solution X_ref (SDA, then two Newton steps); inf if SDA failed. The closed loops' gain
     contract (within 1e-6) is tested with it."""
     ok, _, _ = sda(Ad, Bd, Q, R, X_ref, work, tol, max_iter)
-    newton_dare(Ad, Bd, Q, R, X_ref, work, 0.0, 2, tol, max_iter, 0.0)
+    newton_dare(Ad, Bd, Q, R, X_ref, work, 0.0, COUNTS[2], tol, max_iter, 0.0)
     dare_gain(Ad, Bd, R, X_ref, K_ref, work)
     big, diff = 0.0, 0.0
     for i in range(K.shape[0]):
@@ -584,7 +596,7 @@ def newton_dare(Ad, Bd, Q, R, X, work, tol, max_steps, stein_tol, stein_max_iter
     Xn = work.Xn
     total = 0
     change = np.inf
-    gain_ready = False  # work.K is the gain of X (left by a residual test)
+    gain_ready = NO[0]  # work.K is the gain of X (left by a residual test); linalg.NO
     for step in range(1, max_steps + 1):
         ok, iterations, _ = newton_step(
             Ad, Bd, Q, R, X, Xn, work, stein_tol, stein_max_iter, gain_ready

@@ -24,7 +24,7 @@ import numpy as np
 from spacerobot.cache import njit
 from spacerobot.codes import VibrationLaw
 from spacerobot.lazy import renamed
-from spacerobot.model.linalg import cholesky, cholesky_solve, zeros
+from spacerobot.model.linalg import cholesky, cholesky_solve, copy_into, zeros
 
 __all__ = [
     "NONE",
@@ -122,7 +122,10 @@ def _subtract_coupling(Mtarget, M_re, Y):
             Mtarget[i, j] -= s
 
 
-@njit(cache=True)
+# inline="always": one call site in each library that uses it (the planar and the spatial
+# gain updates), so it is inlined at Numba's level rather than compiled as a library of its
+# own, which every caller's library would link and optimise again (docs/performance.md)
+@njit(cache=True, inline="always")
 def system_matrices(law, full, M_r, vb):
     """A, B of Eq. (4.39) for the naive (4.37) or modified (4.53)/(4.55) system.
 
@@ -156,9 +159,11 @@ def system_matrices(law, full, M_r, vb):
         vb.A,
         vb.B,
     )
-    Ms[:, :] = M_e
-    Cs[:, :] = C_e
-    Ks[:, :] = K_e
+    # element by element: an array's slice assignment compiles Numba's shape-mismatch error
+    # (its message formatting: 5 s of a cold start)
+    copy_into(M_e, Ms)
+    copy_into(C_e, Cs)
+    copy_into(K_e, Ks)
     if law == MODIFIED:
         if not cholesky(M_r, L_r):
             return False

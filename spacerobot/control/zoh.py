@@ -137,7 +137,10 @@ class DiscretizeWorkspace(NamedTuple):
         return cls(np.zeros((m, m)), np.zeros((m, m)), np.ones(m), ExpmWorkspace.allocate(m))
 
 
-@njit(cache=True)
+# inline="always": one call site in each library that uses it (the planar and the spatial
+# gain updates), so it is inlined at Numba's level rather than compiled as a library of its
+# own, which every caller's library would link and optimise again (docs/performance.md)
+@njit(cache=True, inline="always")
 def expm(A, out, work):
     """Matrix exponential e^A by scaling and squaring with the [13/13] Pade approximant.
 
@@ -231,7 +234,10 @@ def expm(A, out, work):
     return s
 
 
-@njit(cache=True)
+# inline="always": one call site in each library that uses it (the planar and the spatial
+# gain updates), so it is inlined at Numba's level rather than compiled as a library of its
+# own, which every caller's library would link and optimise again (docs/performance.md)
+@njit(cache=True, inline="always")
 def balance(A, d, max_sweeps=32):
     """Balance A in place by a diagonal similarity, A <- D^-1 A D, D = diag(d).
 
@@ -292,7 +298,10 @@ def balance(A, d, max_sweeps=32):
     return max_sweeps
 
 
-@njit(cache=True)
+# inline="always": one call site in each library that uses it (the planar and the spatial
+# gain updates), so it is inlined at Numba's level rather than compiled as a library of its
+# own, which every caller's library would link and optimise again (docs/performance.md)
+@njit(cache=True, inline="always")
 def discretize(A, B, T, Ad, Bd, work):
     """Zero-order-hold discretisation Ad = e^{A T}, Bd = int_0^T e^{A s} ds B of Eq. (4.45).
 

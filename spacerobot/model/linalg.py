@@ -16,6 +16,9 @@ import numpy as np
 from spacerobot.cache import njit
 
 __all__ = [
+    "COUNTS",
+    "YES",
+    "NO",
     "zeros",
     "int_zeros",
     "cholesky",
@@ -31,6 +34,18 @@ __all__ = [
     "add_into",
     "natural_frequencies",
 ]
+
+
+# Constants as runtime values, for compiled code to pass to compiled code: a literal argument
+# (1, True) makes Numba compile one more specialisation of the callee for that value, and a
+# variable first set from a literal and later from a runtime value one more again (typed with
+# the literal before the two are unified). Every cold start compiled ``riccati.newton_dare``
+# three times (the literals 1, 2 and 8), ``riccati.newton_step`` twice and ``pose``'s central
+# difference twice (6 and 7); the loop's controller once more for True and False.
+#: Small integers: ``COUNTS[k]`` is k.
+COUNTS = np.arange(16, dtype=np.int64)
+#: True and False: ``YES[0]``, ``NO[0]``.
+YES, NO = np.ones(1, np.bool_), np.zeros(1, np.bool_)
 
 
 def zeros(*shape):

@@ -22,6 +22,7 @@ from spacerobot.model.record import Record, define
 
 __all__ = [
     "LoopControl",
+    "gain_type",
     "control_type",
     "loop_control_type",
     "bind_control",
@@ -137,41 +138,57 @@ class LoopControl(structref.StructRefProxy):
     """The loop's controller as compiled code holds it (build it with :func:`bind_control`)."""
 
 
-define(LoopControl, LoopControlType, ["control"])
+define(LoopControl, LoopControlType, ["control", "gain"])
+
+
+def gain_type(held):
+    """``gain(h) -> status`` as a first-class function type, for the HeldWorkspace type
+    `held`: the controller's gain update of one sample (the system matrices, their
+    discretisation and the DARE), reached from the controller through its own pointer, so
+    that the two are compiled as two libraries, in two processes."""
+    return types.FunctionType(types.int64(held))
 
 
 def control_type(held):
-    """``control(kern, h, t, x, update_gain, first) -> status`` as a first-class function type,
-    for the HeldWorkspace type `held`."""
+    """``control(kern, h, gain, t, x, update_gain, first) -> status`` as a first-class
+    function type, for the HeldWorkspace type `held` (`gain` of :func:`gain_type`)."""
     sig = types.int64(
-        LOOP_KERNELS_TYPE, held, types.float64, types.float64[::1], types.boolean, types.boolean
+        LOOP_KERNELS_TYPE,
+        held,
+        gain_type(held),
+        types.float64,
+        types.float64[::1],
+        types.boolean,
+        types.boolean,
     )
     return types.FunctionType(sig)
 
 
 def loop_control_type(held):
     """The Numba type of a LoopControl for the HeldWorkspace type `held`."""
-    return LoopControlType([("control", control_type(held))])
+    return LoopControlType([("control", control_type(held)), ("gain", gain_type(held))])
 
 
 _CONTROL = {}  # the LoopControl type and its compiled constructor, made on first use
 
 
-def _new_control(f):
+def _new_control(f, g):
     c = structref.new(_LOOP_CONTROL_TYPE)
     c.control = f
+    c.gain = g
     return c
 
 
-def bind_control(control, held):
-    """The LoopControl of the compiled `control` (a dispatcher of :func:`control_type`'s
-    signature) for the HeldWorkspace type `held` (one type for every run)."""
+def bind_control(control, gain, held):
+    """The LoopControl of the compiled `control` and `gain` (dispatchers of
+    :func:`control_type`'s and :func:`gain_type`'s signatures) for the HeldWorkspace type
+    `held` (one type for every run)."""
     global _LOOP_CONTROL_TYPE
     if "new" not in _CONTROL:
         _LOOP_CONTROL_TYPE = loop_control_type(held)  # the constructor's global
-        sig = _LOOP_CONTROL_TYPE(control_type(held))
+        sig = _LOOP_CONTROL_TYPE(control_type(held), gain_type(held))
         _CONTROL["new"] = njit(sig, cache=True)(_new_control)
-    return _CONTROL["new"](control)
+    return _CONTROL["new"](control, gain)
 
 
 _LOOP_CONTROL_TYPE = None

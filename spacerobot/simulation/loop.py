@@ -26,6 +26,7 @@ from spacerobot.cache import Entry, njit
 from spacerobot.codes import Redundancy, SamplePart, Status, TrackingLaw
 from spacerobot.control import controller, riccati, tracking, vibration, zoh
 from spacerobot.model.dynamics import RK4_NODES, forward_dynamics, rk4_combine, rk4_stage_state
+from spacerobot.model.linalg import COUNTS, NO, YES
 from spacerobot.simulation import bound
 from spacerobot.simulation.bound import LOOP_KERNELS_TYPE
 from spacerobot.simulation.workspace import TargetRow
@@ -57,9 +58,6 @@ BANG_BANG = int(Redundancy.BANG_BANG)
 WHOLE = int(SamplePart.WHOLE)
 BEGIN = int(SamplePart.BEGIN)
 END = int(SamplePart.END)
-# True and False as runtime values: a literal True or False argument makes Numba compile
-# one more specialisation of the function it is passed to (control: 8 s of a cold start)
-YES, NO = np.ones(1, np.bool_), np.zeros(1, np.bool_)
 #: Cap on the warm start's Newton steps before the loop solves the sample's DARE from scratch.
 #: From a stabilising start Newton-Hewer converges; SDA and one Newton step cost about as
 #: much as eight steps (N = 5: 210 us against about 30 us a step). With a cap of 4 instead,
@@ -289,7 +287,7 @@ def scipy_fallback(Ad, Bd, Q, R, X):
     return ok
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_riccati(h):
     """Solve the DARE (4.47) for state.X at this sample. False if it failed.
 
@@ -305,10 +303,11 @@ def solve_riccati(h):
     """
     w = h.w
     st, rb, md, state = w.settings, w.riccati, w.model, w.state
+    steps = COUNTS[WARM_NEWTON_STEPS]  # a runtime value (linalg.COUNTS)
     ok = riccati.warm_dare(
         rb.Ad, rb.Bd, md.Qw, md.Rw, state.X, state.X_older, state.Ad_of_X,
         state.Ad_of_X_older, rb.X_swap, state.have_X, state.have_X_older, state.cold_start,
-        w.report.riccati_iterations, rb.ric, st.warm_start, st.newton_tol, WARM_NEWTON_STEPS,
+        w.report.riccati_iterations, rb.ric, st.warm_start, st.newton_tol, steps,
         st.riccati_tol, st.riccati_max_iter, st.residual_tol,
     )  # fmt: skip
     if not ok:
@@ -320,7 +319,7 @@ def solve_riccati(h):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gain_error(h):
     """The applied gain against a fully converged one (``riccati.gain_error``)."""
     w = h.w
@@ -331,12 +330,35 @@ def gain_error(h):
     )  # fmt: skip
 
 
-def control(kern, h, t, x, update_gain, first):
+def update_gain(h):
+    """The LQR gain of this sample (state.X and riccati.Kd) from the partitions in the
+    workspace: the elastic system (Eqs. 4.44-4.46 or 4.52-4.54), held over a period (ZOH),
+    its DARE (4.47) and gain (4.48). Returns a status code.
+
+    Compiled on its own (:data:`GAIN`) and called by the controller through the function
+    pointer of a ``bound.LoopControl`` (``ctl.gain``).
+    """
+    w = h.w
+    st, md, tr, vb, rb = w.settings, w.model, w.tracking, w.vibration, w.riccati
+    if not vibration.system_matrices(st.vibration, st.full_modification, tr.M_r, vb):
+        return SINGULAR
+    zoh.discretize(vb.A, vb.B, st.period, rb.Ad, rb.Bd, rb.disc)
+    if not solve_riccati(h):
+        return RICCATI_FAILED
+    if not riccati.dare_gain(rb.Ad, rb.Bd, md.Rw, w.state.X, rb.Kd, rb.ric):
+        return RICCATI_FAILED
+    if st.check_gain:
+        w.state.gain_error[0] = gain_error(h)
+    return RUNNING
+
+
+def control(kern, h, gain, t, x, update_gain, first):
     """Generalized forces Q (into state.Q) from the measurements at state x and time t.
 
     Returns a status code (RUNNING when all went well). Compiled on its own
     (:data:`CONTROL`) and called by the loop through the function pointer of a
-    ``bound.LoopControl`` (``ctl.control``).
+    ``bound.LoopControl`` (``ctl.control``); it updates the gain through another
+    (``gain``, :func:`update_gain`).
     """
     w = h.w
     n = x.shape[0] // 2
@@ -416,15 +438,9 @@ def control(kern, h, t, x, update_gain, first):
     vibration.disturbance_rejection(vb.M_er, vb.C_er, qdd_star, qd_r, vb.Q_er)
     if update_gain:
         kern.partition_elastic(q_r, qd_r, qdd_star, md.p, vb.M_e, vb.C_e, vb.K_e)
-        if not vibration.system_matrices(law, st.full_modification, tr.M_r, vb):
-            return SINGULAR
-        zoh.discretize(vb.A, vb.B, st.period, rb.Ad, rb.Bd, rb.disc)
-        if not solve_riccati(h):
-            return RICCATI_FAILED
-        if not riccati.dare_gain(rb.Ad, rb.Bd, md.Rw, state.X, rb.Kd, rb.ric):
-            return RICCATI_FAILED
-        if st.check_gain:
-            state.gain_error[0] = gain_error(h)
+        code = gain(h)
+        if code != RUNNING:
+            return code
     for i in range(m):
         vb.xe[i] = x[nr + i]
         vb.xe[m + i] = x[n + nr + i]
@@ -515,7 +531,9 @@ def plant_period(kern, h, ctl, sample):
                 # the controller at this stage, with the accelerations of the previous stage
                 sense_tips(h, xs)
                 stage_t = t + (j + RK4_NODES[s]) * dt
-                code = ctl.control(kern, h, stage_t, seen_state(h, xs, sample), NO[0], NO[0])
+                code = ctl.control(
+                    kern, h, ctl.gain, stage_t, seen_state(h, xs, sample), NO[0], NO[0]
+                )
                 if code != RUNNING:
                     return code
                 apply_faults(h, sample, NO[0])
@@ -552,7 +570,9 @@ def sample_begin(kern, h, ctl, k):
     x = w.state.x
     if not measure(kern, h, x, w.state.Q):
         return SINGULAR
-    return ctl.control(kern, h, k * w.settings.period, seen_state(h, x, k), YES[0], k == 0)
+    return ctl.control(
+        kern, h, ctl.gain, k * w.settings.period, seen_state(h, x, k), YES[0], k == 0
+    )
 
 
 @njit(cache=True, inline="always")
@@ -617,7 +637,7 @@ def _measure_only(kern, h):
 def _control_only(kern, h, ctl, k, first):
     """The controller alone at sample k on the measurements in w (the loop diagnosis' entry)."""
     w = h.w
-    return ctl.control(kern, h, k * w.settings.period, w.state.x, YES[0], first)
+    return ctl.control(kern, h, ctl.gain, k * w.settings.period, w.state.x, YES[0], first)
 
 
 def _sample_map(kern, h, ctl, k, first):
@@ -632,7 +652,7 @@ def _sample_map(kern, h, ctl, k, first):
     nr = md.n_rigid[0]
     tip_values(md, x[nr:n], ms.u)
     tip_values(md, x[n + nr :], ms.ud)
-    code = ctl.control(kern, h, k * w.settings.period, x, YES[0], first)
+    code = ctl.control(kern, h, ctl.gain, k * w.settings.period, x, YES[0], first)
     if code != RUNNING:
         return code
     apply_faults(h, k, YES[0])
@@ -671,6 +691,8 @@ def _signature(*extra, ctl=True):
 _I8, _B1 = types.int64, types.boolean
 #: The controller, compiled on its own with the signature of ``bound.control_type``.
 CONTROL = Entry(control, lambda: bound.control_type(held_type()).signature)
+#: Its gain update, compiled on its own with the signature of ``bound.gain_type``.
+GAIN = Entry(update_gain, lambda: bound.gain_type(held_type()).signature)
 #: The loop's entry points, compiled on first use with explicit signatures (cached for
 #: every N); see :func:`entry`.
 ENTRIES = {
@@ -697,4 +719,4 @@ def entry(name):
 
 def loop_control():
     """The compiled controller bound for the loop (a ``bound.LoopControl``), once a process."""
-    return bound.bind_control(CONTROL.dispatcher, held_type())
+    return bound.bind_control(CONTROL.dispatcher, GAIN.dispatcher, held_type())

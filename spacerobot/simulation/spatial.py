@@ -201,13 +201,13 @@ def _loop(x, law, params, dt, substeps, k0, k1, A, W, meas, u, states, inputs):
     return k1, 0
 
 
-@njit(cache=True)
-def _pose_loop(x, c, w, A, W, dt, substeps, k0, k1, u, u_new, states, inputs, logs, b):
+def _pose_loop(x, c, w, A, W, command, dt, substeps, k0, k1, u, u_new, states, inputs, logs, b):
     """`_loop` with the spatial Chapter 4 controller (``control.pose``: it measures, sees
     the state through the sensors' noise and faults, `b`, and commands u_new, which reaches
     the plant as u through the input faults, ``spatial_faults``) in place of a law, and its
     logs; the codes of `_loop`, and 4 the tracking system singular, 5 the Riccati solver
-    failed."""
+    failed. `command` is ``pose.command`` through a function pointer (:data:`POSE_COMMAND`):
+    the loop and the controller compile as two libraries, in two processes."""
     h = dt / substeps
     nq, nr = x.shape[0] - w.v.shape[0], w.tr.M_r.shape[0]
     e_log, ed_log, V_log, p_log, Q_log, it_log, cold_log, gain_log = logs
@@ -215,7 +215,7 @@ def _pose_loop(x, c, w, A, W, dt, substeps, k0, k1, u, u_new, states, inputs, lo
         if not _pose.measure(c, w, A, W, x, u):
             return k, 4
         seen = _faults.seen_state(b, x, w.vdot, k, nq, nr)
-        code = _pose.command(c, w, A, W, k * dt, seen, k == 0, u_new)
+        code = command(c, w, A, W, k * dt, seen, k == 0, u_new)
         if code != _pose.RUNNING:
             return k, 4 if code == _pose.SINGULAR else 5
         for a in range(u.shape[0]):
@@ -249,9 +249,10 @@ POSE_LOGS = (
 )  # fmt: skip
 
 
-def compile_pose_loop():
-    """Compile `_pose_loop` (or load it from the cache) for the types every spatial robot's
-    Chapter 4 run passes, read off a one-link flexible robot: one compilation for all."""
+@functools.cache
+def _pose_types():
+    """The Numba types of `_pose_loop`'s arguments but `command`, the same for every spatial
+    robot's Chapter 4 run: read off a one-link flexible robot (nothing runs)."""
     import numba
 
     from spacerobot.model.robot import Robot
@@ -270,7 +271,35 @@ def compile_pose_loop():
         sim.x, ctl.constants, ctl.workspace, robot.model.arrays, robot.data, sim.dt,
         sim.substeps, 0, 1, sim.u, sim.u_new, sim.states, sim.inputs, sim.logs, sim.faults,
     )  # fmt: skip
-    _pose_loop.compile(tuple(numba.typeof(a) for a in args))
+    return tuple(numba.typeof(a) for a in args)
+
+
+def _command_signature():
+    """``pose.command(c, w, A, W, t, x, first, u) -> status`` for every spatial robot."""
+    _, c, w, A, W = _pose_types()[:5]
+    return types.int64(c, w, A, W, types.float64, _VEC, types.boolean, _VEC)
+
+
+def _pose_loop_signature():
+    t = _pose_types()
+    command = types.FunctionType(_command_signature())
+    return types.UniTuple(types.int64, 2)(*t[:5], command, *t[5:])
+
+
+#: The spatial Chapter 4 controller, compiled on its own (the loop calls it through a pointer).
+POSE_COMMAND = Entry(_pose.command, _command_signature)
+_pose_loop = Entry(_pose_loop, _pose_loop_signature)
+
+
+def compile_pose_loop():
+    """Compile `_pose_loop` (or load it from the cache) for the types every spatial robot's
+    Chapter 4 run passes: one compilation for all (its controller: :func:`compile_pose_command`)."""
+    return _pose_loop.dispatcher
+
+
+def compile_pose_command():
+    """Compile the spatial Chapter 4 controller, :data:`POSE_COMMAND` (or load it)."""
+    return POSE_COMMAND.dispatcher
 
 
 def smallest_description():
@@ -406,8 +435,8 @@ class SpatialSimulator:
             if self.pose is not None:
                 self.k, code = _pose_loop(
                     self.x, self.pose.constants, self.pose.workspace, self.robot.model.arrays,
-                    self.robot.data, self.dt, self.substeps, self.k, k1, self.u, self.u_new,
-                    self.states, self.inputs, self.logs, self.faults,
+                    self.robot.data, POSE_COMMAND.dispatcher, self.dt, self.substeps, self.k,
+                    k1, self.u, self.u_new, self.states, self.inputs, self.logs, self.faults,
                 )  # fmt: skip
             elif self.law.compiled:
                 self.k, code = _loop(

@@ -48,14 +48,16 @@ __all__ = [
 #: machine has compiled a part of a kind, its own time replaces the figure.
 ESTIMATES = {
     "loop": 25.0,
-    "control": 60.0,
+    "control": 25.0,
+    "gain": 35.0,
     "kernels": 20.0,
     "perturbation": 22.0,
     "planner": 16.0,
     "hold": 11.0,
     "spatial-recursion": 41.0,
     "spatial-loop": 45.0,
-    "spatial-chapter4": 110.0,
+    "spatial-chapter4": 40.0,
+    "spatial-controller": 70.0,
 }
 
 
@@ -133,6 +135,7 @@ def loop_parts(robot):
     return [
         Part("loop", "loop", "the closed loop", f"{here}:compile_loop"),
         Part("control", "control", "the controller", f"{here}:compile_control"),
+        Part("gain", "gain", "the controller's gain update", f"{here}:compile_gain"),
         Part("hold", "hold", "the held workspace", f"{here}:compile_hold"),
         Part(
             f"kernels {chain}",
@@ -181,6 +184,12 @@ def spatial_parts():
             "the spatial Chapter 4 loop",
             f"{here}:compile_spatial_chapter4",
         ),
+        Part(
+            "spatial controller",
+            "spatial-controller",
+            "the spatial Chapter 4 controller",
+            f"{here}:compile_spatial_controller",
+        ),
     ]
 
 
@@ -221,6 +230,14 @@ def compile_spatial_chapter4():
     spatial.compile_pose_loop()
 
 
+def compile_spatial_controller():
+    """The spatial Chapter 4 controller the loop calls through a pointer
+    (``simulation.spatial.POSE_COMMAND``)."""
+    from spacerobot.simulation import spatial
+
+    spatial.compile_pose_command()
+
+
 def chain_key(robot):
     """The chain key of a scenario's robot (a Description): ``F5-F5-R``."""
     return robot.chain.key
@@ -234,10 +251,17 @@ def compile_loop():
 
 
 def compile_control():
-    """The controller the loop calls through a pointer (``loop.CONTROL``), bound."""
+    """The controller the loop calls through a pointer (``loop.CONTROL``)."""
     from spacerobot.simulation import loop
 
-    loop.loop_control()
+    return loop.CONTROL.dispatcher
+
+
+def compile_gain():
+    """The controller's gain update, behind a pointer of its own (``loop.GAIN``)."""
+    from spacerobot.simulation import loop
+
+    return loop.GAIN.dispatcher
 
 
 def compile_hold():
