@@ -50,14 +50,25 @@ Each D_i (1 + n_i square) and IA_0 are factored by Cholesky on a leading block o
 (``spacerobot.model.linalg.cholesky_leading``, which takes no slice): a pivot that
 is not positive (M not positive definite) makes `forward_articulated` return False, as
 `dynamics.forward` does. The buffers belong to a `Workspace`: a call allocates nothing.
-The helpers take the arrays they use, indexed, rather than the workspace or slices of it,
-and are inlined (``inline="always"``): a compiled function that is not inlined receives a
-named tuple of arrays by value, every array's structure copied, which costs more than a
-rigid body's arithmetic. A rigid body below a rigid parent (`_rigid_joint`,
-`_articulate_rigid`, `_accelerate_rigid`) uses no function of `dynamics` but the generated
-kernels, and its D_i is a scalar; a flexible body or parent goes through copies of
-`dynamics.relative_motion`, `dynamics.bias` and the elastic terms of `dynamics.body_terms`
-compiled to be inlined (the same Python functions, so the same arithmetic).
+
+**Compiled code.** What a call costs beyond its arithmetic is reference counting: a
+compiled function increments and decrements the count of each array it holds (an atomic
+operation each), and the compiler removes such a pair only where it can see that no exit
+bypasses the decrement. A call to another compiled function is such an exit (its error
+status returns at once), and so is a second ``return``; a named tuple held across a call
+keeps every array in it counted. Hence:
+
+- `forward_articulated` takes every array from the named tuples before its first call;
+  a chain without elastic coordinates (a rigid limit) sweeps its kinematics from the
+  arrays alone (`_rigid_bodies`), the flexible sweep (`_bodies`) takes the tuples;
+- a rigid body below a rigid parent (`_rigid_joint`, `_rigid_body`, `_rigid_pivot`,
+  `_articulate_rigid`, `_accelerate_rigid`) goes through small functions of arrays with
+  one ``return`` and no call that is not inlined (``rigid_terms`` is compiled again to be
+  inlined; the pivot's test is the caller's), so that they count nothing; D_i is a scalar;
+- the helpers take the arrays they use, indexed, rather than the workspace or slices of it;
+  a flexible body or parent goes through copies of `dynamics.relative_motion`,
+  `dynamics.bias` and the elastic terms of `dynamics.body_terms` compiled to be inlined
+  (``inline="always"``; the same Python functions, so the same arithmetic).
 """
 
 from __future__ import annotations
@@ -78,12 +89,13 @@ from spacerobot.model.spatial.dynamics import (
 
 __all__ = ["Workspace", "workspace", "forward_articulated"]
 
-# dynamics' kinematics and elastic terms, compiled again to be inlined here: the same code,
-# without the named tuples' copy into each call (module docstring); not cached on their
-# own, as they are never compiled on their own
+# dynamics' kinematics and elastic terms and the rigid body's terms, compiled again to be
+# inlined here: the same code, without a call (module docstring, "Compiled code"); not
+# cached on their own, as they are never compiled on their own
 _relative_motion = njit(inline="always")(relative_motion.py_func)
 _bias = njit(inline="always")(bias.py_func)
 _elastic_terms = njit(inline="always")(elastic_terms.py_func)
+_rigid_terms = njit(inline="always")(rigid_terms.py_func)
 
 #: The buffers `dynamics.relative_motion` and `dynamics.bias` read and write (their names
 #: in `dynamics.Workspace`); V (L + 1, 6) is each body's twist, body axes.
@@ -162,7 +174,7 @@ def _generalized_forces(q, u, G, K, start, count, tau):
             tau[6 + L + k] -= s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c):
     """Link i below a rigid parent p = i - 1: rot[i] = Q = E_i Rot(a, th) (E_i the joint's
     fixed rotation), s[i], V[i] and c[i], as `dynamics.relative_motion` and `dynamics.bias`
@@ -204,7 +216,7 @@ def _rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c):
     c[i, 5] = -(a0 * u1 - a1 * u0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _flexible_joint(i, q, nu, A, J, rot, s, C, c, zero):
     """Link i below a flexible parent: `dynamics.relative_motion` and `dynamics.bias`, and
     A_i's elastic columns C[i]."""
@@ -223,7 +235,7 @@ def _flexible_joint(i, q, nu, A, J, rot, s, C, c, zero):
     _bias(i, zero, J, c[i])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _flexible_body(i, q, nu, A, B, IA, pA):
     """A flexible body's IA = M_b, pA = g_b, as `dynamics.body_terms` gives them."""
     Mb, gb, M6, g6 = B.Mb, B.gb, B.M6, B.g6
@@ -244,18 +256,43 @@ def _flexible_body(i, q, nu, A, B, IA, pA):
         pA[i, a] = gb[a]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
+def _base_twist(q, nu, R0, V):
+    """The base's axes R0 = R(quaternion) and twist ``V[0] = y_0 = S_0 nu[:6] = [R^T rdot;
+    omega]``."""
+    quaternion_matrix(q[3:7], R0)
+    for a in range(3):
+        V[0, a] = R0[0, a] * nu[0] + R0[1, a] * nu[1] + R0[2, a] * nu[2]
+        V[0, 3 + a] = nu[3 + a]
+
+
+@njit(cache=True)
+def _rigid_body(i, V, rigid, IA, pA):
+    """A rigid body's IA = M_b, pA = g_b (``rigid_terms``, inlined)."""
+    _rigid_terms(V[i], rigid[i], IA[i], pA[i])
+
+
+@njit(cache=True)
+def _rigid_bodies(q, nu, position, rotation, axis, rigid, R0, V, th, Ra, rot, s, c, IA, pA):
+    """`_bodies` for a chain without elastic coordinates (a rigid limit), from the arrays
+    alone (module docstring, "Compiled code")."""
+    L = rigid.shape[0] - 1
+    _base_twist(q, nu, R0, V)
+    _rigid_body(0, V, rigid, IA, pA)
+    for i in range(1, L + 1):
+        _rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c)
+        _rigid_body(i, V, rigid, IA, pA)
+
+
+@njit(cache=True)
 def _bodies(q, nu, A, J, B, R0, rot, s, C, c, zero, IA, pA):
     """The forward sweep of kinematics: each link's Q, s, A_i's elastic columns C, c_i and
     twist, and each body's IA = M_b, pA = g_b (`dynamics.body_terms`). A rigid parent's
     joint and a rigid body's terms take only the arrays they use (`_rigid_joint`,
-    ``rigid_terms``); the flexible ones the named tuples of `dynamics`."""
+    `_rigid_body`); the flexible ones the named tuples of `dynamics`."""
     L = A.rigid.shape[0] - 1
-    quaternion_matrix(q[3:7], R0)
     V = J.V
-    for a in range(3):
-        V[0, a] = R0[0, a] * nu[0] + R0[1, a] * nu[1] + R0[2, a] * nu[2]  # v_0 = R^T rdot
-        V[0, 3 + a] = nu[3 + a]
+    _base_twist(q, nu, R0, V)
     position, rotation, axis, rigid = A.position, A.rotation, A.axis, A.rigid
     count, pf = A.count, A.parent_flexible
     th, Ra = J.th, J.Ra
@@ -268,13 +305,15 @@ def _bodies(q, nu, A, J, B, R0, rot, s, C, c, zero, IA, pA):
         if count[i]:
             _flexible_body(i, q, nu, A, B, IA, pA)
         else:
-            rigid_terms(V[i], rigid[i], IA[i], pA[i])
+            _rigid_body(i, V, rigid, IA, pA)
 
 
 @njit(cache=True)
-def _articulate(i, k0, n, axis, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
+def _articulate(i, k0, n, n_p, axis, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa, rot, s, C,
+                Y, YC, QI):  # fmt: skip
     """Body i's U, D_i (factored into DL[i]) and u_i, then the first six rows and columns
-    of Ia_i and pa_i (module docstring, backward pass). False if D_i is not positive
+    of Ia_i and pa_i (module docstring, backward pass), and their share of the parent's
+    (`_to_parent`, n_p the parent's elastic coordinates). False if D_i is not positive
     definite."""
     L = IA.shape[0] - 1
     r = 1 + n
@@ -318,20 +357,26 @@ def _articulate(i, k0, n, axis, tau, IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa):
         for j in range(r):
             y += U[i, a, j] * sol[j]
         pa[a] = y
+    _to_parent(i, n_p, rot, s, C, Ia, pa, IA, pA, Y, YC, QI)
     return True
 
 
-@njit(cache=True, inline="always")
-def _articulate_rigid(i, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y, YC, QI):
-    """`_articulate` then `_to_parent` for a rigid body below a rigid parent: D_i is the
-    scalar a^T IA_i[3:, 3:] a, and Ia_i = IA_i - U U^T / D_i a rank-one update. False if
-    D_i is not positive."""
+@njit(cache=True)
+def _rigid_pivot(i, axis, IA, U):
+    """U = (IA_i S_i)[:6] and D_i = a^T IA_i[3:, 3:] a, a scalar, for a rigid body below a
+    rigid parent (its first step of `_articulate`)."""
     ax0, ax1, ax2 = axis[i, 0], axis[i, 1], axis[i, 2]
-    for a in range(6):  # U = (IA S)[:6]
+    for a in range(6):
         U[i, a, 0] = IA[i, a, 3] * ax0 + IA[i, a, 4] * ax1 + IA[i, a, 5] * ax2
-    d = ax0 * U[i, 3, 0] + ax1 * U[i, 4, 0] + ax2 * U[i, 5, 0]
-    if not d > 0.0:
-        return False
+    return ax0 * U[i, 3, 0] + ax1 * U[i, 4, 0] + ax2 * U[i, 5, 0]
+
+
+@njit(cache=True)
+def _articulate_rigid(i, d, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y, YC, QI):
+    """The rest of `_articulate`, then `_to_parent`, for a rigid body below a rigid parent
+    whose D_i = d (`_rigid_pivot`) is positive: Ia_i = IA_i - U U^T / D_i, a rank-one
+    update."""
+    ax0, ax1, ax2 = axis[i, 0], axis[i, 1], axis[i, 2]
     DL[i, 0, 0] = np.sqrt(d)
     u = tau[6 + i - 1] - (ax0 * pA[i, 3] + ax1 * pA[i, 4] + ax2 * pA[i, 5])
     ui[i, 0] = u
@@ -349,7 +394,22 @@ def _articulate_rigid(i, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y, 
             y += Ia[a, e] * c[i, e]
         pa[a] = y
     _to_parent(i, 0, rot, s, C, Ia, pa, IA, pA, Y, YC, QI)
-    return True
+
+
+@njit(cache=True, inline="always")
+def _rotate_block(i, bi, bj, rot, Ia, Y, QI):
+    """The 3 x 3 block (bi, bj) of ``Y = blockdiag(Q, Q) Ia blockdiag(Q, Q)^T``, Q = rot[i],
+    and its transpose (bj, bi); a diagonal block (bi = bj) from its upper triangle. The
+    offsets are literals at each call, so that the loops unroll."""
+    for a in range(3):
+        for e in range(3):
+            QI[a, e] = (rot[i, a, 0] * Ia[bi, bj + e] + rot[i, a, 1] * Ia[bi + 1, bj + e]
+                        + rot[i, a, 2] * Ia[bi + 2, bj + e])  # fmt: skip
+    for a in range(3):
+        for e in range(a if bi == bj else 0, 3):
+            y = QI[a, 0] * rot[i, e, 0] + QI[a, 1] * rot[i, e, 1] + QI[a, 2] * rot[i, e, 2]
+            Y[bi + a, bj + e] = y
+            Y[bj + e, bi + a] = y
 
 
 @njit(cache=True, inline="always")
@@ -358,16 +418,9 @@ def _to_parent(i, n_p, rot, s, C, Ia, pa, IA, pA, Y, YC, QI):
     C_w]] (the first six rows of Abar, C with n_p columns), p = i - 1; pa is overwritten."""
     p = i - 1
     # Y = blockdiag(Q, Q) Ia blockdiag(Q, Q)^T, block by block (Y symmetric)
-    for bi, bj in ((0, 0), (0, 3), (3, 3)):
-        for a in range(3):
-            for e in range(3):
-                QI[a, e] = (rot[i, a, 0] * Ia[bi, bj + e] + rot[i, a, 1] * Ia[bi + 1, bj + e]
-                            + rot[i, a, 2] * Ia[bi + 2, bj + e])  # fmt: skip
-        for a in range(3):
-            for e in range(a if bi == bj else 0, 3):  # a diagonal block: its upper triangle
-                y = QI[a, 0] * rot[i, e, 0] + QI[a, 1] * rot[i, e, 1] + QI[a, 2] * rot[i, e, 2]
-                Y[bi + a, bj + e] = y
-                Y[bj + e, bi + a] = y
+    _rotate_block(i, 0, 0, rot, Ia, Y, QI)
+    _rotate_block(i, 0, 3, rot, Ia, Y, QI)
+    _rotate_block(i, 3, 3, rot, Ia, Y, QI)
     # the elastic columns: Y C, then C^T Y C
     for a in range(6):
         for k in range(n_p):
@@ -457,7 +510,7 @@ def _accelerate(i, k0, n, n_p, kp, axis, rot, s, C, c, U, DL, ui, sol, t, acc, n
         acc[i, 3 + a] += axis[i, a] * sol[0]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _accelerate_rigid(i, axis, rot, s, c, U, DL, ui, acc, nudot):
     """`_accelerate` for a rigid body below a rigid parent (D_i a scalar)."""
     p = i - 1
@@ -483,44 +536,57 @@ def _accelerate_rigid(i, axis, rot, s, c, U, DL, ui, acc, nudot):
 
 
 @njit(cache=True)
-def forward_articulated(q, nu, u, A, W, nudot):
-    """nudot of `dynamics.forward` in O(n) (module docstring). False if a pivot (of D_i or
-    of the base's articulated inertia) is not positive."""
-    L = A.rigid.shape[0] - 1
-    start, count, axis, pf = A.start, A.count, A.axis, A.parent_flexible
-    R0, rot, s, C, c, IA, pA = W.R0, W.rot, W.s, W.C, W.c, W.IA, W.pA
-    U, DL, ui, sol, pa, tau, acc = W.U, W.DL, W.ui, W.sol, W.pa, W.tau, W.acc
-    _generalized_forces(q, u, A.G, A.K, start, count, tau)
-    _bodies(q, nu, A, W.joint, W.body, R0, rot, s, C, c, W.zero, IA, pA)
-    D, LU, Ia, Y, YC, QI = W.D, W.LU, W.Ia, W.Y, W.YC, W.QI
-    for i in range(L, 0, -1):
-        if count[i] == 0 and not pf[i]:
-            if not _articulate_rigid(i, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y,
-                                     YC, QI):  # fmt: skip
-                return False
-            continue
-        if not _articulate(i, start[i], count[i], axis, tau, IA, pA, c, U, DL, ui, D, LU,
-                           sol, Ia, pa):  # fmt: skip
-            return False
-        _to_parent(i, count[i - 1] if pf[i] else 0, rot, s, C, Ia, pa, IA, pA, Y, YC, QI)
-    # the base: IA_0 ydot_0 = S_0 tau_0 - pA_0
-    y0 = W.y0
+def _base_acceleration(tau, R0, IA, pA, L0, y0, acc, nudot):
+    """The base: ``IA_0 ydot_0 = S_0 tau_0 - pA_0``, nudot[:6] = S_0^T ydot_0 and acc[0] =
+    ydot_0. False if IA_0 is not positive definite."""
     for a in range(3):
         y0[a] = R0[0, a] * tau[0] + R0[1, a] * tau[1] + R0[2, a] * tau[2] - pA[0, a]
         y0[3 + a] = tau[3 + a] - pA[0, 3 + a]
-    if not cholesky_leading(IA[0], W.L0, 6):
+    if not cholesky_leading(IA[0], L0, 6):
         return False
-    cholesky_solve_leading(W.L0, y0, y0, 6)
+    cholesky_solve_leading(L0, y0, y0, 6)
     for a in range(3):
         acc[0, a] = y0[a]
         acc[0, 3 + a] = y0[3 + a]
         nudot[a] = R0[a, 0] * y0[0] + R0[a, 1] * y0[1] + R0[a, 2] * y0[2]
         nudot[3 + a] = y0[3 + a]
+    return True
+
+
+@njit(cache=True)
+def forward_articulated(q, nu, u, A, W, nudot):
+    """nudot of `dynamics.forward` in O(n) (module docstring). False if a pivot (of D_i or
+    of the base's articulated inertia) is not positive."""
+    L = A.rigid.shape[0] - 1
+    # the arrays are taken from the named tuples before the first call (module docstring,
+    # "Compiled code")
+    start, count, axis, pf, G, K = A.start, A.count, A.axis, A.parent_flexible, A.G, A.K
+    R0, rot, s, C, c, IA, pA = W.R0, W.rot, W.s, W.C, W.c, W.IA, W.pA
+    U, DL, ui, sol, pa, tau, acc = W.U, W.DL, W.ui, W.sol, W.pa, W.tau, W.acc
+    D, LU, Ia, Y, YC, QI, L0, y0 = W.D, W.LU, W.Ia, W.Y, W.YC, W.QI, W.L0, W.y0
+    if A.mode.shape[0] == 0:  # no elastic coordinates: the sweep from the arrays alone
+        J = W.joint
+        _rigid_bodies(q, nu, A.position, A.rotation, axis, A.rigid, R0, J.V, J.th, J.Ra, rot, s,
+                      c, IA, pA)  # fmt: skip
+    else:
+        _bodies(q, nu, A, W.joint, W.body, R0, rot, s, C, c, W.zero, IA, pA)
+    _generalized_forces(q, u, G, K, start, count, tau)
+    for i in range(L, 0, -1):
+        if count[i] == 0 and not pf[i]:
+            d = _rigid_pivot(i, axis, IA, U)
+            if not d > 0.0:
+                return False
+            _articulate_rigid(i, d, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y, YC, QI)
+        elif not _articulate(i, start[i], count[i], count[i - 1] if pf[i] else 0, axis, tau,
+                             IA, pA, c, U, DL, ui, D, LU, sol, Ia, pa, rot, s, C, Y, YC,
+                             QI):  # fmt: skip
+            return False
+    if not _base_acceleration(tau, R0, IA, pA, L0, y0, acc, nudot):
+        return False
     for i in range(1, L + 1):
         if count[i] == 0 and not pf[i]:
             _accelerate_rigid(i, axis, rot, s, c, U, DL, ui, acc, nudot)
-            continue
-        n_p = count[i - 1] if pf[i] else 0
-        _accelerate(i, start[i], count[i], n_p, start[i - 1], axis, rot, s, C, c, U, DL,
-                    ui, sol, pa, acc, nudot)  # fmt: skip
+        else:
+            _accelerate(i, start[i], count[i], count[i - 1] if pf[i] else 0, start[i - 1],
+                        axis, rot, s, C, c, U, DL, ui, sol, pa, acc, nudot)  # fmt: skip
     return True
