@@ -28,6 +28,7 @@ from pathlib import Path
 from spacerobot.cli.common import (
     Parser,
     add_limits,
+    compile_ahead,
     count,
     limits_of,
     output_folder,
@@ -537,6 +538,9 @@ def _spatial_main(args, source, overrides, origins, stamp):
     if args.diagnose:
         with Compiling():
             return _spatial_diagnose(sc, out, args.diagnose)
+    from spacerobot.simulation import warmup
+
+    compile_ahead(warmup.spatial_chapter4_parts())  # on a first use, in parallel
     with Compiling():
         result, summary = run_spatial_scenario(
             sc, out, plots=not args.no_plots, animate=args.animate, limits=limits

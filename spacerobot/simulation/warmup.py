@@ -41,6 +41,7 @@ __all__ = [
     "estimate",
     "derivations",
     "spatial_parts",
+    "spatial_chapter4_parts",
 ]
 
 #: Seconds each kind of part takes to compile on the project's 2-core machine, two parts at a
@@ -48,16 +49,16 @@ __all__ = [
 #: machine has compiled a part of a kind, its own time replaces the figure.
 ESTIMATES = {
     "loop": 25.0,
-    "control": 25.0,
-    "gain": 35.0,
+    "control": 12.0,
+    "gain": 36.0,
     "kernels": 20.0,
     "perturbation": 22.0,
     "planner": 16.0,
     "hold": 11.0,
     "spatial-recursion": 41.0,
     "spatial-loop": 45.0,
-    "spatial-chapter4": 40.0,
-    "spatial-controller": 70.0,
+    "spatial-chapter4": 35.0,
+    "spatial-controller": 90.0,
 }
 
 
@@ -191,6 +192,12 @@ def spatial_parts():
             f"{here}:compile_spatial_controller",
         ),
     ]
+
+
+def spatial_chapter4_parts():
+    """The parts of a spatial Chapter 4 run (``python -m spacerobot.sim`` of a spatial
+    scenario): the recursion, the loop and its controller."""
+    return [p for p in spatial_parts() if p.kind != "spatial-loop"]
 
 
 def compile_spatial_recursion():
