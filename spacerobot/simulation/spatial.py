@@ -286,8 +286,9 @@ def _pose_loop_signature():
     return types.UniTuple(types.int64, 2)(*t[:5], command, *t[5:])
 
 
-#: The spatial Chapter 4 controller, compiled on its own (the loop calls it through a pointer).
-POSE_COMMAND = Entry(_pose.command, _command_signature)
+#: The spatial Chapter 4 controller, compiled on its own (the loop calls it through a pointer;
+#: ``pose.control`` calls it directly).
+POSE_COMMAND = Entry(_pose.command.py_func, _command_signature)
 _pose_loop = Entry(_pose_loop, _pose_loop_signature)
 
 
