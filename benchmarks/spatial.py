@@ -22,12 +22,13 @@ For each shipped example (``spacerobot.studies.spatial``):
 
 from __future__ import annotations
 
+import functools
 import sys
 import time
 
 import numpy as np
 
-from spacerobot.cache import njit
+from spacerobot.cache import Entry, njit
 from spacerobot.model.spatial import articulated
 from spacerobot.model.spatial.articulated import forward_articulated
 from spacerobot.model.spatial.dynamics import configuration_rate, forward, rk4_step
@@ -70,10 +71,13 @@ def _compiled_us(loop, robot, W, q, nu, u, count=2000, repeats=5):
 
 def _compiled_pair_us(robot, q, nu, u, count):
     """(forward, forward_articulated) in their compiled loops, us."""
+    fn = ARTICULATED.dispatcher
     return (
         _compiled_us(_loop_forward, robot, robot.data, q, nu, u, count),
-        _compiled_us(_loop_articulated, robot, articulated.workspace(robot.model), q, nu, u,
-                     count),
+        _compiled_us(
+            lambda *args: _loop_articulated(fn, *args), robot,
+            articulated.workspace(robot.model), q, nu, u, count,
+        ),
     )  # fmt: skip
 
 
@@ -85,37 +89,83 @@ def _loop_forward(q, nu, u, A, W, out, count):
     return ok
 
 
-@njit(cache=True)
-def _loop_articulated(q, nu, u, A, W, out, count):
+@functools.cache
+def _types():
+    """Numba types of `forward_articulated`'s arguments, the same for every spatial robot
+    (read off the smallest one) and of its signature."""
+    import numba
+    from numba import types
+
+    from spacerobot.model.robot import Robot
+    from spacerobot.simulation.spatial import smallest_description
+
+    robot = Robot(description=smallest_description())
+    vec = types.float64[::1]
+    A = numba.typeof(robot.model.arrays)
+    W = numba.typeof(articulated.workspace(robot.model))
+    return vec, A, W, types.boolean(vec, vec, vec, A, W, vec)
+
+
+def _articulated_signature():
+    return _types()[3]
+
+
+def _loop_signature():
+    from numba import types
+
+    vec, A, W, sig = _types()
+    return types.boolean(types.FunctionType(sig), vec, vec, vec, A, W, vec, types.int64)
+
+
+def _rk4_loop_signature():
+    from numba import types
+
+    vec, A, W, sig = _types()
+    return types.boolean(
+        types.FunctionType(sig), vec, vec, A, W, vec, types.int64, types.float64[:, ::1], vec
+    )
+
+
+#: `forward_articulated` compiled on its own: the timing loops below call it through a
+#: pointer, so that their libraries do not compile it again (docs/performance.md, "Why a
+#: caller costs what its callees cost"). An indirect call costs nanoseconds beside the
+#: microseconds of a call.
+ARTICULATED = Entry(forward_articulated.py_func, _articulated_signature)
+
+
+def _loop_articulated(fn, q, nu, u, A, W, out, count):
     ok = True
     for _ in range(count):
-        ok = forward_articulated(q, nu, u, A, W, out) and ok
+        ok = fn(q, nu, u, A, W, out) and ok
     return ok
 
 
+_loop_articulated = Entry(_loop_articulated, _loop_signature)
+
+
 @njit(cache=True)
-def _derivative_articulated(x, u, A, W, xdot):
-    """`dynamics.state_derivative` with `forward_articulated`."""
+def _derivative_articulated(fn, x, u, A, W, xdot):
+    """`dynamics.state_derivative` with `forward_articulated` (`fn`)."""
     nv = A.G.shape[0]
     nq = x.shape[0] - nv
     q, nu = x[:nq], x[nq:]
     configuration_rate(q, nu, xdot)
-    return forward_articulated(q, nu, u, A, W, xdot[nq:])
+    return fn(q, nu, u, A, W, xdot[nq:])
 
 
 @njit(cache=True)
-def _rk4_articulated(x, u, dt, A, W, k, xs):
-    """`dynamics.rk4_step` with `forward_articulated` (k (4, nx), xs (nx,) its stages)."""
-    if not _derivative_articulated(x, u, A, W, k[0]):
+def _rk4_articulated(fn, x, u, dt, A, W, k, xs):
+    """`dynamics.rk4_step` with `forward_articulated` (`fn`; k (4, nx), xs (nx,) its stages)."""
+    if not _derivative_articulated(fn, x, u, A, W, k[0]):
         return False
     xs[:] = x + 0.5 * dt * k[0]
-    if not _derivative_articulated(xs, u, A, W, k[1]):
+    if not _derivative_articulated(fn, xs, u, A, W, k[1]):
         return False
     xs[:] = x + 0.5 * dt * k[1]
-    if not _derivative_articulated(xs, u, A, W, k[2]):
+    if not _derivative_articulated(fn, xs, u, A, W, k[2]):
         return False
     xs[:] = x + dt * k[2]
-    if not _derivative_articulated(xs, u, A, W, k[3]):
+    if not _derivative_articulated(fn, xs, u, A, W, k[3]):
         return False
     x += dt / 6.0 * (k[0] + 2.0 * k[1] + 2.0 * k[2] + k[3])
     norm = np.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5] + x[6] * x[6])
@@ -132,13 +182,15 @@ def _loop_rk4_forward(x0, u, A, W, x, count):
     return ok
 
 
-@njit(cache=True)
-def _loop_rk4_articulated(x0, u, A, W, x, count, k, xs):
+def _loop_rk4_articulated(fn, x0, u, A, W, x, count, k, xs):
     ok = True
     for _ in range(count):
         x[:] = x0
-        ok = _rk4_articulated(x, u, 1e-3, A, W, k, xs) and ok
+        ok = _rk4_articulated(fn, x, u, 1e-3, A, W, k, xs) and ok
     return ok
+
+
+_loop_rk4_articulated = Entry(_loop_rk4_articulated, _rk4_loop_signature)
 
 
 def _rk4_pair_us(robot, q, nu, u, count, repeats=5):
@@ -150,7 +202,7 @@ def _rk4_pair_us(robot, q, nu, u, count, repeats=5):
     k, xs = np.empty((4, x0.size)), np.empty(x0.size)
     calls = (
         lambda n: _loop_rk4_forward(x0, u, A, robot.data, x, n),
-        lambda n: _loop_rk4_articulated(x0, u, A, Wa, x, n, k, xs),
+        lambda n: _loop_rk4_articulated(ARTICULATED.dispatcher, x0, u, A, Wa, x, n, k, xs),
     )
     out = []
     for call in calls:

@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from spacerobot.cache import njit
+from spacerobot.cache import Entry
 from spacerobot.control import attitude, riccati, tracking, vibration, zoh
 from spacerobot.control import pose as _pose
 from spacerobot.model.linalg import COUNTS
@@ -41,9 +41,10 @@ PARTS = (
 )  # fmt: skip
 
 
-@njit(cache=True)
-def _repeat(part, n, c, w, A, W, x, u, dt, substeps):
-    """`part` (an index into PARTS) n times at state x under input u (period dt)."""
+def _repeat(part, n, c, w, A, W, x, u, dt, substeps, command, first):
+    """`part` (an index into PARTS) n times at state x under input u (period dt); `command`
+    is ``pose.command`` through a pointer (``simulation.spatial.POSE_COMMAND``, as the loop
+    calls it), `first` its flag of a run's first sample."""
     nq = w.q.shape[0]
     nr = w.tr.M_r.shape[0]
     xs = x.copy()
@@ -80,8 +81,27 @@ def _repeat(part, n, c, w, A, W, x, u, dt, substeps):
             )  # fmt: skip
         elif part == 7:
             riccati.dare_gain(w.Ad, w.Bd, c.Rw, w.X, w.Kd, w.ric)
-        else:
-            _pose.control(c, w, A, W, 0.3, x, u, False, w.tp[: u.shape[0]])
+        elif _pose.measure(c, w, A, W, x, u):  # pose.control, with the loop's pointer
+            command(c, w, A, W, 0.3, x, first, w.tp[: u.shape[0]])
+
+
+def _repeat_signature():
+    """`_repeat`'s types: those of the compiled controller's arguments (the same for every
+    spatial robot)."""
+    from numba import types
+
+    from spacerobot.simulation.spatial import POSE_COMMAND
+
+    sig = POSE_COMMAND.dispatcher.nopython_signatures[0]
+    c, w, A, W, _, vec = sig.args[:6]
+    i, f = types.int64, types.float64
+    return types.void(i, i, c, w, A, W, vec, vec, f, i, types.FunctionType(sig), types.boolean)
+
+
+#: Compiled with the controller's types on first use: the controller itself is reached
+#: through its pointer, so this library does not compile it a second time
+#: (docs/performance.md, "Why a caller costs what its callees cost").
+_repeat = Entry(_repeat, _repeat_signature)
 
 
 def _scenario(name):
@@ -140,7 +160,7 @@ def _time(call, target=0.3):
 
 def bench_spatial_control(quick=False):
     """{robot: {part: microseconds, ...}} (module docstring)."""
-    from spacerobot.simulation.spatial import simulate
+    from spacerobot.simulation.spatial import POSE_COMMAND, simulate
 
     out = {}
     for name in ("spatial-dissertation", "seven-joint-booms"):
@@ -158,11 +178,14 @@ def bench_spatial_control(quick=False):
         u = run.u[max(i - 1, 0)].copy() if k else np.zeros(robot.nu)
         c, w = ctl.constants, ctl.workspace
         A, W = robot.model.arrays, robot.data
+        cmd = POSE_COMMAND.dispatcher
         # a converged solution to warm-start from, as at a sample of the run
-        _pose.control(c, w, A, W, 0.3, x, u, k == 0, w.tp[: robot.nu])
+        _repeat(len(PARTS) - 1, 1, c, w, A, W, x, u, dt, substeps, cmd, k == 0)
         w.X_older[:, :] = w.X
         row = {
-            part: 1e6 * _time(lambda n, i=i: _repeat(i, n, c, w, A, W, x, u, dt, substeps))  # noqa: B023
+            part: 1e6 * _time(
+                lambda n, i=i: _repeat(i, n, c, w, A, W, x, u, dt, substeps, cmd, False)  # noqa: B023
+            )
             for i, part in enumerate(PARTS)
         }  # fmt: skip
         row["sample_us"] = 1e6 * wall / max(k, 1)
