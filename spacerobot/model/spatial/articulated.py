@@ -58,17 +58,28 @@ bypasses the decrement. A call to another compiled function is such an exit (its
 status returns at once), and so is a second ``return``; a named tuple held across a call
 keeps every array in it counted. Hence:
 
-- `forward_articulated` takes every array from the named tuples before its first call;
-  a chain without elastic coordinates (a rigid limit) sweeps its kinematics from the
-  arrays alone (`_rigid_bodies`), the flexible sweep (`_bodies`) takes the tuples;
-- a rigid body below a rigid parent (`_rigid_joint`, `_rigid_body`, `_rigid_pivot`,
-  `_articulate_rigid`, `_accelerate_rigid`) goes through small functions of arrays with
-  one ``return`` and no call that is not inlined (``rigid_terms`` is compiled again to be
-  inlined; the pivot's test is the caller's), so that they count nothing; D_i is a scalar;
-- the helpers take the arrays they use, indexed, rather than the workspace or slices of it;
-  a flexible body or parent goes through copies of `dynamics.relative_motion`,
-  `dynamics.bias` and the elastic terms of `dynamics.body_terms` compiled to be inlined
-  (``inline="always"``; the same Python functions, so the same arithmetic).
+- `forward_articulated` calls the one path or the other through an intrinsic that reads
+  the callee's error status as False (`_without_status`; the paths raise nothing): with
+  no such exit and one ``return``, the arrays of A and W it holds are not counted;
+- a chain without elastic coordinates (a rigid limit) goes through `_forward_rigid`:
+  every helper of the rigid path (`_base_twist`, `_rigid_joint`, `_rigid_body`,
+  `_generalized_forces`, `_rigid_pivot`, `_articulate_rigid`, `_accelerate_rigid`,
+  `_base_acceleration`, and theirs: the rigid terms, the axis rotation, the quaternion's
+  matrix, the base's Cholesky factor) compiled again to be inlined (`_inlined`), one
+  ``return`` and the "numpy" error model (no exit for a division by zero), so that it
+  counts nothing. D_i is a scalar;
+- a chain with elastic coordinates goes through `_forward_flexible`, which takes every
+  array from the named tuples before its first call and calls the helpers compiled
+  once: a rigid body below a rigid parent through the small functions of arrays above
+  (one ``return`` each, so that they count nothing), a flexible body or parent through
+  copies of `dynamics.relative_motion`, `dynamics.bias` and the elastic terms of
+  `dynamics.body_terms` compiled to be inlined (``inline="always"``; the same Python
+  functions, so the same arithmetic);
+- the helpers take the arrays they use, indexed, rather than the workspace or slices of it.
+
+Compiling `_forward_rigid` apart from the flexible path costs its own compile (about 9 s
+of a cold first call's 40 s or so, on a loaded machine); a call on the rigid limit of
+the shipped robots takes a third of the time it took with the counts.
 """
 
 from __future__ import annotations
@@ -76,6 +87,8 @@ from __future__ import annotations
 from collections import namedtuple
 
 import numpy as np
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from spacerobot.cache import njit
 from spacerobot.generated.spatial import axis_rotation, rigid_terms
@@ -270,18 +283,6 @@ def _base_twist(q, nu, R0, V):
 def _rigid_body(i, V, rigid, IA, pA):
     """A rigid body's IA = M_b, pA = g_b (``rigid_terms``, inlined)."""
     _rigid_terms(V[i], rigid[i], IA[i], pA[i])
-
-
-@njit(cache=True)
-def _rigid_bodies(q, nu, position, rotation, axis, rigid, R0, V, th, Ra, rot, s, c, IA, pA):
-    """`_bodies` for a chain without elastic coordinates (a rigid limit), from the arrays
-    alone (module docstring, "Compiled code")."""
-    L = rigid.shape[0] - 1
-    _base_twist(q, nu, R0, V)
-    _rigid_body(0, V, rigid, IA, pA)
-    for i in range(1, L + 1):
-        _rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c)
-        _rigid_body(i, V, rigid, IA, pA)
 
 
 @njit(cache=True)
@@ -553,10 +554,102 @@ def _base_acceleration(tau, R0, IA, pA, L0, y0, acc, nudot):
     return True
 
 
+def _without_status(dispatcher):
+    """An intrinsic calling compiled `dispatcher` as ``dispatcher(q, nu, u, A, W, nudot) ->
+    bool``, its error status read as False rather than returned at once.
+
+    A call returns an error status beside its result, and compiled code returns that status
+    at once if it is set, without the decrements its arrays are owed: the compiler then keeps
+    every increment and decrement of the caller's arrays (module docstring, "Compiled code"),
+    here those of every array of `A` and `W`, on every call. The callees here raise nothing
+    (their divisions are by pivots tested positive), so that no status is lost.
+    """
+
+    @intrinsic
+    def call(typingctx, q, nu, u, A, W, nudot):
+        args = (q, nu, u, A, W, nudot)
+        fnty = typingctx.resolve_value_type(dispatcher)
+        callsig = typingctx.resolve_function_type(fnty, args, {})  # compiles the callee
+
+        def codegen(context, builder, sig, values):
+            cres = dispatcher.overloads[callsig.args]
+            context.add_linking_libs([cres.library])
+            llty = context.call_conv.get_function_type(callsig.return_type, callsig.args)
+            fn = cgutils.get_or_insert_function(builder.module, llty, cres.fndesc.mangled_name)
+            status, ok = context.call_conv.call_function(
+                builder, fn, callsig.return_type, callsig.args, values
+            )
+            return builder.select(status.is_ok, ok, context.get_constant(types.boolean, False))
+
+        return types.boolean(*args), codegen
+
+    return call
+
+
+def _inlined(dispatcher, **callees):
+    """`dispatcher`'s Python function compiled again to be inlined, its globals `callees`
+    replaced (by their own inlined copies): the same code, without a call."""
+    f = dispatcher.py_func
+    g = dict(f.__globals__, **callees)
+    return njit(inline="always")(type(f)(f.__code__, g, f.__name__, f.__defaults__,
+                                         f.__closure__))  # fmt: skip
+
+
+# the rigid path's helpers and theirs, compiled again to be inlined into `_forward_rigid`
+# (the flexible path calls the helpers themselves, compiled once)
+_cholesky_leading = njit(inline="always")(cholesky_leading.py_func)
+_cholesky_solve_leading = njit(inline="always")(cholesky_solve_leading.py_func)
+_in_base_twist = _inlined(_base_twist, quaternion_matrix=njit(inline="always")(
+    quaternion_matrix.py_func))  # fmt: skip
+_in_rigid_joint = _inlined(_rigid_joint, axis_rotation=njit(inline="always")(
+    axis_rotation.py_func))  # fmt: skip
+_in_rigid_body = _inlined(_rigid_body)
+_in_generalized_forces = _inlined(_generalized_forces)
+_in_rigid_pivot = _inlined(_rigid_pivot)
+_in_articulate_rigid = _inlined(_articulate_rigid)
+_in_accelerate_rigid = _inlined(_accelerate_rigid)
+_in_base_acceleration = _inlined(_base_acceleration, cholesky_leading=_cholesky_leading,
+                                 cholesky_solve_leading=_cholesky_solve_leading)  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def _forward_rigid(q, nu, u, A, W, nudot):
+    """`forward_articulated` for a chain without elastic coordinates (a rigid limit): every
+    helper inlined and one ``return``, so that no array is counted (module docstring,
+    "Compiled code"); the "numpy" error model, as a division by zero has no exit to take
+    (its divisors are pivots tested positive)."""
+    L = A.rigid.shape[0] - 1
+    start, count, axis, rigid, G, K = A.start, A.count, A.axis, A.rigid, A.G, A.K
+    position, rotation = A.position, A.rotation
+    R0, rot, s, C, c, IA, pA = W.R0, W.rot, W.s, W.C, W.c, W.IA, W.pA
+    U, DL, ui, pa, tau, acc = W.U, W.DL, W.ui, W.pa, W.tau, W.acc
+    Ia, Y, YC, QI, L0, y0 = W.Ia, W.Y, W.YC, W.QI, W.L0, W.y0
+    J = W.joint
+    V, th, Ra = J.V, J.th, J.Ra
+    _in_base_twist(q, nu, R0, V)
+    _in_rigid_body(0, V, rigid, IA, pA)
+    for i in range(1, L + 1):
+        _in_rigid_joint(i, q, nu, position, rotation, axis, V, th, Ra, rot, s, c)
+        _in_rigid_body(i, V, rigid, IA, pA)
+    _in_generalized_forces(q, u, G, K, start, count, tau)
+    ok = True
+    for i in range(L, 0, -1):
+        d = _in_rigid_pivot(i, axis, IA, U)
+        if not d > 0.0:
+            ok = False
+            break
+        _in_articulate_rigid(i, d, axis, tau, IA, pA, c, U, DL, ui, rot, s, C, Ia, pa, Y, YC, QI)
+    if ok:
+        ok = _in_base_acceleration(tau, R0, IA, pA, L0, y0, acc, nudot)
+    if ok:
+        for i in range(1, L + 1):
+            _in_accelerate_rigid(i, axis, rot, s, c, U, DL, ui, acc, nudot)
+    return ok
+
+
 @njit(cache=True)
-def forward_articulated(q, nu, u, A, W, nudot):
-    """nudot of `dynamics.forward` in O(n) (module docstring). False if a pivot (of D_i or
-    of the base's articulated inertia) is not positive."""
+def _forward_flexible(q, nu, u, A, W, nudot):
+    """`forward_articulated` for a chain with elastic coordinates."""
     L = A.rigid.shape[0] - 1
     # the arrays are taken from the named tuples before the first call (module docstring,
     # "Compiled code")
@@ -564,12 +657,7 @@ def forward_articulated(q, nu, u, A, W, nudot):
     R0, rot, s, C, c, IA, pA = W.R0, W.rot, W.s, W.C, W.c, W.IA, W.pA
     U, DL, ui, sol, pa, tau, acc = W.U, W.DL, W.ui, W.sol, W.pa, W.tau, W.acc
     D, LU, Ia, Y, YC, QI, L0, y0 = W.D, W.LU, W.Ia, W.Y, W.YC, W.QI, W.L0, W.y0
-    if A.mode.shape[0] == 0:  # no elastic coordinates: the sweep from the arrays alone
-        J = W.joint
-        _rigid_bodies(q, nu, A.position, A.rotation, axis, A.rigid, R0, J.V, J.th, J.Ra, rot, s,
-                      c, IA, pA)  # fmt: skip
-    else:
-        _bodies(q, nu, A, W.joint, W.body, R0, rot, s, C, c, W.zero, IA, pA)
+    _bodies(q, nu, A, W.joint, W.body, R0, rot, s, C, c, W.zero, IA, pA)
     _generalized_forces(q, u, G, K, start, count, tau)
     for i in range(L, 0, -1):
         if count[i] == 0 and not pf[i]:
@@ -590,3 +678,20 @@ def forward_articulated(q, nu, u, A, W, nudot):
             _accelerate(i, start[i], count[i], count[i - 1] if pf[i] else 0, start[i - 1],
                         axis, rot, s, C, c, U, DL, ui, sol, pa, acc, nudot)  # fmt: skip
     return True
+
+
+_call_rigid = _without_status(_forward_rigid)
+_call_flexible = _without_status(_forward_flexible)
+
+
+@njit(cache=True)
+def forward_articulated(q, nu, u, A, W, nudot):
+    """nudot of `dynamics.forward` in O(n) (module docstring). False if a pivot (of D_i or
+    of the base's articulated inertia) is not positive."""
+    # two calls without an error status and one return: no array of A or W is counted
+    # here (`_without_status`)
+    if A.mode.shape[0] == 0:
+        ok = _call_rigid(q, nu, u, A, W, nudot)
+    else:
+        ok = _call_flexible(q, nu, u, A, W, nudot)
+    return ok
