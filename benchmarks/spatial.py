@@ -22,7 +22,6 @@ For each shipped example (``spacerobot.studies.spatial``):
 
 from __future__ import annotations
 
-import functools
 import sys
 import time
 
@@ -30,7 +29,7 @@ import numpy as np
 
 from spacerobot.cache import Entry, njit
 from spacerobot.model.spatial import articulated
-from spacerobot.model.spatial.articulated import forward_articulated
+from spacerobot.model.spatial.articulated import FORWARD_ARTICULATED
 from spacerobot.model.spatial.dynamics import configuration_rate, forward, rk4_step
 
 __all__ = ["bench_spatial", "main"]
@@ -71,7 +70,7 @@ def _compiled_us(loop, robot, W, q, nu, u, count=2000, repeats=5):
 
 def _compiled_pair_us(robot, q, nu, u, count):
     """(forward, forward_articulated) in their compiled loops, us."""
-    fn = ARTICULATED.dispatcher
+    fn = FORWARD_ARTICULATED.dispatcher
     return (
         _compiled_us(_loop_forward, robot, robot.data, q, nu, u, count),
         _compiled_us(
@@ -89,48 +88,31 @@ def _loop_forward(q, nu, u, A, W, out, count):
     return ok
 
 
-@functools.cache
-def _types():
-    """Numba types of `forward_articulated`'s arguments, the same for every spatial robot
-    (read off the smallest one) and of its signature."""
-    import numba
-    from numba import types
-
-    from spacerobot.model.robot import Robot
-    from spacerobot.simulation.spatial import smallest_description
-
-    robot = Robot(description=smallest_description())
-    vec = types.float64[::1]
-    A = numba.typeof(robot.model.arrays)
-    W = numba.typeof(articulated.workspace(robot.model))
-    return vec, A, W, types.boolean(vec, vec, vec, A, W, vec)
-
-
-def _articulated_signature():
-    return _types()[3]
+def _fn_signature():
+    """`forward_articulated`'s signature and its vector, model-arrays and workspace types."""
+    sig = FORWARD_ARTICULATED.dispatcher.nopython_signatures[0]
+    return sig, sig.args[0], sig.args[3], sig.args[4]
 
 
 def _loop_signature():
     from numba import types
 
-    vec, A, W, sig = _types()
+    sig, vec, A, W = _fn_signature()
     return types.boolean(types.FunctionType(sig), vec, vec, vec, A, W, vec, types.int64)
 
 
 def _rk4_loop_signature():
     from numba import types
 
-    vec, A, W, sig = _types()
+    sig, vec, A, W = _fn_signature()
     return types.boolean(
         types.FunctionType(sig), vec, vec, A, W, vec, types.int64, types.float64[:, ::1], vec
     )
 
 
-#: `forward_articulated` compiled on its own: the timing loops below call it through a
-#: pointer, so that their libraries do not compile it again (docs/performance.md, "Why a
-#: caller costs what its callees cost"). An indirect call costs nanoseconds beside the
-#: microseconds of a call.
-ARTICULATED = Entry(forward_articulated.py_func, _articulated_signature)
+# The loops below call `forward_articulated` through a pointer (``FORWARD_ARTICULATED``), so
+# that their libraries do not compile it again (docs/performance.md, "Why a caller costs what
+# its callees cost"); an indirect call costs nanoseconds beside the microseconds of a call.
 
 
 def _loop_articulated(fn, q, nu, u, A, W, out, count):
@@ -199,10 +181,11 @@ def _rk4_pair_us(robot, q, nu, u, count, repeats=5):
     x0 = np.concatenate([q, nu])
     x = x0.copy()
     Wa = articulated.workspace(robot.model)
+    fn = FORWARD_ARTICULATED.dispatcher
     k, xs = np.empty((4, x0.size)), np.empty(x0.size)
     calls = (
         lambda n: _loop_rk4_forward(x0, u, A, robot.data, x, n),
-        lambda n: _loop_rk4_articulated(ARTICULATED.dispatcher, x0, u, A, Wa, x, n, k, xs),
+        lambda n: _loop_rk4_articulated(fn, x0, u, A, Wa, x, n, k, xs),
     )
     out = []
     for call in calls:

@@ -21,8 +21,9 @@ def pytest_sessionstart(session):
     """Compile what most tests run, once, on every core, before the first test (the suite's
     processes then load it from the shared cache instead of each compiling it): the parts of
     the Chapter 4 loop and of the Chapter 3 study for the dissertation's robot at N = 5, the
-    kernels at N = 3 and the spatial recursion and loops (``spacerobot.simulation.warmup``). In
-    a pytest-xdist worker, nothing: the controlling process has done it."""
+    kernels at N = 3, the spatial recursion and loops and the articulated-body recursion
+    (``spacerobot.simulation.warmup``). In a pytest-xdist worker, nothing: the controlling
+    process has done it."""
     if hasattr(session.config, "workerinput") or os.environ.get("SPACEROBOT_TEST_WARMUP") == "0":
         return  # (SPACEROBOT_TEST_WARMUP=0: a few tests, each compiling what it needs)
     from spacerobot.model.description import Description
@@ -33,6 +34,7 @@ def pytest_sessionstart(session):
         compile_parts_of(load_any("known-case1"))
         + warmup.loop_parts(Description.dissertation(n_modes=3))
         + warmup.spatial_parts()
+        + [warmup.articulated_part()]
     )
     result = warmup.ensure(parts, report=lambda line: print(f"warmup: {line}", file=sys.stderr))
     if result.compiled:

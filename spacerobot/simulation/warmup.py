@@ -42,6 +42,7 @@ __all__ = [
     "derivations",
     "spatial_parts",
     "spatial_chapter4_parts",
+    "articulated_part",
 ]
 
 #: Seconds each kind of part takes to compile on the project's 2-core machine, two parts at a
@@ -59,6 +60,7 @@ ESTIMATES = {
     "spatial-loop": 45.0,
     "spatial-chapter4": 35.0,
     "spatial-controller": 90.0,
+    "spatial-articulated": 45.0,
 }
 
 
@@ -200,6 +202,18 @@ def spatial_chapter4_parts():
     return [p for p in spatial_parts() if p.kind != "spatial-loop"]
 
 
+def articulated_part():
+    """The articulated-body recursion (``articulated.FORWARD_ARTICULATED``): no run calls it;
+    the benchmarks and the tests do."""
+    here = "spacerobot.simulation.warmup"
+    return Part(
+        "articulated recursion",
+        "spatial-articulated",
+        "the articulated-body recursion",
+        f"{here}:compile_articulated",
+    )
+
+
 def compile_spatial_recursion():
     """What a spatial robot's facade calls: M, forward dynamics, the frequencies, frames,
     Jacobians, momentum and the tip deflections, and an RK4 step (on the smallest robot)."""
@@ -243,6 +257,14 @@ def compile_spatial_controller():
     from spacerobot.simulation import spatial
 
     spatial.compile_pose_command()
+
+
+def compile_articulated():
+    """``articulated.forward_articulated`` for every spatial robot (its signature's types are
+    the same for all), as a call from Python or through a pointer reaches it."""
+    from spacerobot.model.spatial import articulated
+
+    articulated.FORWARD_ARTICULATED.dispatcher
 
 
 def chain_key(robot):

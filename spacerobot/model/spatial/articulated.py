@@ -90,7 +90,7 @@ import numpy as np
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from spacerobot.cache import njit
+from spacerobot.cache import Entry, njit
 from spacerobot.generated.spatial import axis_rotation, rigid_terms
 from spacerobot.model.linalg import cholesky_leading, cholesky_solve_leading
 from spacerobot.model.spatial.dynamics import (
@@ -100,7 +100,7 @@ from spacerobot.model.spatial.dynamics import (
     relative_motion,
 )
 
-__all__ = ["Workspace", "workspace", "forward_articulated"]
+__all__ = ["Workspace", "workspace", "forward_articulated", "FORWARD_ARTICULATED"]
 
 # dynamics' kinematics and elastic terms and the rigid body's terms, compiled again to be
 # inlined here: the same code, without a call (module docstring, "Compiled code"); not
@@ -695,3 +695,26 @@ def forward_articulated(q, nu, u, A, W, nudot):
     else:
         ok = _call_flexible(q, nu, u, A, W, nudot)
     return ok
+
+
+def _signature():
+    """`forward_articulated`'s types, the same for every spatial robot (read off one rigid
+    link on the base)."""
+    import numba
+
+    from spacerobot.model.spatial.description import SpatialBase, SpatialDescription, SpatialLink
+    from spacerobot.model.spatial.model import SpatialModel
+
+    link = SpatialLink(False, 1.0, 1.0, inertia=(1, 1, 1))
+    model = SpatialModel(SpatialDescription(SpatialBase(), (link,)))
+    vec = types.float64[::1]
+    A, W = numba.typeof(model.arrays), numba.typeof(workspace(model))
+    return types.boolean(vec, vec, vec, A, W, vec)
+
+
+#: `forward_articulated` compiled with its signature on first use, for compiled code that
+#: takes it as a pointer (a ``numba.types.FunctionType`` of
+#: ``FORWARD_ARTICULATED.dispatcher.nopython_signatures[0]``) and so does not compile it
+#: again into its own library (docs/performance.md, "Why a caller
+#: costs what its callees cost"); its cache entry is the one a call from Python makes.
+FORWARD_ARTICULATED = Entry(forward_articulated.py_func, _signature)
