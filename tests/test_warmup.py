@@ -163,6 +163,12 @@ def test_every_run_lists_its_parts():
         p.key for p in compile_parts_of(load_any("dock-three-link").override("robot.n_modes", 3))
     }
     assert "kernels R-F3-R" in chain
+    # a spatial run under a law: the recursion and its loop; a spatial Chapter 4 run (the sim
+    # command, a sweep): the recursion, the Chapter 4 loop and its controller
+    assert {p.key for p in warmup.spatial_law_parts()} == {"spatial recursion", "spatial loop"}
+    assert {p.key for p in warmup.spatial_chapter4_parts()} == {
+        "spatial recursion", "spatial chapter 4", "spatial controller",
+    }  # fmt: skip
 
 
 def test_without_worker_processes_it_compiles_here(cache, monkeypatch):

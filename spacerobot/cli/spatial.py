@@ -87,7 +87,7 @@ def _run(args):
     from spacerobot.studies.spatial import EXAMPLES, run_example
 
     _check(args, before_compiling=True)  # the logs' memory, from the description alone
-    compile_ahead(warmup.spatial_parts())  # the recursion and the loop, on a first use
+    compile_ahead(warmup.spatial_law_parts())  # the recursion and the loop, on a first use
     _check(args)
     ex = EXAMPLES[args.example]
     progress = Progress(args.example)

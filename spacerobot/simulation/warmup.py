@@ -41,6 +41,7 @@ __all__ = [
     "estimate",
     "derivations",
     "spatial_parts",
+    "spatial_law_parts",
     "spatial_chapter4_parts",
     "articulated_part",
 ]
@@ -196,6 +197,12 @@ def spatial_parts():
     ]
 
 
+def spatial_law_parts():
+    """The parts of a spatial run under a law (``python -m spacerobot spatial``): the
+    recursion and the loop."""
+    return [p for p in spatial_parts() if p.kind in ("spatial-recursion", "spatial-loop")]
+
+
 def spatial_chapter4_parts():
     """The parts of a spatial Chapter 4 run (``python -m spacerobot.sim`` of a spatial
     scenario): the recursion, the loop and its controller."""
@@ -264,7 +271,7 @@ def compile_articulated():
     the same for all), as a call from Python or through a pointer reaches it."""
     from spacerobot.model.spatial import articulated
 
-    articulated.FORWARD_ARTICULATED.dispatcher
+    articulated.FORWARD_ARTICULATED.dispatcher  # noqa: B018 (compiles it, or loads it)
 
 
 def chain_key(robot):

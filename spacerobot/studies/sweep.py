@@ -725,7 +725,7 @@ def _parts(run):
     if isinstance(run.scenario, SpatialScenario):
         from spacerobot.simulation import warmup
 
-        return warmup.spatial_parts()
+        return warmup.spatial_chapter4_parts()
     return compile_parts_of(run.scenario)
 
 

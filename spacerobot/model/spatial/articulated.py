@@ -77,9 +77,9 @@ keeps every array in it counted. Hence:
   functions, so the same arithmetic);
 - the helpers take the arrays they use, indexed, rather than the workspace or slices of it.
 
-Compiling `_forward_rigid` apart from the flexible path costs its own compile (about 9 s
-of a cold first call's 40 s or so, on a loaded machine); a call on the rigid limit of
-the shipped robots takes a third of the time it took with the counts.
+Compiling `_forward_rigid` apart from the flexible path costs its own compile: a cold
+first call takes 45 s against 28 s before; a call on the rigid limit of the shipped
+robots takes a half to a third of the time it took with the counts (docs/spatial.md §7).
 """
 
 from __future__ import annotations
