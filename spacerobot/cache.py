@@ -90,11 +90,20 @@ _CONFIGURED = []
 def configure_numba():
     """Point Numba's on-disk cache at the source-keyed folder (unless NUMBA_CACHE_DIR is set).
 
-    Done once a process; returns the folder (None when NUMBA_CACHE_DIR is set or the
-    home is not writable: Numba's own choice then).
+    The folder is chosen once a process; returns it (None when NUMBA_CACHE_DIR is set or
+    the home is not writable: Numba's own choice then). Each call points Numba at it
+    again: Numba reads every ``NUMBA_*`` variable again whenever one of them has changed
+    (at its next compilation), and so puts its cache folder back to its default, which a
+    function decorated after that would use, compiling what the folder holds again.
     """
     if _CONFIGURED:
-        return _CONFIGURED[0]
+        folder = _CONFIGURED[0]
+        if folder is not None and not os.environ.get("NUMBA_CACHE_DIR"):
+            import numba
+
+            numba.config.reload_config()  # take in a changed variable now, not later
+            numba.config.CACHE_DIR = str(folder)
+        return folder
     _CONFIGURED.append(None)
     folder = numba_cache_dir()
     if folder is None:

@@ -11,6 +11,7 @@ import time
 import pytest
 from numba import njit
 
+from spacerobot import cache as package_cache
 from spacerobot.compiling import CompileLog, profile_table
 from spacerobot.simulation import warmup
 
@@ -185,3 +186,29 @@ def test_without_worker_processes_it_compiles_here(cache, monkeypatch):
     result = warmup.ensure(parts, report=lines.append, parallel=True)
     assert result.success and set(result.compiled) == {"x", "y"}
     assert any("cannot start worker processes (no semaphores here)" in line for line in lines)
+
+
+def _plus_three(x):
+    return x + 3.0
+
+
+def test_the_package_cache_folder_outlives_a_changed_numba_variable(monkeypatch, tmp_path):
+    """Numba reads every NUMBA_* variable again, at its next compilation, once one of them has
+    changed, and so puts its cache folder back to its default: functions decorated after
+    that (a chain's kernels built later, an entry point compiled on first use) would miss
+    the package's folder and compile again what it holds. The fixture `cache` above changes
+    such a variable; every test after it in the same process paid for it. The package's
+    decorator points Numba at its folder again."""
+    import numba
+
+    folder = package_cache.configure_numba()
+    if folder is None:
+        pytest.skip("NUMBA_CACHE_DIR is set: Numba uses the user's folder")
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    njit(lambda x: x + 1.0)(1.0)  # a compilation: Numba reads its variables again
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    njit(lambda x: x + 2.0)(1.0)
+    assert numba.config.CACHE_DIR == ""  # Numba's default again: what the package undoes
+    f = package_cache.njit(cache=True)(_plus_three)
+    assert f._cache.cache_path.startswith(str(folder)), f._cache.cache_path
+    assert numba.config.CACHE_DIR == str(folder)

@@ -31,6 +31,7 @@ import threading
 import time
 from pathlib import Path
 
+from spacerobot import cache
 from spacerobot.cache import cache_root
 from spacerobot.errors import ParameterError
 from spacerobot.model.chain import KERNEL_MODULES, Chain, first_modules
@@ -245,6 +246,7 @@ def later_kernel(chain: Chain, package, name, log=None):
     modules = tuple(dict.fromkeys(later.values()))
     if not all((folder / f"{m}.py").is_file() for m in modules):
         _build(folder, chain, LOG.info if log is None else log, modules)
+    cache.configure_numba()  # before the module decorates its functions
     module = importlib.import_module(f"{package.__name__}.{later[name]}")
     for kernel, where in later.items():  # found as the package's own names from now on
         if where == later[name]:
