@@ -7,6 +7,7 @@
 """
 
 import functools
+import gc
 import os
 import sys
 import warnings
@@ -56,6 +57,23 @@ def sec43_run(case, variant, **changes):
     ]:
         sc = sc.override(key, value)
     return simulate(sc)
+
+
+@pytest.fixture
+def without_gc():
+    """The cyclic garbage collector off for one test that signals itself. A signal's Python
+    handler runs at the next point the interpreter checks, and that can be inside a
+    collector's callback (hypothesis installs one): the handler's KeyboardInterrupt is then
+    raised there, where Python reports it as unraisable and drops it (seen once in a
+    suite's output, from hypothesis's callback), and the test waits for an interrupt that
+    never comes."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 @pytest.fixture(scope="session")

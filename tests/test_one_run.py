@@ -87,7 +87,7 @@ def test_a_spatial_run_in_chunks_is_the_run_in_one(spatial):
     assert np.array_equal(chunked.u, whole.u) and sim.advance(7) == Status.FINISHED
 
 
-def test_ctrl_c_stops_a_compiled_spatial_run_and_keeps_its_samples(spatial):
+def test_ctrl_c_stops_a_compiled_spatial_run_and_keeps_its_samples(spatial, without_gc):
     """SIGINT during a long compiled run: the run stops within a chunk, interrupted, with
     every sample it did (finite, consistent)."""
     robot, law, q0, v0 = spatial

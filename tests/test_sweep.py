@@ -207,7 +207,9 @@ def _foreign_handler(signum, frame):
 @pytest.mark.parametrize(
     "before", [signal.default_int_handler, _foreign_handler], ids=["default", "foreign"]
 )
-def test_ctrl_c_that_a_run_turns_into_an_error_still_stops_the_sweep(serial, tmp_path, before):
+def test_ctrl_c_that_a_run_turns_into_an_error_still_stops_the_sweep(
+    serial, tmp_path, before, without_gc
+):
     """A library inside a run may catch Ctrl-C's KeyboardInterrupt and raise an error of its
     own: the sweep stops after that run all the same and leaves it missing for --resume,
     whatever SIGINT handler was installed before the sweep (the test owns it: another test or
