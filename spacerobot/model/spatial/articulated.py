@@ -715,6 +715,7 @@ def _signature():
 #: `forward_articulated` compiled with its signature on first use, for compiled code that
 #: takes it as a pointer (a ``numba.types.FunctionType`` of
 #: ``FORWARD_ARTICULATED.dispatcher.nopython_signatures[0]``) and so does not compile it
-#: again into its own library (docs/performance.md, "Why a caller
-#: costs what its callees cost"); its cache entry is the one a call from Python makes.
+#: again into its own library (docs/performance.md, "Why a caller costs what its callees
+#: cost"). A call from Python after it loads the two paths from the cache and compiles
+#: only `forward_articulated` itself again (about 4 s against 45 s).
 FORWARD_ARTICULATED = Entry(forward_articulated.py_func, _signature)
