@@ -21,8 +21,10 @@ The planar scheme of Secs. 4.1-4.2 (``spacerobot.simulation.loop.control``), gen
   by ``u = G_a^-1 [Q_r; Q_e]``, G_a the rows of G on those coordinates (square: 6 + L + one
   piezo per bending mode), as the planar ``F = G^-1 Q`` (Eq. 2.80).
 
-Everything of a sample is one compiled call, :func:`control`; the spatial simulator's loop
-(``spacerobot.simulation.spatial``) calls it in compiled code.
+A sample is :func:`measure` then :func:`command`, both compiled; :func:`control` calls the
+two. The spatial simulator's loop (``spacerobot.simulation.spatial``) calls :func:`measure`
+and reaches :func:`command` through a pointer (``POSE_COMMAND``), so that the loop and the
+controller compile as two libraries.
 """
 
 from __future__ import annotations
