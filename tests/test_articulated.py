@@ -83,3 +83,52 @@ def test_a_state_without_a_positive_pivot_is_refused():
     W = articulated.workspace(robot.model)
     assert not articulated.forward_articulated(q, nu, np.zeros(robot.nu), robot.model.arrays, W,
                                                out)  # fmt: skip
+
+
+def inverse_against_mass_matrix(robot, rng, tol, states=3):
+    """newton_euler equals M nudot + h (`dynamics.mass_and_bias`) to `tol` relative at random
+    states with every rate, deflection and acceleration nonzero, and leaving out the rates,
+    the deflections or the accelerations moves tau far beyond `tol` (a velocity product or a
+    tip term dropped in the recursion shows). Returns the worst difference."""
+    L, A = robot.model.n_links, robot.model.arrays
+    W, AW = dynamics.workspace(robot.model), articulated.workspace(robot.model)
+    tau = np.empty(robot.nv)
+
+    def expected(q, nu, a):
+        dynamics.mass_and_bias(q, nu, A, W)
+        return W.M @ a + W.h
+
+    worst = 0.0
+    for _ in range(states):
+        q, nu = random_state(rng, robot, rate=0.7, deflection=0.05)
+        a = rng.normal(size=robot.nv)
+        ref = expected(q, nu, a)
+        articulated.newton_euler(q, nu, a, A, AW, tau)
+        worst = max(worst, rel(tau, ref))
+        without = [(q, 0.0 * nu, a), (q, nu, 0.0 * a)]
+        if robot.model.n_elastic:
+            q0 = q.copy()
+            q0[7 + L :] = 0.0
+            without.append((q0, nu, a))
+        for state in without:
+            assert rel(expected(*state), ref) > 1e6 * tol
+    assert worst < tol, worst
+    return worst
+
+
+@pytest.mark.parametrize("torsion", [True, False])
+def test_newton_euler_is_the_mass_matrix_times_the_accelerations_plus_the_bias(torsion):
+    """On random flexible chains and their rigid limits, and on a rigid chain of 7 links."""
+    rng = np.random.default_rng(70 + torsion)
+    description = random_flexible_chain(rng, torsion)
+    print("flexible:", inverse_against_mass_matrix(Robot(description=description), rng, 1e-13))
+    rigid = Robot(description=description.rigid_limit())
+    print("rigid limit:", inverse_against_mass_matrix(rigid, rng, 1e-13))
+    chain = Robot(description=random_rigid_chain(rng, 7))
+    print("7 rigid links:", inverse_against_mass_matrix(chain, rng, 1e-13))
+
+
+@pytest.mark.parametrize("name", ["spatial-dissertation", "seven-joint-booms", "tilted-arms"])
+def test_newton_euler_on_the_shipped_robots(name):
+    rng = np.random.default_rng(80)
+    print(name, inverse_against_mass_matrix(Robot(description=name), rng, 1e-13))

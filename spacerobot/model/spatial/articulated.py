@@ -100,7 +100,13 @@ from spacerobot.model.spatial.dynamics import (
     relative_motion,
 )
 
-__all__ = ["Workspace", "workspace", "forward_articulated", "FORWARD_ARTICULATED"]
+__all__ = [
+    "Workspace",
+    "workspace",
+    "forward_articulated",
+    "FORWARD_ARTICULATED",
+    "newton_euler",
+]
 
 # dynamics' kinematics and elastic terms and the rigid body's terms, compiled again to be
 # inlined here: the same code, without a call (module docstring, "Compiled code"); not
@@ -458,6 +464,15 @@ def _to_parent(i, n_p, rot, s, C, Ia, pa, IA, pA, Y, YC, QI):
         for k in range(n_p):
             IA[p, a, 6 + k] += YC[a, k]
             IA[p, 6 + k, a] += YC[a, k]
+    _force_to_parent(i, n_p, rot, s, C, pa, pA)
+
+
+@njit(cache=True, inline="always")
+def _force_to_parent(i, n_p, rot, s, C, pa, pA):
+    """pA_p += A_i^T pa, p = i - 1 (the end of `_to_parent`; `newton_euler`'s backward
+    pass); pa (6) is overwritten."""
+    p = i - 1
+    s0, s1, s2 = s[i, 0], s[i, 1], s[i, 2]
     # pA_p += A^T pa = [f_v; f_w + s x f_v; C^T f], f = blockdiag(Q, Q) pa
     f0, f1, f2, f3, f4, f5 = pa[0], pa[1], pa[2], pa[3], pa[4], pa[5]
     for a in range(3):
@@ -476,13 +491,13 @@ def _to_parent(i, n_p, rot, s, C, Ia, pa, IA, pA, Y, YC, QI):
         pA[p, 6 + k] += y
 
 
-@njit(cache=True)
-def _accelerate(i, k0, n, n_p, kp, axis, rot, s, C, c, U, DL, ui, sol, t, acc, nudot):
-    """Body i's qdd_i into nudot and ydot_i's first six into acc[i] (forward pass); kp is
-    the parent's first elastic coordinate, t a buffer of 6."""
+@njit(cache=True, inline="always")
+def _joint_motion(i, n_p, kp, rot, s, C, c, t, acc, nudot):
+    """acc[i] = A_i ydot_p + c_i, the first six entries of ydot_i but its joint's own
+    acceleration (forward pass); kp is the parent's first elastic coordinate, n_p their
+    number (0 for a rigid parent), t a buffer of 6."""
     L = acc.shape[0] - 1
     p = i - 1
-    r = 1 + n
     # t = the parent's motion at the joint, parent axes: a_p - s x wdot_p + Phi etadd_p and
     # wdot_p + T Psi etadd_p
     s0, s1, s2 = s[i, 0], s[i, 1], s[i, 2]
@@ -498,6 +513,15 @@ def _accelerate(i, k0, n, n_p, kp, axis, rot, s, C, c, U, DL, ui, sol, t, acc, n
         acc[i, a] = rot[i, 0, a] * t[0] + rot[i, 1, a] * t[1] + rot[i, 2, a] * t[2] + c[i, a]
         acc[i, 3 + a] = (rot[i, 0, a] * t[3] + rot[i, 1, a] * t[4] + rot[i, 2, a] * t[5]
                          + c[i, 3 + a])  # fmt: skip
+
+
+@njit(cache=True)
+def _accelerate(i, k0, n, n_p, kp, axis, rot, s, C, c, U, DL, ui, sol, t, acc, nudot):
+    """Body i's qdd_i into nudot and ydot_i's first six into acc[i] (forward pass); kp is
+    the parent's first elastic coordinate, t a buffer of 6."""
+    L = acc.shape[0] - 1
+    r = 1 + n
+    _joint_motion(i, n_p, kp, rot, s, C, c, t, acc, nudot)
     for j in range(r):  # qdd = D^-1 (u - U^T x)
         y = ui[i, j]
         for a in range(6):
@@ -678,6 +702,59 @@ def _forward_flexible(q, nu, u, A, W, nudot):
             _accelerate(i, start[i], count[i], count[i - 1] if pf[i] else 0, start[i - 1],
                         axis, rot, s, C, c, U, DL, ui, sol, pa, acc, nudot)  # fmt: skip
     return True
+
+
+@njit(cache=True)
+def newton_euler(q, nu, nudot, A, W, tau):
+    """tau = M(q) nudot + h(q, nu) in O(n), without K q and G u (Pinocchio's ``rnea``):
+    the recursive Newton-Euler algorithm on the sweep of `forward_articulated`.
+
+    After the sweep (`_bodies`: each link's Q, s, C and c_i, each body's M_b and g_b in
+    IA and pA), the forward pass gives each body's accelerations (module docstring,
+    kinematics)
+
+        ydot_0 = S_0 nudot[:6] ,    ydot_i = Abar_i ydot_p + cbar_i + S_i qdd_i ,
+
+    each body's force ``f_i = M_i ydot_i + g_i`` (into pA[i]), and the backward pass
+    (i = L .. 1) its share ``tau_i = S_i^T f_i`` and its parent's ``f_p += Abar_i^T f_i``
+    (`_force_to_parent`), the base's ``tau_0 = S_0^T f_0``: the sum over the bodies of
+    ``J_B^T (M_b ydot_b + g_b)`` that `dynamics.inverse_dynamics` forms with each body's
+    Jacobian (O(n^2)). The spatial controller (``spacerobot.control.pose``) differentiates
+    it to linearise the elastic motion about the rigid one.
+    """
+    L = A.rigid.shape[0] - 1
+    start, count, axis, pf = A.start, A.count, A.axis, A.parent_flexible
+    R0, rot, s, C, c, IA, pA = W.R0, W.rot, W.s, W.C, W.c, W.IA, W.pA
+    pa, acc, t = W.pa, W.acc, W.y0
+    _bodies(q, nu, A, W.joint, W.body, R0, rot, s, C, c, W.zero, IA, pA)
+    for a in range(3):  # ydot_0 = S_0 nudot[:6]
+        acc[0, a] = R0[0, a] * nudot[0] + R0[1, a] * nudot[1] + R0[2, a] * nudot[2]
+        acc[0, 3 + a] = nudot[3 + a]
+    for i in range(1, L + 1):
+        n_p = count[i - 1] if pf[i] else 0
+        _joint_motion(i, n_p, start[i - 1], rot, s, C, c, t, acc, nudot)
+        for a in range(3):
+            acc[i, 3 + a] += axis[i, a] * nudot[6 + i - 1]
+    for i in range(L + 1):  # f_i = M_i ydot_i + g_i, into pA[i]
+        k0, n = start[i], count[i]
+        for a in range(6 + n):
+            y = pA[i, a]
+            for e in range(6):
+                y += IA[i, a, e] * acc[i, e]
+            for k in range(n):
+                y += IA[i, a, 6 + k] * nudot[6 + L + k0 + k]
+            pA[i, a] = y
+    for i in range(L, 0, -1):
+        k0, n = start[i], count[i]
+        tau[6 + i - 1] = axis[i, 0] * pA[i, 3] + axis[i, 1] * pA[i, 4] + axis[i, 2] * pA[i, 5]
+        for k in range(n):
+            tau[6 + L + k0 + k] = pA[i, 6 + k]
+        for a in range(6):
+            pa[a] = pA[i, a]
+        _force_to_parent(i, count[i - 1] if pf[i] else 0, rot, s, C, pa, pA)
+    for a in range(3):  # tau_0 = S_0^T f_0
+        tau[a] = R0[a, 0] * pA[0, 0] + R0[a, 1] * pA[0, 1] + R0[a, 2] * pA[0, 2]
+        tau[3 + a] = pA[0, 3 + a]
 
 
 _call_rigid = _without_status(_forward_rigid)
