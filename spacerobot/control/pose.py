@@ -11,7 +11,8 @@ The planar scheme of Secs. 4.1-4.2 (``spacerobot.simulation.loop.control``), gen
   from the recursion, numerically, at the rigid motion (elastic coordinates and rates
   zero), as ``derive.splits`` defines them: ``M`` and ``h`` from ``mass_and_bias``;
   ``C1 = dh/dv`` by central differences, exact for h quadratic in the speeds; ``K1 =
-  d(M(q)[:, r] qdd* + h)/dq + K`` by central differences of ``inverse_dynamics``;
+  d(M(q)[:, r] qdd* + h)/dq + K`` by central differences of the inverse dynamics
+  (``articulated.newton_euler``, O(n));
 - the vibration control is the planar one (``spacerobot.control.vibration``, the ZOH, the
   DARE warm-started every sample) on the *design* coordinates: the bending coordinates,
   which the piezo actuators act on one per mode and plane. Torsion has no actuator: it is
@@ -42,6 +43,7 @@ from spacerobot.control.tracking import TrackingWorkspace
 from spacerobot.control.vibration import VibrationWorkspace
 from spacerobot.control.zoh import DiscretizeWorkspace
 from spacerobot.model.linalg import COUNTS, cholesky, int_zeros, zeros
+from spacerobot.model.spatial import articulated
 from spacerobot.model.spatial import dynamics as dyn
 
 __all__ = [
@@ -166,9 +168,12 @@ class PoseWorkspace(NamedTuple):
     cold_start: np.ndarray  # int64 (1,)
     gain_error: np.ndarray  # (1,)
     hold_signs: np.ndarray  # int64 (1,): 1 keeps the signs of Eq. (4.30) (command)
+    art: articulated.Workspace  # the recursion's buffers for `articulated.newton_euler`
 
     @classmethod
-    def allocate(cls, nq, nv, nr, m):
+    def allocate(cls, nq, nv, nr, m, model):
+        """Buffers for a robot of nq, nv coordinates, nr rigid, m design coordinates, and
+        `model` (its ``SpatialModel``)."""
         ne = nv - nr
         nx = 2 * m
         return cls(
@@ -182,6 +187,7 @@ class PoseWorkspace(NamedTuple):
             zeros(nx, nx), zeros(nx, m), zeros(m, nx), *(zeros(nx, nx) for _ in range(6)),
             zeros(m, nx), DiscretizeWorkspace.allocate(nx, m), RiccatiWorkspace.allocate(nx, m),
             *(int_zeros(1) for _ in range(4)), zeros(1), int_zeros(1),
+            articulated.workspace(model),
         )  # fmt: skip
 
 
@@ -239,13 +245,13 @@ def partitions(c, w, A, W, qdd_star, nr):
         w.a_star[a] = qdd_star[a] if a < nr else 0.0
     for j in range(m):
         # C1 column: h(v0 + s D e) - h(v0 - s D e) = 2 s dh/dv D e (h quadratic in v)
-        _central_difference(w, A, W, D, w.v0, COUNTS[6], d[j], STEP_V, w.zero)
+        _central_difference(w, A, D, w.v0, COUNTS[6], d[j], STEP_V, w.zero)
         for i in range(nr):
             vb.C_re[i, j] = w.tp[i]
         for i in range(m):
             vb.C_e[i, j] = _along(D, d[i], w.tp)
         # K1 column: the derivative of M(q)[:, r] qdd* + h(q, v0) along D e
-        _central_difference(w, A, W, D, w.q0, COUNTS[7], d[j], STEP_Q, w.a_star)
+        _central_difference(w, A, D, w.q0, COUNTS[7], d[j], STEP_Q, w.a_star)
         for i in range(nr):
             vb.K_re[i, j] = w.tp[i]
         for i in range(m):
@@ -253,14 +259,15 @@ def partitions(c, w, A, W, qdd_star, nr):
 
 
 @njit(cache=True)
-def _central_difference(w, A, W, D, y, first, k, step, a):
+def _central_difference(w, A, D, y, first, k, step, a):
     """w.tp = (f(y + step D e_k) - f(y - step D e_k)) / (2 step), f the inverse dynamics at
-    (w.q0, w.v0) with the accelerations a, and y one of those two (the speeds, first = 6,
+    (w.q0, w.v0) with the accelerations a (`articulated.newton_euler`, O(n)), and y one of
+    those two (the speeds, first = 6,
     or the configuration, first = 7: `_shift`); y is restored."""
     _shift(y, first, D, k, step)
-    dyn.inverse_dynamics(w.q0, w.v0, a, A, W, w.tp)
+    articulated.newton_euler(w.q0, w.v0, a, A, w.art, w.tp)
     _shift(y, first, D, k, -2.0 * step)
-    dyn.inverse_dynamics(w.q0, w.v0, a, A, W, w.tm)
+    articulated.newton_euler(w.q0, w.v0, a, A, w.art, w.tm)
     _shift(y, first, D, k, step)
     for i in range(w.tp.shape[0]):
         w.tp[i] = (w.tp[i] - w.tm[i]) / (2.0 * step)
@@ -656,7 +663,7 @@ class PoseController:
         self.target = target or SpatialTarget()
         self.constants = constants(robot, self.settings, self.target)
         m = self.constants.design.shape[0]
-        self.workspace = PoseWorkspace.allocate(robot.nq, robot.nv, robot.n_rigid, m)
+        self.workspace = PoseWorkspace.allocate(robot.nq, robot.nv, robot.n_rigid, m, robot.model)
 
     def __repr__(self):
         s = self.settings
