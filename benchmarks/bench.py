@@ -25,7 +25,8 @@ median over repeated runs after a warm-up call (JIT compilation, caches):
    in a subprocess.
 5. **N = 1..8**: time per sample and its parts, a table and ``bench_modes.png``.
 6. **Spatial robots** (``benchmarks.spatial``): forward dynamics per call and per simulated
-   second of the shipped spatial examples, beside Pinocchio's ``aba`` on their rigid limit.
+   second of the shipped spatial examples, beside Pinocchio's ``aba`` on their rigid limit,
+   and their inverse dynamics (O(n^2) and Newton-Euler) beside Pinocchio's ``rnea``.
 7. **The spatial Chapter 4 sample** (``benchmarks.spatial_control``): one sample of the
    spatial controller and its parts (plant, measurement, tracking, partitions, M*/C*/K*,
    discretisation, Riccati, gain), on the spatial dissertation robot and

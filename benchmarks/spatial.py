@@ -16,6 +16,12 @@ For each shipped example (``spacerobot.studies.spatial``):
   forward dynamics would give; the plant, `dynamics.rk4_step`, uses `forward`);
 - ``pinocchio_aba_us``: ``pinocchio.aba`` on Pinocchio's model of that rigid limit, called
   from Python (Pinocchio's Python binding has no loop of its own);
+- ``inverse_us`` and ``newton_euler_us``: the inverse dynamics ``tau = M nudot + h``,
+  `spacerobot.model.spatial.dynamics.inverse_dynamics` (body by body with each body's
+  Jacobian, O(n^2)) and `spacerobot.model.spatial.articulated.newton_euler` (the recursive
+  Newton-Euler algorithm, O(n), what the spatial controller differentiates) in compiled
+  loops; ``rigid_newton_euler_us`` and ``pinocchio_rnea_us``: the second on the rigid limit
+  and ``pinocchio.rnea`` on Pinocchio's model of it, from Python;
 - ``per_simulated_second_s``: the example's closed loop (1 ms samples, one RK4 step each,
   ``joint_pd``), wall time per simulated second.
 """
@@ -30,7 +36,12 @@ import numpy as np
 from spacerobot.cache import Entry, njit
 from spacerobot.model.spatial import articulated
 from spacerobot.model.spatial.articulated import FORWARD_ARTICULATED
-from spacerobot.model.spatial.dynamics import configuration_rate, forward, rk4_step
+from spacerobot.model.spatial.dynamics import (
+    configuration_rate,
+    forward,
+    inverse_dynamics,
+    rk4_step,
+)
 
 __all__ = ["bench_spatial", "main"]
 
@@ -56,7 +67,8 @@ def _median_time(call, target=0.2, repeats=5):
 
 
 def _compiled_us(loop, robot, W, q, nu, u, count=2000, repeats=5):
-    """Median time of one call in `loop` (`_loop_forward` or `_loop_articulated`), us."""
+    """Median time of one call in `loop` (`_loop_forward`, `_loop_articulated`, `_loop_inverse`
+    or `_loop_newton_euler`: `loop(q, nu, u, A, W, out, count)`), us."""
     out = np.empty(robot.nv)
     A = robot.model.arrays
     loop(q, nu.copy(), u, A, W, out, 10)
@@ -86,6 +98,27 @@ def _loop_forward(q, nu, u, A, W, out, count):
     for _ in range(count):
         ok = forward(q, nu, u, A, W, out) and ok
     return ok
+
+
+@njit(cache=True)
+def _loop_inverse(q, nu, a, A, W, tau, count):
+    for _ in range(count):
+        inverse_dynamics(q, nu, a, A, W, tau)
+
+
+@njit(cache=True)
+def _loop_newton_euler(q, nu, a, A, W, tau, count):
+    for _ in range(count):
+        articulated.newton_euler(q, nu, a, A, W, tau)
+
+
+def _inverse_pair_us(robot, q, nu, a, count):
+    """(inverse_dynamics, newton_euler) in their compiled loops, us."""
+    return (
+        _compiled_us(_loop_inverse, robot, robot.data, q, nu, a, count),
+        _compiled_us(_loop_newton_euler, robot, articulated.workspace(robot.model), q, nu, a,
+                     count),
+    )  # fmt: skip
 
 
 def _fn_signature():
@@ -220,6 +253,8 @@ def bench_spatial(quick=False):
         row["rk4_forward_us"], row["rk4_articulated_us"] = _rk4_pair_us(
             robot, q, nu, u, max(count // 4, 50)
         )
+        a = rng.normal(size=robot.nv)
+        row["inverse_us"], row["newton_euler_us"] = _inverse_pair_us(robot, q, nu, a, count)
         row["forward_python_us"] = 1e6 * _median_time(
             lambda r=robot, q=q, nu=nu, u=u: r.forward_dynamics(q, nu, u),
             target=0.02 if quick else 0.2,
@@ -239,6 +274,15 @@ def bench_spatial(quick=False):
             lambda m=model, d=data, a=qp, b=vp, t=tau: pin.aba(m, d, a, b, t),
             target=0.02 if quick else 0.2,
         )
+        ar = a[: rigid.nv].copy()
+        row["rigid_newton_euler_us"] = _inverse_pair_us(rigid, qr, nur, ar, count)[1]
+        # an acceleration in Pinocchio's coordinates, as random as ours: its value does not
+        # change the cost
+        ap = rng.normal(size=model.nv)
+        row["pinocchio_rnea_us"] = 1e6 * _median_time(
+            lambda m=model, d=data, x=qp, v=vp, w=ap: pin.rnea(m, d, x, v, w),
+            target=0.02 if quick else 0.2,
+        )
         seconds = 0.2 if quick else 5.0
         robot_run, result = run_example(name, duration=0.01, robot=robot)  # compile, load
         robot_run, result = run_example(name, duration=seconds, robot=robot)
@@ -253,7 +297,8 @@ def table(rows):
     lines = [
         "Spatial robots           nq  nv  forward [us]  articulated [us]  from Python [us]  "
         "rigid limit: nv  forward [us]  articulated [us]  Pinocchio aba [us]  "
-        "wall per simulated s [s]  RK4 step: forward [us]  articulated [us]"
+        "wall per simulated s [s]  RK4 step: forward [us]  articulated [us]  "
+        "inverse [us]  Newton-Euler [us]  rigid limit: Newton-Euler [us]  Pinocchio rnea [us]"
     ]
     for name, r in rows.items():
         lines.append(
@@ -262,7 +307,9 @@ def table(rows):
             f"{r['rigid_nv']:>15}  {r['rigid_forward_us']:>12.1f}  "
             f"{r['rigid_articulated_us']:>16.1f}  {r['pinocchio_aba_us']:>18.2f}  "
             f"{r['per_simulated_second_s']:>24.3f}  {r['rk4_forward_us']:>23.1f}  "
-            f"{r['rk4_articulated_us']:>16.1f}"
+            f"{r['rk4_articulated_us']:>16.1f}  {r['inverse_us']:>12.1f}  "
+            f"{r['newton_euler_us']:>17.1f}  {r['rigid_newton_euler_us']:>30.1f}  "
+            f"{r['pinocchio_rnea_us']:>18.2f}"
         )
     return "\n".join(lines)
 
