@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import spacerobot
-from spacerobot.errors import ParameterError, ScenarioError
+from spacerobot.errors import DimensionError, ParameterError, ScenarioError
 from spacerobot.model import kinds
 from spacerobot.model.description import SHIPPED, Description, load_planar
 from spacerobot.model.robot import Robot
@@ -99,8 +99,8 @@ def test_the_facade_is_one_type_with_one_vocabulary():
     booms = spacerobot.Robot(description="seven-joint-booms")
     assert type(booms) is spacerobot.Robot
     # one method per name for both kinds, whose arguments are the one vocabulary (the old
-    # names only as deprecated keywords)
-    vocabulary = {"self", "q", "v", "u", "Q", "points", "locked"}
+    # names only as deprecated keywords; vdot the accelerations forward_dynamics returns)
+    vocabulary = {"self", "q", "v", "vdot", "u", "Q", "points", "locked"}
     for name, member in inspect.getmembers(Robot, inspect.isfunction):
         if name.startswith("_") or name in DEPRECATED:
             continue
@@ -254,3 +254,25 @@ def test_the_model_summary_answers_for_a_spatial_robot(capsys):
     assert "spatial chain S-F4.4-F4.4-R, nq = 26, nv = 25" in out
     assert "natural frequencies, free [rad/s]" in out
     assert summary.main(["--robot", SPATIAL, "--modes", "2"]) == 2  # a spatial robot's own
+
+
+@pytest.mark.parametrize("kind", ["planar", "spatial"])
+def test_inverse_dynamics_inverts_forward_dynamics(robots, kind):
+    """Q = M vdot + h + K q at vdot = forward_dynamics(q, v, u) is G u, in a state with
+    every rate, deflection and input nonzero; a wrong vdot is named."""
+    robot = robots[kind]
+    rng = np.random.default_rng(3)
+    q = robot.zero_configuration() + 0.05 * rng.normal(size=robot.nq)
+    if robot.spatial:
+        q[3:7] /= np.linalg.norm(q[3:7])
+    v, u = 0.5 * rng.normal(size=robot.nv), 3.0 * rng.normal(size=robot.nu)
+    Q = robot.input_matrix() @ u
+    vdot = robot.forward_dynamics(q, v, u)
+    # the residual of a backward-stable solve is rounding of M's entries times vdot's
+    scale = (np.abs(robot.mass_matrix(q)) @ np.abs(vdot)).max()
+    error = np.abs(robot.inverse_dynamics(q, v, vdot) - Q).max() / scale
+    print(kind, error)
+    assert error < 1e-13
+    assert np.abs(robot.inverse_dynamics(q, 0 * v, vdot) - Q).max() > 1e-3 * np.abs(Q).max()
+    with pytest.raises(DimensionError, match="vdot"):
+        robot.inverse_dynamics(q, v, vdot[:-1])

@@ -182,6 +182,10 @@ class _Planar:
             raise SolverError(f"M(q) is not positive definite at q = {q!r}")
         return qdd
 
+    def inverse_dynamics(self, q, v, vdot):
+        q, v, vdot = self.q(q), self.v(v, "v"), self.v(vdot, "vdot")
+        return self.mass_matrix(q) @ vdot + self.velocity_term(q, v) + self.model.K @ q
+
     def configuration_rate(self, q, v):
         self.q(q)
         return self.v(v, "v").copy()
@@ -229,6 +233,7 @@ class _Spatial:
 
         self.model, self.data, self.dyn = model, data, dynamics
         self.n = model.nv
+        self._articulated = None  # the Newton-Euler recursion's buffers, on first use
 
     def q(self, q, name="q"):
         q = check_vector(q, self.model.nq, name)
@@ -263,6 +268,17 @@ class _Spatial:
         if not self.dyn.forward(q, v, u, self.model.arrays, self.data, out):
             raise SolverError(f"M(q) is not positive definite at q = {q.tolist()!r}")
         return out
+
+    def inverse_dynamics(self, q, v, vdot):
+        from spacerobot.model.spatial import articulated
+
+        q, v, vdot = self.q(q), self.v(v), self.v(vdot, "vdot")
+        if self._articulated is None:
+            self._articulated = articulated.workspace(self.model)
+        tau = np.empty(self.n)
+        articulated.newton_euler(q, v, vdot, self.model.arrays, self._articulated, tau)
+        nr = self.model.n_rigid  # K q: the elastic coordinates, after the quaternion's 4
+        return tau + self.model.K[:, nr:] @ q[nr + 1 :]
 
     def configuration_rate(self, q, v):
         x = np.concatenate([self.q(q), self.v(v)])
@@ -557,6 +573,17 @@ class Robot(Described):
             v = _speeds(v, qd, nu, "forward_dynamics")
             u = _renamed(u, F, "F", "u", "forward_dynamics")
         return self._kind.forward_dynamics(q, v, u)
+
+    def inverse_dynamics(self, q, v, vdot):
+        """Q = M(q) vdot + h(q, v) + K q, (nv,): the generalized forces ``Q = G u`` that give
+        the accelerations vdot, the inverse of :meth:`forward_dynamics` (Eq. 2.19; Pinocchio's
+        ``rnea`` with the stiffness).
+
+        A spatial robot runs the recursive Newton-Euler algorithm
+        (``spacerobot.model.spatial.articulated.newton_euler``, O(n), docs/spatial.md §4), a
+        planar one its kernels (M and h).
+        """
+        return self._kind.inverse_dynamics(q, v, vdot)
 
     def configuration_rate(self, q, v):
         """qdot of (q, v): v for a planar robot; a spatial one's rdot, the quaternion's
