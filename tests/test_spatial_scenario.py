@@ -277,7 +277,7 @@ def test_the_tilted_arms_dock_on_their_defaults():
 def test_the_booms_dock_keeping_the_gain_within_1e_6_of_a_converged_dare_at_every_sample():
     """dock-seven-joint-booms on its defaults (8 s at T = 0.25 ms, torsion left out of the
     design, pose §5): it docks, and the applied gain is within 1e-6 of a converged DARE's
-    at every one of its 32 000 samples (about 85 s)."""
+    at every one of its 32 000 samples (about 50-70 s on the 2-core machine)."""
     sc = load_spatial_scenario("dock-seven-joint-booms").override("vibration.check_gain", True)
     robot, result = run(sc)
     summary = docking_summary(result, sc.docking, robot)
