@@ -22,25 +22,33 @@ def both(robot, q, nu, u):
     return a, b
 
 
+def sampled(rng, robot, size, scale, states):
+    """`states` random states (q, nu, x), every rate, deflection and x (`size` normal draws
+    times `scale`: inputs or accelerations) nonzero, each with the states that leave out the
+    rates, x or the deflections (so that a test can check that each of the three matters)."""
+    L = robot.model.n_links
+    for _ in range(states):
+        q, nu = random_state(rng, robot, rate=0.7, deflection=0.05)
+        x = rng.normal(size=size) * scale
+        without = [(q, 0.0 * nu, x), (q, nu, 0.0 * x)]
+        if robot.model.n_elastic:
+            q0 = q.copy()
+            q0[7 + L :] = 0.0
+            without.append((q0, nu, x))
+        yield (q, nu, x), without
+
+
 def check(robot, rng, tol, states=3):
     """forward_articulated equals forward to `tol` relative at random states with every
     rate, deflection and input nonzero, and each of the three moves nudot far beyond `tol`
     (so that a velocity product, K q or G u dropped or wrong in the recursion shows).
     Returns the worst difference."""
-    L = robot.model.n_links
     worst = 0.0
-    for _ in range(states):
-        q, nu = random_state(rng, robot, rate=0.7, deflection=0.05)
-        u = rng.normal(size=robot.nu) * 5.0
-        a, b = both(robot, q, nu, u)
+    for state, without in sampled(rng, robot, robot.nu, 5.0, states):
+        a, b = both(robot, *state)
         worst = max(worst, rel(b, a))
-        without = [(q, 0.0 * nu, u), (q, nu, 0.0 * u)]
-        if robot.model.n_elastic:
-            q0 = q.copy()
-            q0[7 + L :] = 0.0
-            without.append((q0, nu, u))
-        for state in without:
-            assert rel(both(robot, *state)[1], a) > 1e6 * tol
+        for other in without:
+            assert rel(both(robot, *other)[1], a) > 1e6 * tol
     assert worst < tol, worst
     return worst
 
@@ -90,7 +98,7 @@ def inverse_against_mass_matrix(robot, rng, tol, states=3):
     states with every rate, deflection and acceleration nonzero, and leaving out the rates,
     the deflections or the accelerations moves tau far beyond `tol` (a velocity product or a
     tip term dropped in the recursion shows). Returns the worst difference."""
-    L, A = robot.model.n_links, robot.model.arrays
+    A = robot.model.arrays
     W, AW = dynamics.workspace(robot.model), articulated.workspace(robot.model)
     tau = np.empty(robot.nv)
 
@@ -99,19 +107,12 @@ def inverse_against_mass_matrix(robot, rng, tol, states=3):
         return W.M @ a + W.h
 
     worst = 0.0
-    for _ in range(states):
-        q, nu = random_state(rng, robot, rate=0.7, deflection=0.05)
-        a = rng.normal(size=robot.nv)
+    for (q, nu, a), without in sampled(rng, robot, robot.nv, 1.0, states):
         ref = expected(q, nu, a)
         articulated.newton_euler(q, nu, a, A, AW, tau)
         worst = max(worst, rel(tau, ref))
-        without = [(q, 0.0 * nu, a), (q, nu, 0.0 * a)]
-        if robot.model.n_elastic:
-            q0 = q.copy()
-            q0[7 + L :] = 0.0
-            without.append((q0, nu, a))
-        for state in without:
-            assert rel(expected(*state), ref) > 1e6 * tol
+        for other in without:
+            assert rel(expected(*other), ref) > 1e6 * tol
     assert worst < tol, worst
     return worst
 
