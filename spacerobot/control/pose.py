@@ -262,8 +262,8 @@ def partitions(c, w, A, W, qdd_star, nr):
 def _central_difference(w, A, D, y, first, k, step, a):
     """w.tp = (f(y + step D e_k) - f(y - step D e_k)) / (2 step), f the inverse dynamics at
     (w.q0, w.v0) with the accelerations a (`articulated.newton_euler`, O(n)), and y one of
-    those two (the speeds, first = 6,
-    or the configuration, first = 7: `_shift`); y is restored."""
+    those two (the speeds, first = 6, or the configuration, first = 7: `_shift`); y is
+    restored."""
     _shift(y, first, D, k, step)
     articulated.newton_euler(w.q0, w.v0, a, A, w.art, w.tp)
     _shift(y, first, D, k, -2.0 * step)

@@ -1,5 +1,6 @@
 """Forward dynamics of a spatial robot in O(n): the articulated-body algorithm, flexible
-bodies included (docs/spatial.md §4, "The articulated-body recursion").
+bodies included (docs/spatial.md §4, "The articulated-body recursion"); and the inverse
+dynamics on the same sweep, `newton_euler` (the recursive Newton-Euler algorithm).
 
 `spacerobot.model.spatial.dynamics.forward` builds the whole mass matrix (O(n^2)) and
 factors it; this module solves the same equations,
