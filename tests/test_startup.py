@@ -58,7 +58,7 @@ def test_import_spacerobot_sets_nothing_process_wide():
     ],
 )
 def test_quick_answers_compile_nothing(argv, status):
-    """--help, --list and bad input load neither Numba nor SymPy."""
+    """--help, --list and bad input load none of Numba, SymPy, SciPy and matplotlib."""
     code = (
         "import sys\nfrom spacerobot.cli.sim import main\n"
         f"try:\n    code = main({argv!r})\nexcept SystemExit as e:\n    code = e.code\n"
@@ -66,7 +66,33 @@ def test_quick_answers_compile_nothing(argv, status):
     )
     loaded, out = _loaded_after(code)
     assert f"status {status}" in out
-    assert not loaded & {"numba", "sympy", "llvmlite", "derive"}, loaded
+    assert loaded == set(), loaded
+
+
+@pytest.mark.parametrize(
+    "argv, status",
+    [
+        (["--help"], 0),
+        (["spatial", "--help"], 0),
+        (["spatial", "no-such-example", "--out", "x"], 2),
+        (["sweep", "--help"], 0),
+        (["warmup", "--help"], 0),
+        (["stiffening", "--help"], 0),
+        (["spinup", "--help"], 0),
+    ],
+)
+def test_the_other_commands_quick_answers_load_nothing_heavy(argv, status):
+    """``python -m spacerobot ... --help`` (and a spatial example refused by name) load none
+    of Numba, SymPy, SciPy and matplotlib."""
+    code = (
+        "import runpy, sys\n"
+        f"sys.argv = ['spacerobot', *{argv!r}]\n"
+        "try:\n    runpy.run_module('spacerobot', run_name='__main__')\n"
+        "except SystemExit as e:\n    print('status', e.code)"
+    )
+    loaded, out = _loaded_after(code)
+    assert f"status {status}" in out
+    assert loaded == set(), loaded
 
 
 def test_dry_run_checks_and_lists_without_compiling():

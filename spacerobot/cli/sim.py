@@ -37,7 +37,6 @@ from spacerobot.cli.common import (
 )
 from spacerobot.cli.progress import Compiling, Progress
 from spacerobot.errors import ParameterError, ScenarioError, SolverError
-from spacerobot.plots.run import FigureWriter, write_force_comparison
 from spacerobot.studies import reproduction
 from spacerobot.studies.known_scenario import KnownScenario, load_any
 
@@ -686,6 +685,10 @@ def _run_all(args, runs, reproducing, case, limits, out_root, prepared):
     holds the runs already prepared (``spacerobot.simulation.run.prepare``) by label."""
     if args.diagnose:
         return _diagnose(runs, args.diagnose)
+    # matplotlib is loaded here, by a run that draws: --help, --list and bad input answer
+    # without it
+    from spacerobot.plots.run import FigureWriter, write_force_comparison
+
     drawing = not args.no_plots and len(runs) > 1
     with FigureWriter() if drawing else contextlib.nullcontext() as figures:
         rows, results, judged, extra = _run_each(
