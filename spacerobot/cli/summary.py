@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from spacerobot.cli.common import Parser, count, run_reporting_errors
-from spacerobot.model.dynamics import repeat_forward_dynamics
-from spacerobot.model.robot import Robot
+
+if TYPE_CHECKING:  # the robot (Numba's) is imported where one is built: --help loads neither
+    from spacerobot.model.robot import Robot
 
 __all__ = ["main", "time_kernels"]
 
@@ -34,6 +36,8 @@ def start_configuration(robot: Robot):
 def time_kernels(robot: Robot, count=2000):
     """Per-call times in microseconds of M, C qd (Python call of the kernel) and forward dynamics
     (inside a compiled loop, so without Python's call overhead)."""
+    from spacerobot.model.dynamics import repeat_forward_dynamics
+
     m, d, k = robot.model, robot.data, robot.model.kernels
     q = start_configuration(robot)
     q[robot.n_rigid :] = 0.01
@@ -71,6 +75,7 @@ def main(argv=None):
 
 def _main(args):
     from spacerobot.model.parameters import check_n_modes
+    from spacerobot.model.robot import Robot
 
     t = time.perf_counter()
     if args.modes is not None:

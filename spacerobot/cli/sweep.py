@@ -17,7 +17,6 @@ from pathlib import Path
 from spacerobot.cli.common import Parser, run_reporting_errors
 from spacerobot.cli.progress import Progress
 from spacerobot.errors import ScenarioError
-from spacerobot.plots.sweep import plot_sweep
 from spacerobot.studies.sweep import SweepSpec, format_value, list_sweeps, run_sweep
 
 __all__ = ["main"]
@@ -105,6 +104,8 @@ def _main(args):
     )
     bar.close()
     if not args.no_plots and result.rows:
+        from spacerobot.plots.sweep import plot_sweep  # matplotlib: only when drawing
+
         plot_sweep(
             result.rows,
             spec.labels,

@@ -15,8 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from spacerobot.errors import ParameterError
-from spacerobot.model.robot import Robot
-from spacerobot.simulation.spatial import joint_pd, joint_pd_params, simulate
+
+# the robot and the simulator (Numba's) are imported where an example is built or run, so
+# that the examples' names (a command's --help) load neither
 
 __all__ = [
     "SpatialExample",
@@ -76,6 +77,8 @@ class SpatialExample:
         return q, np.zeros(robot.nv)
 
     def params(self, robot, piezo=None):
+        from spacerobot.simulation.spatial import joint_pd_params
+
         return joint_pd_params(
             robot, self.pose, self.bandwidth, self.damping, self.piezo if piezo is None else piezo
         )
@@ -132,6 +135,7 @@ def check_example(name, duration=None, limits=None, names=("duration", "dt")):
     ------
     ParameterError
     """
+    from spacerobot.model.robot import Robot
     from spacerobot.model.spatial.description import load_spatial
     from spacerobot.simulation.limits import check_spatial_run
 
@@ -150,6 +154,9 @@ def run_example(name, duration=None, piezo=None, robot=None, progress=None, limi
     `progress(done, total)` is called between chunks of samples; `limits` (``RunLimits``)
     bound the run's memory and time (``simulation.spatial.simulate``).
     """
+    from spacerobot.model.robot import Robot
+    from spacerobot.simulation.spatial import joint_pd, simulate
+
     ex = _example(name)
     if duration is not None:
         ex = dataclasses.replace(ex, duration=float(duration))
