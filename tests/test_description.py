@@ -3,6 +3,7 @@
 (spacerobot.model.modes)."""
 
 import filecmp
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -123,9 +124,20 @@ def test_derive_robot_refusals(tmp_path, capsys):
         derive_main(["--robot", "one-flexible-arm", "--modes", "3", "--out", str(tmp_path)])
 
 
-def test_kernels_are_built_on_first_use_into_the_cache(tmp_path, monkeypatch):
+@pytest.fixture
+def first_use(tmp_path, monkeypatch):
+    """A process that has built no chain yet, its cache in `tmp_path`: the build's table of
+    loaded chains emptied and the chains' modules that an earlier test imported hidden
+    (``build`` finds a chain's module by its name in ``sys.modules``), both restored after."""
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     monkeypatch.setattr(build, "_LOADED", {})
+    for name in [m for m in sys.modules if m.startswith("spacerobot_chain_")]:
+        monkeypatch.delitem(sys.modules, name)
+    return tmp_path
+
+
+def test_kernels_are_built_on_first_use_into_the_cache(first_use, monkeypatch):
+    tmp_path = first_use
     chain = Chain((Link(1), Link(0)))
     lines = []
     module = build.chain_module(chain, log=lines.append)
@@ -148,7 +160,7 @@ def test_kernels_are_built_on_first_use_into_the_cache(tmp_path, monkeypatch):
 
 
 def test_later_modules_are_derived_when_first_used_as_a_whole_derivation_writes_them(
-    tmp_path, monkeypatch
+    first_use, tmp_path, monkeypatch
 ):
     """A first use derives the dynamics and kinematics; the perturbation split and the
     partitions are derived into the package when one of their kernels is first used, each
@@ -156,8 +168,6 @@ def test_later_modules_are_derived_when_first_used_as_a_whole_derivation_writes_
     from derive.generate import _KERNEL_NAMES, MODULES, SymbolicModel, generate_chain
     from spacerobot.model import kernels as typed
 
-    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
-    monkeypatch.setattr(build, "_LOADED", {})
     chain = Chain((Link(1), Link(0)), stiffening=True)
     lines = []
     module = build.chain_module(chain, log=lines.append)
