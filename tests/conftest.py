@@ -42,6 +42,41 @@ def pytest_sessionstart(session):
         print(f"warmup: {len(result.compiled)} parts in {result.wall:.0f} s", file=sys.stderr)
 
 
+#: The test files that take longest in a cold run of the suite (CI's), heaviest first: the
+#: sum of their tests' times in seconds, from ``PYTEST_ADDOPTS=--junitxml=times.xml bash
+#: .ci/run`` on a clean clone (2026-12-25). pytest-xdist hands each process a whole file in
+#: the order collected (``--dist loadfile --no-loadscope-reorder``), so these start first and
+#: the short files fill in at the end: the two processes finish within seconds of each other
+#: instead of one running the largest files alone (longest processing time first). Files not
+#: listed keep their order after these.
+HEAVIEST_FILES = {
+    "test_bounded_docking.py": 162,
+    "test_naive.py": 110,
+    "test_docs_commands_runs.py": 107,
+    "test_stiffening.py": 96,
+    "test_spatial_scenario.py": 82,
+    "test_generated_fresh.py": 74,
+    "test_docs_commands.py": 48,
+    "test_kernels.py": 41,
+    "test_sweep.py": 36,
+    "test_riccati.py": 33,
+    "test_spatial.py": 29,
+    "test_physics.py": 26,
+    "test_planning_chains.py": 25,
+    "test_description.py": 24,
+    "test_spatial_diagnosis.py": 21,
+    "test_splits.py": 21,
+    "test_reproduction.py": 20,
+}
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The files of :data:`HEAVIEST_FILES` first, heaviest first; each file's tests in their
+    order (a stable sort on the file alone)."""
+    rank = {name: i for i, name in enumerate(HEAVIEST_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+
+
 @functools.cache
 def sec43_run(case, variant, **changes):
     """A run of unknown-case{case} as `variant` of spacerobot.studies.reproduction.VARIANTS, at the
