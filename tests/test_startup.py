@@ -79,11 +79,13 @@ def test_quick_answers_compile_nothing(argv, status):
         (["warmup", "--help"], 0),
         (["stiffening", "--help"], 0),
         (["spinup", "--help"], 0),
+        (["convergence", "--help"], 0),
+        (["convergence", "--robots", "no-such-robot", "--out", "x"], 2),
     ],
 )
 def test_the_other_commands_quick_answers_load_nothing_heavy(argv, status):
-    """``python -m spacerobot ... --help`` (and a spatial example refused by name) load none
-    of Numba, SymPy, SciPy and matplotlib."""
+    """``python -m spacerobot ... --help`` (and a spatial example or a robot refused by name)
+    load none of Numba, SymPy, SciPy and matplotlib."""
     code = (
         "import runpy, sys\n"
         f"sys.argv = ['spacerobot', *{argv!r}]\n"

@@ -83,9 +83,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg
 from numpy.polynomial.legendre import leggauss
-from scipy.optimize import brentq
 
 from spacerobot.errors import (
     ParameterError,
@@ -100,7 +98,6 @@ from spacerobot.model.chain import MAX_MODES
 from spacerobot.model.description import Description, LinkBody, load_planar
 from spacerobot.model.kinds import load_description
 from spacerobot.model.modes import FAMILIES, check_family, shape_functions
-from spacerobot.model.robot import Robot
 from spacerobot.simulation.results import versions, write_text
 
 __all__ = [
@@ -471,6 +468,8 @@ def robot_rest_model(robot, angles=None):
     angles : (L + 1,) array_like, optional
         ``th0..thL`` (zeros by default); the deflections are zero.
     """
+    import scipy.linalg  # SciPy: loaded by a study, not by --help
+
     nr, L = robot.n_rigid, robot.chain.n_links
     q = np.zeros(robot.n)
     q[2:nr] = _check_angles(angles, L + 1)
@@ -515,6 +514,8 @@ class LinearModes:
 
 def _reduced_mass(rest, locked):
     """M_s: M_ee (locked) or its Schur complement ``M_ee - M_er M_rr^-1 M_re`` (free)."""
+    import scipy.linalg  # SciPy: loaded by a study, not by --help
+
     nr, M = rest.n_rigid, rest.M
     if locked:
         return M[nr:, nr:]
@@ -552,6 +553,8 @@ def linear_modes(rest, locked=True):
     factor, whose condition grows like E^2, and moves each frequency by up to
     ``eps omega_max`` (measured there: the discretisation error, 1.9e-10).
     """
+    import scipy.linalg  # SciPy: loaded by a study, not by --help
+
     Ms = _reduced_mass(rest, locked)
     try:
         R = scipy.linalg.cholesky(Ms, lower=False)
@@ -676,6 +679,8 @@ def linear_response(rest, manoeuvre=None, modes=None):
         coordinates follow from the rigid rows (module notes). Exact at every
         sample: no time stepping.
     """
+    import scipy.linalg  # SciPy: loaded by a study, not by --help
+
     man = Manoeuvre() if manoeuvre is None else manoeuvre
     L = rest.B.shape[1]
     if man.joint > L:
@@ -730,6 +735,8 @@ def clamped_tip_mass_frequencies(link, tip_mass, count=FREQUENCIES):
         solved divided by cosh l (O(1) everywhere), bracketed on a fine grid
         and refined by brentq to a few ulp.
     """
+    from scipy.optimize import brentq  # SciPy: loaded by a study, not by --help
+
     _flexible(link)
     count = check_count(count, "count")
     if isinstance(tip_mass, bool) or not (
@@ -1039,6 +1046,8 @@ def modal_case(
         ``_locked_all``, ``_free_all`` (every frequency) and ``_responses`` are
         for the caller, not the JSON.
     """
+    from spacerobot.model.robot import Robot  # Numba: loaded by a study, not by --help
+
     manoeuvres = _check_manoeuvres(manoeuvres)
     robot = Robot(description=description.with_modes(n_modes).with_shapes(family))
     rest = robot_rest_model(robot, angles)

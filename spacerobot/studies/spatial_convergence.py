@@ -57,7 +57,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from spacerobot.errors import ParameterError, SolverError, check_count, check_vector
 from spacerobot.model.chain import MAX_MODES
@@ -288,6 +287,8 @@ def clamped_tip_inertia_frequencies(link, tip_inertia, count=FREQUENCIES):
         ``b sin b - mu cos b`` (mu the inertia ratio) lies in ((k - 1) pi, (k - 1/2) pi),
         where it changes sign, and is refined by brentq to a few ulp.
     """
+    from scipy.optimize import brentq  # SciPy: loaded by a study, not by --help
+
     if link.torsion is None:
         raise ParameterError(f"link {link.name!r}: expected a link with torsion, got none")
     count = check_count(count, "count")
