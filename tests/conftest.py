@@ -43,12 +43,12 @@ def pytest_sessionstart(session):
 
 
 #: The test files that take longest in a cold run of the suite (CI's), heaviest first: the
-#: sum of their tests' times in seconds, from ``PYTEST_ADDOPTS=--junitxml=times.xml bash
-#: .ci/run`` on a clean clone (2026-12-25). pytest-xdist hands each process a whole file in
-#: the order collected (``--dist loadfile --no-loadscope-reorder``), so these start first and
-#: the short files fill in at the end: the two processes finish within seconds of each other
-#: instead of one running the largest files alone (longest processing time first). Files not
-#: listed keep their order after these.
+#: sum of their tests' times in seconds, from ``XDG_CACHE_HOME=<new folder> python -m pytest
+#: -q --junitxml=times.xml`` (an empty cache, as CI's; 2026-12-25). pytest-xdist hands each
+#: process a whole file in the order collected (``--dist loadfile --no-loadscope-reorder``),
+#: so these start first and the short files fill in at the end: the two processes finish
+#: within seconds of each other instead of one running the largest files alone (longest
+#: processing time first). Files not listed keep their order after these.
 HEAVIEST_FILES = {
     "test_bounded_docking.py": 162,
     "test_naive.py": 110,
