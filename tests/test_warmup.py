@@ -151,6 +151,38 @@ def test_a_cached_function_with_an_objmode_block_reports_no_compiling(tmp_path):
     assert "recorded 1" in runs[1].stdout  # the block, recorded all the same
 
 
+def test_kernels_bound_as_pointers_serve_calls_from_python_from_the_cache(tmp_path):
+    """A kernel bound as a first-class function (here by a Robot's forward dynamics, as the
+    loop binds its kernels) is cached under its argument types: a later process that calls
+    it from Python loads it instead of compiling it again (Numba keys a signature with a
+    return type apart from the bare arguments, spacerobot.model.kernels.by_arguments)."""
+    import subprocess
+    import sys
+
+    bind = (
+        "import numpy as np\nfrom spacerobot import Robot\nr = Robot(1)\n"
+        "r.forward_dynamics(np.zeros(r.n), np.zeros(r.n), u=np.zeros(r.input_matrix().shape[1]))\n"
+    )
+    call = (
+        "import numpy as np\nfrom spacerobot.compiling import CompileLog\n"
+        "from spacerobot.model.kernels import load\nfrom spacerobot import Robot\n"
+        "k, r = load(1), Robot(1)\nq, p = np.zeros(r.n), np.ascontiguousarray(r.model.p)\n"
+        "with CompileLog() as log:\n"
+        "    k.mass_matrix(q, p, np.zeros((r.n, r.n)))\n"
+        "    k.velocity_term(q, q, p, np.zeros(r.n))\n"
+        "print('compiled', sorted(c.name.rsplit('.', 1)[1] for c in log.compilations))\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True
+        )
+        for code in (bind, call)
+    ]
+    assert all(r.returncode == 0 for r in runs), [r.stderr for r in runs]
+    assert "compiled []" in runs[1].stdout, runs[1].stdout
+
+
 def test_every_run_lists_its_parts():
     """A Chapter 4 run needs the loop, the controller and its gain update, the held workspace
     and its chain's kernels; a known-target run the planner and the perturbation kernels too."""

@@ -20,7 +20,7 @@ from spacerobot.cache import entry
 from spacerobot.codes import ForwardStatus
 from spacerobot.lazy import renamed
 from spacerobot.model import dynamics
-from spacerobot.model.kernels import MAT, SIGNATURES, VEC
+from spacerobot.model.kernels import MAT, SIGNATURES, VEC, by_arguments
 from spacerobot.model.record import Record, define
 
 __all__ = [
@@ -80,8 +80,8 @@ def bind(model, work):
     """The HeldRobot of a ``Model`` and its ``Workspace`` (whose Q, M, h, L it shares)."""
     k = model.kernels
     return _new(
-        k.mass_matrix,
-        k.velocity_term,
+        by_arguments("mass_matrix", k.mass_matrix),
+        by_arguments("velocity_term", k.velocity_term),
         np.ascontiguousarray(model.p),
         np.ascontiguousarray(model.K),
         np.ascontiguousarray(model.G),

@@ -19,7 +19,7 @@ from spacerobot import cache, generated
 from spacerobot.model import build
 from spacerobot.model.chain import Chain
 
-__all__ = ["Kernels", "load", "load_chain", "VEC", "MAT"]
+__all__ = ["Kernels", "by_arguments", "load", "load_chain", "VEC", "MAT"]
 
 # Kernels passed as first-class functions are what this module is for.
 warnings.filterwarnings("ignore", category=NumbaExperimentalFeatureWarning)
@@ -55,6 +55,21 @@ SIGNATURES = {
 }
 
 
+def by_arguments(name, kernel):
+    """`kernel`, the dispatcher of the generated kernel `name`, compiled (or loaded from the
+    cache) under its argument types alone; returns `kernel`.
+
+    That is the key under which a call from Python finds a kernel in Numba's cache. A
+    first-class function's signature carries the return type too, and Numba's cache keys
+    the two apart, so a kernel first compiled for a pointer is compiled again for Python
+    (3-4 s for M at N = 5). Compiled under its arguments first, the kernel serves both:
+    a first-class function takes the compiled overload of those arguments when there is
+    one. Whatever binds kernels as first-class functions passes them through this.
+    """
+    kernel.compile(SIGNATURES[name].signature.args)
+    return kernel
+
+
 @dataclass(frozen=True)
 class Kernels:
     """The generated kernels of one chain.
@@ -84,14 +99,10 @@ class Kernels:
         return self.chain.n_rigid
 
     def compile_for_python(self, *names):
-        """Compile (or load) the kernels `names` for the calls Python makes of them.
-
-        Their argument types alone are the signature: the key under which a call from
-        Python finds a kernel in the cache (a signature with its return type, as the
-        loop's first-class functions have, is another key).
-        """
+        """Compile (or load) the kernels `names` for the calls Python makes of them
+        (:func:`by_arguments`)."""
         for name in names:
-            getattr(self, name).compile(SIGNATURES[name].signature.args)
+            by_arguments(name, getattr(self, name))
 
     def __getattr__(self, name):
         if name not in SIGNATURES:

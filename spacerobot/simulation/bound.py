@@ -17,7 +17,7 @@ from numba.experimental import structref
 
 from spacerobot.cache import entry, njit
 from spacerobot.control.controller import LAW_SIGNATURE
-from spacerobot.model.kernels import SIGNATURES
+from spacerobot.model.kernels import SIGNATURES, by_arguments
 from spacerobot.model.record import Record, define
 
 __all__ = [
@@ -93,7 +93,7 @@ def bind(kernels, law, plant=None):
     plant = kernels if plant is None else plant
     chosen = {name: getattr(kernels, name) for name in LOOP_KERNELS}
     chosen["mass_matrix"], chosen["velocity_term"] = plant.mass_matrix, plant.velocity_term
-    return _new(*(chosen[name] for name in LOOP_KERNELS), law)
+    return _new(*(by_arguments(name, chosen[name]) for name in LOOP_KERNELS), law)
 
 
 class HeldWorkspaceType(Record):
