@@ -71,9 +71,10 @@ HEAVIEST_FILES = {
 
 
 def pytest_collection_modifyitems(session, config, items):
-    """The files of :data:`HEAVIEST_FILES` first, heaviest first; each file's tests in their
-    order (a stable sort on the file alone)."""
-    rank = {name: i for i, name in enumerate(HEAVIEST_FILES)}
+    """The files of :data:`HEAVIEST_FILES` first, by their times, heaviest first; each file's
+    tests in their order (a stable sort on the file alone)."""
+    heaviest = sorted(HEAVIEST_FILES, key=HEAVIEST_FILES.get, reverse=True)
+    rank = {name: i for i, name in enumerate(heaviest)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
 
 

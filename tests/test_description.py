@@ -133,11 +133,9 @@ def first_use(tmp_path, monkeypatch):
     monkeypatch.setattr(build, "_LOADED", {})
     for name in [m for m in sys.modules if m.startswith("spacerobot_chain_")]:
         monkeypatch.delitem(sys.modules, name)
-    return tmp_path
 
 
-def test_kernels_are_built_on_first_use_into_the_cache(first_use, monkeypatch):
-    tmp_path = first_use
+def test_kernels_are_built_on_first_use_into_the_cache(first_use, tmp_path, monkeypatch):
     chain = Chain((Link(1), Link(0)))
     lines = []
     module = build.chain_module(chain, log=lines.append)

@@ -120,12 +120,28 @@ def test_the_compile_log_records_and_reports_compilations():
     assert again.compilations == []
 
 
+def _processes(scripts, tmp_path, **env):
+    """Each of `scripts` run by ``python -c`` in a process of its own, one after the other,
+    in `tmp_path` with Numba's cache in ``tmp_path/cache`` (and `env` added); every process
+    must succeed. The completed processes."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), **env}
+    runs = [
+        subprocess.run(
+            [sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True
+        )
+        for script in scripts
+    ]
+    assert all(r.returncode == 0 for r in runs), [r.stderr for r in runs]
+    return runs
+
+
 def test_a_cached_function_with_an_objmode_block_reports_no_compiling(tmp_path):
     """A ``with numba.objmode`` block compiles at its function's first call in every
     process, never from the cache (a cached run said "compiling ... scipy_fallback" every
     time): once its function is cached, a log records that block but says nothing."""
-    import subprocess
-    import sys
 
     (tmp_path / "lifted.py").write_text(
         "import numba\n\n\n@numba.njit(cache=True)\ndef outer(x):\n"
@@ -138,14 +154,7 @@ def test_a_cached_function_with_an_objmode_block_reports_no_compiling(tmp_path):
         "    assert outer(1.0) == 2.0\n"
         "print('recorded', len(log.compilations))\n"
     )
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(tmp_path)}
-    runs = [
-        subprocess.run(
-            [sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True
-        )
-        for _ in range(2)
-    ]
-    assert all(r.returncode == 0 for r in runs), [r.stderr for r in runs]
+    runs = _processes([script, script], tmp_path, PYTHONPATH=str(tmp_path))
     assert "compiling lifted.outer" in runs[0].stdout  # the first run compiles it
     assert "compiling" not in runs[1].stdout and "compiled" not in runs[1].stdout
     assert "recorded 1" in runs[1].stdout  # the block, recorded all the same
@@ -156,9 +165,6 @@ def test_kernels_bound_as_pointers_serve_calls_from_python_from_the_cache(tmp_pa
     loop binds its kernels) is cached under its argument types: a later process that calls
     it from Python loads it instead of compiling it again (Numba keys a signature with a
     return type apart from the bare arguments, spacerobot.model.kernels.by_arguments)."""
-    import subprocess
-    import sys
-
     bind = (
         "import numpy as np\nfrom spacerobot import Robot\nr = Robot(1)\n"
         "r.forward_dynamics(np.zeros(r.n), np.zeros(r.n), u=np.zeros(r.input_matrix().shape[1]))\n"
@@ -172,14 +178,7 @@ def test_kernels_bound_as_pointers_serve_calls_from_python_from_the_cache(tmp_pa
         "    k.velocity_term(q, q, p, np.zeros(r.n))\n"
         "print('compiled', sorted(c.name.rsplit('.', 1)[1] for c in log.compilations))\n"
     )
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    runs = [
-        subprocess.run(
-            [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True
-        )
-        for code in (bind, call)
-    ]
-    assert all(r.returncode == 0 for r in runs), [r.stderr for r in runs]
+    runs = _processes([bind, call], tmp_path)
     assert "compiled []" in runs[1].stdout, runs[1].stdout
 
 
