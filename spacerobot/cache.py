@@ -148,12 +148,18 @@ class Entry:
     py_func : function
     signature : numba signature, or a callable returning one
         A callable is called at the first use (for types that take work to build).
+    pointer_only : bool
+        Compiled code calls it through a pointer (its :attr:`dispatcher` passed as a
+        first-class function), Python never: compiled without the wrapper for calls from
+        Python, as ``spacerobot.callees.compiled_only`` compiles (its docstring); calling
+        the entry raises TypeError.
     """
 
-    def __init__(self, py_func, signature):
+    def __init__(self, py_func, signature, pointer_only=False):
         self.py_func = py_func
         self._signature = signature
         self._dispatcher = None
+        self.pointer_only = pointer_only
         self.__doc__ = py_func.__doc__
         self.__name__ = py_func.__name__
         self.__qualname__ = py_func.__qualname__
@@ -164,10 +170,20 @@ class Entry:
         """The compiled function (compiled or loaded from the cache now if it was not)."""
         if self._dispatcher is None:
             sig = self._signature() if callable(self._signature) else self._signature
-            self._dispatcher = njit(sig, cache=True)(self.py_func)
+            options = {}
+            if self.pointer_only:
+                from spacerobot import callees
+
+                options = callees.WITHOUT_PYTHON_WRAPPER
+            self._dispatcher = njit(sig, cache=True, **options)(self.py_func)
         return self._dispatcher
 
     def __call__(self, *args):
+        if self.pointer_only:
+            raise TypeError(
+                f"{self.__module__}.{self.__qualname__} is called through a pointer only: pass "
+                "its .dispatcher to compiled code"
+            )
         d = self._dispatcher  # compiled already: no property lookup on the per-call path
         return (d if d is not None else self.dispatcher)(*args)
 

@@ -37,6 +37,7 @@ from typing import NamedTuple
 import numpy as np
 
 from spacerobot.cache import njit
+from spacerobot.callees import compiled_only
 from spacerobot.control import attitude, riccati, tracking, vibration, zoh
 from spacerobot.control.riccati import RiccatiWorkspace
 from spacerobot.control.tracking import TrackingWorkspace
@@ -191,7 +192,7 @@ class PoseWorkspace(NamedTuple):
         )  # fmt: skip
 
 
-@njit(cache=True)
+@compiled_only
 def target_motion(c, t, w):
     """The target at t: Eq. (4.57) per axis, ``p = offset + amplitude sin(frequency t +
     phase) + rate t``, and an attitude tumbling at `spin` about `axis`."""
@@ -206,7 +207,7 @@ def target_motion(c, t, w):
     attitude.tumbling(c.Q0, c.axis, c.spin, t, w.Q_t)
 
 
-@njit(cache=True)
+@compiled_only
 def partitions(c, w, A, W, qdd_star, nr):
     """The partitioned matrices at the rigid motion (w.q0, w.v0) on the design coordinates,
     into w.tr (M_r) and w.vb (M_re, M_er, C_re, K_re, M_e, C_e, K_e), and h into w.h0
@@ -258,7 +259,7 @@ def partitions(c, w, A, W, qdd_star, nr):
             vb.K_e[i, j] = _along(D, d[i], w.tp) + A.K[d[i], d[j]]
 
 
-@njit(cache=True)
+@compiled_only
 def _central_difference(w, A, D, y, first, k, step, a):
     """w.tp = (f(y + step D e_k) - f(y - step D e_k)) / (2 step), f the inverse dynamics at
     (w.q0, w.v0) with the accelerations a (`articulated.newton_euler`, O(n)), and y one of
@@ -294,7 +295,7 @@ def _shift(y, first, D, k, step):
             y[first + a - 6] += step * D[a, k]
 
 
-@njit(cache=True)
+@compiled_only
 def _original_law(c, w, W, L):
     """The original law (Eq. 4.9) as the least-norm acceleration in the metric of the
     bodies' accelerations: ``|u|_W^2 = |a_0|^2 + sum_b |alpha_b|^2`` (the base's linear
@@ -331,7 +332,7 @@ def _original_law(c, w, W, L):
     return True
 
 
-@njit(cache=True)
+@compiled_only
 def control(c, w, A, W, t, x, u_held, first, u):
     """The inputs u at time t from the state x (the spatial Chapter 4 scheme, module
     docstring): :func:`measure` then :func:`command`. `u_held` is the input the plant holds
@@ -343,7 +344,7 @@ def control(c, w, A, W, t, x, u_held, first, u):
     return command(c, w, A, W, t, x, first, u)
 
 
-@njit(cache=True)
+@compiled_only
 def measure(c, w, A, W, x, u_held):
     """The accelerations the controller measures, into ``w.vdot``: the plant's at its state
     x under the input held, `u_held` (Eq. 4.30's tip accelerations; with the naive vibration
@@ -355,7 +356,7 @@ def measure(c, w, A, W, x, u_held):
     return True
 
 
-@njit(cache=True)
+@compiled_only
 def command(c, w, A, W, t, x, first, u):
     """The inputs u at time t from the state the controller sees, x, and the accelerations
     measured in ``w.vdot`` (:func:`measure`): the rest of :func:`control`. With

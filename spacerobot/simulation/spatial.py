@@ -288,7 +288,7 @@ def _pose_loop_signature():
 
 #: The spatial Chapter 4 controller, compiled on its own (the loop calls it through a pointer;
 #: ``pose.control`` calls it directly).
-POSE_COMMAND = Entry(_pose.command.py_func, _command_signature)
+POSE_COMMAND = Entry(_pose.command.py_func, _command_signature, pointer_only=True)
 _pose_loop = Entry(_pose_loop, _pose_loop_signature)
 
 
