@@ -31,6 +31,14 @@ def slow_part(seconds):
     time.sleep(seconds)
 
 
+def timed_part(path, seconds):
+    """A part's target: sleep `seconds`, writing when it started and ended into `path`."""
+    start = time.time()
+    time.sleep(seconds)
+    with open(path, "w") as f:
+        f.write(f"{start} {time.time()}")
+
+
 def failing_part():
     raise RuntimeError("this part cannot be compiled")
 
@@ -63,6 +71,34 @@ def test_parts_compile_in_worker_processes_once(cache, monkeypatch):
     # the measured time replaces the shipped estimate of the kind
     seconds, source = warmup.estimate([_part("c", "compile_tiny", 3.0)], 1)
     assert source == "this machine" and seconds < warmup.ESTIMATES.get("test", 20.0)
+
+
+def test_a_part_starts_after_the_parts_it_waits_for_with_a_process_free(cache, tmp_path):
+    """On two processes: "later" waits for "first", so "alone" runs beside "first" and
+    "later" starts when "first" has ended, though it is queued before "alone"."""
+    times = {k: tmp_path / f"{k}.txt" for k in ("first", "later", "alone")}
+    first = _part("first", "timed_part", str(times["first"]), 1.0)
+    later = warmup.Part(
+        "later", "test", "the part later", f"{__name__}:timed_part", (str(times["later"]), 0.1),
+        after=("first",),
+    )  # fmt: skip
+    alone = _part("alone", "timed_part", str(times["alone"]), 0.1)
+    assert [p.key for p in warmup.schedule([later, alone, first])] == ["first", "later", "alone"]
+    result = warmup.ensure([later, alone, first], parallel=True)
+    assert result.success and set(result.compiled) == {"first", "later", "alone"}
+    (s_first, e_first), (s_later, _), (s_alone, _) = (
+        map(float, times[k].read_text().split()) for k in ("first", "later", "alone")
+    )
+    assert s_later >= e_first and s_alone < e_first
+
+
+def test_the_spatial_loops_and_controller_wait_for_the_recursion_they_call():
+    parts = warmup.spatial_parts()
+    order = [p.key for p in warmup.schedule(parts + [warmup.articulated_part()])]
+    assert order[0] == "spatial recursion"
+    assert {p.key for p in parts if p.after == ("spatial recursion",)} == {
+        "spatial loop", "spatial chapter 4", "spatial controller",
+    }  # fmt: skip
 
 
 def test_a_part_that_fails_is_reported_and_left_to_the_run(cache):
@@ -201,6 +237,12 @@ def test_every_run_lists_its_parts():
     assert {p.key for p in warmup.spatial_chapter4_parts()} == {
         "spatial recursion", "spatial chapter 4", "spatial controller",
     }  # fmt: skip
+    # python -m spacerobot warmup takes a spatial scenario's name too
+    from spacerobot.cli.warmup import parts_of_scenarios
+
+    assert [p.key for p in parts_of_scenarios(["spatial-case1"])] == [
+        p.key for p in warmup.spatial_chapter4_parts()
+    ]
 
 
 def test_without_worker_processes_it_compiles_here(cache, monkeypatch):

@@ -44,6 +44,7 @@ __all__ = [
     "spatial_law_parts",
     "spatial_chapter4_parts",
     "articulated_part",
+    "schedule",
 ]
 
 #: Seconds each kind of part takes to compile on the project's 2-core machine, two parts at a
@@ -85,6 +86,10 @@ class Part:
         ``"module:function"`` that compiles it, called with `args` (in a worker process:
         both must be importable and picklable).
     args : tuple
+    after : tuple of str
+        Keys of parts that compile what this one calls too: among worker processes it
+        starts when they are done, and loads their code from the cache instead of
+        compiling it at the same time as they do.
     """
 
     key: str
@@ -92,6 +97,7 @@ class Part:
     what: str
     target: str
     args: tuple = ()
+    after: tuple = ()
 
 
 @dataclass
@@ -172,27 +178,38 @@ def plant_parts(plant, robot):
 
 def spatial_parts():
     """The parts of a spatial closed-loop run (``simulation.spatial``): the recursion the
-    facade calls and the loop; one compilation serves every spatial robot."""
+    facade calls and the loop; one compilation serves every spatial robot. The loops and
+    the controller call the recursion's M and h (``dynamics.mass_and_bias``, about 27 s of
+    compiling): they start after it."""
     here = "spacerobot.simulation.warmup"
+    recursion = "spatial recursion"
     return [
         Part(
-            "spatial recursion",
+            recursion,
             "spatial-recursion",
             "the spatial recursion",
             f"{here}:compile_spatial_recursion",
         ),
-        Part("spatial loop", "spatial-loop", "the spatial loop", f"{here}:compile_spatial_loop"),
+        Part(
+            "spatial loop",
+            "spatial-loop",
+            "the spatial loop",
+            f"{here}:compile_spatial_loop",
+            after=(recursion,),
+        ),
         Part(
             "spatial chapter 4",
             "spatial-chapter4",
             "the spatial Chapter 4 loop",
             f"{here}:compile_spatial_chapter4",
+            after=(recursion,),
         ),
         Part(
             "spatial controller",
             "spatial-controller",
             "the spatial Chapter 4 controller",
             f"{here}:compile_spatial_controller",
+            after=(recursion,),
         ),
     ]
 
@@ -543,15 +560,46 @@ def _run_here(part, result, say):
         say(f"could not compile {part.what} ahead ({result.failed[part.key]}); the run will")
 
 
+def schedule(parts):
+    """`parts` in the order worker processes take them: by the estimated time of the
+    longest chain each starts (its own, then that of the parts that wait for it, `after`),
+    longest first, so that a short part that a long one waits for goes first."""
+    keys = {p.key for p in parts}
+
+    def chain(p):
+        return ESTIMATES.get(p.kind, 20.0) + max(
+            (chain(d) for d in parts if p.key in d.after and d.key in keys), default=0.0
+        )
+
+    return sorted(parts, key=lambda p: -chain(p))
+
+
+def _ready(part, queue, running, futures):
+    """Whether none of the parts `part` waits for is queued or compiling still."""
+    busy = {p.key for p in queue} | {futures[f].key for f in running}
+    return not busy.intersection(part.after)
+
+
 def _run_parallel(todo, workers, result, say, progress, heartbeat, start):
     import concurrent.futures as cf
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
-    order = sorted(todo, key=lambda p: -ESTIMATES.get(p.kind, 20.0))  # longest first
+    queue = schedule(todo)
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        futures = {pool.submit(compile_part, p): p for p in order}
-        waiting = set(futures)
+        futures, waiting = {}, set()
+
+        def submit():  # as many as there are processes, the first ready ones in queue order
+            while len(waiting) < workers:
+                part = next((p for p in queue if _ready(p, queue, waiting, futures)), None)
+                if part is None:
+                    return
+                queue.remove(part)
+                f = pool.submit(compile_part, part)
+                futures[f] = part
+                waiting.add(f)
+
+        submit()
         last = time.perf_counter()
         while waiting:
             done, waiting = cf.wait(waiting, timeout=1.0, return_when=cf.FIRST_COMPLETED)
@@ -573,6 +621,7 @@ def _run_parallel(todo, workers, result, say, progress, heartbeat, start):
                 last = now
                 if progress:
                     progress(len(result.compiled) + len(result.failed), len(todo))
+            submit()
             if waiting and now - last >= heartbeat:
                 running = [futures[f] for f in waiting if f.running()] or [
                     futures[f] for f in waiting
