@@ -4,7 +4,8 @@ Each part (the closed loop, the held workspace, a chain's kernels, the planner,
 the perturbation kernels) is compiled in its own process, as many at once as
 the machine has cores, into the Numba cache that later runs load from
 (``spacerobot.simulation.warmup``). With no SCENARIO: what ``python -m
-spacerobot.sim case1`` runs. Parts already in the cache are skipped.
+spacerobot.sim case1`` runs. A spatial scenario's parts are those of every spatial
+Chapter 4 run. Parts already in the cache are skipped.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import time
 from spacerobot.cli.common import Parser, run_reporting_errors
 from spacerobot.cli.progress import Compiling
 
-__all__ = ["main"]
+__all__ = ["main", "parts_of_scenarios"]
 
 
 def main(argv=None):
@@ -35,18 +36,32 @@ def main(argv=None):
     return run_reporting_errors(lambda: _main(args), args.debug)
 
 
-def _main(args):
+def parts_of_scenarios(names):
+    """The warm-up parts (``spacerobot.simulation.warmup.Part``) of the scenarios `names`:
+    case1 and case2 their known-target and unknown-target runs, a spatial scenario those of
+    every spatial Chapter 4 run."""
     from spacerobot.simulation import warmup
+    from spacerobot.simulation.scenario import read_document
+    from spacerobot.simulation.spatial_scenario import is_spatial_scenario
     from spacerobot.studies.known_scenario import compile_parts_of as parts_of
     from spacerobot.studies.known_scenario import load_any
 
-    names = args.scenarios or ["case1"]
     parts = []
     for name in names:
         if name in ("case1", "case2"):
             parts += parts_of(load_any(f"known-{name}")) + parts_of(load_any(f"unknown-{name}"))
+        elif is_spatial_scenario(read_document(name), str(name)):
+            parts += warmup.spatial_chapter4_parts()
         else:
             parts += parts_of(load_any(name))
+    return parts
+
+
+def _main(args):
+    from spacerobot.simulation import warmup
+
+    names = args.scenarios or ["case1"]
+    parts = parts_of_scenarios(names)
     start = time.perf_counter()
     todo = warmup.pending(parts)
     if not todo:
