@@ -356,7 +356,7 @@ def measure(c, w, A, W, x, u_held):
     return True
 
 
-@compiled_only
+@compiled_only(pointer=True)  # also POSE_COMMAND (simulation.spatial)
 def command(c, w, A, W, t, x, first, u):
     """The inputs u at time t from the state the controller sees, x, and the accelerations
     measured in ``w.vdot`` (:func:`measure`): the rest of :func:`control`. With
