@@ -96,7 +96,7 @@ def test_the_spatial_loops_and_controller_wait_for_the_recursion_they_call():
     parts = warmup.spatial_parts()
     order = [p.key for p in warmup.schedule(parts + [warmup.articulated_part()])]
     assert order[0] == "spatial recursion"
-    assert {p.key for p in parts if p.after == ("spatial recursion",)} == {
+    assert {p.key for p in parts if "spatial recursion" in p.after} == {
         "spatial loop", "spatial chapter 4", "spatial controller",
     }  # fmt: skip
 

@@ -180,7 +180,8 @@ def spatial_parts():
     """The parts of a spatial closed-loop run (``simulation.spatial``): the recursion the
     facade calls and the loop; one compilation serves every spatial robot. The loops and
     the controller call the recursion's M and h (``dynamics.mass_and_bias``, about 27 s of
-    compiling): they start after it."""
+    compiling): they start after it; the controller also after the planar gain update
+    (:func:`loop_parts`) where both compile, for the DARE solvers they share."""
     here = "spacerobot.simulation.warmup"
     recursion = "spatial recursion"
     return [
@@ -209,7 +210,7 @@ def spatial_parts():
             "spatial-controller",
             "the spatial Chapter 4 controller",
             f"{here}:compile_spatial_controller",
-            after=(recursion,),
+            after=(recursion, "gain"),  # and the planar gain update's DARE, when both compile
         ),
     ]
 
