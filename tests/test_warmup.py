@@ -73,23 +73,39 @@ def test_parts_compile_in_worker_processes_once(cache, monkeypatch):
     assert source == "this machine" and seconds < warmup.ESTIMATES.get("test", 20.0)
 
 
-def test_a_part_starts_after_the_parts_it_waits_for_with_a_process_free(cache, tmp_path):
-    """On two processes: "later" waits for "first", so "alone" runs beside "first" and
-    "later" starts when "first" has ended, though it is queued before "alone"."""
-    times = {k: tmp_path / f"{k}.txt" for k in ("first", "later", "alone")}
-    first = _part("first", "timed_part", str(times["first"]), 1.0)
-    later = warmup.Part(
-        "later", "test", "the part later", f"{__name__}:timed_part", (str(times["later"]), 0.1),
-        after=("first",),
-    )  # fmt: skip
-    alone = _part("alone", "timed_part", str(times["alone"]), 0.1)
-    assert [p.key for p in warmup.schedule([later, alone, first])] == ["first", "later", "alone"]
-    result = warmup.ensure([later, alone, first], parallel=True)
-    assert result.success and set(result.compiled) == {"first", "later", "alone"}
-    (s_first, e_first), (s_later, _), (s_alone, _) = (
-        map(float, times[k].read_text().split()) for k in ("first", "later", "alone")
+def _timed(key, seconds, tmp_path, after=()):
+    path = tmp_path / f"{key}.txt"
+    part = warmup.Part(
+        key, "test", f"the part {key}", f"{__name__}:timed_part", (str(path), seconds), after
     )
-    assert s_later >= e_first and s_alone < e_first
+    return part, path
+
+
+def _span(path):
+    return tuple(map(float, path.read_text().split()))
+
+
+def test_a_part_starts_after_the_parts_it_waits_for_while_others_are_ready(cache, tmp_path):
+    """On two processes: "later" waits for "first", so "alone" and "also" run beside
+    "first", and "later" starts when "first" has ended, though it is queued before them."""
+    first, t_first = _timed("first", 2.0, tmp_path)
+    later, t_later = _timed("later", 0.1, tmp_path, after=("first",))
+    alone, t_alone = _timed("alone", 1.2, tmp_path)
+    also, t_also = _timed("also", 1.2, tmp_path)
+    parts = [later, alone, also, first]
+    assert [p.key for p in warmup.schedule(parts)] == ["first", "later", "alone", "also"]
+    result = warmup.ensure(parts, parallel=True)
+    assert result.success and set(result.compiled) == {"first", "later", "alone", "also"}
+    assert _span(t_later)[0] >= _span(t_first)[1] > _span(t_alone)[0]
+
+
+def test_a_part_waits_for_no_one_where_a_process_would_idle(cache, tmp_path):
+    """On two processes and nothing else to compile, "later" starts beside "first" (it
+    compiles what "first" does at the same time) rather than leave a core idle."""
+    first, t_first = _timed("first", 2.0, tmp_path)
+    later, t_later = _timed("later", 0.1, tmp_path, after=("first",))
+    assert warmup.ensure([first, later], parallel=True).success
+    assert _span(t_later)[0] < _span(t_first)[1]
 
 
 def test_the_spatial_loops_and_controller_wait_for_the_recursion_they_call():

@@ -89,7 +89,8 @@ class Part:
     after : tuple of str
         Keys of parts that compile what this one calls too: among worker processes it
         starts when they are done, and loads their code from the cache instead of
-        compiling it at the same time as they do.
+        compiling it at the same time as they do; unless a process has nothing else to
+        do, which then compiles it at once (waiting would idle a core).
     """
 
     key: str
@@ -591,10 +592,10 @@ def _run_parallel(todo, workers, result, say, progress, heartbeat, start):
         futures, waiting = {}, set()
 
         def submit():  # as many as there are processes, the first ready ones in queue order
-            while len(waiting) < workers:
+            while len(waiting) < workers and queue:
                 part = next((p for p in queue if _ready(p, queue, waiting, futures)), None)
-                if part is None:
-                    return
+                if part is None:  # a process would idle: compile beside, rather than wait
+                    part = queue[0]
                 queue.remove(part)
                 f = pool.submit(compile_part, part)
                 futures[f] = part
