@@ -5,7 +5,7 @@ arguments, also one that only compiled code calls; the wrapper unboxes every arr
 every argument. This prints the compile times of a one-line function taking the spatial
 controller's arguments (``pose.command``'s: its constants, its workspace, the robot's
 arrays and buffers) with Numba's wrappers, without the one for calls from Python, and
-without the C wrapper either (``spacerobot.callees``), and the number of arrays and
+without the C wrapper either (``spacerobot.cache.compiled_only``), and the number of arrays and
 numbers those arguments hold.
 Nothing is cached; run it on a quiet machine.
 """
@@ -34,10 +34,10 @@ def run(log=print):
     "without_wrappers_s": s}, also printed by `log`."""
     from numba import njit
 
-    from spacerobot.callees import WITHOUT_PYTHON_WRAPPER, WITHOUT_WRAPPERS
-    from spacerobot.simulation.spatial import _command_signature
+    from spacerobot.cache import WITHOUT_PYTHON_WRAPPER, WITHOUT_WRAPPERS
+    from spacerobot.simulation.spatial import command_signature
 
-    sig = _command_signature()
+    sig = command_signature()
     out = {"leaves": sum(_leaves(a) for a in sig.args)}
     for key, options in (
         ("with_wrappers_s", {}),
@@ -52,7 +52,7 @@ def run(log=print):
         f"compiles in {out['with_wrappers_s']:.2f} s with Numba's wrappers, "
         f"{out['without_python_wrapper_s']:.2f} s without the one for calls from Python "
         f"(a pointer's: cache.Entry pointer_only), {out['without_wrappers_s']:.2f} s without "
-        "either (callees.compiled_only)"
+        "either (cache.compiled_only)"
     )
     return out
 

@@ -12,6 +12,7 @@ loader (``spacerobot.model.kernels``) does the same before it imports them.
 ``import spacerobot`` alone changes nothing in the process.
 """
 
+import functools
 import hashlib
 import os
 from pathlib import Path
@@ -151,8 +152,8 @@ class Entry:
     pointer_only : bool
         Compiled code calls it through a pointer (its :attr:`dispatcher` passed as a
         first-class function), Python never: compiled without the wrapper for calls from
-        Python, as ``spacerobot.callees.compiled_only`` compiles (its docstring); calling
-        the entry raises TypeError.
+        Python, as :func:`compiled_only` compiles (its docstring); calling the entry
+        raises TypeError.
     """
 
     def __init__(self, py_func, signature, pointer_only=False):
@@ -170,11 +171,7 @@ class Entry:
         """The compiled function (compiled or loaded from the cache now if it was not)."""
         if self._dispatcher is None:
             sig = self._signature() if callable(self._signature) else self._signature
-            options = {}
-            if self.pointer_only:
-                from spacerobot import callees
-
-                options = callees.WITHOUT_PYTHON_WRAPPER
+            options = WITHOUT_PYTHON_WRAPPER if self.pointer_only else {}
             self._dispatcher = njit(sig, cache=True, **options)(self.py_func)
         return self._dispatcher
 
@@ -191,3 +188,73 @@ class Entry:
 def entry(signature):
     """Decorator: an :class:`Entry` of the function with `signature`."""
     return lambda f: Entry(f, signature)
+
+
+#: Numba's options of a function compiled code calls through a pointer only (a first-class
+#: function: ``Entry(..., pointer_only=True)``): without the wrapper for calls from Python
+#: (:func:`compiled_only`); the C wrapper stays, as a pointer is called through it.
+WITHOUT_PYTHON_WRAPPER = {"no_cpython_wrapper": True}
+
+#: Numba's options of a compiled-only function: without the C wrapper too (it takes the
+#: arguments' arrays and numbers one by one: about 1.7 s more for the spatial controller's).
+#: Numba's cache keys a compilation by its signature alone, so a function that is also
+#: reached through a pointer takes ``pointer=True`` (:data:`WITHOUT_PYTHON_WRAPPER`), the
+#: options of its pointer's dispatcher.
+WITHOUT_WRAPPERS = {**WITHOUT_PYTHON_WRAPPER, "no_cfunc_wrapper": True}
+
+
+def compiled_only(func=None, *, pointer=False):
+    """Decorator: ``njit(cache=True)`` for a function only compiled code calls, compiled
+    without Numba's wrappers for calls from Python and from C.
+
+    Numba compiles every function with a wrapper that converts Python's objects into its
+    arguments, also when only other compiled functions call it. The wrapper unboxes every
+    array of every argument, and its compile time grows with their number: for the spatial
+    controller's arguments (its constants, its workspace, the robot's arrays and buffers:
+    252 arrays and numbers) it is about 6 s a function (``python -m benchmarks.wrappers``;
+    docs/performance.md, "Compiled-only functions"). Calling a compiled-only function from
+    Python raises TypeError instead of entering code that has no wrapper. With
+    ``pointer=True``, for a function also reached through a pointer, the C wrapper is kept.
+    Under ``NUMBA_DISABLE_JIT=1`` the function itself, as ``numba.njit`` gives.
+
+    Used as ``@compiled_only`` or ``@compiled_only(pointer=True)``.
+    """
+    if func is None:
+        return lambda f: compiled_only(f, pointer=pointer)
+    configure_numba()
+    from numba import config
+
+    if config.DISABLE_JIT:
+        return func
+    options = WITHOUT_PYTHON_WRAPPER if pointer else WITHOUT_WRAPPERS
+    dispatcher = _compiled_only_type()(py_func=func, targetoptions={"nopython": True, **options})
+    dispatcher.enable_caching()
+    return dispatcher
+
+
+@functools.cache
+def _compiled_only_type():
+    """``CompiledOnly``, the dispatcher type of :func:`compiled_only` (made at its first use,
+    as Numba is imported then, not with this module)."""
+    from numba.core.registry import CPUDispatcher
+
+    class CompiledOnly(CPUDispatcher):
+        """A Numba dispatcher compiled without its wrapper for calls from Python."""
+
+        def __call__(self, *args, **kwargs):
+            f = self.py_func
+            raise TypeError(
+                f"{f.__module__}.{f.__qualname__} is called from compiled code only (it is "
+                "compiled without a wrapper for calls from Python); call it from a compiled "
+                "function, or its Python source, .py_func"
+            )
+
+    CompiledOnly.__module__, CompiledOnly.__qualname__ = __name__, "CompiledOnly"
+    return CompiledOnly
+
+
+def __getattr__(name):
+    """``CompiledOnly`` (pickle finds a dispatcher's type by its name here)."""
+    if name == "CompiledOnly":
+        return _compiled_only_type()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -36,8 +36,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from spacerobot.cache import njit
-from spacerobot.callees import compiled_only
+from spacerobot.cache import compiled_only, njit
 from spacerobot.control import attitude, riccati, tracking, vibration, zoh
 from spacerobot.control.riccati import RiccatiWorkspace
 from spacerobot.control.tracking import TrackingWorkspace

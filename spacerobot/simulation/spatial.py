@@ -274,7 +274,7 @@ def _pose_types():
     return tuple(numba.typeof(a) for a in args)
 
 
-def _command_signature():
+def command_signature():
     """``pose.command(c, w, A, W, t, x, first, u) -> status`` for every spatial robot."""
     _, c, w, A, W = _pose_types()[:5]
     return types.int64(c, w, A, W, types.float64, _VEC, types.boolean, _VEC)
@@ -282,13 +282,13 @@ def _command_signature():
 
 def _pose_loop_signature():
     t = _pose_types()
-    command = types.FunctionType(_command_signature())
+    command = types.FunctionType(command_signature())
     return types.UniTuple(types.int64, 2)(*t[:5], command, *t[5:])
 
 
 #: The spatial Chapter 4 controller, compiled on its own (the loop calls it through a pointer;
 #: ``pose.control`` calls it directly).
-POSE_COMMAND = Entry(_pose.command.py_func, _command_signature, pointer_only=True)
+POSE_COMMAND = Entry(_pose.command.py_func, command_signature, pointer_only=True)
 _pose_loop = Entry(_pose_loop, _pose_loop_signature)
 
 

@@ -1,10 +1,10 @@
-"""Compiled-only functions (spacerobot.callees): compiled code calls them, Python is refused."""
+"""Compiled-only functions (spacerobot.cache.compiled_only): compiled code calls them, Python
+is refused."""
 
 import numpy as np
 import pytest
 
-from spacerobot.cache import njit
-from spacerobot.callees import compiled_only
+from spacerobot.cache import compiled_only, njit
 
 
 @compiled_only
@@ -26,7 +26,8 @@ def test_compiled_code_calls_a_compiled_only_function():
 
 
 def test_python_calling_a_compiled_only_function_is_refused_by_name():
-    with pytest.raises(TypeError, match=r"test_callees\._scaled_sum is called from compiled code"):
+    message = r"test_compiled_only\._scaled_sum is called from compiled code only"
+    with pytest.raises(TypeError, match=message):
         _scaled_sum(np.arange(4.0), 2.0)
 
 
