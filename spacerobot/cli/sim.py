@@ -357,6 +357,7 @@ def main(argv=None):
 
 def _main(args):
     from spacerobot.simulation.scenario import list_scenarios, load_scenario
+    from spacerobot.simulation.spatial_scenario import is_spatial_source
 
     if args.list:
         shipped = list_scenarios()
@@ -383,7 +384,7 @@ def _main(args):
     overrides = _overrides(args)
     origins = _origins(args)
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
-    if source not in ("case1", "case2") and _is_spatial(source):
+    if source not in ("case1", "case2") and is_spatial_source(source):
         return _spatial_main(args, source, overrides, origins, stamp)
     runs = []  # (label, scenario, output folder, variant)
     reproducing = source in ("case1", "case2")
@@ -487,14 +488,6 @@ def _main(args):
     with Compiling() as compiling:
         warm_up(runs, compiling)
         return _run_all(args, runs, reproducing, case, limits, out_root, prepared)
-
-
-def _is_spatial(source):
-    """Whether `source` is a spatial scenario (its robot a spatial description)."""
-    from spacerobot.simulation.scenario import read_document
-    from spacerobot.simulation.spatial_scenario import is_spatial_scenario
-
-    return is_spatial_scenario(read_document(source), str(source))
 
 
 def _spatial_main(args, source, overrides, origins, stamp):

@@ -41,8 +41,7 @@ def parts_of_scenarios(names):
     case1 and case2 their known-target and unknown-target runs, a spatial scenario those of
     every spatial Chapter 4 run."""
     from spacerobot.simulation import warmup
-    from spacerobot.simulation.scenario import read_document
-    from spacerobot.simulation.spatial_scenario import is_spatial_scenario
+    from spacerobot.simulation.spatial_scenario import is_spatial_source
     from spacerobot.studies.known_scenario import compile_parts_of as parts_of
     from spacerobot.studies.known_scenario import load_any
 
@@ -50,7 +49,7 @@ def parts_of_scenarios(names):
     for name in names:
         if name in ("case1", "case2"):
             parts += parts_of(load_any(f"known-{name}")) + parts_of(load_any(f"unknown-{name}"))
-        elif is_spatial_scenario(read_document(name), str(name)):
+        elif is_spatial_source(name):
             parts += warmup.spatial_chapter4_parts()
         else:
             parts += parts_of(load_any(name))

@@ -67,6 +67,7 @@ __all__ = [
     "SpatialFaults",
     "DockingTolerances",
     "is_spatial_scenario",
+    "is_spatial_source",
     "load_spatial_scenario",
     "run",
     "docking_summary",
@@ -432,6 +433,13 @@ def is_spatial_scenario(document, source=""):
         return is_spatial_document(read_description_toml(path))
     except (ScenarioError, ParameterError, OSError):
         return False
+
+
+def is_spatial_source(source):
+    """Whether the scenario `source` (a shipped name or a file) is a spatial one: its
+    document read (``scenario.read_document``, which names a source it cannot find), not
+    loaded."""
+    return is_spatial_scenario(read_document(source), str(source))
 
 
 @dataclass(frozen=True)
