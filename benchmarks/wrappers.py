@@ -51,7 +51,7 @@ def run(log=print):
         f"a one-line function of pose.command's arguments ({out['leaves']} arrays and numbers) "
         f"compiles in {out['with_wrappers_s']:.2f} s with Numba's wrappers, "
         f"{out['without_python_wrapper_s']:.2f} s without the one for calls from Python "
-        f"(a pointer's: cache.Entry pointer_only), {out['without_wrappers_s']:.2f} s without "
+        f"(a pointer's: cache.PointerEntry), {out['without_wrappers_s']:.2f} s without "
         "either (cache.compiled_only)"
     )
     return out

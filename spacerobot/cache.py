@@ -149,18 +149,15 @@ class Entry:
     py_func : function
     signature : numba signature, or a callable returning one
         A callable is called at the first use (for types that take work to build).
-    pointer_only : bool
-        Compiled code calls it through a pointer (its :attr:`dispatcher` passed as a
-        first-class function), Python never: compiled without the wrapper for calls from
-        Python, as :func:`compiled_only` compiles (its docstring); calling the entry
-        raises TypeError.
     """
 
-    def __init__(self, py_func, signature, pointer_only=False):
+    #: Numba's options besides the signature and the cache.
+    options = {}
+
+    def __init__(self, py_func, signature):
         self.py_func = py_func
         self._signature = signature
         self._dispatcher = None
-        self.pointer_only = pointer_only
         self.__doc__ = py_func.__doc__
         self.__name__ = py_func.__name__
         self.__qualname__ = py_func.__qualname__
@@ -171,16 +168,10 @@ class Entry:
         """The compiled function (compiled or loaded from the cache now if it was not)."""
         if self._dispatcher is None:
             sig = self._signature() if callable(self._signature) else self._signature
-            options = WITHOUT_PYTHON_WRAPPER if self.pointer_only else {}
-            self._dispatcher = njit(sig, cache=True, **options)(self.py_func)
+            self._dispatcher = njit(sig, cache=True, **self.options)(self.py_func)
         return self._dispatcher
 
     def __call__(self, *args):
-        if self.pointer_only:
-            raise TypeError(
-                f"{self.__module__}.{self.__qualname__} is called through a pointer only: pass "
-                "its .dispatcher to compiled code"
-            )
         d = self._dispatcher  # compiled already: no property lookup on the per-call path
         return (d if d is not None else self.dispatcher)(*args)
 
@@ -191,7 +182,7 @@ def entry(signature):
 
 
 #: Numba's options of a function compiled code calls through a pointer only (a first-class
-#: function: ``Entry(..., pointer_only=True)``): without the wrapper for calls from Python
+#: function: :class:`PointerEntry`): without the wrapper for calls from Python
 #: (:func:`compiled_only`); the C wrapper stays, as a pointer is called through it.
 WITHOUT_PYTHON_WRAPPER = {"no_cpython_wrapper": True}
 
@@ -201,6 +192,21 @@ WITHOUT_PYTHON_WRAPPER = {"no_cpython_wrapper": True}
 #: reached through a pointer takes ``pointer=True`` (:data:`WITHOUT_PYTHON_WRAPPER`), the
 #: options of its pointer's dispatcher.
 WITHOUT_WRAPPERS = {**WITHOUT_PYTHON_WRAPPER, "no_cfunc_wrapper": True}
+
+
+class PointerEntry(Entry):
+    """An :class:`Entry` that compiled code calls through a pointer only (its
+    :attr:`dispatcher` passed as a first-class function), Python never: compiled without
+    the wrapper for calls from Python, as :func:`compiled_only` compiles (its docstring).
+    Calling it raises TypeError."""
+
+    options = WITHOUT_PYTHON_WRAPPER
+
+    def __call__(self, *args):
+        raise TypeError(
+            f"{self.__module__}.{self.__qualname__} is called through a pointer only: pass "
+            "its .dispatcher to compiled code"
+        )
 
 
 def compiled_only(func=None, *, pointer=False):

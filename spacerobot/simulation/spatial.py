@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 from numba import types
 
-from spacerobot.cache import Entry, njit
+from spacerobot.cache import Entry, PointerEntry, njit
 from spacerobot.codes import STATUS_MESSAGES, Status
 from spacerobot.control import pose as _pose
 from spacerobot.control.law import LAW_SIGNATURE, as_law
@@ -288,7 +288,7 @@ def _pose_loop_signature():
 
 #: The spatial Chapter 4 controller, compiled on its own (the loop calls it through a pointer;
 #: ``pose.control`` calls it directly).
-POSE_COMMAND = Entry(_pose.command.py_func, command_signature, pointer_only=True)
+POSE_COMMAND = PointerEntry(_pose.command.py_func, command_signature)
 _pose_loop = Entry(_pose_loop, _pose_loop_signature)
 
 
