@@ -5,6 +5,15 @@ generated code does) and is sectioned into inputs, intermediate terms (with
 their operation count) and outputs. A kernel whose expressions exceed
 ``MAX_OPS`` operations is split into parts compiled separately, because
 Numba's compile time grows faster than linearly with a function's length.
+
+An array access costs Numba more to compile than an arithmetic statement, and the
+cost grows faster than linearly with their number (1024 stores of literal indices
+into a matrix: 64 s, 256: 3.9 s), so the outputs are written with few of them: a
+symmetric matrix's entry is held in a local and stored into both triangles (reading
+it back from the matrix doubled the accesses), and an output with many zero entries
+is filled with zeros once, its other entries written after (``ZERO_FILL``). The values
+are those of writing every entry. (A loop copying the upper triangle compiles faster
+still, but costs a tenth more at run time at N = 5.)
 """
 
 from __future__ import annotations
@@ -16,6 +25,10 @@ from sympy.printing.pycode import PythonCodePrinter
 
 #: Largest operation count of one compiled function (see module docstring).
 MAX_OPS = 3000
+
+#: An output whose zero entries are at least this share of the entries it writes is
+#: filled with zeros first (see module docstring).
+ZERO_FILL = 0.25
 
 
 @dataclass
@@ -106,8 +119,25 @@ def _unpack(args, used):
     return lines
 
 
-def _body(kernel, items):
-    """Lines of one function body computing ``items`` (CSE over them all)."""
+def _zero_filled(items):
+    """Names of the outputs filled with zeros before their entries are written."""
+    written, zeros = {}, {}
+    for out, _, _, e in items:
+        written[out.name] = written.get(out.name, 0) + 1
+        zeros[out.name] = zeros.get(out.name, 0) + (e == 0)
+    return {name for name, n in written.items() if zeros[name] >= max(ZERO_FILL * n, 1)}
+
+
+def _fill_lines(outputs, filled):
+    """The zero fills of the outputs in `filled`."""
+    return [
+        f"    {o.name}[{', '.join(':' * len(o.shape))}] = 0.0" for o in outputs if o.name in filled
+    ]
+
+
+def _body(kernel, items, filled=frozenset()):
+    """Lines of one function body computing ``items`` (CSE over them all); the entries of
+    the outputs in `filled` that are zero are not written (they were filled)."""
     exprs = [e for _, _, _, e in items]
     nonzero = [k for k, e in enumerate(exprs) if e != 0]
     replacements, reduced = sp.cse(
@@ -124,11 +154,21 @@ def _body(kernel, items):
     lines += [f"    {sym} = {_code(e)}" for sym, e in replacements]
     lines.append("    # outputs")
     value = dict(zip(nonzero, reduced))
-    for k, (out, idx, ij, _) in enumerate(items):
-        text = _code(value[k]) if k in value else "0.0"
-        lines.append(f"    {out.name}[{idx}] = {text}")
-        if out.symmetric and ij[0] != ij[1]:
-            lines.append(f"    {out.name}[{ij[1]}, {ij[0]}] = {out.name}[{idx}]")
+    names = {s.name for s in used} | {str(s) for s, _ in replacements}
+    for k, (out, idx, (i, j), _) in enumerate(items):
+        both = [idx] + ([f"{j}, {i}"] if out.symmetric and i != j else [])
+        if k not in value:
+            if out.name not in filled:
+                lines += [f"    {out.name}[{at}] = 0.0" for at in both]
+        else:
+            text = _code(value[k])
+            if len(both) == 2 and not value[k].is_Atom:  # one value, both triangles
+                local = f"{out.name}_{i}_{j}"
+                if local in names:
+                    raise ValueError(f"the local {local!r} of {kernel.name} is a symbol's name")
+                lines.append(f"    {local} = {text}")
+                text = local
+            lines += [f"    {out.name}[{at}] = {text}" for at in both]
     return lines, ops
 
 
@@ -170,10 +210,15 @@ def emit_kernel(kernel: Kernel, max_ops: int = MAX_OPS):
     """Source text of one kernel, split into parts when it exceeds ``max_ops``."""
     items = [(out, idx, ij, e) for out in kernel.outputs for idx, ij, e in _entries(out)]
     sig = _signature(kernel)
-    body, ops = _body(kernel, items)
+    filled = _zero_filled(items)
+    fill = _fill_lines(kernel.outputs, filled)
+    body, ops = _body(kernel, items, filled)
     kernel.ops = ops
     epilogue = [f"    {line}" for line in kernel.epilogue[1]]
     if ops <= max_ops:
+        if fill:  # before the outputs' entries
+            at = body.index("    # outputs") + 1
+            body = body[:at] + fill + body[at:]
         return (
             "\n".join(
                 ["@njit(cache=True)", f"def {kernel.name}({sig}):"]
@@ -187,7 +232,7 @@ def emit_kernel(kernel: Kernel, max_ops: int = MAX_OPS):
     n_parts = -(-ops // max_ops)
     parts, calls, total = [], [], 0
     for k, group in enumerate(_chunks(items, -(-raw // n_parts))):
-        body, ops = _body(kernel, group)
+        body, ops = _body(kernel, group, filled)
         total += ops
         part = f"_{kernel.name}_part{k + 1}"
         parts.append(
@@ -207,6 +252,7 @@ def emit_kernel(kernel: Kernel, max_ops: int = MAX_OPS):
         "\n".join(
             ["@njit(cache=True)", f"def {kernel.name}({sig}):"]
             + _docstring(kernel)
+            + fill
             + calls
             + epilogue
         )
