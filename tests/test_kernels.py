@@ -4,6 +4,12 @@ The expressions are rebuilt by ``derive`` and evaluated by ``sympy.lambdify``
 (a second code path: no CSE text in common with the kernels) at random states
 with the robot's real constant vector. Agreement is required to 1e-12 relative
 to the largest entry of each output.
+
+The printed text is what is compared, run by Python (each kernel's ``py_func``): it is
+the same at every N, and compiling every kernel of N = 1, 2, 3 and 5 cost the suite about
+a tenth of its time. That Numba's compiled kernel computes what its text says is a claim
+about the compiler, checked once on the shipped default, N = 5, every kernel
+(`test_compiled_kernels_compute_their_printed_text`).
 """
 
 import numpy as np
@@ -42,6 +48,11 @@ def _random_values(model, robot, rng):
     return values
 
 
+def _kernel_arrays(kernel, values):
+    """The inputs of `kernel` at `values` and zeroed outputs."""
+    return list(_inputs(kernel, values).values()), [np.zeros(o.shape) for o in kernel.outputs]
+
+
 def test_every_kernel_matches_its_expression(case):
     model, robot, kernels = case
     rng = np.random.default_rng(7)
@@ -53,14 +64,39 @@ def test_every_kernel_matches_its_expression(case):
         for k, out in enumerate(kernel.outputs):
             f = sp.lambdify(symbols, out.value, modules="numpy", cse=True)
             for values in states:
-                outs = [np.zeros(o.shape) for o in kernel.outputs]
-                getattr(module, kernel.name)(*_inputs(kernel, values).values(), *outs)
+                ins, outs = _kernel_arrays(kernel, values)
+                getattr(module, kernel.name).py_func(*ins, *outs)
                 want = np.array(f(*[values[s] for s in symbols]), dtype=float).reshape(out.shape)
                 scale = max(np.abs(want).max(), 1e-300)
                 err = np.abs(outs[k] - want).max() / scale
                 assert err < 1e-12, f"{kernel.name}: {out.name} differs by {err:.2e} (relative)"
                 checked += 1
     assert checked == 3 * sum(len(k.outputs) for k in kernels)
+
+
+@pytest.mark.slow
+def test_compiled_kernels_compute_their_printed_text(symbolic):
+    """Every kernel of N = 5, compiled, against its text run by Python: within 1e-14 of
+    the largest entry (``x**3`` is a pow call in Python and products once compiled)."""
+    model = symbolic(5)
+    robot = spacerobot.Robot(n_modes=5)
+    module = robot.model.kernels
+    rng = np.random.default_rng(11)
+    values = _random_values(model, robot, rng)
+    kernels = [k for _, ks in model.modules().values() for k in ks]
+    checked = 0
+    for kernel in kernels:
+        fn = getattr(module, kernel.name)
+        ins, compiled = _kernel_arrays(kernel, values)
+        _, printed = _kernel_arrays(kernel, values)
+        fn(*ins, *compiled)
+        fn.py_func(*ins, *printed)
+        for out, a, b in zip(kernel.outputs, compiled, printed):
+            scale = max(np.abs(b).max(), 1e-300)
+            err = np.abs(a - b).max() / scale
+            assert err < 1e-14, f"{kernel.name}: {out.name} compiled differs by {err:.1e}"
+            checked += 1
+    assert checked == sum(len(k.outputs) for k in kernels)
 
 
 def test_generated_constants_order_matches_derivation(case):
