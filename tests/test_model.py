@@ -245,3 +245,37 @@ def test_the_held_forward_dynamics_is_the_runtime_one(n_modes):
     assert held.forward(robot.held, q, bad, F, qdd) == ForwardStatus.NON_FINITE
     with pytest.raises(NonFiniteError, match="v: entry 3 is nan"):
         robot.forward_dynamics(q, bad, F)
+
+
+def test_the_held_rk4_is_forward_at_each_stage_combined_by_numpy():
+    """spacerobot.model.held.advance is the RK4 the bounded law's prediction computed in
+    Python (forward dynamics at each stage, the stages combined by numpy), to the bit; a
+    state of the wrong length or not finite is refused with its code, x unchanged."""
+    from spacerobot.model import held
+
+    robot = Robot(n_modes=2)
+    n = robot.n
+    q, qd = _state(robot, np.random.default_rng(3))
+    F = np.random.default_rng(4).normal(size=n) * 100
+    h, x = 2.5e-4, np.r_[q, qd]
+    ref = x.copy()
+    for _ in range(3):
+
+        def f(x):
+            return np.r_[x[n:], robot.forward_dynamics(x[:n], x[n:], F)]
+
+        k1 = f(ref)
+        k2 = f(ref + h / 2 * k1)
+        k3 = f(ref + h / 2 * k2)
+        k4 = f(ref + h * k3)
+        ref = ref + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    buffers = (np.zeros((4, 2 * n)), np.zeros(2 * n), np.zeros(n))
+    assert held.advance(robot.held, x, F, h, 3, *buffers) == ForwardStatus.OK
+    np.testing.assert_array_equal(x, ref)
+    assert not np.array_equal(x, np.r_[q, qd])
+    short = x[:-1].copy()
+    assert held.advance(robot.held, short, F, h, 1, *buffers) == ForwardStatus.BAD_LENGTH
+    bad = x.copy()
+    bad[n + 1] = np.inf
+    assert held.advance(robot.held, bad, F, h, 1, *buffers) == ForwardStatus.NON_FINITE
+    assert bad[n + 1] == np.inf and np.array_equal(bad[: n + 1], x[: n + 1])

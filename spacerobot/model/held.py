@@ -16,7 +16,7 @@ import numpy as np
 from numba import types
 from numba.experimental import structref
 
-from spacerobot.cache import entry
+from spacerobot.cache import entry, njit
 from spacerobot.codes import ForwardStatus
 from spacerobot.lazy import renamed
 from spacerobot.model import dynamics
@@ -28,6 +28,7 @@ __all__ = [
     "HELD_ROBOT_TYPE",
     "bind",
     "forward",
+    "advance",
     "ForwardStatus",
 ]
 
@@ -105,15 +106,53 @@ def forward(rd, q, qd, F, qdd):
     for i in range(n):
         if not (math.isfinite(q[i]) and math.isfinite(qd[i]) and math.isfinite(F[i])):
             return NON_FINITE
+    return _forward(rd, q, qd, F, qdd)
+
+
+@njit(cache=True)
+def _input_forces(rd, F):
+    """rd.Q = G F."""
+    n = rd.K.shape[0]
     for i in range(n):
         s = 0.0
         for j in range(n):
             s += rd.G[i, j] * F[j]
         rd.Q[i] = s
+
+
+@njit(cache=True)
+def _forward(rd, q, qd, F, qdd):
+    """`forward` after its checks."""
+    _input_forces(rd, F)
     ok = dynamics.forward_dynamics(
         rd.mass_matrix, rd.velocity_term, q, qd, rd.Q, rd.p, rd.K, rd.M, rd.h, rd.L, qdd
     )
     return OK if ok else NOT_POSITIVE_DEFINITE
+
+
+@entry(types.int64(HELD_ROBOT_TYPE, VEC, VEC, types.float64, types.int64, MAT, VEC, VEC))
+def advance(rd, x, F, dt, steps, k, xs, qdd):
+    """x = [q; qd] after `steps` classical RK4 steps of dt under Q = G F held, in place (k
+    (4, 2n), xs (2n,) and qdd (n,) are the steps' buffers); a ``ForwardStatus``.
+
+    ``dynamics.rk4_step`` under Q = G F, summed as :func:`forward` sums it: the numbers of
+    calling :func:`forward` from Python at each stage and combining the stages with numpy.
+    """
+    n = rd.K.shape[0]
+    if x.shape[0] != 2 * n or F.shape[0] != n or xs.shape[0] != 2 * n or qdd.shape[0] != n:
+        return BAD_LENGTH
+    if k.shape[0] != 4 or k.shape[1] != 2 * n:
+        return BAD_LENGTH
+    for i in range(n):
+        if not (math.isfinite(x[i]) and math.isfinite(x[n + i]) and math.isfinite(F[i])):
+            return NON_FINITE
+    _input_forces(rd, F)
+    for _ in range(steps):
+        if not dynamics.rk4_step(
+            rd.mass_matrix, rd.velocity_term, x, rd.Q, rd.p, rd.K, dt, k, xs, rd.M, rd.h, rd.L, qdd
+        ):
+            return NOT_POSITIVE_DEFINITE
+    return OK
 
 
 #: The old names, for a release (one suffix per role: Workspace for buffers, Constants
