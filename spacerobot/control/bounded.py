@@ -34,13 +34,15 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from spacerobot.codes import ForwardStatus
 from spacerobot.control.controller import measurement_layout
 from spacerobot.control.law import Law
 from spacerobot.control.riccati import dare
 from spacerobot.control.zoh import DiscretizeWorkspace, discretize
-from spacerobot.errors import ParameterError, check_positive, check_vector
+from spacerobot.errors import ParameterError, SolverError, check_positive, check_vector
+from spacerobot.model.held import advance
 
-__all__ = ["BoundedWeights", "BoundedLaw"]
+__all__ = ["BoundedWeights", "BoundedLaw", "rk4_stage_by_stage"]
 
 #: Seconds before t_dock over which the reference's output is moved onto the target (step 1),
 #: and from which the docked weights hold (step 3).
@@ -127,6 +129,7 @@ class BoundedLaw:
         self.delay = int(delay)
         self.quasi_static_rate = bool(quasi_static_rate)
         self._sent = [np.zeros(robot.nu) for _ in range(self.delay)]  # oldest first
+        self._steps = (np.zeros((4, 2 * n)), np.zeros(2 * n), np.zeros(n))  # advance's buffers
         n_tips = len(robot.tip_deflections(np.zeros(n)))
         self.layout = measurement_layout(n_rigid=nr, n_elastic=n - nr, n_tips=n_tips)
         self.G = np.asarray(robot.input_matrix())
@@ -156,8 +159,8 @@ class BoundedLaw:
         """(x_ref, F_ref): the reference state [q; v] and its real forces at t (step 1-2)."""
         r, nr = self.robot, self.robot.n_rigid
         q_r, v_r, a_r = self.plan.reference(t)
-        q = np.r_[q_r, self._qe]
-        v = np.r_[v_r, np.zeros(r.n - nr)]
+        q = np.concatenate((q_r, self._qe))
+        v = np.concatenate((v_r, np.zeros(r.n - nr)))
         M, h, G = r.mass_matrix(q), r.velocity_term(q, v), self.G
         F_r = np.linalg.solve(G[:nr, :nr], M[:nr, :nr] @ a_r + h[:nr])
         s0 = np.linalg.solve(self.K_e, G[nr:, :nr] @ F_r - M[nr:, :nr] @ a_r - h[nr:])
@@ -167,7 +170,7 @@ class BoundedLaw:
         if self.quasi_static_rate and self.samples:
             qd_e = (q_e - self._qe) / self.period
         self._qe = q_e
-        q, v = np.r_[q_r, q_e], np.r_[v_r, qd_e]
+        q, v = np.concatenate((q_r, q_e)), np.concatenate((v_r, qd_e))
         w = min(max((t - self._closing) / CLOSING, 0.0), 1.0)
         if w > 0:  # the output onto the target: base position and last angle, pose and rate
             y_t, yd_t, _ = self.target(t)
@@ -175,7 +178,7 @@ class BoundedLaw:
             J = r.output_jacobian(q)
             q[cols] += w * np.linalg.solve(J[:, cols], y_t - r.output(q))
             v[cols] += w * np.linalg.solve(J[:, cols], yd_t - J @ v)
-        return np.r_[q, v], np.r_[F_r, F_e]
+        return np.concatenate((q, v)), np.concatenate((F_r, F_e))
 
     # -- the feedback ---------------------------------------------------------------------
     def design(self, q, v, docked=False):
@@ -221,33 +224,31 @@ class BoundedLaw:
         return K
 
     def predict(self, q, v):
-        """(q, v) after the inputs sent and not yet applied, through the design model."""
+        """(q, v) after the inputs sent and not yet applied, through the design model (RK4, 4
+        steps a sample): one compiled call a sample for a planar robot
+        (``spacerobot.model.held.advance``, the same numbers), else through
+        ``forward_dynamics`` stage by stage."""
         r, n, h = self.robot, self.robot.n, self.period / 4
-        x = np.r_[q, v]
-
-        def f(x, u):
-            return np.r_[x[n:], r.forward_dynamics(x[:n], x[n:], u)]
-
+        x = np.concatenate((q, v))
         for u in self._sent:
-            for _ in range(4):
-                k1 = f(x, u)
-                k2 = f(x + h / 2 * k1, u)
-                k3 = f(x + h / 2 * k2, u)
-                k4 = f(x + h * k3, u)
-                x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            if not r.spatial:
+                if advance(r.held, x, u, h, 4, *self._steps) != ForwardStatus.OK:
+                    raise SolverError(f"the prediction failed from q = {q!r}, v = {v!r}")
+                continue
+            x = rk4_stage_by_stage(r, x, u, h, 4)
         return x[:n], x[n:]
 
     def __call__(self, t, meas, params, out):
         lay = self.layout
-        q = np.r_[meas[lay["q_r"]], meas[lay["q_e"]]]
-        v = np.r_[meas[lay["qd_r"]], meas[lay["qd_e"]]]
+        q = np.concatenate((meas[lay["q_r"]], meas[lay["q_e"]]))
+        v = np.concatenate((meas[lay["qd_r"]], meas[lay["qd_e"]]))
         if self.delay:
             q, v = self.predict(q, v)
             t = t + self.delay * self.period
         x_ref, F_ref = self.reference(t)
         if self.samples % self.weights.redesign == 0:
             self._gain = self.design(q, v, docked=t >= self._closing)
-        u = F_ref - self._gain @ (np.r_[q, v] - x_ref)
+        u = F_ref - self._gain @ (np.concatenate((q, v)) - x_ref)
         self.samples += 1
         if np.any(np.abs(u) >= self.limits):
             self.at_limit += 1
@@ -257,3 +258,24 @@ class BoundedLaw:
         if self.delay:
             self._sent = self._sent[1:] + [u.copy()]
         out[:] = u
+
+
+def rk4_stage_by_stage(robot, x, u, h, steps):
+    """x = [q; v] after `steps` classical RK4 steps of h under the input u held, each stage
+    a call of ``robot.forward_dynamics`` and the stages combined by numpy (a new array).
+
+    The bounded law's prediction for a spatial robot; for a planar one
+    ``spacerobot.model.held.advance`` computes the same numbers in one compiled call.
+    """
+    n = robot.n
+
+    def slope(x):
+        return np.concatenate((x[n:], robot.forward_dynamics(x[:n], x[n:], u)))
+
+    for _ in range(steps):
+        k1 = slope(x)
+        k2 = slope(x + h / 2 * k1)
+        k3 = slope(x + h / 2 * k2)
+        k4 = slope(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
