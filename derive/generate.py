@@ -3,7 +3,7 @@
 ``generate(out_dir, modes)`` is what ``make derive`` and the freshness test
 both call. Layout::
 
-    generated/__init__.py        registry: SHIPPED_MODES, load(n_modes)
+    generated/__init__.py        registry: SHIPPED_MODES, load(n_modes), DIGESTS
     generated/n{N}/__init__.py   constants order, sizes
     generated/n{N}/dynamics.py   M, h = C qd, C, K, G
     generated/n{N}/kinematics.py output, Jacobians, Chapter 3 output
@@ -18,6 +18,7 @@ which reads its dynamics alone).
 
 from __future__ import annotations
 
+import hashlib
 import os
 import shutil
 import sys
@@ -354,7 +355,23 @@ def _package_init(model: SymbolicModel, kernels_by_module, later=()):
     return "\n".join(lines)
 
 
-def _registry(modes):
+def file_digests(out_dir, modes):
+    """{``"n{N}/{module}.py"``: the SHA-256 of its text, 16 hex digits} of every kernel file of
+    the packages ``out_dir/n{N}`` for N in `modes`.
+
+    The registry records them (``DIGESTS``), so that a fast test tells a kernel file edited
+    by hand from the one the derivation wrote, at every shipped N, without deriving again.
+    The text is read with universal newlines: a checkout's line endings do not count.
+    """
+    out = Path(out_dir)
+    return {
+        f"n{n}/{f.name}": hashlib.sha256(f.read_text().encode()).hexdigest()[:16]
+        for n in sorted(modes)
+        for f in sorted((out / f"n{n}").glob("*.py"))
+    }
+
+
+def _registry(modes, digests):
     return "\n".join(
         [
             '"""Generated Numba kernels, one subpackage per number of modes.',
@@ -374,6 +391,13 @@ def _registry(modes):
             '        raise ValueError(f"n_modes = {n_modes!r}: expected one of the shipped "',
             '                         f"{SHIPPED_MODES}")',
             '    return importlib.import_module(f"{__name__}.n{n_modes}")',
+            "",
+            "",
+            "#: The SHA-256 of each kernel file's text (16 hex digits), as the derivation wrote it",
+            "#: (derive.generate.file_digests).",
+            "DIGESTS = {",
+            *(f"    {name!r}: {value!r}," for name, value in digests.items()),
+            "}",
             "",
         ]
     )
@@ -464,7 +488,7 @@ def generate(out_dir, modes=DEFAULT_MODES, log=print):
     for n in modes:
         generate_modes(out, n, log)
     shipped = sorted({int(p.name[1:]) for p in out.glob("n[0-9]*") if p.is_dir()} | set(modes))
-    (out / "__init__.py").write_text(_registry(shipped))
+    (out / "__init__.py").write_text(_registry(shipped, file_digests(out, shipped)))
 
 
 def main(argv=None):
