@@ -10,12 +10,13 @@ printed form of the kernels' outputs is what sets most of these times
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
 import sys
 import tempfile
+
+from benchmarks.timing import modes_from_command_line
 
 _SNIPPET = """
 import json, time
@@ -42,10 +43,7 @@ def compile_times(n_modes=5):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.kernel_compile")
-    parser.add_argument("n", nargs="?", type=int, default=5, choices=range(1, 9), metavar="N",
-                        help="modes per arm, 1..8 (default 5)")  # fmt: skip
-    n = parser.parse_args(argv).n
+    n = modes_from_command_line("python -m benchmarks.kernel_compile", argv)
     rows = compile_times(n)
     for name, seconds in rows:
         print(f"{name:22s} {seconds:6.1f} s")

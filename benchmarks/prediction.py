@@ -11,12 +11,13 @@ to the bit and prints the best of 5 rounds of 200 calls of each, in microseconds
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
 
 import numpy as np
+
+from benchmarks.timing import modes_from_command_line
 
 
 def bench_prediction(n_modes=5, rounds=5, calls=200):
@@ -58,10 +59,7 @@ def bench_prediction(n_modes=5, rounds=5, calls=200):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.prediction")
-    parser.add_argument("n", nargs="?", type=int, default=5, choices=range(1, 9), metavar="N",
-                        help="modes per arm, 1..8 (default 5)")  # fmt: skip
-    n = parser.parse_args(argv).n
+    n = modes_from_command_line("python -m benchmarks.prediction", argv)
     row = bench_prediction(n)
     print(
         f"N = {n}: one sample's prediction {row['compiled_us']:.1f} us compiled, "

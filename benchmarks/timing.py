@@ -1,11 +1,12 @@
 """Settings and timing of the benchmark: repetition counts, the clocks, the median
-of repeated calls, single-threaded BLAS.
+of repeated calls, single-threaded BLAS; the command line of a benchmark of one N.
 
 Part of ``python -m benchmarks.bench`` (``benchmarks/bench.py``).
 """
 
 from __future__ import annotations
 
+import argparse
 import ctypes
 import math
 import os
@@ -180,3 +181,12 @@ def load():
         return [round(x, 2) for x in os.getloadavg()]
     except OSError:
         return None
+
+
+def modes_from_command_line(prog, argv=None):
+    """N, the modes per arm, from the command line of a benchmark of one N (`prog`): one
+    optional argument, 1..8, 5 when left out."""
+    parser = argparse.ArgumentParser(prog=prog)
+    parser.add_argument("n", nargs="?", type=int, default=5, choices=range(1, 9), metavar="N",
+                        help="modes per arm, 1..8 (default 5)")  # fmt: skip
+    return parser.parse_args(argv).n
