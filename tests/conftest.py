@@ -44,29 +44,30 @@ def pytest_sessionstart(session):
 
 #: The test files that take longest in a cold run of the suite (CI's), heaviest first: the
 #: sum of their tests' times in seconds, from ``XDG_CACHE_HOME=<new folder> python -m pytest
-#: -q --junitxml=times.xml`` (an empty cache, as CI's; 2026-12-25). pytest-xdist hands each
-#: process a whole file in the order collected (``--dist loadfile --no-loadscope-reorder``),
-#: so these start first and the short files fill in at the end: the two processes finish
-#: within seconds of each other instead of one running the largest files alone (longest
-#: processing time first). Files not listed keep their order after these.
+#: -q --junitxml=times.xml`` (an empty cache, as CI's: a clean clone's ``.ci/run`` at
+#: 067ef63, 2026-12-25). pytest-xdist hands each process a whole file in the order
+#: collected (``--dist loadfile --no-loadscope-reorder``), so these start first and the
+#: short files fill in at the end: the two processes finish within seconds of each other
+#: instead of one running the largest files alone (longest processing time first). Files
+#: not listed keep their order after these.
 HEAVIEST_FILES = {
-    "test_bounded_docking.py": 162,
-    "test_naive.py": 110,
-    "test_docs_commands_runs.py": 107,
-    "test_stiffening.py": 96,
-    "test_spatial_scenario.py": 82,
-    "test_generated_fresh.py": 74,
-    "test_docs_commands.py": 48,
-    "test_kernels.py": 41,
-    "test_sweep.py": 36,
-    "test_riccati.py": 33,
-    "test_spatial.py": 29,
-    "test_physics.py": 26,
-    "test_planning_chains.py": 25,
+    "test_bounded_docking.py": 125,
+    "test_naive.py": 118,
+    "test_stiffening.py": 90,
+    "test_docs_commands_runs.py": 89,
+    "test_spatial_scenario.py": 66,
+    "test_generated_fresh.py": 36,
+    "test_sweep.py": 31,
+    "test_docs_commands.py": 28,
+    "test_kernels.py": 27,
+    "test_planning_chains.py": 24,
     "test_description.py": 24,
+    "test_spatial_symbolic.py": 23,
+    "test_warmup.py": 22,
+    "test_reproduction.py": 21,
     "test_spatial_diagnosis.py": 21,
-    "test_splits.py": 21,
-    "test_reproduction.py": 20,
+    "test_riccati.py": 17,
+    "test_splits.py": 15,
 }
 
 
