@@ -34,9 +34,9 @@ def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     if "--" in argv:
         cut = argv.index("--")
-        own, sim_args = argv[:cut], argv[cut + 1 :]
+        own, command_args = argv[:cut], argv[cut + 1 :]
     else:
-        own, sim_args = argv, ["unknown-case2", "--no-plots", "--duration", "0.01"]
+        own, command_args = argv, None
     parser = argparse.ArgumentParser(prog="python -m benchmarks.compile_profile")
     parser.add_argument("--json", help="write the profile to this file")
     parser.add_argument("--top", type=int, default=40, help="rows to print (default 40)")
@@ -46,6 +46,10 @@ def main(argv=None):
         "instead of the sim command on an empty one",
     )
     args = parser.parse_args(own)
+    if command_args is None:  # the sim command's default run; a module's main, no arguments
+        command_args = (
+            ["unknown-case2", "--no-plots", "--duration", "0.01"] if args.module is None else []
+        )
 
     if args.module is None and not os.environ.get("NUMBA_CACHE_DIR"):
         os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="spacerobot-numba-")
@@ -62,14 +66,14 @@ def main(argv=None):
         else:
             command, main = args.module, _main_of(args.module, parser)
         try:
-            code = main(sim_args)
+            code = main(command_args)
         except SystemExit as exc:
             code = exc.code
     wall = time.perf_counter() - start
     rows = profile_table(log)
     from spacerobot.cache import numba_cache_dir
 
-    print(f"\ncompile profile of `python -m {command} {' '.join(sim_args)}`")
+    print(f"\ncompile profile of `python -m {command} {' '.join(command_args)}`")
     print(f"  cache {numba_cache_dir()}, exit status {code}")
     print(f"  wall {wall:.1f} s, compiling {log.total:.1f} s, {len(log.compilations)} compilations")
     print(f"  {'exclusive [s]':>13} {'share':>6} {'n':>3}  function")
@@ -77,7 +81,7 @@ def main(argv=None):
         print(f"  {ex:13.2f} {100 * share:5.1f}% {n:3d}  {name}")
     if args.json:
         doc = {
-            "command": ["python", "-m", command, *sim_args],
+            "command": ["python", "-m", command, *command_args],
             "wall_s": wall,
             "compile_s": log.total,
             "functions": [{"name": name, "count": n, "exclusive_s": ex} for name, n, ex, _ in rows],
