@@ -137,8 +137,9 @@ def test_nothing_is_silent_for_longer_than_the_heartbeat(cache):
         heartbeat=0.5,
     )
     # "the part slow (..." or, on a slow machine where the quick part is not done yet either,
-    # "the part slow and the part quick (..."
-    assert any(line.startswith("still compiling the part slow ") for line in lines), lines
+    # both, in the order they were submitted
+    said = [line for line in lines if line.startswith("still compiling ")]
+    assert any("the part slow" in line for line in said), lines
 
 
 def test_in_this_process_too(cache):

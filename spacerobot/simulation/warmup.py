@@ -625,9 +625,9 @@ def _run_parallel(todo, workers, result, say, progress, heartbeat, start):
                     progress(len(result.compiled) + len(result.failed), len(todo))
             submit()
             if waiting and now - last >= heartbeat:
-                running = [futures[f] for f in waiting if f.running()] or [
-                    futures[f] for f in waiting
-                ]
+                # in the order submitted (waiting is a set: its order is not the same twice)
+                running = [part for f, part in futures.items() if f in waiting and f.running()]
+                running = running or [part for f, part in futures.items() if f in waiting]
                 names = _listing(running)
                 say(f"still compiling {names} ({now - start:.0f} s so far)")
                 last = now
