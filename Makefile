@@ -1,13 +1,14 @@
 # spacerobot: common tasks. `make help` lists them.
 PYTHON ?= python3
 N_MODES ?= 1 2 3 4 5 6 7 8
+STIFFENED_MODES ?= 3 5
 
 .PHONY: help install test-deps derive test test-fast lint summary bench sweeps convergence warmup clean
 
 help:
 	@echo "make install   install the package to run it (editable; sweeps on Dask: pip install -e '.[sweep]')"
 	@echo "make test-deps install the test and lint tools (make test and make lint do it when missing)"
-	@echo "make derive    regenerate generated/ from derive/ (N_MODES='1 2 3 4 5 6 7 8') and generated/spatial"
+	@echo "make derive    regenerate generated/ from derive/ (N_MODES='1 2 3 4 5 6 7 8', STIFFENED_MODES='3 5') and generated/spatial"
 	@echo "make test      run the whole test suite (2 processes)"
 	@echo "make warmup    compile what case1 runs, ahead, on every core"
 	@echo "make test-fast the test suite without the tests marked slow"
@@ -28,7 +29,7 @@ test-deps:
 		$(PYTHON) -m pip install -e ".[test]"
 
 derive:
-	$(PYTHON) -m derive --modes $(N_MODES) --out generated
+	$(PYTHON) -m derive --modes $(N_MODES) --stiffened $(STIFFENED_MODES) --out generated
 	$(PYTHON) -m derive.spatial --out generated/spatial
 
 test: test-deps

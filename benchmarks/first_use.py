@@ -6,7 +6,9 @@ modes per arm and the stiffening on (docs/model.md §11), the seconds of its fir
 ``velocity_term`` and ``coriolis_matrix`` (the Numba compilation), each run in a fresh
 subprocess with its own empty cache folder, and then the compiled kernels' time per call
 from Python (the best of 9 interleaved rounds at a random state). Part of ``make bench``
-at N = 5.
+at N = 5. At the N whose kernels ship (``generated.STIFFENED_MODES``) a first use derives
+nothing; the derivation is then timed as a first use of an unshipped chain of that size
+does it (``derive.generate.generate_chain``, the first modules), and said so.
 """
 
 from __future__ import annotations
@@ -23,8 +25,16 @@ import json, sys, time
 import numpy as np
 from spacerobot import Robot
 from spacerobot.model.description import Description
+import os
+from spacerobot.model import build
+d = Description.dissertation(n_modes={n}).with_stiffening()
+shipped = not build.needs_derivation(d.chain)
 t = time.perf_counter()
-robot = Robot(description=Description.dissertation(n_modes={n}).with_stiffening())
+if shipped:  # generated/s{n}: derived here as a first use of an unshipped chain would
+    from derive.generate import generate_chain
+    folder = os.path.join(os.environ["XDG_CACHE_HOME"], "derived")
+    generate_chain(folder, d.chain, log=lambda *a: None, later=True)
+robot = Robot(description=d)
 derived = time.perf_counter() - t
 q = np.zeros(robot.n)
 t = time.perf_counter()
@@ -39,7 +49,7 @@ calls = {{
     "velocity_term_us": (k.velocity_term, (q, qd, p, h)),
     "coriolis_matrix_us": (k.coriolis_matrix, (q, qd, p, M)),
 }}
-out = {{"derive_s": derived, "compile_s": compiled}}
+out = {{"derive_s": derived, "compile_s": compiled, "shipped": shipped}}
 for _ in range(9):  # the rounds interleaved, so that a slow spell of the machine hits all
     for key, (f, args) in calls.items():
         t = time.perf_counter()
@@ -67,8 +77,10 @@ def first_use(n_modes, log=print):
         raise RuntimeError(f"first use at N = {n_modes} failed: {p.stderr[-2000:]}")
     out = json.loads(p.stdout.strip().splitlines()[-1])
     out["total_s"] = out["derive_s"] + out["compile_s"]
+    shipped = out.pop("shipped")
+    spared = f" (shipped as generated/s{n_modes}: a first use does not derive)" if shipped else ""
     log(
-        f"  stiffened robot, N = {n_modes}, first use: derive {out['derive_s']:.1f} s, "
+        f"  stiffened robot, N = {n_modes}, first use: derive {out['derive_s']:.1f} s{spared}, "
         f"compile M, h, C {out['compile_s']:.1f} s, total {out['total_s']:.1f} s; per call "
         f"mass_matrix {out['mass_matrix_us']:.2f} us, velocity_term "
         f"{out['velocity_term_us']:.2f} us, coriolis_matrix {out['coriolis_matrix_us']:.2f} us"

@@ -1,14 +1,16 @@
 """Build every kernel for N modes and write the ``generated/`` package.
 
-``generate(out_dir, modes)`` is what ``make derive`` and the freshness test
+``generate(out_dir, modes, stiffened)`` is what ``make derive`` and the freshness test
 both call. Layout::
 
-    generated/__init__.py        registry: SHIPPED_MODES, load(n_modes), DIGESTS
+    generated/__init__.py        registry: SHIPPED_MODES, STIFFENED_MODES, load(n_modes), DIGESTS
     generated/n{N}/__init__.py   constants order, sizes
     generated/n{N}/dynamics.py   M, h = C qd, C, K, G
     generated/n{N}/kinematics.py output, Jacobians, Chapter 3 output
     generated/n{N}/perturbation.py   M0, C0, M1, C1, K1, d
     generated/n{N}/partition.py      M_r, C_r, M_e, C_e, K_e, M_re, M_er, C_re, K_re, C_er, d_e
+    generated/s{N}/...           the same four modules with the stiffening on (docs/model.md
+                                 §11), for N in STIFFENED_MODES
 
 A chain built on first use (``spacerobot.model.build``) derives its `first_modules` at once
 and the others when one of their kernels is first used (``extend_chain``): a stiffened
@@ -40,6 +42,10 @@ from .symbols import Symbols
 COMMAND = "make derive  (python -m derive --out generated)"
 ROBOT_COMMAND = "python -m derive --robot FILE --out DIR"
 DEFAULT_MODES = (1, 2, 3, 4, 5, 6, 7, 8)
+#: N of the stiffened dissertation robot whose kernels ship too (generated/s{N}): the
+#: stiffening study's two robots (``python -m spacerobot stiffening``), N = 5 the default
+#: plant of every Chapter 4 scenario with ``plant.stiffening = true``.
+DEFAULT_STIFFENED = (3, 5)
 MODULES = KERNEL_MODULES
 
 
@@ -299,12 +305,24 @@ def source_hash():
     return derivation_hash()
 
 
-def banner(chain):
-    """The banner of every generated file: command, SymPy version, source hash."""
+def package_name(n_modes, stiffening=False):
+    """The subpackage of generated/ for the dissertation's robot with N modes per arm:
+    ``n{N}``, ``s{N}`` with the stiffening."""
+    return f"{'s' if stiffening else 'n'}{n_modes}"
+
+
+def banner(chain, shipped=None):
+    """The banner of every generated file: command, SymPy version, source hash.
+
+    `shipped` (by default: the dissertation's linear robot) names `make derive` as the
+    command and N, else ``--robot`` and the chain's key."""
     chain = chain if isinstance(chain, Chain) else Chain.dissertation(chain)
-    N = None if chain.stiffening else chain.dissertation_modes()
+    if shipped is None:
+        shipped = not chain.stiffening and chain.dissertation_modes() is not None
+    N = chain.dissertation_modes() if shipped else None
     if N is not None:
-        what = f"`{COMMAND}` with SymPy {sp.__version__}, N = {N} modes per arm"
+        stiff = ", stiffened" if chain.stiffening else ""
+        what = f"`{COMMAND}` with SymPy {sp.__version__}, N = {N} modes per arm{stiff}"
     else:
         what = f"`{ROBOT_COMMAND}` with SymPy {sp.__version__}, chain {chain.key}"
     return (
@@ -314,14 +332,19 @@ def banner(chain):
     )
 
 
-def _package_init(model: SymbolicModel, kernels_by_module, later=()):
+def _package_init(model: SymbolicModel, kernels_by_module, later=(), shipped=None):
     s, chain = model.s, model.chain
     N = None if chain.stiffening else chain.dissertation_modes()
-    title = f"N = {N} modes per arm" if N is not None else f"the chain {chain.key}"
+    if N is not None:
+        title = f"N = {N} modes per arm"
+    elif shipped:
+        title = f"N = {chain.dissertation_modes()} modes per arm, stiffened (the chain {chain.key})"
+    else:
+        title = f"the chain {chain.key}"
     lines = [
         f'"""Kernels for {title}.',
         "",
-        banner(chain),
+        banner(chain, shipped),
         "",
         "q = [" + ", ".join(v.name for v in s.q) + "]",
         '"""',
@@ -355,26 +378,30 @@ def _package_init(model: SymbolicModel, kernels_by_module, later=()):
     return "\n".join(lines)
 
 
-def file_digests(out_dir, modes):
+def file_digests(out_dir, modes, stiffened=()):
     """{``"n{N}/{module}.py"``: the SHA-256 of its text, 16 hex digits} of every kernel file of
-    the packages ``out_dir/n{N}`` for N in `modes`.
+    the packages ``out_dir/n{N}`` for N in `modes` (and ``out_dir/s{N}`` for N in
+    `stiffened`).
 
     The registry records them (``DIGESTS``), so that a fast test tells a kernel file edited
     by hand from the one the derivation wrote, at every shipped N, without deriving again.
     The text is read with universal newlines: a checkout's line endings do not count.
     """
     out = Path(out_dir)
+    packages = [package_name(n) for n in sorted(modes)]
+    packages += [package_name(n, True) for n in sorted(stiffened)]
     return {
-        f"n{n}/{f.name}": hashlib.sha256(f.read_text().encode()).hexdigest()[:16]
-        for n in sorted(modes)
-        for f in sorted((out / f"n{n}").glob("*.py"))
+        f"{pkg}/{f.name}": hashlib.sha256(f.read_text().encode()).hexdigest()[:16]
+        for pkg in packages
+        for f in sorted((out / pkg).glob("*.py"))
     }
 
 
-def _registry(modes, digests):
+def _registry(modes, digests, stiffened=()):
     return "\n".join(
         [
-            '"""Generated Numba kernels, one subpackage per number of modes.',
+            '"""Generated Numba kernels, one subpackage per number of modes (n{N}; s{N} with',
+            "the stiffening, docs/model.md §11).",
             "",
             f"Generated by `{COMMAND}` with SymPy {sp.__version__},",
             f"from derive/ sources {source_hash()}.",
@@ -383,14 +410,20 @@ def _registry(modes, digests):
             "import importlib",
             "",
             f"SHIPPED_MODES = {tuple(sorted(modes))!r}",
+            "#: N of the stiffened robot's kernels (docs/model.md §11), in s{N}/.",
+            f"STIFFENED_MODES = {tuple(sorted(stiffened))!r}",
             "",
             "",
-            "def load(n_modes):",
-            '    """The kernel module for N = n_modes (one of SHIPPED_MODES)."""',
-            "    if n_modes not in SHIPPED_MODES:",
-            '        raise ValueError(f"n_modes = {n_modes!r}: expected one of the shipped "',
-            '                         f"{SHIPPED_MODES}")',
-            '    return importlib.import_module(f"{__name__}.n{n_modes}")',
+            "def load(n_modes, stiffening=False):",
+            '    """The kernel module for N = n_modes (one of SHIPPED_MODES; with `stiffening`,',
+            '    one of STIFFENED_MODES)."""',
+            "    shipped = STIFFENED_MODES if stiffening else SHIPPED_MODES",
+            "    if n_modes not in shipped:",
+            '        what = " with the stiffening" if stiffening else ""',
+            '        raise ValueError(f"n_modes = {n_modes!r}{what}: expected one of the shipped "',
+            '                         f"{shipped}")',
+            '    prefix = "s" if stiffening else "n"',
+            '    return importlib.import_module(f"{__name__}.{prefix}{n_modes}")',
             "",
             "",
             "#: The SHA-256 of each kernel file's text (16 hex digits), as the derivation wrote it",
@@ -407,13 +440,14 @@ def _log_module(log, pkg, mod, kernels):
     log(f"  {pkg.name}/{mod}.py: " + ", ".join(f"{k.name} {k.ops} ops" for k in kernels))
 
 
-def generate_chain(pkg, chain, log=print, later=False):
+def generate_chain(pkg, chain, log=print, later=False, shipped=None):
     """Write the kernel package of one chain into the folder ``pkg``.
 
     The files are written into a temporary sibling folder that then replaces
     ``pkg``, so an interrupted derivation never leaves a half-written package.
     With ``later``, only the chain's `first_modules` are derived; the package's
     ``LATER_KERNELS`` names the kernels of the others, which `extend_chain` adds.
+    `shipped`: the banners of generated/ (see `banner`).
     """
     model = SymbolicModel(chain)
     pkg = Path(pkg)
@@ -423,12 +457,12 @@ def generate_chain(pkg, chain, log=print, later=False):
         by_module = {}
         names = first_modules(model.chain) if later else MODULES
         for mod, (title, kernels) in model.modules(names).items():
-            text = emit_module(title, banner(model.chain), kernels)
+            text = emit_module(title, banner(model.chain, shipped), kernels)
             (tmp / f"{mod}.py").write_text(text)
             by_module[mod] = kernels
             _log_module(log, pkg, mod, kernels)
         deferred = {m: _KERNEL_NAMES[m] for m in MODULES if m not in names}
-        (tmp / "__init__.py").write_text(_package_init(model, by_module, deferred))
+        (tmp / "__init__.py").write_text(_package_init(model, by_module, deferred, shipped))
         if pkg.exists():
             shutil.rmtree(pkg)
         os.replace(tmp, pkg)
@@ -476,19 +510,32 @@ def _is_kernel_package(folder):
     return init.is_file() and "Generated by" in init.read_text()[:400]
 
 
-def generate_modes(out_dir, n_modes, log=print):
-    """Write ``out_dir/n{N}/`` for the dissertation's robot with N modes per arm."""
-    generate_chain(Path(out_dir) / f"n{n_modes}", Chain.dissertation(n_modes), log)
+def generate_modes(out_dir, n_modes, log=print, stiffening=False):
+    """Write ``out_dir/n{N}/`` for the dissertation's robot with N modes per arm
+    (``out_dir/s{N}/`` with `stiffening`)."""
+    chain = Chain.dissertation(n_modes)
+    if stiffening:
+        chain = Chain(chain.links, stiffening=True)
+    generate_chain(Path(out_dir) / package_name(n_modes, stiffening), chain, log, shipped=True)
 
 
-def generate(out_dir, modes=DEFAULT_MODES, log=print):
-    """Regenerate the ``generated/`` package in ``out_dir`` for the given N."""
+def _present(out, prefix):
+    return {int(p.name[1:]) for p in out.glob(f"{prefix}[0-9]*") if p.is_dir()}
+
+
+def generate(out_dir, modes=DEFAULT_MODES, log=print, stiffened=()):
+    """Regenerate the ``generated/`` package in ``out_dir`` for the given N (linear) and
+    `stiffened` N; the registry lists every package the folder holds."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     for n in modes:
         generate_modes(out, n, log)
-    shipped = sorted({int(p.name[1:]) for p in out.glob("n[0-9]*") if p.is_dir()} | set(modes))
-    (out / "__init__.py").write_text(_registry(shipped, file_digests(out, shipped)))
+    for n in stiffened:
+        generate_modes(out, n, log, stiffening=True)
+    shipped = sorted(_present(out, "n") | set(modes))
+    stiff = sorted(_present(out, "s") | set(stiffened))
+    registry = _registry(shipped, file_digests(out, shipped, stiff), stiff)
+    (out / "__init__.py").write_text(registry)
 
 
 def main(argv=None):
@@ -501,7 +548,16 @@ def main(argv=None):
         type=int,
         nargs="+",
         default=None,
-        help="numbers of modes per arm of the dissertation's robot to generate (1..8; default all)",
+        help="numbers of modes per arm of the dissertation's robot to generate (1..8; default "
+        "all, or none when --stiffened is given)",
+    )
+    ap.add_argument(
+        "--stiffened",
+        type=int,
+        nargs="+",
+        default=None,
+        help="numbers of modes per arm of the stiffened robot to generate into s{N}/ "
+        f"(1..8; default {' '.join(map(str, DEFAULT_STIFFENED))}, or none when --modes is given)",
     )
     ap.add_argument(
         "--robot",
@@ -513,8 +569,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     t = time.perf_counter()
     if args.robot is not None:
-        if args.modes is not None:
-            ap.error("--modes with --robot: the description gives each link's modes")
+        if args.modes is not None or args.stiffened is not None:
+            ap.error("--modes or --stiffened with --robot: the description gives each link's modes")
         if args.out is None:
             ap.error("--robot needs --out DIR, the folder of the kernel package")
         from spacerobot.errors import ParameterError, ScenarioError
@@ -537,13 +593,19 @@ def main(argv=None):
         generate_chain(out, chain)
         print(f"derived the chain {chain.key} into {args.out}/ in {time.perf_counter() - t:.1f} s")
         return 0
-    modes = list(DEFAULT_MODES) if args.modes is None else args.modes
-    bad = [n for n in modes if not 1 <= n <= 8]
-    if bad:
-        ap.error(f"--modes {bad}: expected integers in 1..8")
+    neither = args.modes is None and args.stiffened is None
+    modes = list(DEFAULT_MODES) if neither else list(args.modes or ())
+    stiffened = list(DEFAULT_STIFFENED) if neither else list(args.stiffened or ())
+    for option, values in (("--modes", modes), ("--stiffened", stiffened)):
+        bad = [n for n in values if not 1 <= n <= 8]
+        if bad:
+            ap.error(f"{option} {bad}: expected integers in 1..8")
     out = args.out or "generated"
-    generate(out, modes)
-    print(f"derived N = {modes} into {out}/ in {time.perf_counter() - t:.1f} s")
+    generate(out, modes, stiffened=stiffened)
+    print(
+        f"derived N = {modes}, stiffened N = {stiffened} into {out}/ "
+        f"in {time.perf_counter() - t:.1f} s"
+    )
     return 0
 
 

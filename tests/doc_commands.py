@@ -73,7 +73,7 @@ TABLE = (
     (
         r"^python -m spacerobot stiffening$",
         HELP,
-        "derives the stiffened robot at N = 3 and 5 on a first use: minutes (5 on CI)",
+        "compiles the stiffened robot's kernels at N = 3 and 5 and runs its study: minutes",
     ),
     (r"^python -m spacerobot spinup .*--convergence", HELP, "the reference's study: minutes"),
     (r"^python -m benchmarks\.", HELP, "a benchmark: minutes of timing"),

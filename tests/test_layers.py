@@ -10,6 +10,7 @@ the AST of every module, so a new import that breaks the order or closes a circl
 import ast
 import importlib
 import inspect
+import re
 from pathlib import Path
 
 import pytest
@@ -449,8 +450,15 @@ def test_every_module_imports():
     assert len(names) > 50 and not failed, "\n".join(failed)
 
 
+#: The one module above layer 0 that generated kernels may import: the stiffened robot's
+#: (generated/s{N}) add the foreshortening's inertia terms by its loops (docs/model.md §11),
+#: as every stiffened chain's kernels do. It imports nothing above layer 0 itself.
+KERNEL_HELPER = "spacerobot.model.shortening"
+
+
 def test_generated_kernels_import_nothing_of_the_package():
-    """generated/ is layer 0: the kernels import nothing of the package."""
+    """generated/ is layer 0: the kernels import nothing of the package but the stiffened
+    kernels' loops (:data:`KERNEL_HELPER`), which import layer 0 alone."""
     generated = ROOT.parent / "generated"
     bad = []
     for path in sorted(generated.rglob("*.py")):
@@ -458,8 +466,13 @@ def test_generated_kernels_import_nothing_of_the_package():
         parts = [p for p in rel.parts if p != "__init__"]
         module = ".".join(["spacerobot.generated", *parts])
         for line, target, _ in _imports(module, path):
-            if _layer(target) > 0:
+            stiffened = re.fullmatch(r"s\d+", parts[0]) is not None
+            if _layer(target) > 0 and not (stiffened and target == KERNEL_HELPER):
                 bad.append(f"{module}:{line} imports {target}")
+    helper = ROOT / "model" / "shortening.py"
+    for line, target, _ in _imports(KERNEL_HELPER, helper):
+        if _layer(target) > 0:
+            bad.append(f"{KERNEL_HELPER}:{line} imports {target}")
     assert not bad, "\n".join(bad)
 
 

@@ -267,6 +267,24 @@ def test_description_helpers_keep_the_option():
     assert d.digest() != d.with_stiffening(False).digest()
 
 
+def test_the_stiffened_dissertation_robot_ships_at_n_3_and_5(tmp_path, monkeypatch):
+    """At N = 3 and 5 the stiffened dissertation robot's kernels are generated/s{N} (no
+    derivation on a first use, whatever its numbers); at another N they are derived."""
+    from spacerobot import generated
+    from spacerobot.model import build
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))  # an empty cache
+    for n in (3, 5):
+        d = Description.dissertation(n_modes=n).with_stiffening()
+        assert not build.needs_derivation(d.chain) and not build.needs_later(d.chain)
+        module = build.chain_module(d.chain)
+        assert module.__name__ == f"spacerobot.generated.s{n}" and module.CHAIN == d.chain.key
+    four = Description.dissertation(n_modes=4).with_stiffening().chain
+    assert build.needs_derivation(four)
+    with pytest.raises(ValueError, match=r"n_modes = 4 with the stiffening: .*\(3, 5\)"):
+        generated.load(4, stiffening=True)
+
+
 @pytest.mark.parametrize("name", SHIPPED)
 def test_every_shipped_description_with_the_option(name):
     """Every shipped description, N = 1 (small kernels): T to rounding against the

@@ -2,8 +2,9 @@
 stiffening, its free-floating frequencies at rest and a free transient
 (``spacerobot.studies.stiffening``, docs/model.md §11).
 
-The stiffened robot's kernels are derived on first use (minutes at N = 5, a quarter of
-an hour at N = 8): the command says so first, with an estimate, and shows the build log.
+The stiffened robot's kernels ship at N = 3 and 5 (``generated/s3``, ``generated/s5``);
+at another N they are derived on first use: the command says so first, with an
+estimate, and shows the build log.
 """
 
 from __future__ import annotations

@@ -98,12 +98,14 @@ def _import(folder: Path, chain: Chain):
 
 
 def _shipped_modes(chain: Chain):
-    """N when the package ships the kernels of `chain` (the dissertation's robot), else None."""
+    """N when the package ships the kernels of `chain` (the dissertation's robot, and at the
+    N of ``generated.STIFFENED_MODES`` the robot with the stiffening), else None."""
     N = chain.dissertation_modes()
-    if N is not None and not chain.stiffening:
+    if N is not None:
         from spacerobot import generated
 
-        if N in generated.SHIPPED_MODES:
+        shipped = generated.STIFFENED_MODES if chain.stiffening else generated.SHIPPED_MODES
+        if N in shipped:
             return N
     return None
 
@@ -201,7 +203,8 @@ LOG = logging.getLogger("spacerobot.model.build")
 
 
 def chain_module(chain: Chain, log=None):
-    """The kernel module of `chain`: shipped for the dissertation's robot, else built once.
+    """The kernel module of `chain`: shipped for the dissertation's robot (and for its
+    stiffened one at the N of ``generated.STIFFENED_MODES``), else built once.
 
     Parameters
     ----------
@@ -219,7 +222,7 @@ def chain_module(chain: Chain, log=None):
     if N is not None:
         from spacerobot import generated
 
-        return generated.load(N)
+        return generated.load(N, stiffening=chain.stiffening)
     if chain.key in _LOADED:
         return _LOADED[chain.key]
     folder = chain_folder(chain)
