@@ -111,6 +111,27 @@ def test_bounded_scenario_refuses_bad_input(overrides, match):
         Simulator(sc)
 
 
+@pytest.mark.parametrize(
+    "argv, match",
+    [(["dock-within-limits-case1", "--duration", "0.01"],
+      "dock-within-limits-case1: bounded.t_dock = 15.0: expected less than simulation.duration"),
+     (["unknown-case1", "--tracking", "bounded"], "limits.force = inf: the bounded law plans"),
+     (["dock-within-limits-case1", "--continuous"], "expected simulation.continuous = false")],
+)  # fmt: skip
+def test_the_sim_command_refuses_them_before_any_work(argv, match, tmp_path, capsys, monkeypatch):
+    """One line, exit status 2, before the warm-up compiles anything (it compiled 80 s first)."""
+    from spacerobot.cli import sim
+
+    def no_work(*args):
+        raise AssertionError("the command compiled before refusing its input")
+
+    monkeypatch.setattr(sim, "warm_up", no_work)
+    code = sim.main([*argv, "--no-plots", "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and match in err[0], err
+    assert not (tmp_path / "out").exists()
+
+
 def test_limits_table_is_checked():
     with pytest.raises(ScenarioError, match="limits.force = -1.0: expected a positive number"):
         load_scenario("dock-within-limits-case1").override("limits.force", -1.0)

@@ -13,23 +13,13 @@ from spacerobot.errors import ScenarioError, SolverError
 from spacerobot.model.robot import Robot
 from spacerobot.planning.approach import plan_approach
 
-__all__ = ["bounded_law"]
+__all__ = ["bounded_law", "check"]
 
 
-def bounded_law(scenario):
-    """The bounded law of a scenario with ``tracking.law = "bounded"``: its approach planned
-    (``bounded.t_dock`` over the whole duration, ``bounded.plan_step``) within
-    ``[limits]`` on the scenario's robot, the delay of ``[faults]`` predicted over when
-    ``bounded.predict`` is true, the position weights and the arms' reference rates from
-    ``[bounded]``.
-
-    Raises
-    ------
-    ScenarioError
-        If a limit is not finite, the run is continuous, or t_dock is not within the run.
-    SolverError
-        If IPOPT finds no plan (its status named).
-    """
+def check(scenario):
+    """ScenarioError if the bounded law cannot run `scenario`, from its numbers alone (builds
+    and compiles nothing, so that a command refuses it before any work): a limit not
+    finite, a continuous run, or ``bounded.t_dock`` not within the run."""
     sc = scenario
     for key in ("force", "torque", "piezo"):
         value = getattr(sc.limits, key)
@@ -48,6 +38,25 @@ def bounded_law(scenario):
             f"bounded.t_dock = {sc.bounded.t_dock!r}: expected less than "
             f"simulation.duration = {sc.simulation.duration!r}"
         )
+
+
+def bounded_law(scenario):
+    """The bounded law of a scenario with ``tracking.law = "bounded"``: its approach planned
+    (``bounded.t_dock`` over the whole duration, ``bounded.plan_step``) within
+    ``[limits]`` on the scenario's robot, the delay of ``[faults]`` predicted over when
+    ``bounded.predict`` is true, the position weights and the arms' reference rates from
+    ``[bounded]``.
+
+    Raises
+    ------
+    ScenarioError
+        If a limit is not finite, the run is continuous, or t_dock is not within the run
+        (:func:`check`).
+    SolverError
+        If IPOPT finds no plan (its status named).
+    """
+    sc = scenario
+    check(sc)
     robot = Robot(description=sc.robot)
     limits = sc.limits.vector(sc.robot)
     tr, nr = sc.bounded, robot.n_rigid
