@@ -852,6 +852,12 @@ SWEEP_CASES = [
         ["run r00000", "simulation.duration = 10000000.0", "--max-memory"],
         [],
     ),
+    (
+        "sweep-bounded-run-docking-after-its-end",
+        {"base": "dock-within-limits-case1", "set": {"simulation.duration": 1.0}},
+        ["run r00000", "bounded.t_dock = 15.0", "simulation.duration = 1.0"],
+        [],
+    ),
 ]
 
 

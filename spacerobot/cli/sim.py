@@ -453,11 +453,10 @@ def _main(args):
     for label, sc, _, _ in runs:
         where = source if len(runs) == 1 else sc.name
         _check_actuators(sc, where)
-        if getattr(getattr(sc, "tracking", None), "law", None) == "bounded":
-            try:
-                check_bounded(sc)  # its numbers, before the warm-up compiles anything
-            except ScenarioError as exc:
-                raise ScenarioError(f"{where}: {exc}") from None
+        try:
+            check_bounded(sc)  # a bounded run's numbers, before the warm-up compiles anything
+        except ScenarioError as exc:
+            raise ScenarioError(f"{where}: {exc}") from None
         if not isinstance(sc, KnownScenario) and not args.diagnose:
             try:
                 if args.dry_run and _derives(sc):

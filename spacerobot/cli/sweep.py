@@ -119,15 +119,18 @@ def _main(args):
 
 
 def _check_runs(spec):
-    """ParameterError, before any run, for a run beyond the limits of memory, time or range."""
+    """ParameterError, before any run, for a run beyond the limits of memory, time or range;
+    ScenarioError for a bounded run the law cannot run (``simulation.bounded.check``)."""
     from spacerobot.errors import ParameterError
+    from spacerobot.simulation.bounded import check as check_bounded
     from spacerobot.simulation.limits import check_run
 
     for run in spec.runs():
         try:
+            check_bounded(run.scenario)
             check_run(run.scenario)
-        except ParameterError as exc:
-            raise ParameterError(f"{spec.source}: run {run.id}: {exc}") from None
+        except (ParameterError, ScenarioError) as exc:
+            raise type(exc)(f"{spec.source}: run {run.id}: {exc}") from None
 
 
 def _summary(rows, spec):

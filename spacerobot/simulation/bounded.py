@@ -19,8 +19,11 @@ __all__ = ["bounded_law", "check"]
 def check(scenario):
     """ScenarioError if the bounded law cannot run `scenario`, from its numbers alone (builds
     and compiles nothing, so that a command refuses it before any work): a limit not
-    finite, a continuous run, or ``bounded.t_dock`` not within the run."""
+    finite, a continuous run, or ``bounded.t_dock`` not within the run. Nothing for a
+    scenario of another law (a known scenario, a spatial one)."""
     sc = scenario
+    if getattr(getattr(sc, "tracking", None), "law", None) != "bounded":
+        return
     for key in ("force", "torque", "piezo"):
         value = getattr(sc.limits, key)
         if not math.isfinite(value):
