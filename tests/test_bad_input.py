@@ -899,3 +899,23 @@ def test_every_bad_sweep_spec_is_one_line_naming_file_field_and_value(tmp_path, 
     assert len(offenders) == 0, f"{len(offenders)} of {len(SWEEP_CASES)} cases:\n" + "\n".join(
         offenders
     )
+
+
+def test_a_run_too_long_is_refused_before_its_chain_is_derived(tmp_path, monkeypatch, capsys):
+    """The run's memory, time and step are checked from the description before the
+    controller's model is built, so that a new chain is not derived (minutes) first."""
+    from spacerobot.cli import sim
+    from spacerobot.simulation import run
+
+    def no_model(*args):
+        raise AssertionError("the model was built before the run was refused")
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))  # an empty cache: R-F4-R would derive
+    monkeypatch.setattr(run, "build_model", no_model)
+    out = tmp_path / "out"
+    argv = ["dock-three-link", "--modes", "4", "--duration", "1e7", "--no-plots", "--out", str(out)]
+    code = sim.main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    assert "simulation.duration = 10000000.0" in err[0] and "--max-memory" in err[0], err
+    assert not out.exists()

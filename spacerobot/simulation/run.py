@@ -15,7 +15,7 @@ import functools
 from dataclasses import dataclass, field
 
 from spacerobot.model.kinds import build_model
-from spacerobot.simulation.limits import RunLimits, check_run
+from spacerobot.simulation.limits import RunLimits, check_run, check_size
 from spacerobot.simulation.scenario import Scenario
 
 __all__ = ["Run", "prepare"]
@@ -62,8 +62,11 @@ def prepare(scenario: Scenario, limits: RunLimits | None = None) -> Run:
     Raises
     ------
     ParameterError
-        If the run would not fit the limits or overflows (``check_run``).
+        If the run would not fit the limits or overflows (``check_run``): its memory, time
+        and step first, from the description alone (``check_size``), before a chain that
+        is not built yet is derived.
     """
+    check_size(scenario, limits)
     model = build_model(scenario.robot)
     check_run(scenario, limits, model)
     if scenario.plant.matches:
