@@ -28,6 +28,7 @@ LAYERS = {
     "spacerobot.compiling": 0,
     "spacerobot.lazy": 0,
     "spacerobot.robots": 0,
+    "spacerobot.workers": 0,
     "spacerobot.model": 1,
     "spacerobot.planning": 2,
     "spacerobot.control": 2,

@@ -9,10 +9,10 @@ matplotlib and the fonts, when it is made, while the first run computes.
 
 from __future__ import annotations
 
-import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+from spacerobot.workers import spawn_pool
 
 __all__ = ["write_run_figures", "write_force_comparison", "FigureWriter"]
 
@@ -85,7 +85,7 @@ class FigureWriter:
 
     def __init__(self, workers=2):
         workers = max(1, min(int(workers), os.cpu_count() or 1))
-        self._pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        self._pool = spawn_pool(workers)
         # every worker started now (a task each), each loading what drawing needs
         self._ready = [self._pool.submit(_ready) for _ in range(workers)]
         self._pending = []

@@ -584,11 +584,11 @@ def _ready(part, queue, running, futures):
 
 def _run_parallel(todo, workers, result, say, progress, heartbeat, start):
     import concurrent.futures as cf
-    import multiprocessing
 
-    context = multiprocessing.get_context("spawn")
+    from spacerobot.workers import spawn_pool
+
     queue = schedule(todo)
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+    with spawn_pool(workers) as pool:
         futures, waiting = {}, set()
 
         def submit():  # as many as there are processes, the first ready ones in queue order
