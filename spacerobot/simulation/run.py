@@ -15,7 +15,7 @@ import functools
 from dataclasses import dataclass, field
 
 from spacerobot.model.kinds import build_model
-from spacerobot.simulation.limits import RunLimits, check_run, check_size
+from spacerobot.simulation.limits import RunLimits, check_run
 from spacerobot.simulation.scenario import Scenario
 
 __all__ = ["Run", "prepare"]
@@ -62,13 +62,12 @@ def prepare(scenario: Scenario, limits: RunLimits | None = None) -> Run:
     Raises
     ------
     ParameterError
-        If the run would not fit the limits or overflows (``check_run``): its memory, time
-        and step first, from the description alone (``check_size``), before a chain that
-        is not built yet is derived.
+        If the run would not fit the limits or overflows (``check_run``, which checks its
+        memory, time and step from the description before it builds the model: a chain not
+        built yet is not derived for a run refused anyway).
     """
-    check_size(scenario, limits)
-    model = build_model(scenario.robot)
-    check_run(scenario, limits, model)
+    check_run(scenario, limits)
+    model = build_model(scenario.robot)  # the one check_run built (build_model keeps it)
     if scenario.plant.matches:
         return Run(scenario, model, model)
     return Run(scenario, model, build_model(scenario.plant.plant_of(scenario.robot)))
